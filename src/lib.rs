@@ -1,0 +1,8 @@
+//! wgc-sumo: the Wise Goose Chase cruising model (Brar, Su, Cassandras, Zardini)
+//! and a co-simulation controller that runs it against Eclipse SUMO.
+//!
+//! Data flow, one module per stage: [`net`] reads SUMO's network, the forecast
+//! integrates the paper's delay-differential system on it, and path search picks
+//! the cruising path with the least expected time to allocation.
+
+pub mod net;
