@@ -5,6 +5,7 @@
 
 mod error;
 mod graph;
+mod grid;
 
 pub use error::NetError;
 pub use graph::{Edge, EdgeIdx, Network, Node, NodeIdx};
