@@ -6,3 +6,4 @@
 //! the cruising path with the least expected time to allocation.
 
 pub mod net;
+pub mod plot;

@@ -1,0 +1,67 @@
+//! "Nice" axis ticks (1, 2, 5 times a power of ten), so labels read as round numbers.
+
+/// Ticks covering [lo, hi] with about `target` intervals; returns (ticks, lo, hi)
+/// where the range is widened to whole ticks.
+pub(crate) fn nice_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64, f64) {
+    let (mut lo, mut hi) = if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
+    if hi < lo {
+        std::mem::swap(&mut lo, &mut hi);
+    }
+    if (hi - lo).abs() < 1e-12 {
+        let pad = if lo.abs() > 1e-12 {
+            lo.abs() * 0.1
+        } else {
+            1.0
+        };
+        lo -= pad;
+        hi += pad;
+    }
+    let raw = (hi - lo) / target.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let start = (lo / step).floor() * step;
+    let end = (hi / step).ceil() * step;
+    let n = ((end - start) / step).round() as usize;
+    let ticks = (0..=n).map(|i| start + i as f64 * step).collect();
+    (ticks, start, end)
+}
+
+/// Formats a tick label without trailing zeros.
+pub(crate) fn label(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e6).contains(&a) {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_cover_the_range() {
+        let (t, lo, hi) = nice_ticks(3.2, 97.0, 5);
+        assert_eq!(lo, 0.0);
+        assert_eq!(hi, 100.0);
+        assert_eq!(t, vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0]);
+        let (t, _, _) = nice_ticks(5.0, 5.0, 4);
+        assert!(t.len() >= 2);
+        assert_eq!(label(0.5), "0.5");
+        assert_eq!(label(1200.0), "1200");
+        assert_eq!(label(2.0e7), "2.0e7");
+    }
+}

@@ -1,0 +1,210 @@
+use std::fmt::Write;
+
+use super::axis::{label, nice_ticks};
+use super::{esc, PALETTE};
+
+/// One named line, optionally with a symmetric error band (e.g. a 95% interval).
+#[derive(Debug, Clone)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    /// Half-widths of an error bar at each point, drawn when present.
+    pub errors: Option<Vec<f64>>,
+    pub dashed: bool,
+}
+
+impl Series {
+    pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Series {
+            name: name.into(),
+            points,
+            errors: None,
+            dashed: false,
+        }
+    }
+}
+
+/// A line chart with axes, round ticks and a legend.
+#[derive(Debug, Clone)]
+pub struct LineChart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    pub width: f64,
+    pub height: f64,
+    /// Draw markers at the points (for few points, e.g. fleet sizes).
+    pub markers: bool,
+    /// Start the y axis at zero.
+    pub y_from_zero: bool,
+}
+
+impl LineChart {
+    pub fn new(title: &str, x_label: &str, y_label: &str) -> Self {
+        LineChart {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            width: 760.0,
+            height: 440.0,
+            markers: false,
+            y_from_zero: true,
+        }
+    }
+
+    pub fn to_svg(&self) -> String {
+        let (w, h) = (self.width, self.height);
+        let (ml, mr, mt, mb) = (70.0, 170.0, 40.0, 55.0);
+        let pts = || self.series.iter().flat_map(|s| s.points.iter());
+        let xmin = pts().map(|p| p.0).fold(f64::INFINITY, f64::min);
+        let xmax = pts().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+        let mut ymin = f64::INFINITY;
+        let mut ymax = f64::NEG_INFINITY;
+        for s in &self.series {
+            for (i, p) in s.points.iter().enumerate() {
+                let e = s
+                    .errors
+                    .as_ref()
+                    .and_then(|e| e.get(i))
+                    .copied()
+                    .unwrap_or(0.0);
+                ymin = ymin.min(p.1 - e);
+                ymax = ymax.max(p.1 + e);
+            }
+        }
+        if self.y_from_zero && ymin > 0.0 {
+            ymin = 0.0;
+        }
+        let (xt, x0, x1) = nice_ticks(xmin, xmax, 6);
+        let (yt, y0, y1) = nice_ticks(ymin, ymax, 5);
+        let pw = w - ml - mr;
+        let ph = h - mt - mb;
+        let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
+        let sy = |y: f64| mt + ph - (y - y0) / (y1 - y0) * ph;
+
+        let mut s = String::new();
+        let _ = write!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">
+<rect width="100%" height="100%" fill="white"/>
+<text x="{}" y="22" font-size="15" text-anchor="middle">{}</text>
+"#,
+            ml + pw / 2.0,
+            esc(&self.title)
+        );
+        for &t in &yt {
+            let y = sy(t);
+            let _ = writeln!(
+                s,
+                r##"<line x1="{ml}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e5e5e5"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+                ml + pw,
+                ml - 6.0,
+                y + 4.0,
+                label(t)
+            );
+        }
+        for &t in &xt {
+            let x = sx(t);
+            let _ = writeln!(
+                s,
+                r##"<line x1="{x:.1}" y1="{mt}" x2="{x:.1}" y2="{:.1}" stroke="#f0f0f0"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+                mt + ph,
+                mt + ph + 18.0,
+                label(t)
+            );
+        }
+        let _ = writeln!(
+            s,
+            r##"<rect x="{ml}" y="{mt}" width="{pw:.1}" height="{ph:.1}" fill="none" stroke="#444"/>
+<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>
+<text transform="translate(18,{:.1}) rotate(-90)" text-anchor="middle">{}</text>"##,
+            ml + pw / 2.0,
+            h - 12.0,
+            esc(&self.x_label),
+            mt + ph / 2.0,
+            esc(&self.y_label)
+        );
+        for (i, ser) in self.series.iter().enumerate() {
+            let c = PALETTE[i % PALETTE.len()];
+            if let Some(errs) = &ser.errors {
+                for (p, e) in ser.points.iter().zip(errs) {
+                    let x = sx(p.0);
+                    let _ = writeln!(
+                        s,
+                        r#"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="{c}" stroke-width="1.2"/>"#,
+                        sy(p.1 - e),
+                        sy(p.1 + e)
+                    );
+                }
+            }
+            let path: Vec<String> = ser
+                .points
+                .iter()
+                .map(|p| format!("{:.1},{:.1}", sx(p.0), sy(p.1)))
+                .collect();
+            let dash = if ser.dashed {
+                r#" stroke-dasharray="6 4""#
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                s,
+                r#"<polyline fill="none" stroke="{c}" stroke-width="2"{dash} points="{}"/>"#,
+                path.join(" ")
+            );
+            if self.markers {
+                for p in &ser.points {
+                    let _ = writeln!(
+                        s,
+                        r#"<circle cx="{:.1}" cy="{:.1}" r="3" fill="{c}"/>"#,
+                        sx(p.0),
+                        sy(p.1)
+                    );
+                }
+            }
+            let ly = mt + 10.0 + i as f64 * 20.0;
+            let lx = ml + pw + 14.0;
+            let _ = writeln!(
+                s,
+                r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{c}" stroke-width="2"{dash}/><text x="{}" y="{}">{}</text>"#,
+                lx + 22.0,
+                lx + 28.0,
+                ly + 4.0,
+                esc(&ser.name)
+            );
+        }
+        s.push_str("</svg>\n");
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chart_has_every_series_and_escapes_names() {
+        let mut c = LineChart::new("Drivers <over> time", "t (s)", "drivers");
+        c.series.push(Series::new(
+            "idle & cruising",
+            vec![(0.0, 10.0), (600.0, 4.0)],
+        ));
+        let mut b = Series::new("occupied", vec![(0.0, 0.0), (600.0, 6.0)]);
+        b.errors = Some(vec![0.5, 1.0]);
+        c.series.push(b);
+        let svg = c.to_svg();
+        assert!(svg.starts_with("<svg"));
+        assert!(svg.trim_end().ends_with("</svg>"));
+        assert_eq!(svg.matches("<polyline").count(), 2);
+        assert!(svg.contains("idle &amp; cruising"));
+        assert!(svg.contains("Drivers &lt;over&gt; time"));
+        assert!(!svg.contains("NaN"));
+    }
+
+    #[test]
+    fn empty_chart_is_still_valid_svg() {
+        let svg = LineChart::new("t", "x", "y").to_svg();
+        assert!(svg.contains("</svg>") && !svg.contains("NaN") && !svg.contains("inf"));
+    }
+}
