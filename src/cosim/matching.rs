@@ -1,0 +1,134 @@
+//! En-route matching, the paper's A_e = min(D_e, Q_e) made concrete: a passenger
+//! waiting on edge e goes to an idle taxi on e that can still stop for them, the
+//! nearest such taxi first, and no reservation or taxi is used twice.
+
+use crate::net::EdgeIdx;
+
+/// An idle, cruising taxi as the matcher needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdleTaxi {
+    /// Caller's index of the taxi (position in its own table).
+    pub taxi: usize,
+    pub edge: EdgeIdx,
+    /// Metres from the start of the edge.
+    pub pos: f64,
+}
+
+/// A passenger waiting for a match.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waiting {
+    /// Caller's index of the request.
+    pub request: usize,
+    pub edge: EdgeIdx,
+    /// Where the passenger stands, metres from the start of the edge.
+    pub pos: f64,
+    /// When the request was made; earlier requests are served first.
+    pub since: f64,
+}
+
+/// Pairs passengers with taxis on the same edge. A taxi can stop for a passenger only
+/// if it is at least `margin` metres before them: closer, SUMO would send it round the
+/// block (SUMO-NOTES: braking distance at 13.9 m/s is about 21 m). Passengers are taken
+/// oldest first; each gets the nearest taxi behind them. Returns (taxi, request) pairs.
+pub fn match_en_route(
+    taxis: &[IdleTaxi],
+    waiting: &[Waiting],
+    margin: f64,
+    out: &mut Vec<(usize, usize)>,
+) {
+    out.clear();
+    if taxis.is_empty() || waiting.is_empty() {
+        return;
+    }
+    let mut order: Vec<usize> = (0..waiting.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (wa, wb) = (&waiting[a], &waiting[b]);
+        wa.since
+            .total_cmp(&wb.since)
+            .then(wa.request.cmp(&wb.request))
+    });
+    // Taxis grouped by edge, sorted by position, for a binary search per passenger.
+    let mut by_edge: Vec<&IdleTaxi> = taxis.iter().collect();
+    by_edge.sort_by(|a, b| {
+        a.edge
+            .cmp(&b.edge)
+            .then(a.pos.total_cmp(&b.pos))
+            .then(a.taxi.cmp(&b.taxi))
+    });
+    let mut used = vec![false; by_edge.len()];
+    for &w in &order {
+        let p = &waiting[w];
+        let lo = by_edge.partition_point(|t| t.edge < p.edge);
+        let hi = by_edge.partition_point(|t| t.edge <= p.edge);
+        let limit = p.pos - margin;
+        // Nearest behind the passenger: the largest position <= limit not yet used.
+        let mut k = lo + by_edge[lo..hi].partition_point(|t| t.pos <= limit);
+        while k > lo {
+            k -= 1;
+            if !used[k] {
+                used[k] = true;
+                out.push((by_edge[k].taxi, p.request));
+                break;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(taxi: usize, edge: u32, pos: f64) -> IdleTaxi {
+        IdleTaxi {
+            taxi,
+            edge: EdgeIdx(edge),
+            pos,
+        }
+    }
+    fn w(request: usize, edge: u32, pos: f64, since: f64) -> Waiting {
+        Waiting {
+            request,
+            edge: EdgeIdx(edge),
+            pos,
+            since,
+        }
+    }
+
+    #[test]
+    fn nearest_taxi_that_can_stop_wins_and_nothing_is_used_twice() {
+        let taxis = [t(0, 1, 10.0), t(1, 1, 150.0), t(2, 1, 190.0), t(3, 2, 5.0)];
+        let waiting = [
+            w(0, 1, 200.0, 5.0),
+            w(1, 1, 200.0, 1.0),
+            w(2, 1, 30.0, 0.0),
+            w(3, 3, 100.0, 0.0),
+        ];
+        let mut out = Vec::new();
+        match_en_route(&taxis, &waiting, 30.0, &mut out);
+        // Request 2 (oldest, at 30 m) needs a taxi at <= 0 m: none. Request 1 next gets
+        // taxi 1 (150 m; taxi 2 at 190 m is too close), request 0 gets taxi 0.
+        assert_eq!(out, vec![(1, 1), (0, 0)]);
+    }
+
+    #[test]
+    fn no_taxis_or_no_passengers_gives_no_match() {
+        let mut out = vec![(9, 9)];
+        match_en_route(&[], &[w(0, 0, 100.0, 0.0)], 30.0, &mut out);
+        assert!(out.is_empty());
+        match_en_route(&[t(0, 0, 0.0)], &[], 30.0, &mut out);
+        assert!(out.is_empty());
+    }
+
+    #[test]
+    fn matches_never_exceed_min_of_drivers_and_queue_per_edge() {
+        let taxis: Vec<IdleTaxi> = (0..5).map(|i| t(i, 7, i as f64)).collect();
+        let waiting: Vec<Waiting> = (0..8).map(|i| w(i, 7, 300.0, i as f64)).collect();
+        let mut out = Vec::new();
+        match_en_route(&taxis, &waiting, 30.0, &mut out);
+        assert_eq!(out.len(), 5);
+        let mut ts: Vec<usize> = out.iter().map(|p| p.0).collect();
+        ts.sort();
+        ts.dedup();
+        assert_eq!(ts.len(), 5);
+    }
+}

@@ -1,0 +1,3 @@
+//! The co-simulation: observe SUMO, estimate, forecast, recommend, match, abandon, act.
+
+pub mod matching;
