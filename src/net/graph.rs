@@ -61,6 +61,8 @@ pub struct Network {
     edges: Vec<Edge>,
     succ_start: Vec<u32>,
     succ: Vec<EdgeIdx>,
+    pred_start: Vec<u32>,
+    pred: Vec<EdgeIdx>,
     out_start: Vec<u32>,
     out: Vec<EdgeIdx>,
     in_start: Vec<u32>,
@@ -120,7 +122,9 @@ impl Network {
         }
         conn.sort_unstable();
         conn.dedup();
+        let mut rev: Vec<(u32, EdgeIdx)> = conn.iter().map(|&(a, b)| (b.0, EdgeIdx(a))).collect();
         let (succ_start, succ) = csr(ne, &mut conn);
+        let (pred_start, pred) = csr(ne, &mut rev);
         let mut outs: Vec<(u32, EdgeIdx)> = edges
             .iter()
             .enumerate()
@@ -150,6 +154,8 @@ impl Network {
             edges,
             succ_start,
             succ,
+            pred_start,
+            pred,
             out_start,
             out,
             in_start,
@@ -190,6 +196,21 @@ impl Network {
     pub fn successors(&self, e: EdgeIdx) -> &[EdgeIdx] {
         let (a, b) = (self.succ_start[e.ix()], self.succ_start[e.ix() + 1]);
         &self.succ[a as usize..b as usize]
+    }
+    /// Edges from which a vehicle may turn into `e` (reverse SUMO connections).
+    #[inline]
+    pub fn predecessors(&self, e: EdgeIdx) -> &[EdgeIdx] {
+        let (a, b) = (self.pred_start[e.ix()], self.pred_start[e.ix() + 1]);
+        &self.pred[a as usize..b as usize]
+    }
+    /// Number of distinct (from edge, to edge) turns.
+    pub fn num_turns(&self) -> usize {
+        self.succ.len()
+    }
+    /// Every turn as (from edge, to edge), ordered by from edge.
+    pub fn turns(&self) -> impl Iterator<Item = (EdgeIdx, EdgeIdx)> + '_ {
+        self.edge_indices()
+            .flat_map(move |e| self.successors(e).iter().map(move |&s| (e, s)))
     }
     /// Edges leaving node `n`.
     #[inline]
