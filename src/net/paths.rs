@@ -1,1 +1,232 @@
+//! Least travel times that respect turns. SUMO forbids some turns at a junction
+//! (a connection is missing), so the state of the search is an edge, not a node: a
+//! vehicle at the end of edge `a` can go on only along `successors(a)`. Edge costs
+//! come from a closure, as in petgraph, so the same search serves free-flow times
+//! and congested estimates.
+//!
+//! Two questions, both answered by Dijkstra over the CSR turn lists in
+//! O((E + turns) log E), with one reusable [`Dijkstra`] workspace:
+//! - forward, [`Dijkstra::from_origin`]: from a node or from the end of an edge,
+//!   the least time to reach every node;
+//! - backward, [`Dijkstra::to_node`]: for one target node `u`, the least time from
+//!   the end of every edge `e` to reach `u`. This is the paper's trip duration
+//!   tau_eu (a passenger picked up on `e` travels to `u`) for a few popular
+//!   destinations, without an all-pairs matrix.
 
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::{EdgeIdx, Network, NodeIdx};
+
+/// Where a forward search starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin {
+    /// Standing at a junction: any edge leaving it may be taken.
+    Node(NodeIdx),
+    /// At the end of an edge: only its successors (SUMO connections) may be taken.
+    Edge(EdgeIdx),
+}
+
+/// Free-flow travel time of each edge (length / speed), the usual cost.
+pub fn free_flow(net: &Network) -> impl Fn(EdgeIdx) -> f64 + '_ {
+    move |e| net.edge(e).free_flow_time()
+}
+
+/// A heap entry; the heap pops the least time first.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    time: f64,
+    edge: u32,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // Reversed: BinaryHeap is a max-heap. total_cmp never panics, even on NaN.
+        other
+            .time
+            .total_cmp(&self.time)
+            .then_with(|| other.edge.cmp(&self.edge))
+    }
+}
+
+/// Reusable buffers for the searches: after the first call on a network, a search
+/// allocates nothing. Results are slices into the workspace, valid until the next
+/// search.
+#[derive(Debug, Default, Clone)]
+pub struct Dijkstra {
+    edge_time: Vec<f64>,
+    node_time: Vec<f64>,
+    heap: BinaryHeap<Entry>,
+}
+
+impl Dijkstra {
+    pub fn new(net: &Network) -> Self {
+        Dijkstra {
+            edge_time: vec![f64::INFINITY; net.num_edges()],
+            node_time: vec![f64::INFINITY; net.num_nodes()],
+            heap: BinaryHeap::with_capacity(net.num_edges()),
+        }
+    }
+
+    fn reset(&mut self, net: &Network) {
+        self.edge_time.clear();
+        self.edge_time.resize(net.num_edges(), f64::INFINITY);
+        self.node_time.clear();
+        self.node_time.resize(net.num_nodes(), f64::INFINITY);
+        self.heap.clear();
+    }
+
+    fn offer(&mut self, e: EdgeIdx, time: f64) {
+        if time < self.edge_time[e.ix()] {
+            self.edge_time[e.ix()] = time;
+            self.heap.push(Entry { time, edge: e.0 });
+        }
+    }
+
+    /// Least time from `origin` to every node, indexed by [`NodeIdx::ix`]
+    /// (`f64::INFINITY` where unreachable; 0 at the origin node, or at the end
+    /// node of the origin edge). `cost(e)` is the time to traverse `e`, finite and
+    /// non-negative. Afterwards [`Dijkstra::edge_times`] holds the least time to
+    /// reach the end of each edge.
+    pub fn from_origin(
+        &mut self,
+        net: &Network,
+        origin: Origin,
+        cost: impl Fn(EdgeIdx) -> f64,
+    ) -> &[f64] {
+        self.reset(net);
+        match origin {
+            Origin::Node(s) => {
+                self.node_time[s.ix()] = 0.0;
+                for &e in net.out_edges(s) {
+                    self.offer(e, cost(e));
+                }
+            }
+            Origin::Edge(e) => self.offer(e, 0.0),
+        }
+        while let Some(Entry { time, edge }) = self.heap.pop() {
+            let e = EdgeIdx(edge);
+            if time > self.edge_time[e.ix()] {
+                continue; // A stale entry: e was reached sooner.
+            }
+            // Edges settle in order of time, so the first to reach a node sets it.
+            let v = net.edge(e).to.ix();
+            if time < self.node_time[v] {
+                self.node_time[v] = time;
+            }
+            for &next in net.successors(e) {
+                let c = cost(next);
+                debug_assert!(c >= 0.0, "edge costs must be non-negative, got {c}");
+                self.offer(next, time + c);
+            }
+        }
+        &self.node_time
+    }
+
+    /// For target node `u`: for every edge `e`, the least time from the end of `e`
+    /// to reach `u` (0 for the edges entering `u`; `f64::INFINITY` if `u` cannot be
+    /// reached from `e`), indexed by [`EdgeIdx::ix`]. Add `cost(e)` for the time
+    /// from the start of `e`. The search runs over the reversed turns.
+    pub fn to_node(&mut self, net: &Network, u: NodeIdx, cost: impl Fn(EdgeIdx) -> f64) -> &[f64] {
+        self.reset(net);
+        for &e in net.in_edges(u) {
+            self.offer(e, 0.0);
+        }
+        while let Some(Entry { time, edge }) = self.heap.pop() {
+            let e = EdgeIdx(edge);
+            if time > self.edge_time[e.ix()] {
+                continue;
+            }
+            // From the end of p, turning into e costs e's traversal, then e's time.
+            let via = time + cost(e);
+            for &p in net.predecessors(e) {
+                self.offer(p, via);
+            }
+        }
+        &self.edge_time
+    }
+
+    /// Per edge, the result of the last search: for [`Dijkstra::from_origin`] the
+    /// least time to reach the end of the edge; for [`Dijkstra::to_node`] the least
+    /// time from its end to the target.
+    pub fn edge_times(&self) -> &[f64] {
+        &self.edge_time
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::net::{Edge, Node};
+
+    #[test]
+    fn grid_corner_to_corner_is_manhattan() {
+        let g = Network::grid(5, 100.0, 10.0, false).unwrap();
+        let mut d = Dijkstra::new(&g);
+        let a = g.node_by_id("x0y0").unwrap();
+        let b = g.node_by_id("x4y4").unwrap();
+        let times = d.from_origin(&g, Origin::Node(a), free_flow(&g));
+        assert_eq!(times[a.ix()], 0.0);
+        assert!((times[b.ix()] - 8.0 * 10.0).abs() < 1e-9);
+        let back = d.to_node(&g, b, free_flow(&g));
+        let e = g.edge_by_id("x0y1-x0y0").unwrap();
+        // From the end of x0y1-x0y0 (at x0y0) to x4y4: 8 blocks.
+        assert!((back[e.ix()] - 80.0).abs() < 1e-9);
+        let last = g.edge_by_id("x4y3-x4y4").unwrap();
+        assert_eq!(back[last.ix()], 0.0);
+    }
+
+    /// A forbidden turn forces a detour that node-based Dijkstra would miss.
+    #[test]
+    fn a_missing_connection_forces_a_detour() {
+        let node = |id: &str| Node {
+            id: id.into(),
+            x: 0.0,
+            y: 0.0,
+        };
+        let edge = |id: &str, from: u32, to: u32, length: f64| Edge {
+            id: id.into(),
+            from: NodeIdx(from),
+            to: NodeIdx(to),
+            lanes: 1,
+            length,
+            speed: 1.0,
+        };
+        // A -ab-> B -bc-> C, but the turn ab -> bc is forbidden; the detour goes
+        // B -bd-> D -db-> B, then bc.
+        let nodes = vec![node("A"), node("B"), node("C"), node("D")];
+        let edges = vec![
+            edge("ab", 0, 1, 1.0),
+            edge("bc", 1, 2, 1.0),
+            edge("bd", 1, 3, 5.0),
+            edge("db", 3, 1, 5.0),
+        ];
+        let turns = [
+            (EdgeIdx(0), EdgeIdx(2)),
+            (EdgeIdx(2), EdgeIdx(3)),
+            (EdgeIdx(3), EdgeIdx(1)),
+        ];
+        let net = Network::from_parts(nodes, edges, &turns).unwrap();
+        let mut d = Dijkstra::new(&net);
+        let t = d.from_origin(&net, Origin::Node(NodeIdx(0)), free_flow(&net));
+        assert_eq!(t[2], 1.0 + 5.0 + 5.0 + 1.0);
+        // From the end of db (at B) the turn into bc is allowed: one edge.
+        let t = d.from_origin(&net, Origin::Edge(EdgeIdx(3)), free_flow(&net));
+        assert_eq!(t[2], 1.0);
+        assert_eq!(t[0], f64::INFINITY);
+        let back = d.to_node(&net, NodeIdx(2), free_flow(&net));
+        assert_eq!(back[0], 5.0 + 5.0 + 1.0);
+        assert_eq!(back[1], 0.0);
+    }
+}

@@ -1,0 +1,43 @@
+//! Loading the Ingolstadt network (5.4 MB of XML, gzip-compressed) from disk:
+//! decompression, streaming parse, taxi filter and CSR build. Target: under 1 s.
+//! The committed 10x10 grid is timed beside it.
+//!
+//!     cargo bench --bench net_parse
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use wgc_sumo::net::Network;
+
+fn shared(rel: &str) -> PathBuf {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/nets")
+        .join(rel);
+    assert!(
+        path.is_file(),
+        "missing {}: the benchmark needs the shared networks beside the repository",
+        path.display()
+    );
+    path
+}
+
+fn net_parse(c: &mut Criterion) {
+    let ingolstadt = shared("ingolstadt/ingolstadt_taxi.net.xml.gz");
+    let grid10 = Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/grid10.net.xml");
+    let mut g = c.benchmark_group("net_parse");
+    g.sample_size(20);
+    g.bench_function("ingolstadt_load", |b| {
+        b.iter(|| Network::load(black_box(&ingolstadt)).map(|n| n.num_edges()))
+    });
+    g.bench_function("ingolstadt_load_for_taxis", |b| {
+        b.iter(|| Network::load_for_taxis(black_box(&ingolstadt)).map(|n| n.num_edges()))
+    });
+    g.bench_function("grid10_load", |b| {
+        b.iter(|| Network::load(black_box(&grid10)).map(|n| n.num_edges()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, net_parse);
+criterion_main!(benches);
