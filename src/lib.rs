@@ -6,3 +6,5 @@
 //! the cruising path with the least expected time to allocation.
 
 pub mod net;
+pub mod forecast;
+pub mod path;

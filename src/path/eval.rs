@@ -1,0 +1,223 @@
+//! E[T_alloc | path] by the paper's scheme (eq. "numerical expected allocation
+//! time"): S(0) = 1, then per step `T += S dt`, `S *= exp(-h(t_k) dt)` with h the
+//! hazard of the edge being driven at step floor(t / dt); the driver moves to the next
+//! edge after tau_e, and the integration stops once S < epsilon.
+
+use super::table::HazardTable;
+use super::PathError;
+use crate::net::{EdgeIdx, Network};
+
+/// What happens after the path ends.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Tail {
+    /// The paper: integrate only to the end of the path. Each extra edge can only
+    /// add to E[T_alloc], so over all prefixes this favours short paths.
+    #[default]
+    None,
+    /// Add `S(T_pi) * c`: a driver still idle at the end waits, on average, `c`
+    /// more seconds (say, a typical time to allocation).
+    Constant(f64),
+    /// Add `S(T_pi) * min(1 / h, cap)` with h the hazard of the last edge at the
+    /// path's end: the expected residual if that hazard held (capped, since h may be 0).
+    LastHazard { cap: f64 },
+}
+
+/// Which paths compete.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Candidates {
+    /// The paper's Algorithm 1: every simple path with K <= L edges.
+    #[default]
+    AllPrefixes,
+    /// Only paths that cannot grow: K = L edges, or no simple continuation, or
+    /// integration stopped (S < epsilon).
+    Maximal,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathParams {
+    /// Stop integrating once the survival S falls below this.
+    pub epsilon: f64,
+    pub tail: Tail,
+    pub candidates: Candidates,
+}
+
+impl Default for PathParams {
+    fn default() -> Self {
+        PathParams {
+            epsilon: 1e-3,
+            tail: Tail::None,
+            candidates: Candidates::AllPrefixes,
+        }
+    }
+}
+
+impl PathParams {
+    pub(crate) fn validate(&self) -> Result<(), PathError> {
+        if !(self.epsilon > 0.0 && self.epsilon < 1.0) {
+            return Err(PathError::Epsilon(self.epsilon));
+        }
+        Ok(())
+    }
+}
+
+/// The integration state after a prefix: accumulated T, survival S and the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    pub t_alloc: f64,
+    pub survival: f64,
+    pub step: usize,
+}
+
+impl Progress {
+    pub fn start(step: usize) -> Self {
+        Progress {
+            t_alloc: 0.0,
+            survival: 1.0,
+            step,
+        }
+    }
+
+    /// Drives edge `e`: tau_e steps, or fewer if S drops below epsilon. Returns true
+    /// when the integration has stopped.
+    #[inline]
+    pub fn advance(&mut self, table: &HazardTable, e: EdgeIdx, epsilon: f64) -> bool {
+        let m = table.edge_steps(e);
+        let dt = table.dt;
+        let (mut t, mut s) = (self.t_alloc, self.survival);
+        let f = table.factors_from(e, self.step);
+        let inside = m.min(f.len());
+        let mut done = 0;
+        for &x in &f[..inside] {
+            if s < epsilon {
+                break;
+            }
+            t += s * dt;
+            s *= x;
+            done += 1;
+        }
+        // Past the horizon the last state's factor holds.
+        if done == inside && inside < m {
+            let x = f[f.len() - 1];
+            while done < m && s >= epsilon {
+                t += s * dt;
+                s *= x;
+                done += 1;
+            }
+        }
+        self.t_alloc = t;
+        self.survival = s;
+        self.step += done;
+        s < epsilon
+    }
+
+    /// The objective of a path ending here on edge `last`: T plus the tail term.
+    #[inline]
+    pub fn value(&self, table: &HazardTable, last: EdgeIdx, tail: Tail) -> f64 {
+        match tail {
+            Tail::None => self.t_alloc,
+            Tail::Constant(c) => self.t_alloc + self.survival * c,
+            Tail::LastHazard { cap } => {
+                let h = table.hazard(last, self.step);
+                let r = if h > 0.0 { (1.0 / h).min(cap) } else { cap };
+                self.t_alloc + self.survival * r
+            }
+        }
+    }
+}
+
+/// Evaluates one given path from `start_step`, returning the final progress and its
+/// objective. Checks nothing about connectivity; see [`super::validate_path`].
+pub fn evaluate_path(
+    table: &HazardTable,
+    params: &PathParams,
+    start_step: usize,
+    edges: &[EdgeIdx],
+) -> (Progress, f64) {
+    let mut p = Progress::start(start_step);
+    let mut last = None;
+    for &e in edges {
+        last = Some(e);
+        if p.advance(table, e, params.epsilon) {
+            break;
+        }
+    }
+    let v = match last {
+        Some(e) => p.value(table, e, params.tail),
+        None => 0.0,
+    };
+    (p, v)
+}
+
+/// Where a path starts: at a junction, or at the end of the edge a taxi is on (its
+/// first edge must then be a SUMO successor of that edge).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Start {
+    Node(crate::net::NodeIdx),
+    AfterEdge(EdgeIdx),
+}
+
+impl Start {
+    pub(crate) fn check(self, net: &Network) -> Result<(), PathError> {
+        match self {
+            Start::Node(u) if u.ix() >= net.num_nodes() => Err(PathError::UnknownStart {
+                what: "junction",
+                index: u.ix(),
+            }),
+            Start::AfterEdge(e) if e.ix() >= net.num_edges() => Err(PathError::UnknownStart {
+                what: "edge",
+                index: e.ix(),
+            }),
+            _ => Ok(()),
+        }
+    }
+    /// The node the path leaves from (the only node of the start it may not revisit).
+    pub fn node(self, net: &Network) -> crate::net::NodeIdx {
+        match self {
+            Start::Node(u) => u,
+            Start::AfterEdge(e) => net.edge(e).to,
+        }
+    }
+    /// Edges the path may begin with.
+    pub fn first_edges(self, net: &Network) -> &[EdgeIdx] {
+        match self {
+            Start::Node(u) => net.out_edges(u),
+            Start::AfterEdge(e) => net.successors(e),
+        }
+    }
+}
+
+/// Checks that `edges` is a path from `start`: each edge a SUMO successor of the one
+/// before (the first one leaving the start), and no node visited twice, the start
+/// node included.
+pub fn validate_path(net: &Network, start: Start, edges: &[EdgeIdx]) -> Result<(), PathError> {
+    start.check(net)?;
+    if edges.is_empty() {
+        return Err(PathError::EmptyPath);
+    }
+    let mut seen = vec![start.node(net)];
+    let mut allowed = start.first_edges(net);
+    for (i, &e) in edges.iter().enumerate() {
+        if e.ix() >= net.num_edges() {
+            return Err(PathError::UnknownEdge {
+                position: i,
+                edge: e.ix(),
+            });
+        }
+        if !allowed.contains(&e) {
+            return Err(PathError::NotConnected {
+                position: i,
+                edge: e.ix(),
+            });
+        }
+        let v = net.edge(e).to;
+        if seen.contains(&v) {
+            return Err(PathError::RepeatedNode {
+                position: i,
+                node: v.ix(),
+            });
+        }
+        seen.push(v);
+        allowed = net.successors(e);
+    }
+    Ok(())
+}

@@ -1,0 +1,337 @@
+//! Path search over simple paths of up to L edges (the paper's Algorithm 1, stage 2):
+//! exhaustive depth-first search, each prefix evaluated once and its (T, S, t)
+//! shared with all its extensions, and beam search of width k.
+//!
+//! Ties in the objective are broken by fewer edges, then by the lexicographically
+//! smaller sequence of edge indices, so every search returns the same path.
+
+use std::cmp::Ordering;
+
+use super::eval::{Candidates, PathParams, Progress, Start};
+use super::table::HazardTable;
+use super::PathError;
+use crate::net::{EdgeIdx, Network};
+
+/// One query: where the driver is, when, and how long a path may be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Query {
+    pub start: Start,
+    /// Maximum number of edges L.
+    pub depth: usize,
+    /// Seconds after the forecast's t = 0 at which the driver sets off.
+    pub start_time: f64,
+}
+
+/// The best path found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recommendation {
+    pub edges: Vec<EdgeIdx>,
+    /// The objective: E[T_alloc | path] (plus the tail term, if any).
+    pub expected_time: f64,
+    /// S at the end of the path.
+    pub survival: f64,
+    /// Prefixes evaluated (one edge integrated each).
+    pub evaluated: usize,
+    /// Paths that competed.
+    pub candidates: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Item {
+    parent: u32,
+    edge: EdgeIdx,
+    progress: Progress,
+    stopped: bool,
+    key: f64,
+    order: u32,
+}
+
+/// Reusable buffers for path search: no allocation per prefix.
+#[derive(Debug, Default)]
+pub struct PathSearch {
+    path: Vec<EdgeIdx>,
+    best: Vec<EdgeIdx>,
+    best_value: f64,
+    best_survival: f64,
+    visited: Vec<u32>,
+    stamp: u32,
+    levels: Vec<Vec<Item>>,
+    evaluated: usize,
+    candidates: usize,
+}
+
+/// Is (value, path) better than (best_value, best)?
+fn better(value: f64, path: &[EdgeIdx], best_value: f64, best: &[EdgeIdx]) -> bool {
+    match value.total_cmp(&best_value) {
+        Ordering::Less => true,
+        Ordering::Greater => false,
+        Ordering::Equal => (path.len(), path) < (best.len(), best),
+    }
+}
+
+impl PathSearch {
+    pub fn new() -> Self {
+        PathSearch::default()
+    }
+
+    fn begin(
+        &mut self,
+        net: &Network,
+        table: &HazardTable,
+        params: &PathParams,
+        q: &Query,
+    ) -> Result<usize, PathError> {
+        params.validate()?;
+        q.start.check(net)?;
+        if q.depth == 0 {
+            return Err(PathError::ZeroDepth);
+        }
+        if table.num_edges() != net.num_edges() {
+            return Err(PathError::TableMismatch {
+                table: table.num_edges(),
+                net: net.num_edges(),
+            });
+        }
+        if !(q.start_time.is_finite() && q.start_time >= 0.0) {
+            return Err(PathError::StartTime(q.start_time));
+        }
+        if q.start.first_edges(net).is_empty() {
+            return Err(PathError::NoMove);
+        }
+        self.path.clear();
+        self.best.clear();
+        self.best_value = f64::INFINITY;
+        self.best_survival = 1.0;
+        self.evaluated = 0;
+        self.candidates = 0;
+        if self.visited.len() != net.num_nodes() {
+            self.visited.clear();
+            self.visited.resize(net.num_nodes(), 0);
+            self.stamp = 0;
+        }
+        Ok((q.start_time / table.dt()).floor() as usize)
+    }
+
+    fn offer(&mut self, value: f64, survival: f64) {
+        self.candidates += 1;
+        if better(value, &self.path, self.best_value, &self.best) {
+            self.best_value = value;
+            self.best_survival = survival;
+            self.best.clear();
+            self.best.extend_from_slice(&self.path);
+        }
+    }
+
+    fn result(&self) -> Result<Recommendation, PathError> {
+        if self.best.is_empty() {
+            // Only reachable when every first edge leads back to the start node.
+            return Err(PathError::NoMove);
+        }
+        Ok(Recommendation {
+            edges: self.best.clone(),
+            expected_time: self.best_value,
+            survival: self.best_survival,
+            evaluated: self.evaluated,
+            candidates: self.candidates,
+        })
+    }
+
+    /// Exhaustive depth-first search over every simple path of 1..=L edges.
+    pub fn exhaustive(
+        &mut self,
+        net: &Network,
+        table: &HazardTable,
+        params: &PathParams,
+        q: &Query,
+    ) -> Result<Recommendation, PathError> {
+        let step = self.begin(net, table, params, q)?;
+        // Visited marks: nodes on the current path carry `stamp`.
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.visited.fill(0);
+            self.stamp = 1;
+        }
+        let start = q.start.node(net);
+        self.visited[start.ix()] = self.stamp;
+        self.dfs(net, table, params, q.depth, q.start.first_edges(net), Progress::start(step));
+        self.result()
+    }
+
+    fn dfs(
+        &mut self,
+        net: &Network,
+        table: &HazardTable,
+        params: &PathParams,
+        depth: usize,
+        next: &[EdgeIdx],
+        at: Progress,
+    ) -> usize {
+        let mut children = 0;
+        for &e in next {
+            let v = net.edge(e).to.ix();
+            if self.visited[v] == self.stamp {
+                continue;
+            }
+            children += 1;
+            let mut p = at;
+            let stopped = p.advance(table, e, params.epsilon);
+            self.evaluated += 1;
+            self.path.push(e);
+            let value = p.value(table, e, params.tail);
+            let full = self.path.len() == depth;
+            match params.candidates {
+                Candidates::AllPrefixes => self.offer(value, p.survival),
+                Candidates::Maximal if full || stopped => self.offer(value, p.survival),
+                Candidates::Maximal => {}
+            }
+            if !full && !stopped {
+                self.visited[v] = self.stamp;
+                let grown = self.dfs(net, table, params, depth, net.successors(e), p);
+                self.visited[v] = 0;
+                if grown == 0 && params.candidates == Candidates::Maximal {
+                    self.offer(value, p.survival);
+                }
+            }
+            self.path.pop();
+        }
+        children
+    }
+
+    /// Beam search of width `k`. Depth by depth, every kept partial path grows by each
+    /// simple continuation; of all the new partial paths the `k` with the least rank
+    /// are kept. The rank is the objective of the partial path, plus for
+    /// [`Candidates::Maximal`] `S * (L - depth) * mean tau` (the cost of the edges
+    /// still to come if nothing more were allocated), so that paths of the same depth
+    /// compare on what they promise for a full-length path. Candidates are all
+    /// partial paths generated (or, for `Maximal`, the maximal ones among them).
+    pub fn beam(
+        &mut self,
+        net: &Network,
+        table: &HazardTable,
+        params: &PathParams,
+        q: &Query,
+        k: usize,
+    ) -> Result<Recommendation, PathError> {
+        if k == 0 {
+            return Err(PathError::ZeroBeam);
+        }
+        let step = self.begin(net, table, params, q)?;
+        let start = q.start.node(net);
+        // Taken out of `self` so that `offer` may borrow `self` meanwhile.
+        let mut levels = std::mem::take(&mut self.levels);
+        if levels.len() < q.depth {
+            levels.resize_with(q.depth, Vec::new);
+        }
+        for l in &mut levels {
+            l.clear();
+        }
+        for depth in 0..q.depth {
+            let (done, rest) = levels.split_at_mut(depth);
+            let level = &mut rest[0];
+            let parents: &[Item] = match done.last() {
+                Some(p) => p,
+                None => &[],
+            };
+            let n_parents = if depth == 0 { 1 } else { parents.len() };
+            let mut order = 0u32;
+            for pi in 0..n_parents {
+                let (next, at) = if depth == 0 {
+                    (q.start.first_edges(net), Progress::start(step))
+                } else {
+                    let p = &parents[pi];
+                    if p.stopped {
+                        continue;
+                    }
+                    (net.successors(p.edge), p.progress)
+                };
+                // Mark the nodes of this partial path.
+                self.stamp = self.stamp.wrapping_add(1);
+                if self.stamp == 0 {
+                    self.visited.fill(0);
+                    self.stamp = 1;
+                }
+                self.visited[start.ix()] = self.stamp;
+                let mut i = pi;
+                for d in (0..depth).rev() {
+                    let it = &done[d][i];
+                    self.visited[net.edge(it.edge).to.ix()] = self.stamp;
+                    i = it.parent as usize;
+                }
+                let before = level.len();
+                for &e in next {
+                    if self.visited[net.edge(e).to.ix()] == self.stamp {
+                        continue;
+                    }
+                    let mut p = at;
+                    let stopped = p.advance(table, e, params.epsilon);
+                    self.evaluated += 1;
+                    let value = p.value(table, e, params.tail);
+                    let key = match params.candidates {
+                        Candidates::AllPrefixes => value,
+                        Candidates::Maximal => {
+                            let left = (q.depth - depth - 1) as f64;
+                            value + p.survival * left * table.mean_tau
+                        }
+                    };
+                    level.push(Item {
+                        parent: pi as u32,
+                        edge: e,
+                        progress: p,
+                        stopped,
+                        key,
+                        order,
+                    });
+                    order += 1;
+                }
+                if depth > 0 && level.len() == before {
+                    // A kept partial path with no simple continuation is maximal.
+                    if params.candidates == Candidates::Maximal {
+                        let it = parents[pi];
+                        Self::trace(&mut self.path, done, depth, pi);
+                        let v = it.progress.value(table, it.edge, params.tail);
+                        self.offer(v, it.progress.survival);
+                    }
+                }
+            }
+            // Candidates among the new partial paths.
+            let full = depth + 1 == q.depth;
+            for idx in 0..level.len() {
+                let it = level[idx];
+                let counts = match params.candidates {
+                    Candidates::AllPrefixes => true,
+                    Candidates::Maximal => full || it.stopped,
+                };
+                if counts {
+                    Self::trace(&mut self.path, done, depth, it.parent as usize);
+                    self.path.push(it.edge);
+                    let v = it.progress.value(table, it.edge, params.tail);
+                    self.offer(v, it.progress.survival);
+                }
+            }
+            if level.is_empty() {
+                break;
+            }
+            if level.len() > k {
+                level.sort_unstable_by(|a, b| a.key.total_cmp(&b.key).then(a.order.cmp(&b.order)));
+                level.truncate(k);
+                // Keep generation order among the kept ones: parents stay in order.
+                level.sort_unstable_by_key(|a| a.order);
+            }
+        }
+        self.levels = levels;
+        self.result()
+    }
+
+    /// Writes into `path` the edges of the partial path ending with item `idx` of
+    /// level `levels - 1`, root first.
+    fn trace(path: &mut Vec<EdgeIdx>, done: &[Vec<Item>], levels: usize, idx: usize) {
+        path.clear();
+        let mut i = idx;
+        for d in (0..levels).rev() {
+            let it = &done[d][i];
+            path.push(it.edge);
+            i = it.parent as usize;
+        }
+        path.reverse();
+    }
+}
