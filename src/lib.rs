@@ -6,5 +6,7 @@
 //! the cruising path with the least expected time to allocation.
 
 pub mod cosim;
+pub mod forecast;
 pub mod net;
+pub mod path;
 pub mod plot;
