@@ -5,4 +5,7 @@
 //! integrates the paper's delay-differential system on it, and path search picks
 //! the cruising path with the least expected time to allocation.
 
+pub mod backend;
+pub mod locate;
 pub mod net;
+pub mod traci;

@@ -1,0 +1,68 @@
+use std::path::PathBuf;
+use std::time::Duration;
+
+use super::wire::{StatusKind, WireError};
+use crate::locate::LocateError;
+
+/// Everything that can go wrong talking to SUMO.
+#[derive(Debug, thiserror::Error)]
+pub enum TraciError {
+    #[error(transparent)]
+    Locate(#[from] LocateError),
+    #[error("cannot start {binary}: {source}")]
+    Spawn {
+        binary: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("TraCI socket error while {context}: {source}")]
+    Io {
+        context: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("SUMO did not answer within {after:?} (still running); its stderr ends with:\n{stderr_tail}")]
+    Timeout {
+        after: Duration,
+        stderr_tail: String,
+    },
+    #[error("SUMO is not running ({exit}); its stderr ends with:\n{stderr_tail}")]
+    SumoDied { exit: String, stderr_tail: String },
+    #[error("SUMO did not listen on port {port} within {waited:?}; its stderr ends with:\n{stderr_tail}")]
+    ConnectTimeout {
+        port: u16,
+        waited: Duration,
+        stderr_tail: String,
+    },
+    /// SUMO refused one command; the connection stays usable.
+    #[error("SUMO refused {command} ({kind:?}): {message}")]
+    Status {
+        command: String,
+        kind: StatusKind,
+        message: String,
+    },
+    /// The reply is not what the request asks for.
+    #[error("garbled TraCI reply: expected {expected}: {detail}")]
+    Protocol { expected: String, detail: String },
+    #[error("SUMO speaks TraCI API {got} ({software}); this client needs API {expected} (SUMO 1.28); install it with scripts/setup-sumo")]
+    Version {
+        expected: i32,
+        got: i32,
+        software: String,
+    },
+    #[error("the TraCI connection is closed")]
+    Closed,
+}
+
+impl TraciError {
+    pub(crate) fn protocol(expected: impl Into<String>, detail: impl std::fmt::Display) -> Self {
+        TraciError::Protocol {
+            expected: expected.into(),
+            detail: detail.to_string(),
+        }
+    }
+
+    pub(crate) fn wire(expected: &str, e: WireError) -> Self {
+        TraciError::protocol(expected, e)
+    }
+}
