@@ -125,10 +125,16 @@ impl Batch {
         Handle::new(self.expects.len() - 1)
     }
 
-    /// The finished message bytes.
-    pub(crate) fn finish(&mut self) -> &[u8] {
+    /// The finished message, length included: what goes on the wire.
+    pub fn finish(&mut self) -> &[u8] {
         wire::end_message(&mut self.buf, 0);
         &self.buf
+    }
+
+    /// Decodes the body of SUMO's reply message (without its length) to this
+    /// batch: sans-I/O, so replies can be tested without a socket.
+    pub fn decode(&self, reply_body: &[u8]) -> Result<Replies, TraciError> {
+        decode_replies(reply_body, &self.expects)
     }
 
     // ------------------------------------------------------------ generic

@@ -10,6 +10,7 @@ pub mod commands;
 pub mod constants;
 mod error;
 pub mod process;
+pub mod scenario;
 pub mod sim;
 pub mod types;
 pub mod wire;
