@@ -5,8 +5,11 @@
 //! integrates the paper's delay-differential system on it, and path search picks
 //! the cruising path with the least expected time to allocation.
 
+pub mod backend;
 pub mod cosim;
 pub mod forecast;
+pub mod locate;
 pub mod net;
 pub mod path;
 pub mod plot;
+pub mod traci;
