@@ -5,4 +5,9 @@
 //! integrates the paper's delay-differential system on it, and path search picks
 //! the cruising path with the least expected time to allocation.
 
+pub mod demand;
+pub mod events;
+pub mod metrics;
 pub mod net;
+pub mod output;
+pub mod strategy;

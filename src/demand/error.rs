@@ -1,0 +1,67 @@
+use std::path::PathBuf;
+
+/// Everything that can be wrong with a scenario, its binding to a network, or the
+/// files written from it.
+#[derive(Debug, thiserror::Error)]
+pub enum DemandError {
+    #[error("cannot read scenario file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("invalid scenario {origin}: {source}")]
+    Parse {
+        /// The file, or `<string>` / `<preset NAME>`.
+        origin: String,
+        #[source]
+        source: Box<toml::de::Error>,
+    },
+    #[error("unknown scenario preset {name:?} (known: {known})")]
+    UnknownPreset { name: String, known: String },
+    #[error("scenario field {field} names edge {id:?}, which network {network} does not have")]
+    UnknownEdge {
+        field: &'static str,
+        id: String,
+        network: String,
+    },
+    #[error("scenario field {field} names junction {id:?}, which network {network} does not have")]
+    UnknownNode {
+        field: &'static str,
+        id: String,
+        network: String,
+    },
+    #[error("scenario field {field} = {value}: {reason}")]
+    Invalid {
+        field: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+    #[error(
+        "scenario asks for {wanted} {what} but network {network} has only {available} eligible"
+    )]
+    TooFew {
+        what: &'static str,
+        wanted: usize,
+        available: usize,
+        network: String,
+    },
+    #[error("network {network} has no strongly connected set of edges to put demand on")]
+    NoUsableEdges { network: String },
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl DemandError {
+    pub(crate) fn invalid(field: &'static str, value: impl ToString, reason: &'static str) -> Self {
+        DemandError::Invalid {
+            field,
+            value: value.to_string(),
+            reason,
+        }
+    }
+}

@@ -1,0 +1,52 @@
+//! Demand: the scenario file, its binding to a network (arrival rates lambda_e(t),
+//! hotspots, destinations), and the seeded requests and fleet written as SUMO route
+//! files.
+//!
+//! Data flow: [`Scenario`] (TOML) -> [`Demand::resolve`] on a `Network` ->
+//! [`Plan::generate`] (requests and taxi starts, from the seed) -> [`write_all`]
+//! (route files, `requests.csv`, `replay.sumocfg`).
+
+mod error;
+mod rates;
+mod reach;
+mod requests;
+mod routes;
+pub mod scenario;
+
+pub use error::DemandError;
+pub use rates::Demand;
+pub use reach::largest_scc;
+pub use requests::{generate_requests, place_fleet, Request, TaxiStart};
+pub(crate) use routes::csv_field;
+pub use routes::{
+    persons_xml, replay_sumocfg, requests_csv, taxis_xml, write_all, RouteFiles, PERSONS_FILE,
+    REPLAY_FILE, REQUESTS_FILE, TAXIS_FILE,
+};
+pub use scenario::Scenario;
+
+use crate::net::Network;
+
+/// Everything a run draws from its seed before SUMO starts: the fleet's starting
+/// places and the requests. It depends only on (scenario, network, seed), never on
+/// the strategy, and changing the fleet size leaves the requests unchanged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub fleet: Vec<TaxiStart>,
+    pub requests: Vec<Request>,
+}
+
+impl Plan {
+    pub fn generate(scenario: &Scenario, demand: &Demand, net: &Network) -> Plan {
+        let seed = scenario.run.seed;
+        Plan {
+            fleet: place_fleet(
+                demand,
+                net,
+                seed,
+                scenario.fleet.size,
+                scenario.fleet.depart_spread,
+            ),
+            requests: generate_requests(demand, net, seed, scenario.run.end),
+        }
+    }
+}

@@ -1,0 +1,333 @@
+//! [`Demand`]: a scenario bound to a network. It is the one source of truth for the
+//! arrival rates lambda_e(t) (read by the forecast and by the request generator), the
+//! hotspot and cold edges, and the destination distribution R (read by the forecast
+//! and by the request generator).
+
+use std::collections::HashSet;
+
+use rand::seq::index::sample;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::reach::largest_scc;
+use super::scenario::{EdgePick, NodePick, Scenario, Sinusoid};
+use super::DemandError;
+use crate::net::{EdgeIdx, Network, NodeIdx};
+
+/// Independent random streams derived from one seed, so that changing one part of a
+/// scenario (say, the destinations) leaves the draws of the others unchanged.
+pub(crate) mod stream {
+    pub const LAYOUT: u64 = 1;
+    pub const ARRIVALS: u64 = 2;
+    pub const ATTRIBUTES: u64 = 3;
+    pub const FLEET: u64 = 4;
+}
+
+pub(crate) fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(stream);
+    r
+}
+
+/// Arrival rates, hotspots and destinations on one network.
+#[derive(Debug, Clone)]
+pub struct Demand {
+    network: String,
+    /// Per edge, requests per second before the sinusoid, `scale` included.
+    base: Vec<f64>,
+    sinusoid: Sinusoid,
+    hotspots: Vec<EdgeIdx>,
+    cold: Vec<EdgeIdx>,
+    usable: Vec<bool>,
+    /// Per node, the probability that a ride ends there (sums to 1).
+    dest_prob: Vec<f64>,
+    /// Per node, the usable edges into it: a ride to node u ends on one of them.
+    dest_edges: Vec<Vec<EdgeIdx>>,
+    mean_patience: f64,
+    margin: f64,
+}
+
+fn pick_edges(
+    pick: &EdgePick,
+    field: &'static str,
+    candidates: &[EdgeIdx],
+    usable: &[bool],
+    net: &Network,
+    network: &str,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<EdgeIdx>, DemandError> {
+    let draw = |n: usize, rng: &mut ChaCha8Rng| -> Result<Vec<EdgeIdx>, DemandError> {
+        if n > candidates.len() {
+            return Err(DemandError::TooFew {
+                what: field,
+                wanted: n,
+                available: candidates.len(),
+                network: network.to_string(),
+            });
+        }
+        let mut v: Vec<EdgeIdx> = sample(rng, candidates.len(), n)
+            .into_iter()
+            .map(|i| candidates[i])
+            .collect();
+        v.sort_unstable();
+        Ok(v)
+    };
+    match pick {
+        EdgePick::Count(n) => draw(*n, rng),
+        EdgePick::Fraction(f) => draw((f * candidates.len() as f64).round() as usize, rng),
+        EdgePick::Edges(ids) => {
+            let mut v = Vec::with_capacity(ids.len());
+            for id in ids {
+                let e = net.edge_by_id(id).map_err(|_| DemandError::UnknownEdge {
+                    field,
+                    id: id.clone(),
+                    network: network.to_string(),
+                })?;
+                if !usable[e.ix()] {
+                    return Err(DemandError::Invalid {
+                        field,
+                        value: id.clone(),
+                        reason: "this edge is not strongly connected to the rest of the network",
+                    });
+                }
+                v.push(e);
+            }
+            v.sort_unstable();
+            v.dedup();
+            Ok(v)
+        }
+    }
+}
+
+impl Demand {
+    /// Binds `scenario` to `net`; `network` names the network in errors (its path).
+    /// Only edges in the largest strongly connected set get demand or destinations.
+    pub fn resolve(
+        scenario: &Scenario,
+        net: &Network,
+        network: &str,
+    ) -> Result<Demand, DemandError> {
+        scenario.validate()?;
+        let spec = &scenario.demand;
+        let usable = largest_scc(net);
+        let usable_edges: Vec<EdgeIdx> = net.edge_indices().filter(|e| usable[e.ix()]).collect();
+        // One edge alone cannot carry a ride (origin and destination must differ).
+        if usable_edges.len() < 2 {
+            return Err(DemandError::NoUsableEdges {
+                network: network.to_string(),
+            });
+        }
+        let mut rng = rng(scenario.layout_seed(), stream::LAYOUT);
+
+        let hotspots = pick_edges(
+            &spec.hotspots,
+            "demand.hotspots",
+            &usable_edges,
+            &usable,
+            net,
+            network,
+            &mut rng,
+        )?;
+        let hot: HashSet<EdgeIdx> = hotspots.iter().copied().collect();
+        let not_hot: Vec<EdgeIdx> = usable_edges
+            .iter()
+            .copied()
+            .filter(|e| !hot.contains(e))
+            .collect();
+        let cold = pick_edges(
+            &spec.cold,
+            "demand.cold",
+            &not_hot,
+            &usable,
+            net,
+            network,
+            &mut rng,
+        )?;
+        if let Some(e) = cold.iter().find(|e| hot.contains(e)) {
+            return Err(DemandError::Invalid {
+                field: "demand.cold",
+                value: net.edge(*e).id.clone(),
+                reason: "an edge cannot be both a hotspot and cold",
+            });
+        }
+
+        // Base rates are drawn for every usable edge in index order, hot and cold
+        // ones included, so the draw of one edge never depends on the others' roles.
+        let mut base = vec![0.0; net.num_edges()];
+        let (lo, hi) = (spec.base_rate.lo, spec.base_rate.hi);
+        for &e in &usable_edges {
+            let u: f64 = rng.random();
+            base[e.ix()] = spec.scale * (lo + (hi - lo) * u);
+        }
+        for &e in &hotspots {
+            base[e.ix()] = spec.scale * spec.hotspot_rate;
+        }
+        for &e in &cold {
+            base[e.ix()] = 0.0;
+        }
+
+        let mut dest_edges: Vec<Vec<EdgeIdx>> = vec![Vec::new(); net.num_nodes()];
+        for &e in &usable_edges {
+            dest_edges[net.edge(e).to.ix()].push(e);
+        }
+        let dest_nodes: Vec<NodeIdx> = net
+            .node_indices()
+            .filter(|n| !dest_edges[n.ix()].is_empty())
+            .collect();
+        let mut weight = vec![0.0; net.num_nodes()];
+        for n in &dest_nodes {
+            weight[n.ix()] = 1.0;
+        }
+        let dest = &scenario.destinations;
+        let mut set_weight = |id: &str, w: f64| -> Result<(), DemandError> {
+            let n = net.node_by_id(id).map_err(|_| DemandError::UnknownNode {
+                field: "destinations.popular",
+                id: id.to_string(),
+                network: network.to_string(),
+            })?;
+            if dest_edges[n.ix()].is_empty() {
+                return Err(DemandError::Invalid {
+                    field: "destinations.popular",
+                    value: id.to_string(),
+                    reason: "no usable edge leads into this junction",
+                });
+            }
+            weight[n.ix()] = w;
+            Ok(())
+        };
+        match &dest.popular {
+            NodePick::Nodes(ids) => {
+                for id in ids {
+                    set_weight(id, dest.weight)?;
+                }
+            }
+            NodePick::Weighted(map) => {
+                for (id, w) in map {
+                    set_weight(id, *w)?;
+                }
+            }
+            NodePick::Count(k) => {
+                if *k > dest_nodes.len() {
+                    return Err(DemandError::TooFew {
+                        what: "destinations.popular",
+                        wanted: *k,
+                        available: dest_nodes.len(),
+                        network: network.to_string(),
+                    });
+                }
+                for i in sample(&mut rng, dest_nodes.len(), *k) {
+                    weight[dest_nodes[i].ix()] = dest.weight;
+                }
+            }
+        }
+        let total: f64 = weight.iter().sum();
+        let dest_prob = weight.iter().map(|w| w / total).collect();
+
+        Ok(Demand {
+            network: network.to_string(),
+            base,
+            sinusoid: spec.sinusoid,
+            hotspots,
+            cold,
+            usable,
+            dest_prob,
+            dest_edges,
+            mean_patience: scenario.patience.mean,
+            margin: spec.position_margin,
+        })
+    }
+
+    /// The name the network was bound under (for messages).
+    pub fn network(&self) -> &str {
+        &self.network
+    }
+
+    /// The common time factor 1 + a sin(2 pi t / P + phi), in [0, 2].
+    #[inline]
+    pub fn time_factor(&self, t: f64) -> f64 {
+        let s = &self.sinusoid;
+        1.0 + s.amplitude * (std::f64::consts::TAU * t / s.period + s.phase).sin()
+    }
+
+    /// lambda_e(t): requests per second on edge `e` at time `t`.
+    #[inline]
+    pub fn rate(&self, e: EdgeIdx, t: f64) -> f64 {
+        self.base[e.ix()] * self.time_factor(t)
+    }
+
+    /// Writes lambda_e(t) for every edge into `out` (indexed by `EdgeIdx`); one sine
+    /// per call, so the forecast can call it every Euler step.
+    pub fn fill_rates(&self, t: f64, out: &mut [f64]) {
+        let f = self.time_factor(t);
+        for (o, b) in out.iter_mut().zip(&self.base) {
+            *o = b * f;
+        }
+    }
+
+    /// The largest lambda_e(t) over all t (the thinning bound).
+    #[inline]
+    pub fn max_rate(&self, e: EdgeIdx) -> f64 {
+        self.base[e.ix()] * (1.0 + self.sinusoid.amplitude)
+    }
+
+    /// Per-edge rates before the time factor.
+    pub fn base_rates(&self) -> &[f64] {
+        &self.base
+    }
+
+    /// Sum of lambda_e(t) over all edges.
+    pub fn total_rate(&self, t: f64) -> f64 {
+        self.base.iter().sum::<f64>() * self.time_factor(t)
+    }
+
+    /// Expected number of requests in `[0, end)`: the integral of the total rate.
+    pub fn expected_requests(&self, end: f64) -> f64 {
+        let s = &self.sinusoid;
+        let w = std::f64::consts::TAU / s.period;
+        // Integral of 1 + a sin(w t + phi) from 0 to end.
+        let integral = end + s.amplitude / w * (s.phase.cos() - (w * end + s.phase).cos());
+        self.base.iter().sum::<f64>() * integral
+    }
+
+    pub fn hotspots(&self) -> &[EdgeIdx] {
+        &self.hotspots
+    }
+
+    pub fn cold(&self) -> &[EdgeIdx] {
+        &self.cold
+    }
+
+    /// Whether `e` is in the strongly connected set that carries demand.
+    #[inline]
+    pub fn is_usable(&self, e: EdgeIdx) -> bool {
+        self.usable[e.ix()]
+    }
+
+    /// Per node (indexed by `NodeIdx`), the probability that a ride ends there.
+    /// Rides end at a global popularity distribution, so the paper's R_{e->u} is
+    /// this vector for every origin e (up to excluding the origin edge itself).
+    pub fn destination_probs(&self) -> &[f64] {
+        &self.dest_prob
+    }
+
+    /// The usable edges into node `n`, on one of which a ride to `n` ends.
+    pub fn destination_edges(&self, n: NodeIdx) -> &[EdgeIdx] {
+        &self.dest_edges[n.ix()]
+    }
+
+    /// Mean patience in seconds.
+    pub fn mean_patience(&self) -> f64 {
+        self.mean_patience
+    }
+
+    /// The paper's abandonment rate mu = 1 / mean patience.
+    pub fn mu(&self) -> f64 {
+        1.0 / self.mean_patience
+    }
+
+    /// Metres kept clear at the ends of an edge of `length` metres when placing a
+    /// passenger or a taxi: the scenario's margin, at most a quarter of the edge.
+    pub fn margin(&self, length: f64) -> f64 {
+        self.margin.min(length / 4.0)
+    }
+}

@@ -1,0 +1,254 @@
+//! What happens in a run, as a stream of timed events. The co-simulation loop emits
+//! them; [`crate::metrics`] computes every statistic from them, nothing inline.
+//! [`EventLog`] writes each event to `events.csv` the moment it happens (flushed, so
+//! a run that dies keeps everything up to its last step) and keeps them in memory.
+//!
+//! Ids are SUMO's (taxi vehicle ids, person ids, reservation ids, edge ids):
+//! events are the boundary between the run and its outputs.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use crate::demand::csv_field;
+
+/// One event at simulated time `time` (seconds).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    pub time: f64,
+    pub kind: EventKind,
+}
+
+/// Odometers are SUMO's distance driven by a taxi (`vehicle.getDistance`), metres;
+/// metrics take empty kilometres from their differences.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EventKind {
+    /// A passenger asks for a ride on `edge` (their SUMO departure).
+    Request {
+        person: String,
+        edge: String,
+        dest: String,
+        patience: f64,
+    },
+    /// A taxi becomes idle: when it enters the network, and after each drop-off.
+    /// Driver time to allocation runs from here to the next `Match`.
+    TaxiIdle {
+        taxi: String,
+        edge: String,
+        odometer: f64,
+    },
+    /// A strategy gave an idle taxi a cruising path; `expected_alloc` is the
+    /// strategy's predicted E[T_alloc] in seconds, when it makes one (WGC does).
+    Recommendation {
+        taxi: String,
+        path: Vec<String>,
+        expected_alloc: Option<f64>,
+    },
+    /// A taxi is assigned a passenger's reservation (patience stops running).
+    Match {
+        taxi: String,
+        reservation: String,
+        person: String,
+        edge: String,
+        odometer: f64,
+    },
+    /// The passenger is in the taxi.
+    Pickup {
+        taxi: String,
+        person: String,
+        edge: String,
+        odometer: f64,
+    },
+    /// The passenger has left the taxi at their destination.
+    DropOff {
+        taxi: String,
+        person: String,
+        edge: String,
+        odometer: f64,
+    },
+    /// The passenger's patience ran out before a match; removed from SUMO.
+    Abandon { person: String, edge: String },
+    /// The run ended; the taxi's final odometer (one per taxi, at the end time).
+    TaxiEnd { taxi: String, odometer: f64 },
+}
+
+impl EventKind {
+    /// The `event` column of `events.csv`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            EventKind::Request { .. } => "request",
+            EventKind::TaxiIdle { .. } => "idle",
+            EventKind::Recommendation { .. } => "recommendation",
+            EventKind::Match { .. } => "match",
+            EventKind::Pickup { .. } => "pickup",
+            EventKind::DropOff { .. } => "dropoff",
+            EventKind::Abandon { .. } => "abandon",
+            EventKind::TaxiEnd { .. } => "end",
+        }
+    }
+}
+
+/// The fixed columns of `events.csv`. `value` is the patience of a request or the
+/// predicted E[T_alloc] of a recommendation; `path` is space-separated edge ids.
+pub const EVENTS_HEADER: &str = "time,event,taxi,person,reservation,edge,dest,value,odometer,path";
+
+/// Writing `events.csv` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EventsError {
+    #[error("cannot write events to {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Formats one event as a CSV row (without the line break).
+pub fn csv_row(ev: &Event) -> String {
+    let (mut taxi, mut person, mut reservation, mut edge, mut dest) = ("", "", "", "", "");
+    let (mut value, mut odometer, mut path) = (String::new(), String::new(), String::new());
+    let odo = |m: f64| format!("{m:.2}");
+    match &ev.kind {
+        EventKind::Request {
+            person: p,
+            edge: e,
+            dest: d,
+            patience,
+        } => {
+            (person, edge, dest) = (p, e, d);
+            value = format!("{patience:.3}");
+        }
+        EventKind::TaxiIdle {
+            taxi: t,
+            edge: e,
+            odometer: o,
+        } => {
+            (taxi, edge) = (t, e);
+            odometer = odo(*o);
+        }
+        EventKind::Recommendation {
+            taxi: t,
+            path: p,
+            expected_alloc,
+        } => {
+            taxi = t;
+            if let Some(p) = p.first() {
+                edge = p;
+            }
+            path = p.join(" ");
+            if let Some(x) = expected_alloc {
+                value = format!("{x:.3}");
+            }
+        }
+        EventKind::Match {
+            taxi: t,
+            reservation: r,
+            person: p,
+            edge: e,
+            odometer: o,
+        } => {
+            (taxi, reservation, person, edge) = (t, r, p, e);
+            odometer = odo(*o);
+        }
+        EventKind::Pickup {
+            taxi: t,
+            person: p,
+            edge: e,
+            odometer: o,
+        }
+        | EventKind::DropOff {
+            taxi: t,
+            person: p,
+            edge: e,
+            odometer: o,
+        } => {
+            (taxi, person, edge) = (t, p, e);
+            odometer = odo(*o);
+        }
+        EventKind::Abandon { person: p, edge: e } => (person, edge) = (p, e),
+        EventKind::TaxiEnd {
+            taxi: t,
+            odometer: o,
+        } => {
+            taxi = t;
+            odometer = odo(*o);
+        }
+    }
+    format!(
+        "{:.2},{},{},{},{},{},{},{},{},{}",
+        ev.time,
+        ev.kind.name(),
+        csv_field(taxi),
+        csv_field(person),
+        csv_field(reservation),
+        csv_field(edge),
+        csv_field(dest),
+        value,
+        odometer,
+        csv_field(&path)
+    )
+}
+
+/// Events of one run: streamed to a file as they happen, and kept for metrics.
+#[derive(Debug)]
+pub struct EventLog {
+    sink: Option<(PathBuf, BufWriter<File>)>,
+    events: Vec<Event>,
+}
+
+impl EventLog {
+    /// Creates (truncates) `path` and writes the header.
+    pub fn create(path: &Path) -> Result<EventLog, EventsError> {
+        let err = |source| EventsError::Write {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut w = BufWriter::new(File::create(path).map_err(err)?);
+        writeln!(w, "{EVENTS_HEADER}").map_err(err)?;
+        w.flush().map_err(err)?;
+        Ok(EventLog {
+            sink: Some((path.to_path_buf(), w)),
+            events: Vec::new(),
+        })
+    }
+
+    /// A log that only keeps events in memory (tests, dry runs).
+    pub fn in_memory() -> EventLog {
+        EventLog {
+            sink: None,
+            events: Vec::new(),
+        }
+    }
+
+    /// Records one event: appends its row to the file and flushes it, then keeps it.
+    pub fn push(&mut self, ev: Event) -> Result<(), EventsError> {
+        if let Some((path, w)) = &mut self.sink {
+            let err = |source| EventsError::Write {
+                path: path.clone(),
+                source,
+            };
+            writeln!(w, "{}", csv_row(&ev)).map_err(err)?;
+            w.flush().map_err(err)?;
+        }
+        self.events.push(ev);
+        Ok(())
+    }
+
+    /// Shorthand for `push(Event { time, kind })`.
+    pub fn log(&mut self, time: f64, kind: EventKind) -> Result<(), EventsError> {
+        self.push(Event { time, kind })
+    }
+
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    pub fn into_events(self) -> Vec<Event> {
+        self.events
+    }
+
+    /// The file being written, if any.
+    pub fn path(&self) -> Option<&Path> {
+        self.sink.as_ref().map(|(p, _)| p.as_path())
+    }
+}

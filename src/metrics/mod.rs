@@ -1,0 +1,12 @@
+//! Statistics of a run, computed only from its events ([`crate::events`]), and the
+//! cross-check of served rides and waits against SUMO's own tripinfo.
+
+mod crosscheck;
+mod error;
+mod stats;
+mod summary;
+
+pub use crosscheck::{crosscheck, CrossCheck};
+pub use error::MetricsError;
+pub use stats::{quantile, round3, Spread};
+pub use summary::{Accounting, DistanceStats, DriverStats, PassengerStats, Settings, Summary};

@@ -1,0 +1,374 @@
+//! [`Summary`]: the run's statistics, computed from its events alone.
+
+use std::collections::{BTreeMap, HashMap};
+
+use serde::Serialize;
+
+use super::stats::{ser_f64, ser_opt_f64, Spread};
+use super::MetricsError;
+use crate::events::{Event, EventKind};
+
+/// What the run was: strategy, fleet, seed, and SUMO's dispatch settings, so that
+/// every summary names the settings it came from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Settings {
+    pub strategy: String,
+    pub fleet: usize,
+    pub seed: u64,
+    /// Simulated seconds.
+    #[serde(serialize_with = "ser_f64")]
+    pub end: f64,
+    /// The network file, as given.
+    pub network: String,
+    /// `--device.taxi.dispatch-algorithm` SUMO ran with (`traci` when the
+    /// controller dispatches).
+    pub sumo_dispatch: String,
+    #[serde(serialize_with = "ser_f64")]
+    pub sumo_dispatch_period: f64,
+    pub sumo_idle: String,
+    /// Anything else worth recording (strategy parameters, ...), sorted by key.
+    pub extra: BTreeMap<String, String>,
+}
+
+/// Driver time to allocation: from becoming idle (entering the network, or a
+/// drop-off) to the next match. Intervals still open at the end are censored: they
+/// are reported apart, since their true length is unknown (only a lower bound).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DriverStats {
+    /// Completed idle-to-match intervals, seconds.
+    pub time_to_allocation: Spread,
+    /// Idle intervals open at the end, seconds (lower bounds).
+    pub censored: Spread,
+}
+
+/// Where every request ended up. Each is in exactly one of delivered, in_vehicle,
+/// assigned (matched, not yet picked up), waiting (unmatched) and abandoned.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PassengerStats {
+    pub requests: usize,
+    /// Picked up: delivered + in_vehicle.
+    pub served: usize,
+    pub delivered: usize,
+    pub in_vehicle: usize,
+    pub abandoned: usize,
+    /// Not picked up and not abandoned at the end: assigned + waiting.
+    pub still_waiting: usize,
+    pub assigned: usize,
+    pub waiting: usize,
+    /// Request to pickup, served passengers, seconds.
+    pub wait: Spread,
+    /// Request to match, matched passengers, seconds.
+    pub wait_for_match: Spread,
+}
+
+/// Kilometres driven, from the taxis' odometers.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DistanceStats {
+    #[serde(serialize_with = "ser_f64")]
+    pub total_km: f64,
+    /// Driven with a passenger aboard (pickup to drop-off).
+    #[serde(serialize_with = "ser_f64")]
+    pub occupied_km: f64,
+    /// Driven without one: cruising and on the way to a pickup.
+    #[serde(serialize_with = "ser_f64")]
+    pub empty_km: f64,
+    /// `empty_km / served`; none when nobody was served.
+    #[serde(serialize_with = "ser_opt_f64")]
+    pub empty_km_per_served: Option<f64>,
+}
+
+/// The run's statistics; `summary.json` is this, serialised with fixed field order
+/// and every number rounded to thousandths.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub settings: Settings,
+    pub drivers: DriverStats,
+    pub passengers: PassengerStats,
+    pub distance: DistanceStats,
+    /// Recommendations made by the strategy.
+    pub recommendations: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Person {
+    Waiting { since: f64 },
+    Assigned { since: f64 },
+    InVehicle,
+    Delivered,
+    Abandoned,
+}
+
+impl Person {
+    fn name(&self) -> &'static str {
+        match self {
+            Person::Waiting { .. } => "waiting",
+            Person::Assigned { .. } => "assigned",
+            Person::InVehicle => "in a vehicle",
+            Person::Delivered => "delivered",
+            Person::Abandoned => "abandoned",
+        }
+    }
+}
+
+#[derive(Debug, Default)]
+struct Taxi {
+    idle_since: Option<f64>,
+    pickup_odometer: Option<f64>,
+    occupied_m: f64,
+    last_odometer: f64,
+}
+
+/// The request counts; [`Accounting::check`] is the invariant
+/// requests = served + abandoned + still waiting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Accounting {
+    pub requests: usize,
+    pub served: usize,
+    pub abandoned: usize,
+    pub still_waiting: usize,
+}
+
+impl Accounting {
+    pub fn check(&self) -> Result<(), MetricsError> {
+        if self.requests == self.served + self.abandoned + self.still_waiting {
+            Ok(())
+        } else {
+            Err(MetricsError::Accounting {
+                requests: self.requests,
+                served: self.served,
+                abandoned: self.abandoned,
+                still_waiting: self.still_waiting,
+            })
+        }
+    }
+}
+
+impl PassengerStats {
+    pub fn accounting(&self) -> Accounting {
+        Accounting {
+            requests: self.requests,
+            served: self.served,
+            abandoned: self.abandoned,
+            still_waiting: self.still_waiting,
+        }
+    }
+}
+
+fn person<'a>(
+    people: &'a mut HashMap<String, Person>,
+    id: &str,
+    time: f64,
+    event: &'static str,
+) -> Result<&'a mut Person, MetricsError> {
+    people
+        .get_mut(id)
+        .ok_or_else(|| MetricsError::UnknownPerson {
+            time,
+            event,
+            person: id.to_string(),
+        })
+}
+
+impl Summary {
+    /// Computes the summary of a run that ended at `settings.end`. Events are taken
+    /// in time order (a stable sort, so same-time events keep their emitted order).
+    /// A pickup with no match before it counts as matched at the pickup (SUMO's own
+    /// dispatchers are only seen at pickup time).
+    pub fn from_events(events: &[Event], settings: Settings) -> Result<Summary, MetricsError> {
+        let mut order: Vec<&Event> = events.iter().collect();
+        order.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let end = settings.end;
+        let mut people: HashMap<String, Person> = HashMap::new();
+        let mut taxis: HashMap<String, Taxi> = HashMap::new();
+        let (mut alloc, mut wait, mut wait_match) = (Vec::new(), Vec::new(), Vec::new());
+        let mut recommendations = 0;
+
+        for ev in order {
+            let t = ev.time;
+            match &ev.kind {
+                EventKind::Request { person: p, .. } => {
+                    if people
+                        .insert(p.clone(), Person::Waiting { since: t })
+                        .is_some()
+                    {
+                        return Err(MetricsError::DuplicateRequest {
+                            time: t,
+                            person: p.clone(),
+                        });
+                    }
+                }
+                EventKind::TaxiIdle { taxi, odometer, .. } => {
+                    let x = taxis.entry(taxi.clone()).or_default();
+                    x.idle_since.get_or_insert(t);
+                    x.last_odometer = x.last_odometer.max(*odometer);
+                }
+                EventKind::Recommendation { .. } => recommendations += 1,
+                EventKind::Match {
+                    taxi,
+                    person: p,
+                    odometer,
+                    ..
+                } => {
+                    let st = person(&mut people, p, t, "match")?;
+                    match *st {
+                        Person::Waiting { since } => {
+                            wait_match.push(t - since);
+                            *st = Person::Assigned { since };
+                        }
+                        other => {
+                            return Err(MetricsError::BadTransition {
+                                time: t,
+                                event: "match",
+                                person: p.clone(),
+                                state: other.name(),
+                            })
+                        }
+                    }
+                    let x = taxis.entry(taxi.clone()).or_default();
+                    if let Some(since) = x.idle_since.take() {
+                        alloc.push(t - since);
+                    }
+                    x.last_odometer = x.last_odometer.max(*odometer);
+                }
+                EventKind::Pickup {
+                    taxi,
+                    person: p,
+                    odometer,
+                    ..
+                } => {
+                    let st = person(&mut people, p, t, "pickup")?;
+                    let since = match *st {
+                        Person::Waiting { since } => {
+                            wait_match.push(t - since);
+                            since
+                        }
+                        Person::Assigned { since } => since,
+                        other => {
+                            return Err(MetricsError::BadTransition {
+                                time: t,
+                                event: "pickup",
+                                person: p.clone(),
+                                state: other.name(),
+                            })
+                        }
+                    };
+                    wait.push(t - since);
+                    *st = Person::InVehicle;
+                    let x = taxis.entry(taxi.clone()).or_default();
+                    if let Some(s) = x.idle_since.take() {
+                        alloc.push(t - s);
+                    }
+                    x.pickup_odometer = Some(*odometer);
+                    x.last_odometer = x.last_odometer.max(*odometer);
+                }
+                EventKind::DropOff {
+                    taxi,
+                    person: p,
+                    odometer,
+                    ..
+                } => {
+                    let st = person(&mut people, p, t, "dropoff")?;
+                    if *st != Person::InVehicle {
+                        return Err(MetricsError::BadTransition {
+                            time: t,
+                            event: "dropoff",
+                            person: p.clone(),
+                            state: st.name(),
+                        });
+                    }
+                    *st = Person::Delivered;
+                    let x = taxis.entry(taxi.clone()).or_default();
+                    if let Some(from) = x.pickup_odometer.take() {
+                        x.occupied_m += (odometer - from).max(0.0);
+                    }
+                    x.last_odometer = x.last_odometer.max(*odometer);
+                }
+                EventKind::Abandon { person: p, .. } => {
+                    let st = person(&mut people, p, t, "abandon")?;
+                    match *st {
+                        Person::Waiting { .. } => *st = Person::Abandoned,
+                        other => {
+                            return Err(MetricsError::BadTransition {
+                                time: t,
+                                event: "abandon",
+                                person: p.clone(),
+                                state: other.name(),
+                            })
+                        }
+                    }
+                }
+                EventKind::TaxiEnd { taxi, odometer } => {
+                    let x = taxis.entry(taxi.clone()).or_default();
+                    x.last_odometer = x.last_odometer.max(*odometer);
+                }
+            }
+        }
+
+        // Taxis still carrying someone at the end drove occupied up to their last
+        // odometer reading.
+        let (mut total_m, mut occupied_m) = (0.0, 0.0);
+        let mut censored = Vec::new();
+        let mut names: Vec<&String> = taxis.keys().collect();
+        names.sort();
+        for name in names {
+            let x = &taxis[name];
+            let open = x
+                .pickup_odometer
+                .map_or(0.0, |p| (x.last_odometer - p).max(0.0));
+            total_m += x.last_odometer;
+            occupied_m += x.occupied_m + open;
+            if let Some(since) = x.idle_since {
+                censored.push((end - since).max(0.0));
+            }
+        }
+
+        let mut counts = [0usize; 5];
+        for st in people.values() {
+            counts[match st {
+                Person::Delivered => 0,
+                Person::InVehicle => 1,
+                Person::Assigned { .. } => 2,
+                Person::Waiting { .. } => 3,
+                Person::Abandoned => 4,
+            }] += 1;
+        }
+        let [delivered, in_vehicle, assigned, waiting, abandoned] = counts;
+        let served = delivered + in_vehicle;
+        let empty_km = (total_m - occupied_m).max(0.0) / 1000.0;
+        Ok(Summary {
+            settings,
+            drivers: DriverStats {
+                time_to_allocation: Spread::of(alloc),
+                censored: Spread::of(censored),
+            },
+            passengers: PassengerStats {
+                requests: people.len(),
+                served,
+                delivered,
+                in_vehicle,
+                abandoned,
+                still_waiting: assigned + waiting,
+                assigned,
+                waiting,
+                wait: Spread::of(wait),
+                wait_for_match: Spread::of(wait_match),
+            },
+            distance: DistanceStats {
+                total_km: total_m / 1000.0,
+                occupied_km: occupied_m / 1000.0,
+                empty_km,
+                empty_km_per_served: (served > 0).then(|| empty_km / served as f64),
+            },
+            recommendations,
+        })
+    }
+
+    /// `summary.json`: pretty-printed, fields in declaration order, numbers rounded,
+    /// so the same seed gives a byte-identical file.
+    pub fn to_json(&self) -> String {
+        // A tree of plain structs, strings and finite numbers always serialises.
+        let mut s = serde_json::to_string_pretty(self).unwrap_or_default();
+        s.push('\n');
+        s
+    }
+}
