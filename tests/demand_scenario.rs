@@ -1,0 +1,138 @@
+//! The scenario file: defaults, presets, the committed grid10 scenario, and errors
+//! that name the field at fault.
+
+use wgc_sumo::demand::scenario::{EdgePick, NodePick, Search};
+use wgc_sumo::demand::{DemandError, Scenario};
+
+#[test]
+fn empty_file_is_the_default() {
+    let s = Scenario::from_toml_str("", "<test>").unwrap();
+    assert_eq!(s, Scenario::default());
+    assert_eq!(s.fleet.size, 1000);
+    assert_eq!(s.patience.mean, 180.0);
+    assert_eq!(s.run.end, 600.0);
+}
+
+#[test]
+fn committed_grid10_scenario_is_the_default() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/grid10.wgc.toml");
+    let s = Scenario::load(&path).unwrap();
+    assert_eq!(
+        s,
+        Scenario::default(),
+        "keep nets/grid10.wgc.toml and Scenario::default() in step"
+    );
+}
+
+#[test]
+fn paper_preset_has_mu_one_tenth() {
+    let p = Scenario::preset("paper").unwrap();
+    assert_eq!(p, Scenario::paper());
+    assert_eq!(p.patience.mean, 10.0);
+    assert!((p.mu() - 0.1).abs() < 1e-12);
+    assert_eq!(p.run.end, 600.0);
+    assert!(matches!(p.demand.hotspots, EdgePick::Count(n) if n > 0));
+    assert!(matches!(p.demand.cold, EdgePick::Fraction(f) if f > 0.0));
+    assert!(p.demand.sinusoid.amplitude > 0.0);
+    let err = Scenario::preset("nope").unwrap_err().to_string();
+    assert!(err.contains("nope") && err.contains("paper"), "{err}");
+}
+
+#[test]
+fn partial_file_keeps_other_defaults() {
+    let s = Scenario::from_toml_str(
+        r#"
+        [fleet]
+        size = 250
+        [demand]
+        hotspots = { edges = ["A0A1", "B2B3"] }
+        cold = { count = 5 }
+        [destinations]
+        popular = { weighted = { E5 = 10.0, B2 = 3.0 } }
+        [strategy.wgc]
+        search = "exhaustive"
+        depth = 6
+        "#,
+        "<test>",
+    )
+    .unwrap();
+    assert_eq!(s.fleet.size, 250);
+    assert_eq!(s.fleet.dropoff_duration, 60.0);
+    assert_eq!(
+        s.demand.hotspots,
+        EdgePick::Edges(vec!["A0A1".into(), "B2B3".into()])
+    );
+    assert_eq!(s.demand.cold, EdgePick::Count(5));
+    assert!(matches!(&s.destinations.popular, NodePick::Weighted(m) if m["E5"] == 10.0));
+    assert_eq!(s.strategy.wgc.search, Search::Exhaustive);
+    assert_eq!(s.strategy.wgc.depth, 6);
+    assert_eq!(s.strategy.wgc.horizon, 600.0);
+}
+
+#[test]
+fn toml_round_trips() {
+    for mut s in [Scenario::default(), Scenario::paper()] {
+        s.strategy.wgc.search = Search::Exhaustive;
+        s.demand.layout_seed = Some(9);
+        let back = Scenario::from_toml_str(&s.to_toml(), "<roundtrip>").unwrap();
+        assert_eq!(back, s);
+    }
+}
+
+#[test]
+fn unknown_field_is_an_error_naming_it() {
+    let err = Scenario::from_toml_str("[demand]\nhotspot_rat = 0.1\n", "x.toml").unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, DemandError::Parse { .. }));
+    assert!(msg.contains("x.toml"), "{msg}");
+    let source = std::error::Error::source(&err).unwrap().to_string();
+    assert!(source.contains("hotspot_rat"), "{source}");
+}
+
+#[test]
+fn invalid_values_name_the_field() {
+    let cases = [
+        ("[demand]\nhotspot_rate = -0.1", "demand.hotspot_rate"),
+        (
+            "[demand]\nbase_rate = { lo = 0.5, hi = 0.1 }",
+            "demand.base_rate",
+        ),
+        (
+            "[demand]\nbase_rate = { lo = -1.0, hi = 0.1 }",
+            "demand.base_rate.lo",
+        ),
+        (
+            "[demand.sinusoid]\namplitude = 1.5",
+            "demand.sinusoid.amplitude",
+        ),
+        ("[demand.sinusoid]\nperiod = 0.0", "demand.sinusoid.period"),
+        ("[demand]\ncold = { fraction = 1.5 }", "demand.cold"),
+        ("[patience]\nmean = 0.0", "patience.mean"),
+        ("[fleet]\nsize = 0", "fleet.size"),
+        ("[strategy]\nname = \"teleport\"", "strategy.name"),
+        (
+            "[strategy.wgc]\nsearch = { beam = 0 }",
+            "strategy.wgc.search.beam",
+        ),
+        (
+            "[strategy.greedy]\npath_len = 0",
+            "strategy.greedy.path_len",
+        ),
+        ("[run]\nend = -5.0", "run.end"),
+    ];
+    for (text, field) in cases {
+        let err = Scenario::from_toml_str(text, "<test>").unwrap_err();
+        assert!(
+            matches!(&err, DemandError::Invalid { field: f, .. } if *f == field),
+            "{text:?} gave {err}"
+        );
+        assert!(err.to_string().contains(field), "{err}");
+    }
+}
+
+#[test]
+fn missing_file_is_a_read_error() {
+    let err = Scenario::load(std::path::Path::new("/nonexistent/x.wgc.toml")).unwrap_err();
+    assert!(matches!(err, DemandError::Read { .. }));
+    assert!(err.to_string().contains("/nonexistent/x.wgc.toml"));
+}
