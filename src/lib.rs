@@ -7,9 +7,14 @@
 
 pub mod backend;
 pub mod cosim;
+pub mod demand;
+pub mod events;
 pub mod forecast;
 pub mod locate;
+pub mod metrics;
 pub mod net;
+pub mod output;
 pub mod path;
 pub mod plot;
+pub mod strategy;
 pub mod traci;
