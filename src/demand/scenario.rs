@@ -214,6 +214,12 @@ pub struct WgcParams {
     pub epsilon: f64,
     /// Add the expected time after the path's end (the paper stops at the end).
     pub tail: bool,
+    /// Let every prefix of up to `depth` edges compete, as the paper's Algorithm 1
+    /// does. With the paper's objective (the survival integral up to the path's end)
+    /// a prefix never scores worse than its extensions, so this picks one-edge paths;
+    /// by default only maximal paths (`depth` edges, or no simple continuation)
+    /// compete, which compares like with like.
+    pub all_prefixes: bool,
 }
 
 impl Default for WgcParams {
@@ -226,6 +232,7 @@ impl Default for WgcParams {
             forecast_period: 30.0,
             epsilon: 1e-3,
             tail: false,
+            all_prefixes: false,
         }
     }
 }

@@ -10,10 +10,12 @@
 mod greedy;
 mod hotspot;
 mod random;
+mod wgc;
 
 pub use greedy::Greedy;
 pub use hotspot::HotspotGuided;
 pub use random::RandomWalk;
+pub use wgc::Wgc;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

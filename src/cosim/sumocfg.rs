@@ -1,0 +1,113 @@
+//! What the controller reads from a `.sumocfg`: the network it names. The routes
+//! come from the scenario, so route files in the config are reported, not used.
+
+use std::path::{Path, PathBuf};
+
+use quick_xml::events::Event;
+use quick_xml::Reader;
+
+use super::RunError;
+
+/// The parts of a SUMO configuration the controller uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SumoCfg {
+    pub path: PathBuf,
+    /// The `net-file`, resolved against the config's folder.
+    pub net_file: PathBuf,
+    /// `route-files` named in the config (ignored by runs; they bring their own).
+    pub route_files: Vec<PathBuf>,
+}
+
+impl SumoCfg {
+    pub fn read(path: &Path) -> Result<SumoCfg, RunError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RunError::Io {
+            what: "SUMO configuration",
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let bad = |message: String| RunError::Config { path: path.to_path_buf(), message };
+        let mut reader = Reader::from_str(&text);
+        let (mut net, mut routes) = (None, Vec::new());
+        loop {
+            match reader.read_event() {
+                Ok(Event::Start(e)) | Ok(Event::Empty(e)) => {
+                    let name = e.name().as_ref().to_vec();
+                    if name != b"net-file" && name != b"route-files" {
+                        continue;
+                    }
+                    for a in e.attributes() {
+                        let a = a.map_err(|err| bad(format!("bad attribute: {err}")))?;
+                        if a.key.as_ref() != b"value" {
+                            continue;
+                        }
+                        let v = a
+                            .unescape_value()
+                            .map_err(|err| bad(format!("bad attribute value: {err}")))?;
+                        let files = v.split(',').map(str::trim).filter(|s| !s.is_empty());
+                        if name == b"net-file" {
+                            net = files.map(|f| dir.join(f)).next();
+                        } else {
+                            routes.extend(files.map(|f| dir.join(f)));
+                        }
+                    }
+                }
+                Ok(Event::Eof) => break,
+                Ok(_) => {}
+                Err(err) => {
+                    return Err(bad(format!(
+                        "malformed XML at byte {}: {err}",
+                        reader.error_position()
+                    )))
+                }
+            }
+        }
+        let net_file = net.ok_or_else(|| bad("names no <net-file value=\"...\"/>".into()))?;
+        if !net_file.exists() {
+            return Err(bad(format!("its net-file {} does not exist", net_file.display())));
+        }
+        Ok(SumoCfg { path: path.to_path_buf(), net_file, route_files: routes })
+    }
+
+    /// The scenario beside the config: `grid10.sumocfg` -> `grid10.wgc.toml`.
+    pub fn companion_scenario(&self) -> PathBuf {
+        let stem = self.path.file_stem().and_then(|s| s.to_str()).unwrap_or("scenario");
+        self.path.with_file_name(format!("{stem}.wgc.toml"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_the_net_file_relative_to_the_config() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("n.net.xml"), "<net/>").unwrap();
+        let cfg = dir.path().join("a.sumocfg");
+        std::fs::write(
+            &cfg,
+            r#"<configuration><input><net-file value="n.net.xml"/><route-files value="r1.xml, r2.xml"/></input></configuration>"#,
+        )
+        .unwrap();
+        let c = SumoCfg::read(&cfg).unwrap();
+        assert_eq!(c.net_file, dir.path().join("n.net.xml"));
+        assert_eq!(c.route_files.len(), 2);
+        assert_eq!(c.companion_scenario(), dir.path().join("a.wgc.toml"));
+    }
+
+    #[test]
+    fn errors_name_the_file_and_the_problem() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("nope.sumocfg");
+        let e = SumoCfg::read(&missing).unwrap_err().to_string();
+        assert!(e.contains("nope.sumocfg"), "{e}");
+        let cfg = dir.path().join("b.sumocfg");
+        std::fs::write(&cfg, "<configuration><input/></configuration>").unwrap();
+        assert!(SumoCfg::read(&cfg).unwrap_err().to_string().contains("net-file"));
+        std::fs::write(&cfg, r#"<configuration><net-file value="x.net.xml"/></configuration>"#).unwrap();
+        assert!(SumoCfg::read(&cfg).unwrap_err().to_string().contains("does not exist"));
+        std::fs::write(&cfg, "<configuration><input></configuration>").unwrap();
+        assert!(SumoCfg::read(&cfg).unwrap_err().to_string().contains("malformed"));
+    }
+}
