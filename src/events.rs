@@ -38,7 +38,7 @@ pub enum EventKind {
         odometer: f64,
     },
     /// A strategy gave an idle taxi a cruising path; `expected_alloc` is the
-    /// strategy's predicted E[T_alloc] in seconds, when it makes one (WGC does).
+    /// strategy's predicted E\[T_alloc\] in seconds, when it makes one (WGC does).
     Recommendation {
         taxi: String,
         path: Vec<String>,
@@ -89,7 +89,7 @@ impl EventKind {
 }
 
 /// The fixed columns of `events.csv`. `value` is the patience of a request or the
-/// predicted E[T_alloc] of a recommendation; `path` is space-separated edge ids.
+/// predicted E\[T_alloc\] of a recommendation; `path` is space-separated edge ids.
 pub const EVENTS_HEADER: &str = "time,event,taxi,person,reservation,edge,dest,value,odometer,path";
 
 /// Writing `events.csv` failed.

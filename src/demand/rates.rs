@@ -117,6 +117,8 @@ impl Demand {
                 network: network.to_string(),
             });
         }
+        // One layout stream, drawn in a fixed order: hotspots, cold edges, base
+        // rates, popular destinations.
         let mut rng = rng(scenario.layout_seed(), stream::LAYOUT);
 
         let hotspots = pick_edges(

@@ -173,7 +173,8 @@ impl Summary {
     /// Computes the summary of a run that ended at `settings.end`. Events are taken
     /// in time order (a stable sort, so same-time events keep their emitted order).
     /// A pickup with no match before it counts as matched at the pickup (SUMO's own
-    /// dispatchers are only seen at pickup time).
+    /// dispatchers are only seen at pickup time). A second `TaxiIdle` for a taxi
+    /// that is already idle keeps the first time.
     pub fn from_events(events: &[Event], settings: Settings) -> Result<Summary, MetricsError> {
         let mut order: Vec<&Event> = events.iter().collect();
         order.sort_by(|a, b| a.time.total_cmp(&b.time));

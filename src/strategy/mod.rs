@@ -53,7 +53,7 @@ pub struct Observed {
 
 /// A strategy's answer: the next edges (the first is a successor of the taxi's
 /// edge; empty only when the edge has no successor) and, if the strategy predicts
-/// one, E[T_alloc] along it in seconds.
+/// one, E\[T_alloc\] along it in seconds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recommendation {
     pub path: Vec<EdgeIdx>,
