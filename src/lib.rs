@@ -13,6 +13,7 @@ pub mod forecast;
 pub mod locate;
 pub mod metrics;
 pub mod net;
+pub mod offline;
 pub mod output;
 pub mod path;
 pub mod plot;

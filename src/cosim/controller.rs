@@ -10,7 +10,8 @@ use super::RunError;
 use crate::backend::{Action, Observation, SimError, Simulation, TaxiState};
 use crate::demand::Demand;
 use crate::events::{EventKind, EventLog};
-use crate::net::{Dijkstra, EdgeIdx, Network, NodeIdx};
+use crate::net::paths::Dijkstra;
+use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::strategy::{Observed, OccupiedTaxi, Strategy, StrategyCtx};
 
 /// A cruising taxi keeps at least this many edges ahead of it, so SUMO's

@@ -74,6 +74,13 @@ pub struct Taxi {
     pub needs_path: bool,
     /// Steps to wait before asking again after a refused route.
     pub cooldown: u32,
+    /// The normal edge it is on; `None` on a junction (an internal edge).
+    pub road: Option<EdgeIdx>,
+    /// Metres from the start of its lane.
+    pub pos: f64,
+    /// Index of its current edge in its route, as SUMO reports it.
+    pub route_index: usize,
+    /// SUMO's distance driven, metres.
     pub odometer: f64,
     pub gone: bool,
 }
@@ -88,6 +95,9 @@ impl Taxi {
             route: None,
             needs_path: false,
             cooldown: 0,
+            road: None,
+            pos: 0.0,
+            route_index: 0,
             odometer: 0.0,
             gone: false,
         }

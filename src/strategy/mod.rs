@@ -62,6 +62,15 @@ pub struct Recommendation {
     pub expected_alloc: Option<f64>,
 }
 
+/// Work a strategy did in a run, for the run's report and the benchmarks.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StrategyCost {
+    pub forecasts: usize,
+    pub forecast_seconds: f64,
+    pub queries: usize,
+    pub query_seconds: f64,
+}
+
 /// A cruising strategy.
 pub trait Strategy {
     /// The `--strategy` name.
@@ -75,6 +84,11 @@ pub trait Strategy {
 
     /// The observed state, at the times the strategy asked for.
     fn observe(&mut self, _ctx: &StrategyCtx, _obs: &Observed) {}
+
+    /// What the strategy's own computation cost so far, if it tracks it.
+    fn cost(&self) -> Option<StrategyCost> {
+        None
+    }
 
     /// The next edges for idle `taxi` (the controller's dense taxi index) on
     /// `at_edge` at time `now`.

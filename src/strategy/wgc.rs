@@ -15,7 +15,7 @@ use crate::forecast::{
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{Candidates, HazardTable, PathParams, PathSearch, Query, Start, TaggedHazard, Tail};
 
-use super::{Observed, Recommendation, Strategy, StrategyCtx};
+use super::{Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
 
 /// lambda_e(t0 + t): the demand model read from the forecast's own clock.
 struct Shifted<'a> {
@@ -42,11 +42,7 @@ pub struct Wgc {
     /// Destination nodes with their probabilities (the paper's R), for rebuilding
     /// trip times when travel times change.
     dests: (Vec<NodeIdx>, Vec<f64>),
-    /// Forecasts run and their total wall time, for the run's report.
-    pub forecasts: usize,
-    pub forecast_seconds: f64,
-    pub queries: usize,
-    pub query_seconds: f64,
+    cost: StrategyCost,
 }
 
 impl Wgc {
@@ -74,10 +70,7 @@ impl Wgc {
             t0: None,
             next_forecast: 0.0,
             dests: (nodes, p),
-            forecasts: 0,
-            forecast_seconds: 0.0,
-            queries: 0,
-            query_seconds: 0.0,
+            cost: StrategyCost::default(),
         })
     }
 
@@ -106,8 +99,8 @@ impl Wgc {
         let f = self.forecaster.run(net, &self.model, &init, &rates, params)?;
         self.table.rebuild(f, TaggedHazard::Limit);
         self.t0 = Some(obs.time);
-        self.forecasts += 1;
-        self.forecast_seconds += started.elapsed().as_secs_f64();
+        self.cost.forecasts += 1;
+        self.cost.forecast_seconds += started.elapsed().as_secs_f64();
         Ok(())
     }
 }
@@ -115,6 +108,10 @@ impl Wgc {
 impl Strategy for Wgc {
     fn name(&self) -> &str {
         "wgc"
+    }
+
+    fn cost(&self) -> Option<StrategyCost> {
+        Some(self.cost)
     }
 
     fn wants_observation(&self, now: f64) -> bool {
@@ -145,8 +142,8 @@ impl Strategy for Wgc {
             Search::Exhaustive => self.search.exhaustive(ctx.net, &self.table, &self.path_params, &q),
             Search::Beam(k) => self.search.beam(ctx.net, &self.table, &self.path_params, &q, k),
         };
-        self.queries += 1;
-        self.query_seconds += started.elapsed().as_secs_f64();
+        self.cost.queries += 1;
+        self.cost.query_seconds += started.elapsed().as_secs_f64();
         match found {
             Ok(r) => Recommendation { path: r.edges, expected_alloc: Some(r.expected_time) },
             Err(_) => Recommendation { path: Vec::new(), expected_alloc: None },

@@ -1,0 +1,419 @@
+//! Arguments -> configuration -> the library. `anyhow` lives here and in `main`.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+
+use wgc_sumo::cosim::{self, RunConfig, RunReport};
+use wgc_sumo::demand::scenario::{Search, STRATEGIES};
+use wgc_sumo::demand::{Demand, Scenario};
+use wgc_sumo::metrics::Spread;
+use wgc_sumo::net::Network;
+use wgc_sumo::offline::{self, Offline, SearchSpec};
+use wgc_sumo::path::Start;
+use wgc_sumo::plot::{EdgeMap, LineChart, MapLayer, Series};
+
+#[derive(Parser, Debug)]
+#[command(name = "wgc-sumo", version, about = "Wise Goose Chase cruising for idle ride-hailing taxis, co-simulated with Eclipse SUMO")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Co-simulate one strategy on a SUMO network: `wgc-sumo run nets/grid10.sumocfg`.
+    Run(RunArgs),
+    /// The best cruising path from a junction, by the WGC forecast (no SUMO).
+    Recommend(RecommendArgs),
+    /// Write the WGC forecast's trajectories (CSV) and two pictures (SVG).
+    Forecast(ForecastArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML). Default: the sumocfg's companion `<stem>.wgc.toml`, if
+    /// any, else the built-in default.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// A built-in scenario instead of a file: `default` or `paper`.
+    #[arg(long, conflicts_with = "scenario")]
+    pub preset: Option<String>,
+    /// Seed for every random draw.
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// The SUMO configuration naming the network.
+    pub sumocfg: PathBuf,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Number of taxis.
+    #[arg(long)]
+    pub fleet: Option<usize>,
+    /// wgc, random, greedy, hotspot, or sumo (SUMO's own dispatch).
+    #[arg(long)]
+    pub strategy: Option<String>,
+    /// Simulated seconds.
+    #[arg(long)]
+    pub end: Option<f64>,
+    /// Output directory. Default: out/<stem>-<strategy>-n<fleet>-s<seed>.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// With `--strategy sumo`: SUMO's dispatch algorithm (default greedy).
+    #[arg(long)]
+    pub sumo_dispatch: Option<String>,
+    /// With `--strategy sumo`: seconds between SUMO's dispatches (default 60).
+    #[arg(long)]
+    pub sumo_dispatch_period: Option<f64>,
+    /// With `--strategy sumo`: SUMO's idle algorithm (default stop).
+    #[arg(long)]
+    pub sumo_idle: Option<String>,
+    /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).
+    #[arg(long)]
+    pub sumo_bin: Option<PathBuf>,
+    /// Seconds SUMO may take to answer before it counts as hung.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Print the summary as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ForecastInputs {
+    /// A SUMO network (.net.xml or .net.xml.gz) or a .sumocfg naming one.
+    pub net: PathBuf,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Idle drivers at t = 0, spread over junctions by multinomial sampling.
+    #[arg(long, default_value_t = 1000)]
+    pub drivers: usize,
+    /// Forecast horizon T, seconds.
+    #[arg(long, default_value_t = 600.0)]
+    pub horizon: f64,
+    /// Euler step dt, seconds.
+    #[arg(long, default_value_t = 1.0)]
+    pub dt: f64,
+}
+
+#[derive(Args, Debug)]
+pub struct RecommendArgs {
+    #[command(flatten)]
+    pub inputs: ForecastInputs,
+    /// The junction the driver is at (SUMO junction id).
+    #[arg(long)]
+    pub from: String,
+    /// Maximum path length L, edges.
+    #[arg(long, default_value_t = 8)]
+    pub depth: usize,
+    /// Beam search of width K (the default, K = 16).
+    #[arg(long, conflicts_with = "exhaustive")]
+    pub beam: Option<usize>,
+    /// Exhaustive search over all simple paths of up to L edges.
+    #[arg(long)]
+    pub exhaustive: bool,
+    /// Let every prefix compete, as the paper's Algorithm 1 (favours one-edge paths).
+    #[arg(long)]
+    pub all_prefixes: bool,
+    /// Add the expected time after the path's end (the paper stops at the end).
+    #[arg(long)]
+    pub tail: bool,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ForecastArgs {
+    #[command(flatten)]
+    pub inputs: ForecastInputs,
+    /// The CSV of aggregate trajectories; per-edge ones go beside it (`-edges.csv`).
+    #[arg(long, default_value = "forecast.csv")]
+    pub out: PathBuf,
+    /// Seconds between rows of the per-edge CSV.
+    #[arg(long, default_value_t = 10.0)]
+    pub every: f64,
+    /// Time of the map picture, seconds (default: half the horizon).
+    #[arg(long)]
+    pub map_time: Option<f64>,
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run(a) => run_cmd(a),
+        Command::Recommend(a) => recommend_cmd(a),
+        Command::Forecast(a) => forecast_cmd(a),
+    }
+}
+
+/// The scenario: `--preset`, `--scenario`, the companion file, or the default.
+fn load_scenario(args: &ScenarioArgs, companion: Option<&Path>) -> Result<Scenario> {
+    let mut s = if let Some(p) = &args.preset {
+        Scenario::preset(p)?
+    } else if let Some(path) = &args.scenario {
+        Scenario::load(path)?
+    } else if let Some(c) = companion.filter(|c| c.exists()) {
+        Scenario::load(c)?
+    } else {
+        Scenario::default()
+    };
+    if let Some(seed) = args.seed {
+        s.run.seed = seed;
+    }
+    Ok(s)
+}
+
+fn run_cmd(a: RunArgs) -> Result<()> {
+    let cfg_file = cosim::sumocfg::SumoCfg::read(&a.sumocfg)?;
+    let mut s = load_scenario(&a.scenario, Some(&cfg_file.companion_scenario()))?;
+    if let Some(f) = a.fleet {
+        s.fleet.size = f;
+    }
+    if let Some(e) = a.end {
+        s.run.end = e;
+    }
+    if let Some(d) = a.sumo_dispatch {
+        s.sumo.dispatch_algorithm = d;
+    }
+    if let Some(p) = a.sumo_dispatch_period {
+        s.sumo.dispatch_period = p;
+    }
+    if let Some(i) = a.sumo_idle {
+        s.sumo.idle_algorithm = i;
+    }
+    let strategy = a.strategy.unwrap_or_else(|| s.strategy.name.clone());
+    if !STRATEGIES.contains(&strategy.as_str()) {
+        bail!("unknown strategy {strategy:?}; choose one of {}", STRATEGIES.join(", "));
+    }
+    s.validate()?;
+    let stem = a.sumocfg.file_stem().and_then(|x| x.to_str()).unwrap_or("run").to_string();
+    let out = a.out.unwrap_or_else(|| {
+        PathBuf::from("out").join(format!("{stem}-{strategy}-n{}-s{}", s.fleet.size, s.run.seed))
+    });
+    if !(a.timeout.is_finite() && a.timeout > 0.0) {
+        bail!("--timeout must be a positive number of seconds, not {}", a.timeout);
+    }
+    let cfg = RunConfig {
+        sumocfg: a.sumocfg.clone(),
+        scenario: s,
+        strategy,
+        out_dir: out.clone(),
+        sumo_bin: a.sumo_bin,
+        progress: !a.quiet,
+        read_timeout: Duration::from_secs_f64(a.timeout),
+    };
+    let report = cosim::run(&cfg).with_context(|| {
+        format!("run of {} failed; what was measured so far is in {}", a.sumocfg.display(), out.display())
+    })?;
+    if a.json {
+        println!("{}", report.summary.to_json());
+    } else {
+        print_report(&report);
+    }
+    Ok(())
+}
+
+fn secs(x: Option<f64>) -> String {
+    x.map_or("-".into(), |v| format!("{v:.1}"))
+}
+
+fn spread_row(name: &str, s: &Spread) -> String {
+    format!(
+        "  {name:<28} {:>8} {:>8} {:>8} {:>8}   (n = {})",
+        secs(s.mean),
+        secs(s.p50),
+        secs(s.p95),
+        secs(s.worst),
+        s.count
+    )
+}
+
+fn print_report(r: &RunReport) {
+    let s = &r.summary;
+    let st = &s.settings;
+    println!(
+        "wgc-sumo run: strategy {}, {} taxis, seed {}, {} s simulated in {:.1} s",
+        st.strategy, st.fleet, st.seed, st.end, r.wall_seconds
+    );
+    if st.strategy == "sumo" {
+        println!(
+            "  SUMO dispatch: {} every {} s, idle taxis: {}",
+            st.sumo_dispatch, st.sumo_dispatch_period, st.sumo_idle
+        );
+    }
+    println!("  {:<28} {:>8} {:>8} {:>8} {:>8}", "seconds", "mean", "p50", "p95", "worst");
+    println!("{}", spread_row("driver time to allocation", &s.drivers.time_to_allocation));
+    println!("{}", spread_row("  still idle at the end", &s.drivers.censored));
+    println!("{}", spread_row("passenger wait (to pickup)", &s.passengers.wait));
+    let p = &s.passengers;
+    println!(
+        "  requests {}: served {} ({} delivered), abandoned {}, still waiting {}",
+        p.requests, p.served, p.delivered, p.abandoned, p.still_waiting
+    );
+    println!(
+        "  empty km per served trip: {}   (empty {:.1} km of {:.1} km driven)",
+        s.distance.empty_km_per_served.map_or("-".into(), |v| format!("{v:.2}")),
+        s.distance.empty_km,
+        s.distance.total_km
+    );
+    if let Some(c) = &r.strategy_cost {
+        println!(
+            "  WGC: {} forecasts ({:.1} ms each), {} path queries ({:.2} ms each)",
+            c.forecasts,
+            1e3 * c.forecast_seconds / c.forecasts.max(1) as f64,
+            c.queries,
+            1e3 * c.query_seconds / c.queries.max(1) as f64
+        );
+    }
+    if let Some(c) = &r.crosscheck {
+        let ok = if c.agrees(2.0) { "agrees" } else { "DISAGREES" };
+        println!(
+            "  tripinfo cross-check: {ok} (served: events {}, tripinfo {})",
+            c.served_events, c.served_tripinfo
+        );
+    }
+    let f = &r.files;
+    println!("  outputs in {}:", f.dir.display());
+    for p in [&f.events, &f.summary, &f.tripinfo, &f.timeline_svg, &f.routes.replay] {
+        println!("    {}", p.display());
+    }
+}
+
+/// A network, from a .net.xml(.gz) or from the net-file of a .sumocfg.
+fn load_net(path: &Path) -> Result<(Network, PathBuf)> {
+    let net_file = if path.extension().is_some_and(|e| e == "sumocfg") {
+        cosim::sumocfg::SumoCfg::read(path)?.net_file
+    } else {
+        path.to_path_buf()
+    };
+    let net = Network::load_for_taxis(&net_file)?;
+    Ok((net, net_file))
+}
+
+fn offline_forecast(i: &ForecastInputs) -> Result<(Network, Scenario, Offline)> {
+    let (net, net_file) = load_net(&i.net)?;
+    let companion = net_file.to_str().and_then(|s| s.strip_suffix(".net.xml")).map(|s| PathBuf::from(format!("{s}.wgc.toml")));
+    let s = load_scenario(&i.scenario, companion.as_deref())?;
+    let demand = Demand::resolve(&s, &net, &net_file.display().to_string())?;
+    let off = Offline::run(&net, &s, &demand, i.drivers, i.horizon, i.dt)?;
+    Ok((net, s, off))
+}
+
+fn recommend_cmd(a: RecommendArgs) -> Result<()> {
+    let (net, s, off) = offline_forecast(&a.inputs)?;
+    let from = net.node_by_id(&a.from)?;
+    let w = &s.strategy.wgc;
+    let spec = SearchSpec {
+        depth: a.depth,
+        search: if a.exhaustive { Search::Exhaustive } else { Search::Beam(a.beam.unwrap_or(16)) },
+        epsilon: w.epsilon,
+        tail: a.tail,
+        all_prefixes: a.all_prefixes,
+    };
+    let (rec, secs) = offline::recommend(&net, off.forecast(), Start::Node(from), &spec, a.inputs.horizon)?;
+    let ids: Vec<&str> = rec.edges.iter().map(|e| net.edge(*e).id.as_str()).collect();
+    let search = match spec.search {
+        Search::Exhaustive => "exhaustive".to_string(),
+        Search::Beam(k) => format!("beam {k}"),
+    };
+    if a.json {
+        let v = serde_json::json!({
+            "from": a.from, "path": ids, "expected_time_to_allocation": rec.expected_time,
+            "survival_at_end": rec.survival, "search": search, "depth": a.depth,
+            "paths_compared": rec.candidates, "prefixes_evaluated": rec.evaluated,
+            "query_ms": secs * 1e3, "forecast_ms": off.seconds * 1e3,
+        });
+        println!("{v}");
+    } else {
+        println!("path from {} ({} edges): {}", a.from, ids.len(), ids.join(" "));
+        println!("E[T_alloc] = {:.2} s, survival at the path's end {:.3}", rec.expected_time, rec.survival);
+        println!(
+            "{search}, L = {}: {} paths compared, query {:.3} ms (forecast {:.2} ms)",
+            a.depth,
+            rec.candidates,
+            secs * 1e3,
+            off.seconds * 1e3
+        );
+    }
+    Ok(())
+}
+
+fn forecast_cmd(a: ForecastArgs) -> Result<()> {
+    let (net, _s, off) = offline_forecast(&a.inputs)?;
+    let f = off.forecast();
+    let write = |p: &Path, text: String| -> Result<()> {
+        std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))
+    };
+    let mut csv = String::from("time,occupied,idle_on_edges,idle_at_nodes,total,waiting_passengers\n");
+    for k in 0..=f.steps() {
+        let waiting: f64 = f.q(k).iter().sum();
+        csv.push_str(&format!(
+            "{},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
+            f.time(k),
+            f.occupied()[k],
+            f.idle_on_edges()[k],
+            f.idle_at_nodes()[k],
+            f.total(k),
+            waiting
+        ));
+    }
+    write(&a.out, csv)?;
+    let stem = a.out.with_extension("");
+    let side = |suffix: &str| PathBuf::from(format!("{}{suffix}", stem.display()));
+    let every = ((a.every / f.dt()).round() as usize).max(1);
+    let mut edges = String::from("time,edge,waiting_passengers,idle_drivers,allocation_rate\n");
+    for k in (0..=f.steps()).step_by(every) {
+        for e in net.edge_indices() {
+            edges.push_str(&format!(
+                "{},{},{:.6},{:.6},{:.6}\n",
+                f.time(k),
+                net.edge(e).id,
+                f.q_at(k, e),
+                f.d_at(k, e),
+                f.a_at(k, e)
+            ));
+        }
+    }
+    write(&side("-edges.csv"), edges)?;
+    let series = |name: &str, ys: &[f64]| {
+        Series::new(name, (0..=f.steps()).map(|k| (f.time(k), ys[k])).collect())
+    };
+    let mut chart = LineChart::new(
+        &format!("WGC forecast: {} drivers over {} s", off.drivers, a.inputs.horizon),
+        "time (s)",
+        "drivers",
+    );
+    chart.series.push(series("occupied", f.occupied()));
+    chart.series.push(series("idle on edges", f.idle_on_edges()));
+    chart.series.push(series("idle at nodes", f.idle_at_nodes()));
+    let total: Vec<f64> = (0..=f.steps()).map(|k| f.total(k)).collect();
+    let mut t = series("total", &total);
+    t.dashed = true;
+    chart.series.push(t);
+    write(&side(".svg"), chart.to_svg())?;
+    let when = a.map_time.unwrap_or(a.inputs.horizon / 2.0);
+    let k = ((when / f.dt()).round() as usize).min(f.steps());
+    let mut map = EdgeMap::new(&net, &format!("Forecast at t = {} s", f.time(k)));
+    map.layers.push(MapLayer { title: "waiting passengers Q_e".into(), values: f.q(k).to_vec() });
+    map.layers.push(MapLayer { title: "idle drivers D_e".into(), values: f.d(k).to_vec() });
+    write(&side("-map.svg"), map.to_svg())?;
+    println!(
+        "forecast of {} drivers over {} s (dt {} s) in {:.2} ms: {}, {}, {}, {}",
+        off.drivers,
+        a.inputs.horizon,
+        a.inputs.dt,
+        off.seconds * 1e3,
+        a.out.display(),
+        side("-edges.csv").display(),
+        side(".svg").display(),
+        side("-map.svg").display()
+    );
+    Ok(())
+}

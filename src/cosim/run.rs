@@ -1,0 +1,259 @@
+//! A whole run: scenario and network in, SUMO started, the controller stepped to the
+//! end, outputs written. What was measured is written even when the run fails.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::controller::{Controller, Mode};
+use super::fleet::Book;
+use super::sumocfg::SumoCfg;
+use super::RunError;
+use crate::backend::Simulation;
+use crate::demand::{write_all, Demand, Plan, RouteFiles, Scenario};
+use crate::events::{EventKind, EventLog};
+use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
+use crate::net::Network;
+use crate::output::tripinfo::TripInfos;
+use crate::output::write_summary_json;
+use crate::plot::{LineChart, Series};
+use crate::strategy::{baseline, Strategy, StrategyCost, Wgc};
+use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
+
+/// Everything one run needs; flags have already been applied to `scenario`.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    pub sumocfg: PathBuf,
+    pub scenario: Scenario,
+    /// `wgc`, `random`, `greedy`, `hotspot` or `sumo`.
+    pub strategy: String,
+    pub out_dir: PathBuf,
+    pub sumo_bin: Option<PathBuf>,
+    /// Draw a progress bar on stderr.
+    pub progress: bool,
+    /// How long SUMO may take to answer one step before it counts as hung.
+    pub read_timeout: Duration,
+}
+
+/// The files a run writes.
+#[derive(Debug, Clone)]
+pub struct OutputFiles {
+    pub dir: PathBuf,
+    pub routes: RouteFiles,
+    pub events: PathBuf,
+    pub summary: PathBuf,
+    pub tripinfo: PathBuf,
+    /// Taxis by state and passengers by fate at every step (CSV and SVG).
+    pub timeline: PathBuf,
+    pub timeline_svg: PathBuf,
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    pub summary: Summary,
+    pub crosscheck: Option<CrossCheck>,
+    pub files: OutputFiles,
+    pub wall_seconds: f64,
+    /// WGC's own cost: forecasts and path queries, with their wall time.
+    pub strategy_cost: Option<StrategyCost>,
+}
+
+pub const EVENTS_FILE: &str = "events.csv";
+pub const SUMMARY_FILE: &str = "summary.json";
+pub const TRIPINFO_FILE: &str = "tripinfo.xml";
+
+fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
+    let sumo_mode = cfg.strategy == "sumo";
+    let s = &cfg.scenario;
+    let mut extra = BTreeMap::new();
+    if cfg.strategy == "wgc" {
+        let w = &s.strategy.wgc;
+        extra.insert("wgc.horizon".into(), w.horizon.to_string());
+        extra.insert("wgc.dt".into(), w.dt.to_string());
+        extra.insert("wgc.depth".into(), w.depth.to_string());
+        extra.insert("wgc.search".into(), format!("{:?}", w.search).to_lowercase());
+        extra.insert("wgc.forecast_period".into(), w.forecast_period.to_string());
+    }
+    extra.insert("patience.mean".into(), s.patience.mean.to_string());
+    Settings {
+        strategy: cfg.strategy.clone(),
+        fleet: s.fleet.size,
+        seed: s.run.seed,
+        end: s.run.end,
+        network: net_file.display().to_string(),
+        sumo_dispatch: if sumo_mode { s.sumo.dispatch_algorithm.clone() } else { "traci".into() },
+        sumo_dispatch_period: s.sumo.dispatch_period,
+        sumo_idle: if sumo_mode { s.sumo.idle_algorithm.clone() } else { "randomCircling".into() },
+        extra,
+    }
+}
+
+fn strategy_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
+    let s = &cfg.scenario;
+    Ok(match cfg.strategy.as_str() {
+        "sumo" => Mode::SumoDispatch,
+        "wgc" => Mode::Cruise(Box::new(Wgc::new(&s.strategy.wgc, net, demand)?) as Box<dyn Strategy>),
+        name => Mode::Cruise(baseline(name, s, net, demand)?),
+    })
+}
+
+/// Runs one co-simulation to the scenario's end time.
+pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let sumocfg = SumoCfg::read(&cfg.sumocfg)?;
+    let net = Network::load_for_taxis(&sumocfg.net_file)?;
+    let net_name = sumocfg.net_file.display().to_string();
+    let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
+    let plan = Plan::generate(&cfg.scenario, &demand, &net);
+    let routes = write_all(&cfg.out_dir, &sumocfg.net_file, &net, &cfg.scenario, &plan.fleet, &plan.requests)?;
+    let files = OutputFiles {
+        dir: cfg.out_dir.clone(),
+        events: cfg.out_dir.join(EVENTS_FILE),
+        summary: cfg.out_dir.join(SUMMARY_FILE),
+        tripinfo: cfg.out_dir.join(TRIPINFO_FILE),
+        timeline: cfg.out_dir.join("timeline.csv"),
+        timeline_svg: cfg.out_dir.join("timeline.svg"),
+        routes,
+    };
+    let mode = strategy_for(cfg, &net, &demand)?;
+    let settings = settings(cfg, &sumocfg.net_file);
+
+    let sumo_mode = matches!(mode, Mode::SumoDispatch);
+    let s = &cfg.scenario;
+    let sumo_cfg = SumoConfig {
+        sumo_bin: cfg.sumo_bin.clone(),
+        net_file: Some(sumocfg.net_file.clone()),
+        route_files: vec![files.routes.taxis.clone(), files.routes.persons.clone()],
+        begin: Some(0.0),
+        step_length: Some(s.run.step_length),
+        seed: Some(s.run.seed),
+        tripinfo_output: Some(files.tripinfo.clone()),
+        dispatch_algorithm: Some(if sumo_mode { s.sumo.dispatch_algorithm.clone() } else { "traci".into() }),
+        idle_algorithm: Some(if sumo_mode { s.sumo.idle_algorithm.clone() } else { "randomCircling".into() }),
+        extra_args: if sumo_mode {
+            vec!["--device.taxi.dispatch-period".into(), s.sumo.dispatch_period.to_string()]
+        } else {
+            Vec::new()
+        },
+        read_timeout: cfg.read_timeout,
+        ..SumoConfig::default()
+    };
+    let opts = ObserveOptions {
+        // SUMO hands reservations to a client only under its `traci` dispatcher.
+        reservations: if sumo_mode { None } else { Some(ReservationFilter::WAITING) },
+        persons: false,
+    };
+    let log = EventLog::create(&files.events)?;
+    let book = Book::new(&plan.requests);
+    let mut ctl = Controller::new(&net, &demand, mode, book, log);
+    let mut sim = TraciSimulation::launch(&sumo_cfg, opts)?;
+
+    let bar = progress_bar(cfg.progress, s.run.end);
+    let mut timeline = Timeline::default();
+    let outcome = drive(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
+    bar.finish_and_clear();
+    let timeline_written = timeline.write(&files.timeline, &files.timeline_svg, &cfg.strategy);
+    // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
+    let reached = sim.time();
+    let ended: Result<(), RunError> = (|| {
+        for t in &ctl.book.taxis {
+            ctl.log.log(reached, EventKind::TaxiEnd { taxi: t.id.clone(), odometer: t.odometer })?;
+        }
+        Ok(())
+    })();
+    let closed = if outcome.is_ok() { sim.close().map_err(RunError::from) } else { Ok(()) };
+    let strategy_cost = match &ctl.mode {
+        Mode::Cruise(s) => s.cost(),
+        Mode::SumoDispatch => None,
+    };
+    let mut settings = settings;
+    if let Err(e) = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref()) {
+        settings.extra.insert("status".into(), format!("aborted at t = {reached}: {e}"));
+    }
+    let summary = Summary::from_events(ctl.log.events(), settings)?;
+    write_summary_json(&files.summary, &summary)?;
+    outcome?;
+    ended?;
+    closed?;
+    timeline_written?;
+    let crosscheck = TripInfos::load(&files.tripinfo).ok().map(|t| crosscheck(ctl.log.events(), &t));
+    Ok(RunReport {
+        summary,
+        crosscheck,
+        files,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        strategy_cost,
+    })
+}
+
+fn progress_bar(show: bool, end: f64) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(end.max(1.0) as u64), ProgressDrawTarget::stderr_with_hz(5));
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} s simulated  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Per step: taxis idle, picking up, occupied; passengers waiting, matched,
+/// delivered, abandoned.
+#[derive(Debug, Default)]
+struct Timeline {
+    rows: Vec<(f64, [usize; 7])>,
+}
+
+impl Timeline {
+    const HEADER: &'static str = "time,idle,pickup,occupied,waiting,matched,delivered,abandoned";
+
+    fn write(&self, csv: &Path, svg: &Path, strategy: &str) -> Result<(), RunError> {
+        let mut text = String::from(Self::HEADER);
+        text.push('\n');
+        for (t, c) in &self.rows {
+            text.push_str(&format!("{t},{},{},{},{},{},{},{}\n", c[0], c[1], c[2], c[3], c[4], c[5], c[6]));
+        }
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| RunError::Write { path, source }
+        };
+        std::fs::write(csv, text).map_err(io(csv))?;
+        let mut chart = LineChart::new(&format!("Taxis and passengers over time ({strategy})"), "time (s)", "count");
+        for (k, name) in ["taxis idle", "taxis picking up", "taxis occupied", "passengers waiting"].iter().enumerate() {
+            let pts = self.rows.iter().map(|(t, c)| (*t, c[k] as f64)).collect();
+            chart.series.push(Series::new(*name, pts));
+        }
+        std::fs::write(svg, chart.to_svg()).map_err(io(svg))
+    }
+}
+
+/// Steps until the end time; the first error ends the run.
+fn drive<S: Simulation>(
+    ctl: &mut Controller,
+    sim: &mut S,
+    end: f64,
+    bar: &ProgressBar,
+    timeline: &mut Timeline,
+) -> Result<(), RunError> {
+    loop {
+        let now = ctl.step(sim)?;
+        let (idle, pickup, occ) = ctl.book.state_counts();
+        let (waiting, matched, delivered, abandoned) = ctl.book.request_counts();
+        timeline.rows.push((now, [idle, pickup, occ, waiting, matched, delivered, abandoned]));
+        if !bar.is_hidden() {
+            bar.set_position(now as u64);
+            bar.set_message(format!(
+                "taxis idle {idle} pickup {pickup} occupied {occ} | waiting {waiting} delivered {delivered} abandoned {abandoned}"
+            ));
+        }
+        // SUMO's getMinExpectedNumber reaches 0 while idle taxis circle: end on time.
+        if now + 1e-9 >= end {
+            return Ok(());
+        }
+    }
+}

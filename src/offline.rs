@@ -1,0 +1,87 @@
+//! WGC without SUMO: the paper's synthetic experiment on any network. Drivers start
+//! at junctions by multinomial sampling, passengers arrive at the scenario's rates,
+//! and the forecast and path search run as in the paper (`recommend`, `forecast`).
+
+use std::time::Instant;
+
+use crate::demand::scenario::Search;
+use crate::demand::{place_fleet, Demand, Scenario};
+use crate::forecast::{Forecast, ForecastError, Forecaster, InitialState, Model, Params, TripEnds};
+use crate::net::{Network, NodeIdx};
+use crate::path::{
+    Candidates, HazardTable, PathError, PathParams, PathSearch, Query, Recommendation, Start, TaggedHazard,
+    Tail,
+};
+
+/// A forecast from the paper's initial condition: every driver idle at a node.
+pub struct Offline {
+    pub forecaster: Forecaster,
+    pub model: Model,
+    pub drivers: usize,
+    pub seconds: f64,
+}
+
+impl Offline {
+    pub fn run(
+        net: &Network,
+        scenario: &Scenario,
+        demand: &Demand,
+        drivers: usize,
+        horizon: f64,
+        dt: f64,
+    ) -> Result<Offline, ForecastError> {
+        let probs = demand.destination_probs();
+        let (dests, p): (Vec<NodeIdx>, Vec<f64>) =
+            net.node_indices().filter(|u| probs[u.ix()] > 0.0).map(|u| (u, probs[u.ix()])).unzip();
+        let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+        let model = Model::new(net, demand.mu(), TripEnds::shortest_paths(net, &free, dests, p)?);
+        let mut init = InitialState::empty(net);
+        for t in place_fleet(demand, net, scenario.run.seed, drivers, 0.0) {
+            init.p[net.edge(t.edge).from.ix()] += 1.0;
+        }
+        let mut forecaster = Forecaster::new();
+        let started = Instant::now();
+        let rates = |t: f64, out: &mut [f64]| demand.fill_rates(t, out);
+        forecaster.run(net, &model, &init, &rates, Params { dt, horizon })?;
+        Ok(Offline { forecaster, model, drivers, seconds: started.elapsed().as_secs_f64() })
+    }
+
+    pub fn forecast(&self) -> &Forecast {
+        self.forecaster.forecast()
+    }
+}
+
+/// How a query searches; the scenario's WGC parameters by default.
+#[derive(Debug, Clone, Copy)]
+pub struct SearchSpec {
+    pub depth: usize,
+    pub search: Search,
+    pub epsilon: f64,
+    pub tail: bool,
+    pub all_prefixes: bool,
+}
+
+/// The best path from `from` at t = 0, and the seconds the search took (the
+/// hazard table is built outside the timed part, once per forecast).
+pub fn recommend(
+    net: &Network,
+    forecast: &Forecast,
+    from: Start,
+    spec: &SearchSpec,
+    horizon: f64,
+) -> Result<(Recommendation, f64), PathError> {
+    let table = HazardTable::new(forecast, TaggedHazard::Limit);
+    let params = PathParams {
+        epsilon: spec.epsilon,
+        tail: if spec.tail { Tail::LastHazard { cap: horizon } } else { Tail::None },
+        candidates: if spec.all_prefixes { Candidates::AllPrefixes } else { Candidates::Maximal },
+    };
+    let q = Query { start: from, depth: spec.depth, start_time: 0.0 };
+    let mut search = PathSearch::new();
+    let started = Instant::now();
+    let rec = match spec.search {
+        Search::Exhaustive => search.exhaustive(net, &table, &params, &q)?,
+        Search::Beam(k) => search.beam(net, &table, &params, &q, k)?,
+    };
+    Ok((rec, started.elapsed().as_secs_f64()))
+}
