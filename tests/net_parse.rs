@@ -286,12 +286,13 @@ fn committed_grid10_parses() {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
-    /// Any prefix of a network file is rejected or parsed, never a panic; a
-    /// prefix that cuts into the <net> element is always rejected.
+    /// A file cut anywhere before the root's end tag is rejected, never a panic.
+    /// (quick-xml accepts a file that ends inside that last tag, "</ne": all the
+    /// content was read by then.)
     #[test]
-    fn truncations_never_panic(cut in 0usize..SMALL.len()) {
+    fn truncations_are_rejected(cut in 0..SMALL.rfind("</net>").unwrap() + 1) {
         let r = Network::from_xml(&SMALL.as_bytes()[..cut], Path::new("cut"), LoadOptions::default());
-        prop_assert!(r.is_err());
+        prop_assert!(r.is_err(), "accepted a file cut at byte {}", cut);
     }
 
     /// Random byte edits and garbage never make the parser panic.

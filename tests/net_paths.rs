@@ -153,10 +153,10 @@ proptest! {
         }
         let c = net.strongly_connected_components();
         prop_assert_eq!(c.sizes().iter().sum::<usize>(), m);
-        for a in 0..m {
-            for b in 0..m {
-                let same = c.of(EdgeIdx(a as u32)) == c.of(EdgeIdx(b as u32));
-                prop_assert_eq!(same, reach[a][b] && reach[b][a], "edges {} {}", a, b);
+        for a in net.edge_indices() {
+            for b in net.edge_indices() {
+                let mutual = reach[a.ix()][b.ix()] && reach[b.ix()][a.ix()];
+                prop_assert_eq!(c.of(a) == c.of(b), mutual, "edges {:?} {:?}", a, b);
             }
         }
         let r = net.restrict_to_largest_component(&c);

@@ -175,28 +175,50 @@ fn attributes<'a, const N: usize>(
     Ok(out)
 }
 
-fn required<'a>(
-    value: Option<Cow<'a, str>>,
-    element: &str,
-    attribute: &str,
+/// The element being read and where it starts, for error messages.
+#[derive(Clone, Copy)]
+struct At {
+    element: &'static str,
     position: u64,
-) -> Result<Cow<'a, str>, RawError> {
-    value.ok_or_else(|| RawError::Content {
-        position,
-        message: format!("<{element}> lacks the attribute {attribute}"),
-    })
 }
 
-fn number<T: std::str::FromStr>(
-    value: &str,
-    element: &str,
-    attribute: &str,
-    position: u64,
-) -> Result<T, RawError> {
-    value.trim().parse().map_err(|_| RawError::Content {
-        position,
-        message: format!("<{element}> has {attribute}={value:?}, which is not a valid number"),
-    })
+impl At {
+    fn error(self, message: String) -> RawError {
+        RawError::Content {
+            position: self.position,
+            message,
+        }
+    }
+
+    fn required<'a>(
+        self,
+        value: Option<Cow<'a, str>>,
+        attribute: &str,
+    ) -> Result<Cow<'a, str>, RawError> {
+        value.ok_or_else(|| {
+            self.error(format!(
+                "<{}> lacks the attribute {attribute}",
+                self.element
+            ))
+        })
+    }
+
+    fn number<T: std::str::FromStr>(self, value: &str, attribute: &str) -> Result<T, RawError> {
+        value.trim().parse().map_err(|_| {
+            self.error(format!(
+                "<{}> has {attribute}={value:?}, which is not a valid number",
+                self.element
+            ))
+        })
+    }
+
+    fn required_number<T: std::str::FromStr>(
+        self,
+        value: Option<Cow<'_, str>>,
+        attribute: &str,
+    ) -> Result<T, RawError> {
+        self.number(&self.required(value, attribute)?, attribute)
+    }
 }
 
 impl Collector {
@@ -236,14 +258,15 @@ impl Collector {
         if kind != EdgeKind::Normal {
             return Ok(());
         }
-        let id = required(id, "edge", "id", position)?.into_owned();
-        let from = required(from, "edge", "from", position)?.into_owned();
-        let to = required(to, "edge", "to", position)?.into_owned();
+        let at = At {
+            element: "edge",
+            position,
+        };
+        let id = at.required(id, "id")?.into_owned();
+        let from = at.required(from, "from")?.into_owned();
+        let to = at.required(to, "to")?.into_owned();
         if self.edge_ids.contains_key(&id) {
-            return Err(RawError::Content {
-                position,
-                message: format!("edge id {id:?} is defined twice"),
-            });
+            return Err(at.error(format!("edge id {id:?} is defined twice")));
         }
         self.edge_ids.insert(id.clone(), self.edges.len());
         self.edges.push(RawEdge {
@@ -281,47 +304,38 @@ impl Collector {
             [b"index", b"speed", b"length", b"allow", b"disallow"],
             position,
         )?;
+        let at = At {
+            element: "lane",
+            position,
+        };
         let edge = &mut self.edges[k];
         let index: usize = match index {
-            Some(v) => number(&v, "lane", "index", position)?,
+            Some(v) => at.number(&v, "index")?,
             None => edge.taxi_lane.len(),
         };
         // SUMO numbers lanes 0..n; refuse absurd indices rather than allocate for them.
         if index > 1024 {
-            return Err(RawError::Content {
-                position,
-                message: format!("lane index {index} of edge {:?} is out of range", edge.id),
-            });
-        }
-        if !permits_taxi(allow.as_deref(), disallow.as_deref()) {
-            if edge.taxi_lane.len() <= index {
-                edge.taxi_lane.resize(index + 1, false);
-            }
-            return Ok(());
-        }
-        let speed: f64 = number(
-            &required(speed, "lane", "speed", position)?,
-            "lane",
-            "speed",
-            position,
-        )?;
-        let length: f64 = number(
-            &required(length, "lane", "length", position)?,
-            "lane",
-            "length",
-            position,
-        )?;
-        if !(speed > 0.0 && speed.is_finite() && length > 0.0 && length.is_finite()) {
-            return Err(RawError::Content {
-                position,
-                message: format!(
-                    "lane {index} of edge {:?} has speed {speed} and length {length}; both must be positive",
-                    edge.id
-                ),
-            });
+            return Err(at.error(format!(
+                "lane index {index} of edge {:?} is out of range",
+                edge.id
+            )));
         }
         if edge.taxi_lane.len() <= index {
             edge.taxi_lane.resize(index + 1, false);
+        }
+        if !permits_taxi(allow.as_deref(), disallow.as_deref()) {
+            return Ok(());
+        }
+        let speed: f64 = at.required_number(speed, "speed")?;
+        let length: f64 = at.required_number(length, "length")?;
+        if !(speed > 0.0 && speed.is_finite() && length > 0.0 && length.is_finite()) {
+            return Err(at.error(format!(
+                "lane {index} of edge {:?} has speed {speed} and length {length}; both must be positive",
+                edge.id
+            )));
+        }
+        if edge.taxi_lane[index] {
+            return Err(at.error(format!("edge {:?} defines lane {index} twice", edge.id)));
         }
         edge.taxi_lane[index] = true;
         edge.lanes += 1;
@@ -335,24 +349,15 @@ impl Collector {
         if kind.as_deref() == Some("internal") {
             return Ok(());
         }
-        let id = required(id, "junction", "id", position)?.into_owned();
-        let x = number(
-            &required(x, "junction", "x", position)?,
-            "junction",
-            "x",
+        let at = At {
+            element: "junction",
             position,
-        )?;
-        let y = number(
-            &required(y, "junction", "y", position)?,
-            "junction",
-            "y",
-            position,
-        )?;
+        };
+        let id = at.required(id, "id")?.into_owned();
+        let x = at.required_number(x, "x")?;
+        let y = at.required_number(y, "y")?;
         if self.junction_ids.contains_key(&id) {
-            return Err(RawError::Content {
-                position,
-                message: format!("junction id {id:?} is defined twice"),
-            });
+            return Err(at.error(format!("junction id {id:?} is defined twice")));
         }
         self.junction_ids.insert(id.clone(), self.junctions.len());
         self.junctions.push(Node { id, x, y });
@@ -362,25 +367,19 @@ impl Collector {
     fn connection(&mut self, e: &BytesStart<'_>, position: u64) -> Result<(), RawError> {
         let [from, to, from_lane, to_lane] =
             attributes(e, [b"from", b"to", b"fromLane", b"toLane"], position)?;
-        let from = required(from, "connection", "from", position)?;
-        let to = required(to, "connection", "to", position)?;
+        let at = At {
+            element: "connection",
+            position,
+        };
+        let from = at.required(from, "from")?;
+        let to = at.required(to, "to")?;
         // Connections from or into internal, crossing and walking-area edges (ids
         // ":...") describe movements inside junctions, not turns between roads.
         if from.starts_with(':') || to.starts_with(':') {
             return Ok(());
         }
-        let from_lane = number(
-            &required(from_lane, "connection", "fromLane", position)?,
-            "connection",
-            "fromLane",
-            position,
-        )?;
-        let to_lane = number(
-            &required(to_lane, "connection", "toLane", position)?,
-            "connection",
-            "toLane",
-            position,
-        )?;
+        let from_lane = at.required_number(from_lane, "fromLane")?;
+        let to_lane = at.required_number(to_lane, "toLane")?;
         self.connections.push(RawConnection {
             from: from.into_owned(),
             to: to.into_owned(),
@@ -427,12 +426,13 @@ impl Collector {
         let mut edge_of_raw: Vec<Option<EdgeIdx>> = vec![None; self.edges.len()];
         let mut edges = Vec::new();
         for (k, (raw, &(f, t))) in self.edges.iter().zip(&ends).enumerate() {
-            let (Some(from), Some(to)) = (node_of_junction[f], node_of_junction[t]) else {
-                continue;
-            };
+            // A kept edge (some taxi lane) has both its junctions marked used above.
             if raw.lanes == 0 {
                 continue;
             }
+            let (Some(from), Some(to)) = (node_of_junction[f], node_of_junction[t]) else {
+                continue;
+            };
             edge_of_raw[k] = Some(EdgeIdx(edges.len() as u32));
             edges.push(Edge {
                 id: raw.id.clone(),
@@ -450,15 +450,15 @@ impl Collector {
         let mut lane_connections = 0;
         for conn in &self.connections {
             let raw_of = |id: &str| {
-                self.edge_ids
-                    .get(id)
-                    .copied()
-                    .ok_or_else(|| RawError::Content {
-                        position: conn.position,
-                        message: format!(
-                            "connection names edge {id:?}, which the file does not define"
-                        ),
-                    })
+                let at = At {
+                    element: "connection",
+                    position: conn.position,
+                };
+                self.edge_ids.get(id).copied().ok_or_else(|| {
+                    at.error(format!(
+                        "connection names edge {id:?}, which the file does not define"
+                    ))
+                })
             };
             let (a, b) = (raw_of(&conn.from)?, raw_of(&conn.to)?);
             let taxi_lane = |raw: usize, lane: u32| {
