@@ -5,6 +5,6 @@
 //! integrates the paper's delay-differential system on it, and path search picks
 //! the cruising path with the least expected time to allocation.
 
-pub mod net;
 pub mod forecast;
+pub mod net;
 pub mod path;

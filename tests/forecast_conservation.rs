@@ -31,7 +31,11 @@ fn assert_conserved_and_non_negative(f: &Forecast) {
                 assert!(x >= floor, "step {k}: {what}[{i}] = {x}");
             }
         }
-        assert!(f.occupied()[k] >= floor, "step {k}: occupied {}", f.occupied()[k]);
+        assert!(
+            f.occupied()[k] >= floor,
+            "step {k}: occupied {}",
+            f.occupied()[k]
+        );
     }
 }
 
@@ -54,7 +58,11 @@ fn paper_like_grid_conserves_drivers() {
     assert_conserved_and_non_negative(f);
     // The paper's long-term picture: drivers get occupied, few wait at nodes.
     let last = f.steps();
-    assert!(f.occupied()[last] > 100.0, "occupied {}", f.occupied()[last]);
+    assert!(
+        f.occupied()[last] > 100.0,
+        "occupied {}",
+        f.occupied()[last]
+    );
     assert!(f.idle_at_nodes()[last] < f.idle_on_edges()[last]);
     // Reusing the workspace gives the same answer.
     let first = f.d(last).to_vec();
@@ -76,7 +84,16 @@ fn trips_end_at_their_destination_after_tau() {
     let rates = ConstantRates(vec![0.0; net.num_edges()]);
     let mut fc = Forecaster::new();
     let f = fc
-        .run(&net, &model, &init, &rates, Params { dt: 0.5, horizon: 30.0 })
+        .run(
+            &net,
+            &model,
+            &init,
+            &rates,
+            Params {
+                dt: 0.5,
+                horizon: 30.0,
+            },
+        )
         .unwrap();
     // Trips are 20 s = 40 steps: what was allocated in update j is idle again at
     // the destination in state j + 41, and nothing returns before.
@@ -84,7 +101,11 @@ fn trips_end_at_their_destination_after_tau() {
     let first = o[1] - o[0];
     assert!(first > 2.0, "first step allocates {first}");
     assert!(o[40] > 4.5, "occupied {}", o[40]);
-    assert!(f.p_at(40, dest) < 1e-12, "P at destination {}", f.p_at(40, dest));
+    assert!(
+        f.p_at(40, dest) < 1e-12,
+        "P at destination {}",
+        f.p_at(40, dest)
+    );
     // Later allocations are small by then (below 1e-3 per step).
     assert!((o[41] - (o[40] - first)).abs() < 1e-3, "{:?}", &o[39..42]);
     assert!(f.p_at(41, dest) >= first - 1e-12);
@@ -131,11 +152,32 @@ fn bad_inputs_are_errors() {
         out.fill(if t > 2.0 { -0.1 } else { 0.1 });
     };
     assert!(matches!(
-        fc.run(&net, &model, &init, &bad_rates, Params { dt: 0.5, horizon: 10.0 }),
+        fc.run(
+            &net,
+            &model,
+            &init,
+            &bad_rates,
+            Params {
+                dt: 0.5,
+                horizon: 10.0
+            }
+        ),
         Err(ForecastError::Rate { edge: 0, .. })
     ));
-    assert!(TripEnds::new(&net, vec![NodeIdx(0)], vec![0.5], vec![1.0; net.num_edges()]).is_err());
-    assert!(TripEnds::new(&net, vec![NodeIdx(9)], vec![1.0], vec![1.0; net.num_edges()]).is_err());
+    assert!(TripEnds::new(
+        &net,
+        vec![NodeIdx(0)],
+        vec![0.5],
+        vec![1.0; net.num_edges()]
+    )
+    .is_err());
+    assert!(TripEnds::new(
+        &net,
+        vec![NodeIdx(9)],
+        vec![1.0],
+        vec![1.0; net.num_edges()]
+    )
+    .is_err());
 }
 
 #[test]

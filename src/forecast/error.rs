@@ -31,6 +31,8 @@ pub enum ForecastError {
     TripEndSum { sum: f64 },
     #[error("trip end names node {node}, the network has {nodes}")]
     TripEndNode { node: usize, nodes: usize },
-    #[error("arrival rate of edge {edge} at t = {t} s is {value}; it must be finite and non-negative")]
+    #[error(
+        "arrival rate of edge {edge} at t = {t} s is {value}; it must be finite and non-negative"
+    )]
     Rate { edge: usize, t: f64, value: f64 },
 }

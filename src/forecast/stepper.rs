@@ -7,29 +7,51 @@ use super::output::{allocation, Forecast};
 use super::ForecastError;
 use crate::net::Network;
 
+/// Survival factors below this count as zero, and the running product is rescaled
+/// before it falls below it (so it never leaves the normal f64 range).
+const TINY: f64 = 1e-100;
+const RESCALE: f64 = 1e100;
+
 /// A reusable workspace: buffers grow on the first run and are reused after, so a
 /// step never allocates.
 #[derive(Debug, Default)]
 pub struct Forecaster {
     out: Forecast,
     lambda: Vec<f64>,
-    /// Per-edge ring of the cohorts on the edge: `cohort` is the mass P_u Q_uv dt
-    /// that entered `m_e` steps before the step that reads it, `hbase` the
-    /// cumulative hazard H_e when it entered. Edge `e` owns `[ring_at[e], ring_at[e+1])`.
+    /// Per-edge ring of the cohorts on the edge: the mass P_u Q_uv dt that entered
+    /// `m_e` steps before the step that reads it, divided by the running survival
+    /// C_e at its entry. Edge `e` owns `[ring_at[e], ring_at[e+1])`.
     cohort: Vec<f64>,
-    hbase: Vec<f64>,
     ring_at: Vec<usize>,
     ring_pos: Vec<usize>,
-    /// H_e = -sum ln(1 - h_e dt), the running cumulative (discrete) hazard.
-    hcum: Vec<f64>,
+    /// C_e = prod (1 - h_e dt) over all steps so far, i.e. exp(-H_e) for the running
+    /// cumulative (discrete) hazard H_e, kept as a product (no log or exp per step)
+    /// and rescaled by [`RESCALE`] before it underflows.
+    survival: Vec<f64>,
+    /// 1 / C_e, kept alongside so that no step divides by C_e.
+    inverse: Vec<f64>,
     /// Last step whose survival factor 1 - h_e dt was exactly 0 (h_e dt = 1).
     last_zero: Vec<i64>,
-    /// Trip returns: `ret[slot * nd + j]` drivers reach destination j at the step
-    /// with `step % ret_len == slot`; `ret_steps[e * nd + j]` is tau_ej in steps,
-    /// `u32::MAX` when the drop-off falls after the horizon.
+    /// Trip returns, one ring per destination j: `ret[j * W + slot]` drivers reach
+    /// destination j at the step with `step % W == slot` (W = `ret_len`).
     ret: Vec<f64>,
-    ret_steps: Vec<u32>,
     ret_len: usize,
+    /// Per destination, the edges sorted by trip time tau_ej in steps, cut into
+    /// runs of equal delay: `ret_runs[ret_run_at[j]..ret_run_at[j + 1]]` are
+    /// (delay, end) with the run's edges `ret_order[previous end..end]`. Summing a
+    /// run before one ring update keeps the scatter free of store-to-load stalls.
+    /// Drop-offs after the horizon are left out (those drivers stay occupied).
+    ret_delay: Vec<u32>,
+    ret_order: Vec<u32>,
+    ret_order_at: Vec<usize>,
+    ret_runs: Vec<(u32, u32)>,
+    ret_run_at: Vec<usize>,
+    /// Drivers allocated on each edge in the current step.
+    alloc: Vec<f64>,
+    /// Per edge: from, to, and `node_rate * dt * Q_uv` (the share of P_u entering).
+    from: Vec<u32>,
+    to: Vec<u32>,
+    enter: Vec<f64>,
     /// Known returns as (step, node, count), sorted by step.
     known: Vec<(usize, usize, f64)>,
 }
@@ -61,7 +83,9 @@ impl Forecaster {
     /// product `prod_j (1 - h_e dt)`, equal to first order, because it is exactly the
     /// share of the cohort that Euler's `- A_e dt` leaves on the edge: the cohort
     /// that exits is what remains of it, and `D_e` cannot go negative. It comes from
-    /// the running `H_e = -sum ln(1 - h_e dt)` as `exp(-(H_e(t) - H_e(t - tau_e)))`.
+    /// the running `H_e = -sum ln(1 - h_e dt)` as `exp(-(H_e(t) - H_e(t - tau_e)))`,
+    /// computed as the ratio of running products `C_e = exp(-H_e)`: no log or exp in
+    /// a step, and at most one division per edge.
     ///
     /// Delays are whole steps, `round(tau / dt)` and at least one.
     pub fn run(
@@ -77,7 +101,7 @@ impl Forecaster {
         let steps = params.validate(model)?;
         self.prepare(net, model, init, params.dt, steps);
         for k in 0..steps {
-            self.step(net, model, rates, params.dt, k)?;
+            self.step(model, rates, params.dt, k)?;
         }
         Ok(&self.out)
     }
@@ -126,8 +150,6 @@ impl Forecaster {
         let total = self.ring_at[ne];
         self.cohort.clear();
         self.cohort.resize(total, 0.0);
-        self.hbase.clear();
-        self.hbase.resize(total, 0.0);
         for e in 0..ne {
             let m = out.tau_steps[e] as usize;
             let share = init.d[e] / m as f64;
@@ -142,8 +164,10 @@ impl Forecaster {
         }
         self.ring_pos.clear();
         self.ring_pos.resize(ne, 0);
-        self.hcum.clear();
-        self.hcum.resize(ne, 0.0);
+        self.survival.clear();
+        self.survival.resize(ne, 1.0);
+        self.inverse.clear();
+        self.inverse.resize(ne, 1.0);
         self.last_zero.clear();
         self.last_zero.resize(ne, i64::MIN / 2);
         self.lambda.clear();
@@ -152,27 +176,65 @@ impl Forecaster {
         // Trip returns. A drop-off after the horizon never reaches a node within it.
         let te = &model.trip_ends;
         let nd = te.dests().len();
-        self.ret_steps.clear();
-        let mut longest = 0usize;
-        for e in net.edge_indices() {
-            for j in 0..nd {
+        // Delays in steps, [j * E + e]; u32::MAX past the horizon.
+        self.ret_delay.clear();
+        for j in 0..nd {
+            for e in net.edge_indices() {
                 let tau = te.tau(e, j);
                 let s = if tau.is_finite() {
                     delay_steps(tau, dt)
                 } else {
                     usize::MAX
                 };
-                if s <= steps {
-                    longest = longest.max(s);
-                    self.ret_steps.push(s as u32);
-                } else {
-                    self.ret_steps.push(u32::MAX);
-                }
+                self.ret_delay
+                    .push(if s <= steps { s as u32 } else { u32::MAX });
             }
         }
-        self.ret_len = longest + 1;
+        let longest = self
+            .ret_delay
+            .iter()
+            .filter(|&&s| s != u32::MAX)
+            .max()
+            .copied()
+            .unwrap_or(0);
+        let w = longest as usize + 1;
+        self.ret_len = w;
+        self.ret_order.clear();
+        self.ret_runs.clear();
+        self.ret_run_at.clear();
+        self.ret_run_at.push(0);
+        self.ret_order_at.clear();
+        self.ret_order_at.push(0);
+        for j in 0..nd {
+            let delays = &self.ret_delay[j * ne..(j + 1) * ne];
+            let at = self.ret_order.len();
+            self.ret_order
+                .extend((0..ne as u32).filter(|&e| delays[e as usize] != u32::MAX));
+            let order = &mut self.ret_order[at..];
+            order.sort_unstable_by_key(|&e| (delays[e as usize], e));
+            let first_run = self.ret_runs.len();
+            for (i, &e) in order.iter().enumerate() {
+                let s = delays[e as usize];
+                let end = (at + i + 1) as u32;
+                match self.ret_runs[first_run..].last_mut() {
+                    Some((d, last)) if *d == s => *last = end,
+                    _ => self.ret_runs.push((s, end)),
+                }
+            }
+            self.ret_run_at.push(self.ret_runs.len());
+            self.ret_order_at.push(self.ret_order.len());
+        }
         self.ret.clear();
-        self.ret.resize(self.ret_len * nd, 0.0);
+        self.ret.resize(w * nd, 0.0);
+        self.alloc.clear();
+        self.alloc.resize(ne, 0.0);
+        self.from.clear();
+        self.from.extend(net.edges().iter().map(|e| e.from.0));
+        self.to.clear();
+        self.to.extend(net.edges().iter().map(|e| e.to.0));
+        self.enter.clear();
+        self.enter
+            .extend(model.turning.iter().map(|q| q * model.node_rate * dt));
 
         self.known.clear();
         let mut occupied = 0.0;
@@ -197,7 +259,6 @@ impl Forecaster {
     /// One Euler step from state `k` to state `k + 1`.
     fn step(
         &mut self,
-        net: &Network,
         model: &Model,
         rates: &dyn Rates,
         dt: f64,
@@ -214,11 +275,11 @@ impl Forecaster {
 
         // Trip returns due now: scheduled drop-offs and known ones.
         let te = &model.trip_ends;
-        let nd = te.dests().len();
         let slot = k % self.ret_len;
         let mut returned = 0.0;
+        let w = self.ret_len;
         for (j, u) in te.dests().iter().enumerate() {
-            let x = &mut self.ret[slot * nd + j];
+            let x = &mut self.ret[j * w + slot];
             p_next[u.ix()] += *x;
             returned += *x;
             *x = 0.0;
@@ -233,10 +294,12 @@ impl Forecaster {
         }
 
         let mu = model.mu;
-        let leave = model.node_rate * dt;
         let kk = k as i64;
+        // The factor where A = D (h = 1), and its inverse (unused when it is 0).
+        let full = 1.0 - dt;
+        let inv_full = if full > 0.0 { 1.0 / full } else { 1.0 };
         let mut allocated = 0.0;
-        for (e, edge) in net.edges().iter().enumerate() {
+        for e in 0..ne {
             let lambda = self.lambda[e];
             if !(lambda.is_finite() && lambda >= 0.0) {
                 return Err(ForecastError::Rate {
@@ -249,38 +312,53 @@ impl Forecaster {
             let a = allocation(d, q);
             q_next[e] = q + dt * (lambda - a - mu * q);
 
-            // Survival factor of this step; hazard only where D_e > 0.
-            let h = if a > 0.0 { a / d } else { 0.0 };
-            let f = 1.0 - h * dt;
-            if f <= 0.0 {
+            // Survival factor f = 1 - h dt of this step, h = A/D only where D > 0,
+            // and 1/f, with at most one division: for A = Q < D, with g = D - Q dt,
+            // f = g / D = g^2 / (D g) and 1/f = D^2 / (D g).
+            let (f, inv_f) = if a <= 0.0 {
+                (1.0, 1.0)
+            } else if a == d {
+                (full, inv_full)
+            } else {
+                let g = d - q * dt;
+                let inv = 1.0 / (d * g);
+                (g * g * inv, d * d * inv)
+            };
+            let (lo, hi) = (self.ring_at[e], self.ring_at[e + 1]);
+            if f < TINY {
+                // A zero factor (h dt = 1) cannot enter a ratio of products: note
+                // when it happened instead; every cohort then on the edge is gone.
                 self.last_zero[e] = kk;
-            } else if h > 0.0 {
-                self.hcum[e] -= (-h * dt).ln_1p();
+            } else if a > 0.0 {
+                let c = self.survival[e] * f;
+                self.inverse[e] *= inv_f;
+                if c < TINY {
+                    // Rescale C_e, 1/C_e and the cohorts together; a cohort that
+                    // underflows to 0 had a survival below about 1e-200.
+                    self.survival[e] = c * RESCALE;
+                    self.inverse[e] /= RESCALE;
+                    for x in &mut self.cohort[lo..hi] {
+                        *x /= RESCALE;
+                    }
+                } else {
+                    self.survival[e] = c;
+                }
             }
 
-            // The cohort that entered m_e steps ago leaves now, times G_e.
-            let m = out.tau_steps[e] as usize;
-            let r = self.ring_at[e] + self.ring_pos[e];
+            // The cohort that entered m_e steps ago leaves now: its mass times
+            // G_e = C_e(now) / C_e(entry); the ring holds mass / C_e(entry).
+            let m = hi - lo;
+            let r = lo + self.ring_pos[e];
             let cohort = self.cohort[r];
-            let exit = if cohort > 0.0 {
-                if self.last_zero[e] + m as i64 > kk {
-                    0.0
-                } else {
-                    let dh = self.hcum[e] - self.hbase[r];
-                    if dh > 0.0 {
-                        cohort * (-dh).exp()
-                    } else {
-                        cohort
-                    }
-                }
+            let exit = if cohort > 0.0 && self.last_zero[e] + (m as i64) <= kk {
+                cohort * self.survival[e]
             } else {
                 0.0
             };
-            let (u, v) = (edge.from.ix(), edge.to.ix());
-            let inflow = p_cur[u] * leave * model.turning[e];
+            let (u, v) = (self.from[e] as usize, self.to[e] as usize);
+            let inflow = p_cur[u] * self.enter[e];
             d_next[e] = d - a * dt + inflow - exit;
-            self.cohort[r] = inflow;
-            self.hbase[r] = self.hcum[e];
+            self.cohort[r] = inflow * self.inverse[e];
             self.ring_pos[e] = if self.ring_pos[e] + 1 == m {
                 0
             } else {
@@ -289,19 +367,37 @@ impl Forecaster {
             p_next[u] -= inflow;
             p_next[v] += exit;
 
-            // Allocated drivers start trips; schedule their drop-offs.
-            if a > 0.0 {
-                let mass = a * dt;
-                allocated += mass;
-                let row = &self.ret_steps[e * nd..(e + 1) * nd];
-                for (j, (&s, &pj)) in row.iter().zip(te.probs()).enumerate() {
-                    if s != u32::MAX {
-                        let mut at = slot + s as usize;
-                        if at >= self.ret_len {
-                            at -= self.ret_len;
-                        }
-                        self.ret[at * nd + j] += mass * pj;
+            self.alloc[e] = a * dt;
+            allocated += a * dt;
+        }
+        // Allocated drivers start trips; schedule their drop-offs, destination by
+        // destination so each ring stays in cache.
+        for (j, &pj) in te.probs().iter().enumerate() {
+            let ring = &mut self.ret[j * w..(j + 1) * w];
+            let runs = &self.ret_runs[self.ret_run_at[j]..self.ret_run_at[j + 1]];
+            let mut from = self.ret_order_at[j];
+            for &(s, end) in runs {
+                let end = end as usize;
+                // Four partial sums break the chain of dependent additions.
+                let run = &self.ret_order[from..end];
+                let mut acc = [0.0f64; 4];
+                let mut quads = run.chunks_exact(4);
+                for c in &mut quads {
+                    for (a, &e) in acc.iter_mut().zip(c) {
+                        *a += self.alloc[e as usize];
                     }
+                }
+                for (a, &e) in acc.iter_mut().zip(quads.remainder()) {
+                    *a += self.alloc[e as usize];
+                }
+                let sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+                from = end;
+                if sum > 0.0 {
+                    let mut at = slot + s as usize;
+                    if at >= w {
+                        at -= w;
+                    }
+                    ring[at] += sum * pj;
                 }
             }
         }

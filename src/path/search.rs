@@ -153,7 +153,14 @@ impl PathSearch {
         }
         let start = q.start.node(net);
         self.visited[start.ix()] = self.stamp;
-        self.dfs(net, table, params, q.depth, q.start.first_edges(net), Progress::start(step));
+        self.dfs(
+            net,
+            table,
+            params,
+            q.depth,
+            q.start.first_edges(net),
+            Progress::start(step),
+        );
         self.result()
     }
 

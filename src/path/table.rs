@@ -79,7 +79,11 @@ impl HazardTable {
         self.tau_steps
             .extend((0..ne).map(|e| f.edge_steps(EdgeIdx(e as u32)) as u32));
         let sum: f64 = self.tau_steps.iter().map(|&m| m as f64).sum();
-        self.mean_tau = if ne > 0 { sum / ne as f64 * f.dt() } else { 0.0 };
+        self.mean_tau = if ne > 0 {
+            sum / ne as f64 * f.dt()
+        } else {
+            0.0
+        };
     }
 
     pub fn dt(&self) -> f64 {
