@@ -242,14 +242,12 @@ impl PathSearch {
             let n_parents = if depth == 0 { 1 } else { parents.len() };
             let mut order = 0u32;
             for pi in 0..n_parents {
-                let (next, at) = if depth == 0 {
-                    (q.start.first_edges(net), Progress::start(step))
-                } else {
-                    let p = &parents[pi];
-                    if p.stopped {
-                        continue;
-                    }
-                    (net.successors(p.edge), p.progress)
+                // Depth 0 has one pseudo-parent: the start itself.
+                let parent = parents.get(pi).copied();
+                let (next, at) = match parent {
+                    None => (q.start.first_edges(net), Progress::start(step)),
+                    Some(p) if p.stopped => continue,
+                    Some(p) => (net.successors(p.edge), p.progress),
                 };
                 // Mark the nodes of this partial path.
                 self.stamp = self.stamp.wrapping_add(1);
@@ -290,10 +288,9 @@ impl PathSearch {
                     });
                     order += 1;
                 }
-                if depth > 0 && level.len() == before {
+                if let (Some(it), true) = (parent, level.len() == before) {
                     // A kept partial path with no simple continuation is maximal.
                     if params.candidates == Candidates::Maximal {
-                        let it = parents[pi];
                         Self::trace(&mut self.path, done, depth, pi);
                         let v = it.progress.value(table, it.edge, params.tail);
                         self.offer(v, it.progress.survival);
@@ -302,8 +299,7 @@ impl PathSearch {
             }
             // Candidates among the new partial paths.
             let full = depth + 1 == q.depth;
-            for idx in 0..level.len() {
-                let it = level[idx];
+            for &it in level.iter() {
                 let counts = match params.candidates {
                     Candidates::AllPrefixes => true,
                     Candidates::Maximal => full || it.stopped,
