@@ -13,6 +13,10 @@ pub enum PathError {
     Epsilon(f64),
     #[error("the forecast table has {table} edges, the network {net}")]
     TableMismatch { table: usize, net: usize },
+    #[error("the cost-to-go guide was built for other path parameters")]
+    GuideMismatch,
+    #[error("no candidate path of up to {depth} edges from the start")]
+    NoCandidate { depth: usize },
     #[error("no edge leaves the start")]
     NoMove,
     #[error("the path is empty")]

@@ -28,9 +28,12 @@ pub enum Candidates {
     /// The paper's Algorithm 1: every simple path with K <= L edges.
     #[default]
     AllPrefixes,
-    /// Only paths that cannot grow: K = L edges, or no simple continuation, or
-    /// integration stopped (S < epsilon).
-    Maximal,
+    /// Only paths of exactly L edges, and those whose integration stopped early
+    /// (S < epsilon, so that more edges would change nothing): every candidate then
+    /// plans the same number of edges, which removes the bias towards short paths.
+    /// (Counting dead ends, paths that cannot grow, would bring it back: a path that
+    /// traps itself in a corner after 4 edges would beat every 8-edge path.)
+    FullLength,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,10 +8,12 @@
 
 mod error;
 mod eval;
+mod guide;
 mod search;
 mod table;
 
 pub use error::PathError;
 pub use eval::{evaluate_path, validate_path, Candidates, PathParams, Progress, Start, Tail};
+pub use guide::CostToGo;
 pub use search::{PathSearch, Query, Recommendation};
 pub use table::{HazardTable, TaggedHazard};

@@ -8,6 +8,7 @@
 use std::cmp::Ordering;
 
 use super::eval::{Candidates, PathParams, Progress, Start};
+use super::guide::CostToGo;
 use super::table::HazardTable;
 use super::PathError;
 use crate::net::{EdgeIdx, Network};
@@ -122,10 +123,11 @@ impl PathSearch {
         }
     }
 
-    fn result(&self) -> Result<Recommendation, PathError> {
+    fn result(&self, depth: usize) -> Result<Recommendation, PathError> {
         if self.best.is_empty() {
-            // Only reachable when every first edge leads back to the start node.
-            return Err(PathError::NoMove);
+            // No simple path of `depth` edges (and none stopped early), or every
+            // first edge leads back to the start node.
+            return Err(PathError::NoCandidate { depth });
         }
         Ok(Recommendation {
             edges: self.best.clone(),
@@ -161,7 +163,7 @@ impl PathSearch {
             q.start.first_edges(net),
             Progress::start(step),
         );
-        self.result()
+        self.result(q.depth)
     }
 
     fn dfs(
@@ -172,14 +174,12 @@ impl PathSearch {
         depth: usize,
         next: &[EdgeIdx],
         at: Progress,
-    ) -> usize {
-        let mut children = 0;
+    ) {
         for &e in next {
             let v = net.edge(e).to.ix();
             if self.visited[v] == self.stamp {
                 continue;
             }
-            children += 1;
             let mut p = at;
             let stopped = p.advance(table, e, params.epsilon);
             self.evaluated += 1;
@@ -188,26 +188,22 @@ impl PathSearch {
             let full = self.path.len() == depth;
             match params.candidates {
                 Candidates::AllPrefixes => self.offer(value, p.survival),
-                Candidates::Maximal if full || stopped => self.offer(value, p.survival),
-                Candidates::Maximal => {}
+                Candidates::FullLength if full || stopped => self.offer(value, p.survival),
+                Candidates::FullLength => {}
             }
             if !full && !stopped {
                 self.visited[v] = self.stamp;
-                let grown = self.dfs(net, table, params, depth, net.successors(e), p);
+                self.dfs(net, table, params, depth, net.successors(e), p);
                 self.visited[v] = 0;
-                if grown == 0 && params.candidates == Candidates::Maximal {
-                    self.offer(value, p.survival);
-                }
             }
             self.path.pop();
         }
-        children
     }
 
     /// Beam search of width `k`. Depth by depth, every kept partial path grows by each
     /// simple continuation; of all the new partial paths the `k` with the least rank
     /// are kept. The rank is the objective of the partial path, plus for
-    /// [`Candidates::Maximal`] `S * (L - depth) * mean tau` (the cost of the edges
+    /// [`Candidates::FullLength`] `S * (L - depth) * mean tau` (the cost of the edges
     /// still to come if nothing more were allocated), so that paths of the same depth
     /// compare on what they promise for a full-length path. Candidates are all
     /// partial paths generated (or, for `Maximal`, the maximal ones among them).
@@ -215,6 +211,35 @@ impl PathSearch {
         &mut self,
         net: &Network,
         table: &HazardTable,
+        params: &PathParams,
+        q: &Query,
+        k: usize,
+    ) -> Result<Recommendation, PathError> {
+        self.beam_with(net, table, None, params, q, k)
+    }
+
+    /// Beam search ranked by a cost-to-go instead: `T + S * J_r(e, step)` with r the
+    /// edges still allowed (see [`CostToGo`]). `guide` must be built for `params`.
+    pub fn beam_guided(
+        &mut self,
+        net: &Network,
+        table: &HazardTable,
+        guide: &CostToGo,
+        params: &PathParams,
+        q: &Query,
+        k: usize,
+    ) -> Result<Recommendation, PathError> {
+        if guide.params != Some(*params) {
+            return Err(PathError::GuideMismatch);
+        }
+        self.beam_with(net, table, Some(guide), params, q, k)
+    }
+
+    fn beam_with(
+        &mut self,
+        net: &Network,
+        table: &HazardTable,
+        guide: Option<&CostToGo>,
         params: &PathParams,
         q: &Query,
         k: usize,
@@ -262,7 +287,6 @@ impl PathSearch {
                     self.visited[net.edge(it.edge).to.ix()] = self.stamp;
                     i = it.parent as usize;
                 }
-                let before = level.len();
                 for &e in next {
                     if self.visited[net.edge(e).to.ix()] == self.stamp {
                         continue;
@@ -271,11 +295,21 @@ impl PathSearch {
                     let stopped = p.advance(table, e, params.epsilon);
                     self.evaluated += 1;
                     let value = p.value(table, e, params.tail);
-                    let key = match params.candidates {
-                        Candidates::AllPrefixes => value,
-                        Candidates::Maximal => {
-                            let left = (q.depth - depth - 1) as f64;
-                            value + p.survival * left * table.mean_tau
+                    let key = match (guide, params.candidates) {
+                        (Some(g), _) => {
+                            let r = q.depth - depth - 1;
+                            p.t_alloc + p.survival * g.get(r, e, p.step)
+                        }
+                        (None, Candidates::AllPrefixes) => value,
+                        (None, Candidates::FullLength) => {
+                            let left = (q.depth - depth - 1) as f64 * table.mean_tau;
+                            let h = table.mean_hazard;
+                            let rest = if h > 0.0 {
+                                (1.0 - (-h * left).exp()) / h
+                            } else {
+                                left
+                            };
+                            value + p.survival * rest
                         }
                     };
                     level.push(Item {
@@ -288,21 +322,13 @@ impl PathSearch {
                     });
                     order += 1;
                 }
-                if let (Some(it), true) = (parent, level.len() == before) {
-                    // A kept partial path with no simple continuation is maximal.
-                    if params.candidates == Candidates::Maximal {
-                        Self::trace(&mut self.path, done, depth, pi);
-                        let v = it.progress.value(table, it.edge, params.tail);
-                        self.offer(v, it.progress.survival);
-                    }
-                }
             }
             // Candidates among the new partial paths.
             let full = depth + 1 == q.depth;
             for &it in level.iter() {
                 let counts = match params.candidates {
                     Candidates::AllPrefixes => true,
-                    Candidates::Maximal => full || it.stopped,
+                    Candidates::FullLength => full || it.stopped,
                 };
                 if counts {
                     Self::trace(&mut self.path, done, depth, it.parent as usize);
@@ -322,7 +348,7 @@ impl PathSearch {
             }
         }
         self.levels = levels;
-        self.result()
+        self.result(q.depth)
     }
 
     /// Writes into `path` the edges of the partial path ending with item `idx` of

@@ -46,6 +46,7 @@ pub struct HazardTable {
     pub(crate) factor: Vec<f64>,
     pub(crate) tau_steps: Vec<u32>,
     pub(crate) mean_tau: f64,
+    pub(crate) mean_hazard: f64,
 }
 
 impl HazardTable {
@@ -75,6 +76,8 @@ impl HazardTable {
                 }
             }
         }
+        let n = self.h.len().max(1) as f64;
+        self.mean_hazard = self.h.iter().sum::<f64>() / n;
         self.tau_steps.clear();
         self.tau_steps
             .extend((0..ne).map(|e| f.edge_steps(EdgeIdx(e as u32)) as u32));

@@ -1,0 +1,144 @@
+//! A cost-to-go that guides beam search: for every edge e, step k and number r of
+//! edges still allowed, the least expected remaining time to allocation per unit of
+//! survival, `J_r(e, k)`, over *relaxed* continuations (nodes may repeat, no early
+//! stop). Ranking a partial path by `T + S * J_r(last edge, step)` lets the beam see
+//! hotspots beyond its depth; exhaustive search needs no guide.
+//!
+//! Per edge f and start step k, crossing f gives `A_f(k) = dt sum_{i<m} prod_{j<i}
+//! x_{k+j}` (the expected time spent on f, given survival 1 at its start) and
+//! `B_f(k) = prod_{j<m} x_{k+j}` (the survival across it), with x = exp(-h dt) and
+//! m = tau_f in steps. Then
+//! `J_0(e, k) = tail residual`, and
+//! `J_r(e, k) = min_f A_f(k) + B_f(k) J_{r-1}(f, k + m_f)` over successors f of e,
+//! also allowing to stop (`J_0`) when every prefix is a candidate, and `J_0` at a
+//! dead end.
+
+use super::eval::{Candidates, PathParams, Tail};
+use super::table::HazardTable;
+use crate::net::{EdgeIdx, Network};
+
+/// The cost-to-go table of one forecast, for one objective and up to `depth` edges.
+#[derive(Debug, Clone, Default)]
+pub struct CostToGo {
+    pub(crate) params: Option<PathParams>,
+    depth: usize,
+    stride: usize,
+    ne: usize,
+    /// `[r * ne * stride + e * stride + k]` for r in 0..depth.
+    j: Vec<f64>,
+    cross: Vec<f64>,
+    survive: Vec<f64>,
+    lam: Vec<f64>,
+}
+
+impl CostToGo {
+    pub fn new(net: &Network, table: &HazardTable, params: &PathParams, depth: usize) -> Self {
+        let mut g = CostToGo::default();
+        g.rebuild(net, table, params, depth);
+        g
+    }
+
+    /// Refills the table for a new forecast, reusing its buffers.
+    pub fn rebuild(
+        &mut self,
+        net: &Network,
+        table: &HazardTable,
+        params: &PathParams,
+        depth: usize,
+    ) {
+        let (ne, stride, dt) = (table.num_edges(), table.steps() + 1, table.dt());
+        let depth = depth.max(1);
+        self.params = Some(*params);
+        self.depth = depth;
+        self.stride = stride;
+        self.ne = ne;
+        self.cross.clear();
+        self.cross.resize(ne * stride, 0.0);
+        self.survive.clear();
+        self.survive.resize(ne * stride, 0.0);
+        let last = stride - 1;
+        for e in 0..ne {
+            let edge = EdgeIdx(e as u32);
+            let m = table.edge_steps(edge);
+            let row = e * stride;
+            // Cumulative hazard lam[k] = sum_{j<k} h_j dt, past the horizon with the
+            // last hazard, far enough for k + m.
+            self.lam.clear();
+            self.lam.push(0.0);
+            for k in 0..stride + m {
+                let next = self.lam[k] + table.hazard(edge, k) * dt;
+                self.lam.push(next);
+            }
+            // At the horizon the factors are constant: closed forms.
+            let x = table.factor(edge, last);
+            let xm = x.powi(m as i32);
+            self.survive[row + last] = xm;
+            self.cross[row + last] = if x < 1.0 {
+                dt * (1.0 - xm) / (1.0 - x)
+            } else {
+                dt * m as f64
+            };
+            // Backwards: A(k) = dt + x_k A(k+1) - dt B(k).
+            for k in (0..last).rev() {
+                let b = (-(self.lam[k + m] - self.lam[k])).exp();
+                self.survive[row + k] = b;
+                let a = dt + table.factor(edge, k) * self.cross[row + k + 1] - dt * b;
+                // Round-off only; A is a sum of positive terms.
+                self.cross[row + k] = a.max(0.0);
+            }
+        }
+        self.j.clear();
+        self.j.resize(depth * ne * stride, 0.0);
+        for e in 0..ne {
+            for k in 0..stride {
+                self.j[e * stride + k] = residual(table, params.tail, EdgeIdx(e as u32), k);
+            }
+        }
+        let layer = ne * stride;
+        for r in 1..depth {
+            let (prev, cur) = self.j[(r - 1) * layer..(r + 1) * layer].split_at_mut(layer);
+            for e in net.edge_indices() {
+                let succ = net.successors(e);
+                let stop_allowed = succ.is_empty() || params.candidates == Candidates::AllPrefixes;
+                for k in 0..stride {
+                    let mut best = if stop_allowed {
+                        prev[e.ix() * stride + k].min(residual(table, params.tail, e, k))
+                    } else {
+                        f64::INFINITY
+                    };
+                    for &f in succ {
+                        let fi = f.ix() * stride + k;
+                        let after = (k + table.edge_steps(f)).min(last);
+                        let v = self.cross[fi] + self.survive[fi] * prev[f.ix() * stride + after];
+                        best = best.min(v);
+                    }
+                    cur[e.ix() * stride + k] = best;
+                }
+            }
+        }
+    }
+
+    /// `J_r(e, k)`, with r capped at the depth the table was built for.
+    #[inline]
+    pub fn get(&self, r: usize, e: EdgeIdx, k: usize) -> f64 {
+        let r = r.min(self.depth - 1);
+        self.j[r * self.ne * self.stride + e.ix() * self.stride + k.min(self.stride - 1)]
+    }
+}
+
+/// The tail residual per unit of survival at the end of a path on `e` at step `k`.
+#[inline]
+pub(crate) fn residual(table: &HazardTable, tail: Tail, e: EdgeIdx, k: usize) -> f64 {
+    match tail {
+        Tail::None => 0.0,
+        Tail::Constant(c) => c,
+        Tail::LastHazard { cap } => {
+            let h = table.hazard(e, k);
+            if h > 0.0 {
+                (1.0 / h).min(cap)
+            } else {
+                cap
+            }
+        }
+    }
+}
