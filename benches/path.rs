@@ -49,6 +49,14 @@ fn bench(c: &mut Criterion<CpuTime>) {
             },
         ),
         (
+            "full_length_no_early_stop",
+            PathParams {
+                candidates: Candidates::FullLength,
+                epsilon: 1e-12,
+                ..PathParams::default()
+            },
+        ),
+        (
             "tail60",
             PathParams {
                 tail: Tail::Constant(60.0),

@@ -185,3 +185,40 @@ fn rates_trait_objects_agree() {
     assert_eq!(runs[0], runs[2]);
     assert!(runs[0][ne - 1] > 0.0);
 }
+
+#[test]
+fn survival_stays_exact_when_the_running_product_is_rescaled() {
+    // A 400 s edge under h = 1 with dt = 0.5: the cohort keeps (1 - h dt)^800 =
+    // 2^-800 (about 1.5e-241), far below where the running product is rescaled.
+    let node = |id: &str| Node {
+        id: id.into(),
+        x: 0.0,
+        y: 0.0,
+    };
+    let edges = vec![Edge {
+        id: "ab".into(),
+        from: NodeIdx(0),
+        to: NodeIdx(1),
+        lanes: 1,
+        length: 4000.0,
+        speed: 10.0,
+    }];
+    let net = Network::from_parts(vec![node("a"), node("b"), node("c")], edges, &[]).unwrap();
+    let dt = 0.5;
+    let mut model = line_model(&net, 0.0);
+    model.node_rate = 1.0 / dt;
+    let mut init = InitialState::empty(&net);
+    init.p[0] = 1.0;
+    init.q[0] = 1e6;
+    let rates = ConstantRates(vec![0.0]);
+    let mut f = Forecaster::new();
+    let out = f
+        .run(&net, &model, &init, &rates, Params { dt, horizon: 401.0 })
+        .unwrap();
+    let arrived = out.p_at(out.steps(), NodeIdx(1));
+    let exact = 0.5f64.powi(800);
+    assert!(
+        ((arrived - exact) / exact).abs() < 1e-9,
+        "{arrived:e} vs {exact:e}"
+    );
+}

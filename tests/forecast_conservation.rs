@@ -218,3 +218,37 @@ proptest! {
         assert_conserved_and_non_negative(f);
     }
 }
+
+#[test]
+fn trip_ends_split_by_popularity_and_time() {
+    // Two destinations: 1/4 of trips end at node 8 after 10 s, 3/4 at node 6 after
+    // 20 s. Allocations happen only on edge 0 (the only one with passengers).
+    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
+    let (d8, d6) = (NodeIdx(8), NodeIdx(6));
+    let trip_ends = TripEnds::from_fn(&net, vec![d8, d6], vec![0.25, 0.75], |_, j| {
+        if j == 0 {
+            10.0
+        } else {
+            20.0
+        }
+    })
+    .unwrap();
+    let model = Model::new(&net, 0.0, trip_ends);
+    let mut init = InitialState::empty(&net);
+    init.q[0] = 2.0;
+    init.d[0] = 2.0;
+    let rates = ConstantRates(vec![0.0; net.num_edges()]);
+    let mut fc = Forecaster::new();
+    let f = fc
+        .run(&net, &model, &init, &rates, Params { dt: 0.5, horizon: 30.0 })
+        .unwrap();
+    let first = f.occupied()[1] - f.occupied()[0];
+    // Idle drivers reach nodes 6 and 8 by cruising too, but later: they are at
+    // least two (node 8) or three (node 6) 10 s edges from edge 0, so by then
+    // only returns arrive.
+    assert!(f.p_at(20, d8).abs() < 1e-15);
+    assert!((f.p_at(21, d8) - 0.25 * first).abs() < 1e-12);
+    assert!(f.p_at(40, d6).abs() < 1e-15);
+    assert!(f.p_at(41, d6) >= 0.75 * first - 1e-12);
+    assert_conserved_and_non_negative(f);
+}
