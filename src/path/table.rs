@@ -46,6 +46,7 @@ pub struct HazardTable {
     pub(crate) factor: Vec<f64>,
     pub(crate) tau_steps: Vec<u32>,
     pub(crate) mean_tau: f64,
+    pub(crate) mean_hazard: f64,
 }
 
 impl HazardTable {
@@ -75,11 +76,17 @@ impl HazardTable {
                 }
             }
         }
+        let n = self.h.len().max(1) as f64;
+        self.mean_hazard = self.h.iter().sum::<f64>() / n;
         self.tau_steps.clear();
         self.tau_steps
             .extend((0..ne).map(|e| f.edge_steps(EdgeIdx(e as u32)) as u32));
         let sum: f64 = self.tau_steps.iter().map(|&m| m as f64).sum();
-        self.mean_tau = if ne > 0 { sum / ne as f64 * f.dt() } else { 0.0 };
+        self.mean_tau = if ne > 0 {
+            sum / ne as f64 * f.dt()
+        } else {
+            0.0
+        };
     }
 
     pub fn dt(&self) -> f64 {
