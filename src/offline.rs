@@ -9,7 +9,7 @@ use crate::demand::{place_fleet, Demand, Scenario};
 use crate::forecast::{Forecast, ForecastError, Forecaster, InitialState, Model, Params, TripEnds};
 use crate::net::{Network, NodeIdx};
 use crate::path::{
-    Candidates, HazardTable, PathError, PathParams, PathSearch, Query, Recommendation, Start, TaggedHazard,
+    Candidates, CostToGo, HazardTable, PathError, PathParams, PathSearch, Query, Recommendation, Start, TaggedHazard,
     Tail,
 };
 
@@ -61,8 +61,9 @@ pub struct SearchSpec {
     pub all_prefixes: bool,
 }
 
-/// The best path from `from` at t = 0, and the seconds the search took (the
-/// hazard table is built outside the timed part, once per forecast).
+/// The best path from `from` at t = 0, and the seconds the query took (the hazard
+/// table is built outside the timed part, once per forecast; the beam's guide is
+/// inside it, since a single query pays for it).
 pub fn recommend(
     net: &Network,
     forecast: &Forecast,
@@ -74,14 +75,17 @@ pub fn recommend(
     let params = PathParams {
         epsilon: spec.epsilon,
         tail: if spec.tail { Tail::LastHazard { cap: horizon } } else { Tail::None },
-        candidates: if spec.all_prefixes { Candidates::AllPrefixes } else { Candidates::Maximal },
+        candidates: if spec.all_prefixes { Candidates::AllPrefixes } else { Candidates::FullLength },
     };
     let q = Query { start: from, depth: spec.depth, start_time: 0.0 };
     let mut search = PathSearch::new();
     let started = Instant::now();
     let rec = match spec.search {
         Search::Exhaustive => search.exhaustive(net, &table, &params, &q)?,
-        Search::Beam(k) => search.beam(net, &table, &params, &q, k)?,
+        Search::Beam(k) => {
+            let guide = CostToGo::new(net, &table, &params, spec.depth);
+            search.beam_guided(net, &table, &guide, &params, &q, k)?
+        }
     };
     Ok((rec, started.elapsed().as_secs_f64()))
 }

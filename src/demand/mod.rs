@@ -8,14 +8,12 @@
 
 mod error;
 mod rates;
-mod reach;
 mod requests;
 mod routes;
 pub mod scenario;
 
 pub use error::DemandError;
 pub use rates::Demand;
-pub use reach::largest_scc;
 pub use requests::{generate_requests, place_fleet, Request, TaxiStart};
 pub(crate) use routes::csv_field;
 pub use routes::{

@@ -9,7 +9,6 @@ use rand::seq::index::sample;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::reach::largest_scc;
 use super::scenario::{EdgePick, NodePick, Scenario, Sinusoid};
 use super::DemandError;
 use crate::net::{EdgeIdx, Network, NodeIdx};
@@ -109,7 +108,11 @@ impl Demand {
     ) -> Result<Demand, DemandError> {
         scenario.validate()?;
         let spec = &scenario.demand;
-        let usable = largest_scc(net);
+        // The largest set of edges that can all reach each other: a ride between
+        // two of them always has a route, and a taxi dropped there can come back.
+        let comps = net.strongly_connected_components();
+        let big = comps.largest();
+        let usable: Vec<bool> = net.edge_indices().map(|e| Some(comps.of(e)) == big).collect();
         let usable_edges: Vec<EdgeIdx> = net.edge_indices().filter(|e| usable[e.ix()]).collect();
         // One edge alone cannot carry a ride (origin and destination must differ).
         if usable_edges.len() < 2 {

@@ -203,7 +203,8 @@ pub enum Search {
 pub struct WgcParams {
     /// Forecast horizon T in seconds.
     pub horizon: f64,
-    /// Euler step dt in seconds.
+    /// Euler step dt in seconds. Forward Euler keeps the queues non-negative only
+    /// when dt (mu + 1) <= 1 (the node outflow runs at rate 1/s), so 1 s is too long.
     pub dt: f64,
     /// Maximum path length L in edges.
     pub depth: usize,
@@ -217,8 +218,8 @@ pub struct WgcParams {
     /// Let every prefix of up to `depth` edges compete, as the paper's Algorithm 1
     /// does. With the paper's objective (the survival integral up to the path's end)
     /// a prefix never scores worse than its extensions, so this picks one-edge paths;
-    /// by default only maximal paths (`depth` edges, or no simple continuation)
-    /// compete, which compares like with like.
+    /// by default only full-length paths (`depth` edges, or stopped early because
+    /// S < epsilon) compete, which compares like with like.
     pub all_prefixes: bool,
 }
 
@@ -226,7 +227,7 @@ impl Default for WgcParams {
     fn default() -> Self {
         WgcParams {
             horizon: 600.0,
-            dt: 1.0,
+            dt: 0.5,
             depth: 8,
             search: Search::Beam(16),
             forecast_period: 30.0,

@@ -13,7 +13,9 @@ use crate::forecast::{
     ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
 };
 use crate::net::{EdgeIdx, Network, NodeIdx};
-use crate::path::{Candidates, HazardTable, PathParams, PathSearch, Query, Start, TaggedHazard, Tail};
+use crate::path::{
+    Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, TaggedHazard, Tail,
+};
 
 use super::{Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
 
@@ -35,6 +37,9 @@ pub struct Wgc {
     model: Model,
     forecaster: Forecaster,
     table: HazardTable,
+    /// Guides beam search beyond its depth (plain beam missed the 1% quality target
+    /// on full-length paths; see docs/BENCHMARKS.md).
+    guide: CostToGo,
     search: PathSearch,
     /// Simulated time of the forecast's t = 0; `None` before the first forecast.
     t0: Option<f64>,
@@ -60,12 +65,13 @@ impl Wgc {
             path_params: PathParams {
                 epsilon: params.epsilon,
                 tail: if params.tail { Tail::LastHazard { cap: params.horizon } } else { Tail::None },
-                candidates: if params.all_prefixes { Candidates::AllPrefixes } else { Candidates::Maximal },
+                candidates: if params.all_prefixes { Candidates::AllPrefixes } else { Candidates::FullLength },
             },
             params: params.clone(),
             model,
             forecaster: Forecaster::new(),
             table: HazardTable::default(),
+            guide: CostToGo::default(),
             search: PathSearch::new(),
             t0: None,
             next_forecast: 0.0,
@@ -98,6 +104,9 @@ impl Wgc {
         let params = Params { dt: self.params.dt, horizon: self.params.horizon };
         let f = self.forecaster.run(net, &self.model, &init, &rates, params)?;
         self.table.rebuild(f, TaggedHazard::Limit);
+        if let Search::Beam(_) = self.params.search {
+            self.guide.rebuild(net, &self.table, &self.path_params, self.params.depth);
+        }
         self.t0 = Some(obs.time);
         self.cost.forecasts += 1;
         self.cost.forecast_seconds += started.elapsed().as_secs_f64();
@@ -140,7 +149,9 @@ impl Strategy for Wgc {
         };
         let found = match self.params.search {
             Search::Exhaustive => self.search.exhaustive(ctx.net, &self.table, &self.path_params, &q),
-            Search::Beam(k) => self.search.beam(ctx.net, &self.table, &self.path_params, &q, k),
+            Search::Beam(k) => {
+                self.search.beam_guided(ctx.net, &self.table, &self.guide, &self.path_params, &q, k)
+            }
         };
         self.cost.queries += 1;
         self.cost.query_seconds += started.elapsed().as_secs_f64();
