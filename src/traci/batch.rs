@@ -1,9 +1,13 @@
 //! Several commands in one message, one round trip: a [`Batch`] collects commands
 //! and hands out typed [`Handle`]s; [`Replies`] turns each handle into its result.
 //!
-//! SUMO runs a message's commands in order and answers them all in one reply; a
-//! step inside the message runs the simulation step before the commands after it,
-//! so `[step, getTaxiFleet, getTaxiReservations]` observes the state after the step.
+//! SUMO runs a message's commands in order and answers them all in one reply. A
+//! simulation step is different: SUMO 1.28 first runs every other command of the
+//! message, then the step, and answers the step last (checked with raw bytes: in
+//! `[get time, step, get time]` both gets read the time before the step), and two
+//! steps in one message make it quit. So a batch holds at most one step, always
+//! sends it last, and everything else in the batch sees the state before the step;
+//! what is needed after a step comes from subscriptions or the next batch.
 
 use std::marker::PhantomData;
 
@@ -87,6 +91,10 @@ impl<T> Handle<T> {
 pub struct Batch {
     pub(crate) buf: Vec<u8>,
     pub(crate) expects: Vec<Expect>,
+    /// The step's target time and handle index, sent after everything else.
+    step: Option<(f64, usize)>,
+    /// Where the commands end and the step (if any) begins in `buf`.
+    body_end: usize,
 }
 
 impl Default for Batch {
@@ -100,8 +108,10 @@ impl Batch {
         let mut buf = Vec::with_capacity(256);
         wire::begin_message(&mut buf);
         Batch {
+            body_end: buf.len(),
             buf,
             expects: Vec::new(),
+            step: None,
         }
     }
 
@@ -109,7 +119,9 @@ impl Batch {
     pub fn clear(&mut self) {
         self.buf.clear();
         wire::begin_message(&mut self.buf);
+        self.body_end = self.buf.len();
         self.expects.clear();
+        self.step = None;
     }
 
     pub fn len(&self) -> usize {
@@ -121,12 +133,18 @@ impl Batch {
     }
 
     fn push<T>(&mut self, e: Expect) -> Handle<T> {
+        // Commands are written straight into the buffer; a step is added by finish.
+        self.body_end = self.buf.len();
         self.expects.push(e);
         Handle::new(self.expects.len() - 1)
     }
 
     /// The finished message, length included: what goes on the wire.
     pub fn finish(&mut self) -> &[u8] {
+        self.buf.truncate(self.body_end);
+        if let Some((target, _)) = self.step {
+            wire::put_simstep(&mut self.buf, target);
+        }
         wire::end_message(&mut self.buf, 0);
         &self.buf
     }
@@ -134,7 +152,15 @@ impl Batch {
     /// Decodes the body of SUMO's reply message (without its length) to this
     /// batch: sans-I/O, so replies can be tested without a socket.
     pub fn decode(&self, reply_body: &[u8]) -> Result<Replies, TraciError> {
-        decode_replies(reply_body, &self.expects)
+        decode_replies(reply_body, self)
+    }
+
+    /// The order SUMO answers in: the step last.
+    pub(crate) fn reply_order(&self) -> impl Iterator<Item = usize> + '_ {
+        let step = self.step.map(|(_, i)| i);
+        (0..self.expects.len())
+            .filter(move |&i| Some(i) != step)
+            .chain(step)
     }
 
     // ------------------------------------------------------------ generic
@@ -171,10 +197,21 @@ impl Batch {
     }
 
     /// One simulation step (`target_time` 0) or up to `target_time`; the result is
-    /// every subscription's values after the step.
+    /// every subscription's values after the step. The step runs after all other
+    /// commands of the batch; calling this again only changes the target time.
     pub fn step(&mut self, target_time: f64) -> Handle<Vec<SubscriptionResult>> {
-        wire::put_simstep(&mut self.buf, target_time);
-        self.push(Expect::Step)
+        match &mut self.step {
+            Some((t, index)) => {
+                *t = target_time;
+                Handle::new(*index)
+            }
+            None => {
+                self.expects.push(Expect::Step);
+                let index = self.expects.len() - 1;
+                self.step = Some((target_time, index));
+                Handle::new(index)
+            }
+        }
     }
 
     pub fn close(&mut self) -> Handle<()> {
@@ -332,10 +369,12 @@ impl Replies {
 }
 
 /// Decodes the reply message body to a batch with these expectations.
-pub(crate) fn decode_replies(body: &[u8], expects: &[Expect]) -> Result<Replies, TraciError> {
+pub(crate) fn decode_replies(body: &[u8], batch: &Batch) -> Result<Replies, TraciError> {
+    let expects = &batch.expects;
     let mut r = wire::Reader::new(body);
-    let mut replies = Vec::with_capacity(expects.len());
-    for &e in expects {
+    let mut replies = vec![Reply::Taken; expects.len()];
+    for index in batch.reply_order() {
+        let e = expects[index];
         let what = e.describe();
         let status = wire::read_status(&mut r)
             .map_err(|err| TraciError::wire(&format!("status of {what}"), err))?;
@@ -346,7 +385,18 @@ pub(crate) fn decode_replies(body: &[u8], expects: &[Expect]) -> Result<Replies,
             ));
         }
         if status.kind != StatusKind::Ok {
-            replies.push(Reply::Failed(status));
+            // A refused subscription is still followed by its (failed) result
+            // command; a refused get is not. Response ids never collide with
+            // request ids, so a peek tells.
+            if matches!(e, Expect::Subscribe { .. } | Expect::Get { .. }) {
+                let mut peek = r.clone();
+                if let Ok(next) = peek.command() {
+                    if next.id == e.cmd().wrapping_add(RESPONSE_OFFSET) {
+                        r = peek;
+                    }
+                }
+            }
+            replies[index] = Reply::Failed(status);
             continue;
         }
         let reply = match e {
@@ -380,7 +430,7 @@ pub(crate) fn decode_replies(body: &[u8], expects: &[Expect]) -> Result<Replies,
                 Reply::Subscribed(Some(s))
             }
         };
-        replies.push(reply);
+        replies[index] = reply;
     }
     if !r.is_empty() {
         return Err(TraciError::protocol(
@@ -418,7 +468,7 @@ mod tests {
             wire::put_string(b, "");
             wire::put_typed_double(b, 12.0);
         });
-        let mut replies = decode_replies(&reply, &batch.expects).unwrap();
+        let mut replies = batch.decode(&reply).unwrap();
         assert_eq!(replies.failures(), 1);
         match replies.take(bad) {
             Err(TraciError::Status { message, command, .. }) => {
@@ -438,14 +488,14 @@ mod tests {
         let mut reply = Vec::new();
         status(&mut reply, CMD_CLOSE, RTYPE_OK, "");
         assert!(matches!(
-            decode_replies(&reply, &batch.expects),
+            batch.decode(&reply),
             Err(TraciError::Protocol { .. })
         ));
         let mut reply = Vec::new();
         status(&mut reply, CMD_SETORDER, RTYPE_OK, "");
         reply.push(0);
         assert!(matches!(
-            decode_replies(&reply, &batch.expects),
+            batch.decode(&reply),
             Err(TraciError::Protocol { .. })
         ));
     }
@@ -461,9 +511,72 @@ mod tests {
             wire::put_string(b, "t");
             wire::put_typed_string(b, "fast");
         });
-        let mut replies = decode_replies(&reply, &batch.expects).unwrap();
+        let mut replies = batch.decode(&reply).unwrap();
         let e = replies.take(h).unwrap_err().to_string();
         assert!(e.contains("vehicle get 0x40"), "{e}");
+    }
+
+    #[test]
+    fn the_step_is_sent_and_answered_last() {
+        let mut batch = Batch::new();
+        let step = batch.step(0.0);
+        let time = batch.sim_time();
+        assert_eq!(batch.step(5.0).index, step.index, "one step per batch");
+        let msg = batch.finish().to_vec();
+        let (body, _) = wire::split_message(&msg).unwrap();
+        let mut r = wire::Reader::new(body);
+        assert_eq!(r.command().unwrap().id, CMD_GET_SIM_VARIABLE);
+        let last = r.command().unwrap();
+        assert_eq!(last.id, CMD_SIMSTEP);
+        assert_eq!(last.payload, 5.0f64.to_be_bytes());
+        assert!(r.is_empty());
+        assert_eq!(batch.finish(), msg.as_slice(), "finish is idempotent");
+        // SUMO's order: the get, then the step with no subscriptions.
+        let mut reply = Vec::new();
+        status(&mut reply, CMD_GET_SIM_VARIABLE, RTYPE_OK, "");
+        wire::put_command(&mut reply, CMD_GET_SIM_VARIABLE + RESPONSE_OFFSET, |b| {
+            b.push(VAR_TIME);
+            wire::put_string(b, "");
+            wire::put_typed_double(b, 3.0);
+        });
+        status(&mut reply, CMD_SIMSTEP, RTYPE_OK, "");
+        wire::put_i32(&mut reply, 0);
+        let mut replies = batch.decode(&reply).unwrap();
+        assert_eq!(replies.take(time).unwrap(), 3.0);
+        assert!(replies.take(step).unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_refused_subscription_result_is_skipped() {
+        // As SUMO 1.28 answers subscribing a car to `device.taxi.state`: an error
+        // status, then the subscription result with the failed variable.
+        let mut batch = Batch::new();
+        let sub = batch.subscribe(
+            CMD_SUBSCRIBE_VEHICLE_VARIABLE,
+            "car0",
+            &[VarRequest::from(VAR_ROAD_ID)],
+            0.0,
+            1.0,
+        );
+        let time = batch.sim_time();
+        let mut reply = Vec::new();
+        status(&mut reply, CMD_SUBSCRIBE_VEHICLE_VARIABLE, RTYPE_ERR, "Could not add subscription.");
+        wire::put_command(&mut reply, 0xe4, |b| {
+            wire::put_string(b, "car0");
+            b.push(1);
+            b.push(VAR_ROAD_ID);
+            b.push(RTYPE_ERR);
+            wire::put_typed_string(b, "no device");
+        });
+        status(&mut reply, CMD_GET_SIM_VARIABLE, RTYPE_OK, "");
+        wire::put_command(&mut reply, CMD_GET_SIM_VARIABLE + RESPONSE_OFFSET, |b| {
+            b.push(VAR_TIME);
+            wire::put_string(b, "");
+            wire::put_typed_double(b, 1.0);
+        });
+        let mut replies = batch.decode(&reply).unwrap();
+        assert!(matches!(replies.take(sub), Err(TraciError::Status { .. })));
+        assert_eq!(replies.take(time).unwrap(), 1.0);
     }
 
     #[test]
@@ -475,8 +588,8 @@ mod tests {
         let (body, used) = wire::split_message(&msg).unwrap();
         assert_eq!(used, msg.len());
         let mut r = wire::Reader::new(body);
-        assert_eq!(r.command().unwrap().id, CMD_SIMSTEP);
         assert_eq!(r.command().unwrap().id, CMD_GET_VEHICLE_VARIABLE);
+        assert_eq!(r.command().unwrap().id, CMD_SIMSTEP);
         assert!(r.is_empty());
         batch.clear();
         assert!(batch.is_empty());

@@ -5,7 +5,7 @@ use std::io::{ErrorKind, Read, Write};
 use std::net::{Ipv4Addr, SocketAddr, TcpListener, TcpStream};
 use std::time::{Duration, Instant};
 
-use super::batch::{decode_replies, Batch, FromReply, Handle, Replies};
+use super::batch::{Batch, FromReply, Handle, Replies};
 use super::constants::TRACI_VERSION;
 use super::error::TraciError;
 use super::process::{SumoConfig, SumoProcess};
@@ -135,7 +135,7 @@ impl Client {
             return Err(TraciError::Closed);
         }
         if batch.is_empty() {
-            return decode_replies(&[], &[]);
+            return batch.decode(&[]);
         }
         let msg = batch.finish();
         if let Err(source) = self.stream.write_all(msg) {
@@ -146,7 +146,7 @@ impl Client {
         }
         let len = self.read_message()?;
         let body = &self.recv[4..len];
-        let replies = decode_replies(body, &batch.expects);
+        let replies = batch.decode(body);
         self.recv.drain(..len);
         replies
     }
@@ -222,7 +222,8 @@ impl Client {
         }
     }
 
-    fn stderr_tail(&self) -> String {
+    /// The kept end of the SUMO child's stderr (empty when not started here).
+    pub fn stderr_tail(&self) -> String {
         self.child
             .as_ref()
             .map(SumoProcess::stderr_tail)

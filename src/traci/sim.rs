@@ -1,11 +1,14 @@
 //! [`Simulation`] over TraCI: one round trip per step, kept cheap by subscriptions.
 //!
-//! Each step sends one message: subscriptions for the vehicles (and persons) that
-//! departed in the previous step, the step itself, and getTaxiReservations. The
+//! Each step is two round trips. The first message holds subscriptions for the
+//! vehicles (and persons) that departed in the previous step, then the step; its
 //! reply carries the simulation's departed/arrived lists and time (a simulation
-//! variable subscription), every subscribed taxi's road, lane position, route
-//! index, speed and `device.taxi.state` (variable subscriptions), and the waiting
-//! reservations. A vehicle therefore shows up in [`Observation::taxis`] from the
+//! variable subscription) and every subscribed taxi's road, lane position, route
+//! index, speed and `device.taxi.state` (variable subscriptions). The second asks
+//! for the waiting reservations: SUMO runs a step after the other commands of its
+//! message (see [`super::batch`]), and it drops person-domain subscriptions on the
+//! empty id, so reservations after the step cannot ride in the step's message.
+//! A vehicle therefore shows up in [`Observation::taxis`] from the
 //! step after its departure; SUMO refuses the subscription of a vehicle without a
 //! taxi device (its `device.taxi.state` does not exist), which is how taxis are
 //! told from other traffic. Subscriptions end by themselves on arrival.
@@ -303,10 +306,14 @@ impl Simulation for TraciSimulation {
             b.subscribe(CMD_SUBSCRIBE_PERSON_VARIABLE, p, &person_vars, 0.0, end);
         }
         let step = b.step(0.0);
-        let res = b.taxi_reservations(self.opts.reservations);
         let result = self.client.execute(&mut b);
-        self.batch = b;
-        let mut r = result?;
+        let mut r = match result {
+            Ok(r) => r,
+            Err(e) => {
+                self.batch = b;
+                return Err(e.into());
+            }
+        };
         // A refused vehicle subscription is a vehicle without a taxi device; a
         // refused person subscription a person who already left.
         let pending = std::mem::take(&mut self.pending_vehicles);
@@ -321,7 +328,11 @@ impl Simulation for TraciSimulation {
         }
         self.pending_persons.clear();
         let subs = r.take(step)?;
-        let reservations = r.take(res)?;
+        b.clear();
+        let res = b.taxi_reservations(self.opts.reservations);
+        let result = self.client.execute(&mut b);
+        self.batch = b;
+        let reservations = result?.take(res)?;
         self.read_step(subs, reservations)?;
         Ok(&self.obs)
     }

@@ -1,0 +1,353 @@
+//! The TraCI client against a real headless SUMO 1.28 on `nets/grid10.net.xml`.
+//! SUMO is found like the controller finds it (scripts/test sets WGC_SUMO_VENV);
+//! these tests fail, never skip, when it is missing.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use wgc_sumo::backend::{Action, Simulation, TaxiState};
+use wgc_sumo::traci::constants::*;
+use wgc_sumo::traci::scenario::{junction, GridScenario};
+use wgc_sumo::traci::{
+    Batch, Client, ObserveOptions, ReservationFilter, SubscriptionBody, SumoConfig, TraciError,
+    TraciSimulation,
+};
+
+fn net() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/grid10.net.xml")
+}
+
+/// A SUMO config for `routes` (XML text) written into `dir`.
+fn config(dir: &Path, routes: &str) -> SumoConfig {
+    let r = dir.join("routes.rou.xml");
+    std::fs::write(&r, routes).unwrap();
+    SumoConfig {
+        net_file: Some(net()),
+        route_files: vec![r],
+        seed: Some(42),
+        read_timeout: Duration::from_secs(10),
+        ..SumoConfig::default()
+    }
+}
+
+const TAXI_TYPE: &str = r#"<vType id="taxi" vClass="taxi"><param key="has.taxi.device" value="true"/></vType>"#;
+
+#[test]
+fn handshake_then_100_steps_observes_taxis_but_not_cars() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}<vType id="car" vClass="passenger"/>
+        <vehicle id="taxi0" type="taxi" depart="0"><route edges="A0A1"/></vehicle>
+        <vehicle id="taxi1" type="taxi" depart="0"><route edges="E5E6"/></vehicle>
+        <vehicle id="car0" type="car" depart="1"><route edges="C0C1 C1C2"/></vehicle>
+        </routes>"#
+    );
+    let client = Client::launch(&config(dir.path(), &routes)).expect("SUMO 1.28 must start");
+    assert_eq!(client.version().api, 22);
+    assert!(client.version().software.contains("1.28"));
+    let mut sim = TraciSimulation::new(client, ObserveOptions::default()).unwrap();
+    let mut saw_car_depart = false;
+    for step in 1..=100 {
+        let obs = sim.step().unwrap();
+        assert_eq!(obs.time, step as f64);
+        saw_car_depart |= obs.departed_vehicles.iter().any(|v| v == "car0");
+        if step >= 3 {
+            let mut ids: Vec<&str> = obs.taxis.iter().map(|t| t.id.as_str()).collect();
+            ids.sort();
+            assert_eq!(ids, ["taxi0", "taxi1"], "step {step}");
+            for t in &obs.taxis {
+                assert_eq!(t.state, TaxiState::Empty);
+                assert!(!t.road.is_empty());
+                assert!(t.lane_pos >= 0.0 && t.speed >= 0.0);
+                assert!(t.route_index >= 0);
+            }
+        }
+    }
+    assert!(saw_car_depart);
+    // randomCircling kept the idle taxis moving.
+    assert!(sim.observation().taxis.iter().all(|t| t.road != "A0A1" || t.speed > 0.0));
+    assert_eq!(sim.time(), 100.0);
+    sim.close().unwrap();
+}
+
+#[test]
+fn dispatched_taxi_picks_up_and_delivers() {
+    let dir = tempfile::tempdir().unwrap();
+    let tripinfo = dir.path().join("tripinfo.xml");
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}
+        <vehicle id="taxi0" type="taxi" depart="0"><route edges="B1B2"/></vehicle>
+        <person id="p0" depart="5" departPos="60"><ride from="C3C4" to="E4E5" lines="taxi"/></person>
+        </routes>"#
+    );
+    let mut cfg = config(dir.path(), &routes);
+    cfg.tripinfo_output = Some(tripinfo.clone());
+    cfg.end = Some(900.0);
+    let opts = ObserveOptions {
+        persons: true,
+        ..ObserveOptions::default()
+    };
+    let mut sim = TraciSimulation::launch(&cfg, opts).unwrap();
+    let mut states = Vec::new();
+    let mut dispatched = false;
+    let mut arrived = false;
+    let mut saw_person_waiting = false;
+    while sim.time() < 900.0 && !arrived {
+        let obs = sim.step().unwrap().clone();
+        saw_person_waiting |= obs.persons.iter().any(|p| p.id == "p0" && p.road == "C3C4");
+        if let Some(t) = obs.taxis.iter().find(|t| t.id == "taxi0") {
+            if states.last() != Some(&t.state) {
+                states.push(t.state);
+            }
+        }
+        if !dispatched {
+            if let Some(r) = obs.reservations.first() {
+                assert_eq!(r.persons, ["p0"]);
+                assert_eq!(r.from_edge, "C3C4");
+                assert_eq!(r.to_edge, "E4E5");
+                assert_eq!(r.depart_pos, 60.0);
+                let res = sim
+                    .apply(&[Action::DispatchTaxi {
+                        veh: "taxi0".into(),
+                        reservations: vec![r.id.clone()],
+                    }])
+                    .unwrap();
+                assert!(res[0].is_ok(), "{:?}", res[0]);
+                dispatched = true;
+            }
+        } else {
+            assert!(obs.reservations.is_empty(), "dispatched: no longer waiting");
+        }
+        arrived = obs.arrived_persons.iter().any(|p| p == "p0");
+    }
+    assert!(dispatched, "a reservation appeared");
+    assert!(arrived, "p0 arrived before t=900 (states {states:?})");
+    assert!(saw_person_waiting);
+    assert_eq!(
+        &states[..3],
+        [TaxiState::Empty, TaxiState::Pickup, TaxiState::Occupied],
+        "{states:?}"
+    );
+    // One more step: the drop-off has finished and the taxi is empty again.
+    for _ in 0..120 {
+        sim.step().unwrap();
+    }
+    let t = &sim.observation().taxis[0];
+    assert_eq!(t.state, TaxiState::Empty);
+    sim.close().unwrap();
+    let xml = std::fs::read_to_string(&tripinfo).unwrap();
+    assert!(
+        xml.contains(r#"<ride waitingTime="#) && xml.contains(r#"vehicle="taxi0""#),
+        "{xml}"
+    );
+    assert!(xml.contains(r#"customers="1""#), "{xml}");
+}
+
+#[test]
+fn unknown_vehicle_gives_sumos_error_and_the_connection_stays_usable() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}<vehicle id="taxi0" type="taxi" depart="0"><route edges="A0A1"/></vehicle></routes>"#
+    );
+    let mut client = Client::launch(&config(dir.path(), &routes)).unwrap();
+    client.step().unwrap();
+    match client.vehicle_road_id("ghost") {
+        Err(TraciError::Status { message, .. }) => {
+            assert_eq!(message, "Vehicle 'ghost' is not known.")
+        }
+        other => panic!("expected SUMO's error, got {other:?}"),
+    }
+    assert_eq!(client.sim_time().unwrap(), 1.0);
+    // In a batch, the failing command does not take the others with it.
+    let mut b = Batch::new();
+    let bad = b.set_route("ghost", &["A0A1"]);
+    let road = b.vehicle_road_id("taxi0");
+    let step = b.step(0.0);
+    let time = b.sim_time();
+    let mut r = client.execute(&mut b).unwrap();
+    assert!(matches!(r.take(bad), Err(TraciError::Status { .. })));
+    assert_eq!(r.take(road).unwrap(), "A0A1");
+    r.take(step).unwrap();
+    // SUMO runs a batch's step after its other commands: the time before the step.
+    assert_eq!(r.take(time).unwrap(), 1.0);
+    assert_eq!(client.sim_time().unwrap(), 2.0);
+    assert_eq!(client.vehicle_route("taxi0").unwrap()[0], "A0A1");
+    client.close().unwrap();
+}
+
+#[test]
+fn sumo_killed_mid_run_is_an_error_within_the_timeout() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}<vehicle id="taxi0" type="taxi" depart="0"><route edges="A0A1"/></vehicle></routes>"#
+    );
+    let mut cfg = config(dir.path(), &routes);
+    cfg.read_timeout = Duration::from_secs(3);
+    let mut client = Client::launch(&cfg).unwrap();
+    for _ in 0..5 {
+        client.step().unwrap();
+    }
+    let pid = client.child_pid().unwrap();
+    let status = std::process::Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let started = Instant::now();
+    let err = loop {
+        match client.step() {
+            Err(e) => break e,
+            Ok(_) => assert!(started.elapsed() < Duration::from_secs(5)),
+        }
+    };
+    assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+    assert!(
+        matches!(err, TraciError::SumoDied { .. }),
+        "expected SumoDied, got {err}"
+    );
+    assert!(err.to_string().contains("signal: 9"), "{err}");
+    // The connection is finished; it says so instead of hanging.
+    assert!(matches!(client.sim_time(), Err(TraciError::Closed)));
+}
+
+#[test]
+fn sumo_refusing_to_start_reports_its_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cfg = config(dir.path(), "<routes>");
+    cfg.net_file = Some(dir.path().join("missing.net.xml"));
+    match Client::launch(&cfg) {
+        Err(TraciError::SumoDied { stderr_tail, .. }) => {
+            assert!(stderr_tail.contains("missing.net.xml"), "{stderr_tail}")
+        }
+        other => panic!("expected SumoDied, got {other:?}"),
+    }
+}
+
+/// The edge out of `to` (a junction id like `C4`) that goes straight on, else
+/// turns, never back to `from`.
+fn next_edge(from: &str, to: &str) -> String {
+    let col = |j: &str| (j.as_bytes()[0] - b'A') as i32;
+    let row = |j: &str| j[1..].parse::<i32>().unwrap();
+    let (dx, dy) = (col(to) - col(from), row(to) - row(from));
+    let candidates = [(dx, dy), (dy, -dx), (-dy, dx)];
+    for (ax, ay) in candidates {
+        let (x, y) = (col(to) + ax, row(to) + ay);
+        if (0..10).contains(&x) && (0..10).contains(&y) {
+            return format!("{to}{}", junction(x as usize, y as usize));
+        }
+    }
+    unreachable!("every grid junction has a way on")
+}
+
+#[test]
+fn idle_taxi_rerouted_along_a_path_follows_it_edge_by_edge() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}<vehicle id="taxi0" type="taxi" depart="0"><route edges="E4E5"/></vehicle></routes>"#
+    );
+    let mut sim =
+        TraciSimulation::launch(&config(dir.path(), &routes), ObserveOptions::default()).unwrap();
+    // Wait until the taxi is on a normal edge.
+    let current = loop {
+        let obs = sim.step().unwrap();
+        if let Some(t) = obs.taxis.first() {
+            if !t.road.starts_with(':') && obs.time > 3.0 {
+                break t.road.clone();
+            }
+        }
+        assert!(sim.time() < 100.0);
+    };
+    let mut path = vec![current.clone()];
+    for _ in 0..6 {
+        let last = path.last().unwrap().clone();
+        path.push(next_edge(&last[..2], &last[2..]));
+    }
+    let res = sim
+        .apply(&[Action::SetRoute {
+            veh: "taxi0".into(),
+            edges: path.clone(),
+        }])
+        .unwrap();
+    assert!(res[0].is_ok(), "{:?}", res[0]);
+    assert_eq!(sim.vehicle_route("taxi0").unwrap()[..path.len()], path[..]);
+    let mut visited = vec![current];
+    while visited.len() < path.len() {
+        let obs = sim.step().unwrap();
+        let road = &obs.taxis[0].road;
+        if !road.starts_with(':') && visited.last() != Some(road) {
+            visited.push(road.clone());
+        }
+        assert!(sim.time() < 600.0, "visited only {visited:?}");
+    }
+    assert_eq!(visited, path);
+    sim.close().unwrap();
+}
+
+#[test]
+fn context_subscription_and_edge_stats() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = GridScenario {
+        taxis: 20,
+        taxi_depart_window: 2.0,
+        ..GridScenario::default()
+    };
+    let mut client = Client::launch(&config(dir.path(), &scenario.routes_xml())).unwrap();
+    for _ in 0..5 {
+        client.step().unwrap();
+    }
+    let ids = client.vehicle_ids().unwrap();
+    assert_eq!(ids.len(), 20);
+    let mut b = Batch::new();
+    let h = b.subscribe_context(
+        CMD_SUBSCRIBE_VEHICLE_CONTEXT,
+        &ids[0],
+        CMD_GET_VEHICLE_VARIABLE,
+        1.0e6,
+        &[VAR_ROAD_ID, VAR_SPEED],
+        0.0,
+        INVALID_DOUBLE_VALUE,
+    );
+    let mut r = client.execute(&mut b).unwrap();
+    let first = r.take(h).unwrap().unwrap();
+    let SubscriptionBody::Context { domain, objects } = first.body else {
+        panic!("a context result");
+    };
+    assert_eq!(domain, CMD_GET_VEHICLE_VARIABLE);
+    assert_eq!(objects.len(), 20, "a range covering the grid sees everyone");
+    let results = match client.step() {
+        Ok(r) => r,
+        Err(e) => {
+            std::thread::sleep(Duration::from_secs(1));
+            panic!("{e}: {}", client.stderr_tail())
+        }
+    };
+    assert!(results
+        .iter()
+        .any(|s| matches!(&s.body, SubscriptionBody::Context { objects, .. } if objects.len() == 20)));
+
+    let fleet = client
+        .taxi_fleet(wgc_sumo::traci::FleetFilter::All)
+        .unwrap();
+    assert_eq!(fleet.len(), 20);
+    assert_eq!(
+        client.vehicle_parameter(&ids[0], "device.taxi.state").unwrap(),
+        "0"
+    );
+    assert!(client
+        .taxi_reservations(ReservationFilter::ALL)
+        .unwrap()
+        .is_empty());
+    let road = client.vehicle_road_id(&ids[0]).unwrap();
+    let mut sim = TraciSimulation::new(client, ObserveOptions::default()).unwrap();
+    let edges = vec!["A0A1".to_string(), "J9J8".to_string()];
+    let stats = sim.edge_stats(&edges).unwrap();
+    assert_eq!(stats.len(), 2);
+    for s in &stats {
+        assert!(s.travel_time > 0.0 && s.mean_speed > 0.0 && s.vehicles >= 0);
+    }
+    if !road.starts_with(':') {
+        let s = sim.edge_stats(&[road]).unwrap();
+        assert!(s[0].vehicles >= 1);
+    }
+    sim.close().unwrap();
+}
