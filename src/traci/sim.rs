@@ -1,17 +1,21 @@
-//! [`Simulation`] over TraCI: one round trip per step, kept cheap by subscriptions.
+//! [`Simulation`] over TraCI: two round trips per step, kept cheap by
+//! subscriptions.
 //!
-//! Each step is two round trips. The first message holds subscriptions for the
-//! vehicles (and persons) that departed in the previous step, then the step; its
-//! reply carries the simulation's departed/arrived lists and time (a simulation
-//! variable subscription) and every subscribed taxi's road, lane position, route
-//! index, speed and `device.taxi.state` (variable subscriptions). The second asks
-//! for the waiting reservations: SUMO runs a step after the other commands of its
-//! message (see [`super::batch`]), and it drops person-domain subscriptions on the
-//! empty id, so reservations after the step cannot ride in the step's message.
-//! A vehicle therefore shows up in [`Observation::taxis`] from the
-//! step after its departure; SUMO refuses the subscription of a vehicle without a
-//! taxi device (its `device.taxi.state` does not exist), which is how taxis are
-//! told from other traffic. Subscriptions end by themselves on arrival.
+//! The first message subscribes the taxis that departed in the previous step (and
+//! the persons, if asked), then steps; its reply carries the simulation's time and
+//! departed/arrived lists (a simulation variable subscription) and every subscribed
+//! taxi's road and lane position (plus route index and speed unless turned off).
+//! The second message reads the waiting reservations and the pick-up and occupied
+//! taxi lists (getTaxiFleet with a state flag), from which each taxi's state comes,
+//! and, in steps where vehicles departed, the whole fleet, to tell taxis from other
+//! traffic. It cannot ride in the first: SUMO runs a step after the other commands
+//! of its message (see [`super::batch`]), and drops person-domain subscriptions on
+//! the empty id. A taxi shows up in [`Observation::taxis`] from the step after its
+//! departure; subscriptions end by themselves on arrival.
+//!
+//! Measured (docs/bench-traci.md): SUMO's cost per subscribed variable dominates
+//! the client's, so the taxi state is not a per-taxi `device.taxi.state`
+//! subscription but the two fleet lists, one domain-wide query each.
 
 use std::collections::HashSet;
 
@@ -21,10 +25,10 @@ use super::commands::StopRequest;
 use super::constants::*;
 use super::error::TraciError;
 use super::process::SumoConfig;
-use super::types::{ReservationFilter, TaxiState};
+use super::types::{FleetFilter, ReservationFilter, TaxiState};
 use super::wire::{SubscriptionBody, SubscriptionResult, Value, VarRequest};
 use crate::backend::{
-    Action, EdgeStats, Observation, PersonObs, Reservation, SimError, Simulation, TaxiObs,
+    Action, EdgeStats, Observation, PersonObs, SimError, Simulation, TaxiObs,
 };
 
 /// What each step observes.
@@ -34,6 +38,8 @@ pub struct ObserveOptions {
     pub reservations: ReservationFilter,
     /// Also subscribe every person (road, lane position, waiting time).
     pub persons: bool,
+    /// Subscribe taxis' route index and speed too (else they stay -1 and 0).
+    pub route_and_speed: bool,
 }
 
 impl Default for ObserveOptions {
@@ -41,6 +47,7 @@ impl Default for ObserveOptions {
         ObserveOptions {
             reservations: ReservationFilter::WAITING,
             persons: false,
+            route_and_speed: true,
         }
     }
 }
@@ -53,19 +60,6 @@ const SIM_VARS: [u8; 5] = [
     VAR_ARRIVED_PERSONS_IDS,
 ];
 
-fn taxi_vars() -> [VarRequest; 5] {
-    [
-        VAR_ROAD_ID.into(),
-        VAR_LANEPOSITION.into(),
-        VAR_ROUTE_INDEX.into(),
-        VAR_SPEED.into(),
-        VarRequest {
-            var: VAR_PARAMETER,
-            param: Some(Value::Str("device.taxi.state".into())),
-        },
-    ]
-}
-
 const PERSON_VARS: [u8; 3] = [VAR_ROAD_ID, VAR_LANEPOSITION, VAR_WAITING_TIME];
 
 /// SUMO driven over TraCI.
@@ -76,11 +70,12 @@ pub struct TraciSimulation {
     obs: Observation,
     /// Taxis with a live subscription.
     taxis: HashSet<String>,
-    /// Vehicles and persons to subscribe in the next step's message.
-    pending_vehicles: Vec<String>,
+    /// Taxis and persons to subscribe in the next step's message.
+    pending_taxis: Vec<String>,
     pending_persons: Vec<String>,
     batch: Batch,
-    taxi_vars: [VarRequest; 5],
+    taxi_vars: Vec<VarRequest>,
+    person_vars: Vec<VarRequest>,
 }
 
 impl TraciSimulation {
@@ -89,8 +84,8 @@ impl TraciSimulation {
         Self::new(Client::launch(cfg)?, opts)
     }
 
-    /// Uses an open connection (before the first step, or at any time: vehicles
-    /// already driving are subscribed in the next step).
+    /// Uses an open connection (before the first step, or at any time: taxis and
+    /// persons already there are subscribed in the next step).
     pub fn new(mut client: Client, opts: ObserveOptions) -> Result<Self, SimError> {
         let sim_vars: Vec<VarRequest> = SIM_VARS.iter().map(|&v| v.into()).collect();
         let mut b = Batch::new();
@@ -101,12 +96,12 @@ impl TraciSimulation {
             0.0,
             INVALID_DOUBLE_VALUE,
         );
-        let vehicles = b.vehicle_ids();
+        let fleet = b.taxi_fleet(FleetFilter::All);
         let persons = b.person_ids();
         let time = b.sim_time();
         let mut r = client.execute(&mut b)?;
         r.take(sub)?;
-        let pending_vehicles = r.take(vehicles)?;
+        let pending_taxis = r.take(fleet)?;
         let pending_persons = if opts.persons {
             r.take(persons)?
         } else {
@@ -116,15 +111,20 @@ impl TraciSimulation {
             time: r.take(time)?,
             ..Observation::default()
         };
+        let mut taxi_vars: Vec<VarRequest> = vec![VAR_ROAD_ID.into(), VAR_LANEPOSITION.into()];
+        if opts.route_and_speed {
+            taxi_vars.extend([VAR_ROUTE_INDEX.into(), VAR_SPEED.into()]);
+        }
         Ok(TraciSimulation {
             client,
             opts,
             obs,
             taxis: HashSet::new(),
-            pending_vehicles,
+            pending_taxis,
             pending_persons,
             batch: Batch::new(),
-            taxi_vars: taxi_vars(),
+            taxi_vars,
+            person_vars: PERSON_VARS.iter().map(|&v| v.into()).collect(),
         })
     }
 
@@ -133,15 +133,11 @@ impl TraciSimulation {
         &mut self.client
     }
 
-    fn read_step(
-        &mut self,
-        subs: Vec<SubscriptionResult>,
-        reservations: Vec<Reservation>,
-    ) -> Result<(), SimError> {
+    /// Fills the observation from the step's subscription results.
+    fn read_step(&mut self, subs: Vec<SubscriptionResult>) -> Result<(), SimError> {
         let obs = &mut self.obs;
         obs.taxis.clear();
         obs.persons.clear();
-        obs.reservations = reservations;
         for s in subs {
             let SubscriptionBody::Variable(vars) = s.body else {
                 continue;
@@ -163,10 +159,10 @@ impl TraciSimulation {
                             }
                             (VAR_ARRIVED_PERSONS_IDS, Value::StrList(l)) => obs.arrived_persons = l,
                             (var, value) => {
-                                return Err(SimError::Traci(TraciError::protocol(
+                                return Err(garbled(
                                     "simulation subscription values",
                                     format!("variable 0x{var:02x} = {}", value.kind()),
-                                )))
+                                ))
                             }
                         }
                     }
@@ -183,11 +179,42 @@ impl TraciSimulation {
         for a in &obs.arrived_vehicles {
             self.taxis.remove(a);
         }
-        self.pending_vehicles
-            .extend(obs.departed_vehicles.iter().cloned());
         if self.opts.persons {
             self.pending_persons
                 .extend(obs.departed_persons.iter().cloned());
+        }
+        Ok(())
+    }
+
+    /// The second round trip: reservations, taxi states, new taxis.
+    fn read_after_step(&mut self, b: &mut Batch) -> Result<(), SimError> {
+        b.clear();
+        let res = b.taxi_reservations(self.opts.reservations);
+        let pickup = b.taxi_fleet(FleetFilter::State(TaxiState::Pickup));
+        let occupied = b.taxi_fleet(FleetFilter::State(TaxiState::Occupied));
+        let fleet = (!self.obs.departed_vehicles.is_empty()).then(|| b.taxi_fleet(FleetFilter::All));
+        let mut r = self.client.execute(b)?;
+        self.obs.reservations = r.take(res)?;
+        let pickup = r.take(pickup)?;
+        let occupied = r.take(occupied)?;
+        if let Some(fleet) = fleet {
+            let departed: HashSet<&str> =
+                self.obs.departed_vehicles.iter().map(String::as_str).collect();
+            self.pending_taxis.extend(
+                r.take(fleet)?
+                    .into_iter()
+                    .filter(|t| departed.contains(t.as_str())),
+            );
+        }
+        if pickup.is_empty() && occupied.is_empty() {
+            return Ok(());
+        }
+        let pickup: HashSet<&str> = pickup.iter().map(String::as_str).collect();
+        let occupied: HashSet<&str> = occupied.iter().map(String::as_str).collect();
+        for t in &mut self.obs.taxis {
+            let bits = i32::from(pickup.contains(t.id.as_str()))
+                | (i32::from(occupied.contains(t.id.as_str())) << 1);
+            t.state = TaxiState::from_bits(bits).unwrap_or(TaxiState::Empty);
         }
         Ok(())
     }
@@ -214,13 +241,6 @@ fn taxi_from(id: String, vars: Vec<super::wire::VarResult>) -> Result<TaxiObs, S
             (VAR_LANEPOSITION, Value::Double(x)) => t.lane_pos = x,
             (VAR_ROUTE_INDEX, Value::Int(i)) => t.route_index = i,
             (VAR_SPEED, Value::Double(x)) => t.speed = x,
-            (VAR_PARAMETER, Value::Str(s)) => {
-                t.state = s
-                    .parse()
-                    .ok()
-                    .and_then(TaxiState::from_bits)
-                    .ok_or_else(|| garbled("a taxi state 0..3", format!("{s:?} for {}", t.id)))?
-            }
             (var, value) => {
                 return Err(garbled(
                     "taxi subscription values",
@@ -285,55 +305,42 @@ fn take_refusable<T: super::batch::FromReply>(
     })
 }
 
-impl Simulation for TraciSimulation {
-    fn step(&mut self) -> Result<&Observation, SimError> {
-        let mut b = std::mem::take(&mut self.batch);
+impl TraciSimulation {
+    fn step_with(&mut self, b: &mut Batch) -> Result<(), SimError> {
         b.clear();
         let end = INVALID_DOUBLE_VALUE;
-        let mut vehicle_subs = Vec::with_capacity(self.pending_vehicles.len());
-        for v in &self.pending_vehicles {
-            let h = b.subscribe(
-                CMD_SUBSCRIBE_VEHICLE_VARIABLE,
-                v,
-                &self.taxi_vars,
-                0.0,
-                end,
-            );
-            vehicle_subs.push(h);
-        }
-        let person_vars: Vec<VarRequest> = PERSON_VARS.iter().map(|&v| v.into()).collect();
-        for p in &self.pending_persons {
-            b.subscribe(CMD_SUBSCRIBE_PERSON_VARIABLE, p, &person_vars, 0.0, end);
+        let taxis = std::mem::take(&mut self.pending_taxis);
+        let handles: Vec<_> = taxis
+            .iter()
+            .map(|t| b.subscribe(CMD_SUBSCRIBE_VEHICLE_VARIABLE, t, &self.taxi_vars, 0.0, end))
+            .collect();
+        for p in self.pending_persons.drain(..) {
+            b.subscribe(CMD_SUBSCRIBE_PERSON_VARIABLE, &p, &self.person_vars, 0.0, end);
         }
         let step = b.step(0.0);
-        let result = self.client.execute(&mut b);
-        let mut r = match result {
-            Ok(r) => r,
-            Err(e) => {
-                self.batch = b;
-                return Err(e.into());
-            }
-        };
-        // A refused vehicle subscription is a vehicle without a taxi device; a
-        // refused person subscription a person who already left.
-        let pending = std::mem::take(&mut self.pending_vehicles);
-        for (v, h) in pending.into_iter().zip(vehicle_subs) {
+        let mut r = self.client.execute(b)?;
+        for (t, h) in taxis.into_iter().zip(handles) {
             match r.take(h) {
                 Ok(_) => {
-                    self.taxis.insert(v);
+                    self.taxis.insert(t);
                 }
+                // Arrived already (a taxi that ends within a step).
                 Err(TraciError::Status { .. }) => {}
                 Err(e) => return Err(e.into()),
             }
         }
-        self.pending_persons.clear();
         let subs = r.take(step)?;
-        b.clear();
-        let res = b.taxi_reservations(self.opts.reservations);
-        let result = self.client.execute(&mut b);
+        self.read_step(subs)?;
+        self.read_after_step(b)
+    }
+}
+
+impl Simulation for TraciSimulation {
+    fn step(&mut self) -> Result<&Observation, SimError> {
+        let mut b = std::mem::take(&mut self.batch);
+        let result = self.step_with(&mut b);
         self.batch = b;
-        let reservations = result?.take(res)?;
-        self.read_step(subs, reservations)?;
+        result?;
         Ok(&self.obs)
     }
 
