@@ -137,17 +137,39 @@ fn main() -> anyhow::Result<()> {
                     .filter(|t| t.state == wgc_sumo::backend::TaxiState::Empty)
                     .count() as u64;
             }
+            let sumo_cpu = sim
+                .client()
+                .child_pid()
+                .and_then(|pid| cpu_seconds(&pid.to_string()));
             sim.close()?;
+            let wall = started.elapsed().as_secs_f64();
             println!(
-                "steps={steps} taxi_observations={taxi_obs} empty={empty} reservation_observations={res_obs} wall_s={:.3}",
-                started.elapsed().as_secs_f64()
+                "steps={steps} taxi_observations={taxi_obs} empty={empty} reservation_observations={res_obs} wall_s={wall:.3} client_cpu_s={:.2} sumo_cpu_s={:.2}",
+                cpu_seconds("self").unwrap_or(f64::NAN),
+                sumo_cpu.unwrap_or(f64::NAN),
             );
         }
     }
     Ok(())
 }
 
-fn variant(r: &Run, nvars: usize, reservations: bool, fleet: bool, context: bool) -> anyhow::Result<()> {
+/// User + system CPU seconds of a process from /proc (Linux; USER_HZ = 100).
+fn cpu_seconds(pid: &str) -> Option<f64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // Fields after the parenthesised command name; utime and stime are 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split(' ').collect();
+    let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+fn variant(
+    r: &Run,
+    nvars: usize,
+    reservations: bool,
+    fleet: bool,
+    context: bool,
+) -> anyhow::Result<()> {
     use wgc_sumo::traci::constants::*;
     use wgc_sumo::traci::{Batch, Client, FleetFilter, Value, VarRequest};
     let started = Instant::now();
@@ -165,10 +187,24 @@ fn variant(r: &Run, nvars: usize, reservations: bool, fleet: bool, context: bool
     let vars = &all[..nvars.min(5)];
     let sim_vars = [VarRequest::from(VAR_DEPARTED_VEHICLES_IDS)];
     let mut b = Batch::new();
-    b.subscribe(CMD_SUBSCRIBE_SIM_VARIABLE, "", &sim_vars, 0.0, INVALID_DOUBLE_VALUE);
+    b.subscribe(
+        CMD_SUBSCRIBE_SIM_VARIABLE,
+        "",
+        &sim_vars,
+        0.0,
+        INVALID_DOUBLE_VALUE,
+    );
     if context {
         let ctx_vars: Vec<u8> = vars.iter().map(|v| v.var).collect();
-        b.subscribe_context(0x89, "E5", CMD_GET_VEHICLE_VARIABLE, 1.0e5, &ctx_vars, 0.0, INVALID_DOUBLE_VALUE);
+        b.subscribe_context(
+            0x89,
+            "E5",
+            CMD_GET_VEHICLE_VARIABLE,
+            1.0e5,
+            &ctx_vars,
+            0.0,
+            INVALID_DOUBLE_VALUE,
+        );
     }
     client.execute(&mut b)?;
     let mut pending: Vec<String> = Vec::new();
@@ -176,7 +212,13 @@ fn variant(r: &Run, nvars: usize, reservations: bool, fleet: bool, context: bool
     for _ in 0..(r.end as usize) {
         b.clear();
         for v in pending.iter().filter(|_| !context) {
-            b.subscribe(CMD_SUBSCRIBE_VEHICLE_VARIABLE, v, vars, 0.0, INVALID_DOUBLE_VALUE);
+            b.subscribe(
+                CMD_SUBSCRIBE_VEHICLE_VARIABLE,
+                v,
+                vars,
+                0.0,
+                INVALID_DOUBLE_VALUE,
+            );
         }
         let step = b.step(0.0);
         let mut rep = client.execute(&mut b)?;

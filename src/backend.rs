@@ -114,19 +114,32 @@ pub struct Stop {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Action {
     /// Replace the route; `edges[0]` must be the edge the vehicle is on.
-    SetRoute { veh: String, edges: Vec<String> },
+    SetRoute {
+        veh: String,
+        edges: Vec<String>,
+    },
     /// Route to `edge` by the simulator's own router.
-    ChangeTarget { veh: String, edge: String },
+    ChangeTarget {
+        veh: String,
+        edge: String,
+    },
     /// Leave the current stop.
-    Resume { veh: String },
-    SetStop { veh: String, stop: Stop },
+    Resume {
+        veh: String,
+    },
+    SetStop {
+        veh: String,
+        stop: Stop,
+    },
     /// Serve these reservations (one id: pick up and drop off).
     DispatchTaxi {
         veh: String,
         reservations: Vec<String>,
     },
     /// Take a person out (abandonment); cancels their reservation.
-    RemovePerson { person: String },
+    RemovePerson {
+        person: String,
+    },
 }
 
 /// Congestion on one edge, for the travel times tau_e of the path search.

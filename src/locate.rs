@@ -42,7 +42,10 @@ pub fn locate(name: &str, explicit: Option<&Path>) -> Result<Located, LocateErro
     if let Some((what, path)) = explicit {
         let candidate = sibling(&path, name);
         return if candidate.is_file() {
-            Ok(found(candidate, std::env::var_os("SUMO_HOME").map(PathBuf::from)))
+            Ok(found(
+                candidate,
+                std::env::var_os("SUMO_HOME").map(PathBuf::from),
+            ))
         } else {
             Err(LocateError::ExplicitMissing {
                 what,
@@ -79,7 +82,10 @@ pub fn locate(name: &str, explicit: Option<&Path>) -> Result<Located, LocateErro
         for dir in std::env::split_paths(&path) {
             let candidate = dir.join(name);
             if candidate.is_file() {
-                return Ok(found(candidate, std::env::var_os("SUMO_HOME").map(PathBuf::from)));
+                return Ok(found(
+                    candidate,
+                    std::env::var_os("SUMO_HOME").map(PathBuf::from),
+                ));
             }
         }
     }
@@ -160,8 +166,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let bin = dir.path().join("lib/python3.11/site-packages/sumo/bin");
         std::fs::create_dir_all(&bin).unwrap();
-        std::fs::create_dir_all(dir.path().join("lib/python3.11/site-packages/sumo/data"))
-            .unwrap();
+        std::fs::create_dir_all(dir.path().join("lib/python3.11/site-packages/sumo/data")).unwrap();
         std::fs::write(bin.join("sumo"), b"").unwrap();
         let hit = in_venv(dir.path(), "sumo").unwrap();
         assert_eq!(hit, bin.join("sumo"));

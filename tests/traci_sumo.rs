@@ -30,7 +30,8 @@ fn config(dir: &Path, routes: &str) -> SumoConfig {
     }
 }
 
-const TAXI_TYPE: &str = r#"<vType id="taxi" vClass="taxi"><param key="has.taxi.device" value="true"/></vType>"#;
+const TAXI_TYPE: &str =
+    r#"<vType id="taxi" vClass="taxi"><param key="has.taxi.device" value="true"/></vType>"#;
 
 #[test]
 fn handshake_then_100_steps_observes_taxis_but_not_cars() {
@@ -65,7 +66,11 @@ fn handshake_then_100_steps_observes_taxis_but_not_cars() {
     }
     assert!(saw_car_depart);
     // randomCircling kept the idle taxis moving.
-    assert!(sim.observation().taxis.iter().all(|t| t.road != "A0A1" || t.speed > 0.0));
+    assert!(sim
+        .observation()
+        .taxis
+        .iter()
+        .all(|t| t.road != "A0A1" || t.speed > 0.0));
     assert_eq!(sim.time(), 100.0);
     sim.close().unwrap();
 }
@@ -200,7 +205,11 @@ fn sumo_killed_mid_run_is_an_error_within_the_timeout() {
             Ok(_) => assert!(started.elapsed() < Duration::from_secs(5)),
         }
     };
-    assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+    assert!(
+        started.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        started.elapsed()
+    );
     assert!(
         matches!(err, TraciError::SumoDied { .. }),
         "expected SumoDied, got {err}"
@@ -321,16 +330,18 @@ fn context_subscription_and_edge_stats() {
             panic!("{e}: {}", client.stderr_tail())
         }
     };
-    assert!(results
-        .iter()
-        .any(|s| matches!(&s.body, SubscriptionBody::Context { objects, .. } if objects.len() == 20)));
+    assert!(results.iter().any(
+        |s| matches!(&s.body, SubscriptionBody::Context { objects, .. } if objects.len() == 20)
+    ));
 
     let fleet = client
         .taxi_fleet(wgc_sumo::traci::FleetFilter::All)
         .unwrap();
     assert_eq!(fleet.len(), 20);
     assert_eq!(
-        client.vehicle_parameter(&ids[0], "device.taxi.state").unwrap(),
+        client
+            .vehicle_parameter(&ids[0], "device.taxi.state")
+            .unwrap(),
         "0"
     );
     assert!(client

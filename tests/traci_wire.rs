@@ -36,7 +36,10 @@ fn get_version_reply_from_sumo_1_28() {
 fn reservation_list_from_sumo_1_28_has_all_ten_fields() {
     let mut b = Batch::new();
     let h = b.taxi_reservations(ReservationFilter::ALL);
-    assert_eq!(b.finish(), fixture("taxi_reservations_all.request").as_slice());
+    assert_eq!(
+        b.finish(),
+        fixture("taxi_reservations_all.request").as_slice()
+    );
     let reply = fixture("taxi_reservations_all.reply");
     let mut rs = b.decode(body(&reply)).unwrap().take(h).unwrap();
     rs.sort_by(|a, b| a.id.cmp(&b.id));
@@ -76,7 +79,10 @@ fn subscribe_and_step_replies_from_sumo_1_28() {
 
     let mut b = Batch::new();
     let h = b.step(0.0);
-    assert_eq!(b.finish(), fixture("step_with_subscription.request").as_slice());
+    assert_eq!(
+        b.finish(),
+        fixture("step_with_subscription.request").as_slice()
+    );
     let reply = fixture("step_with_subscription.reply");
     let results = b.decode(body(&reply)).unwrap().take(h).unwrap();
     assert_eq!(results.len(), 1);
@@ -85,7 +91,10 @@ fn subscribe_and_step_replies_from_sumo_1_28() {
         panic!("a variable subscription");
     };
     let ids: Vec<u8> = vars.iter().map(|v| v.var).collect();
-    assert_eq!(ids, [VAR_ROAD_ID, VAR_LANEPOSITION, VAR_ROUTE_INDEX, VAR_SPEED]);
+    assert_eq!(
+        ids,
+        [VAR_ROAD_ID, VAR_LANEPOSITION, VAR_ROUTE_INDEX, VAR_SPEED]
+    );
     assert_eq!(vars[0].value, Ok(Value::Str("A0A1".into())));
     match vars[1].value {
         Ok(Value::Double(pos)) => assert!(pos > 0.0, "the taxi moved: {pos}"),
@@ -98,7 +107,10 @@ fn subscribe_and_step_replies_from_sumo_1_28() {
 fn error_status_from_sumo_1_28_carries_its_message() {
     let mut b = Batch::new();
     let h = b.vehicle_road_id("ghost");
-    assert_eq!(b.finish(), fixture("unknown_vehicle_error.request").as_slice());
+    assert_eq!(
+        b.finish(),
+        fixture("unknown_vehicle_error.request").as_slice()
+    );
     let reply = fixture("unknown_vehicle_error.reply");
     match b.decode(body(&reply)).unwrap().take(h) {
         Err(TraciError::Status {

@@ -20,22 +20,28 @@ use super::wire::{self, Status, StatusKind, SubscriptionResult, Value, VarReques
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Expect {
     /// Status only (set commands, setOrder, close, unsubscribe).
-    Status { cmd: u8, var: u8 },
+    Status {
+        cmd: u8,
+        var: u8,
+    },
     /// A get reply with this variable.
-    Get { cmd: u8, var: u8 },
+    Get {
+        cmd: u8,
+        var: u8,
+    },
     /// The step reply: subscription results.
     Step,
     Version,
     /// A subscribe reply: the current values of the new subscription.
-    Subscribe { cmd: u8 },
+    Subscribe {
+        cmd: u8,
+    },
 }
 
 impl Expect {
     fn cmd(self) -> u8 {
         match self {
-            Expect::Status { cmd, .. } | Expect::Get { cmd, .. } | Expect::Subscribe { cmd } => {
-                cmd
-            }
+            Expect::Status { cmd, .. } | Expect::Get { cmd, .. } | Expect::Subscribe { cmd } => cmd,
             Expect::Step => CMD_SIMSTEP,
             Expect::Version => CMD_GETVERSION,
         }
@@ -408,8 +414,8 @@ pub(crate) fn decode_replies(body: &[u8], batch: &Batch) -> Result<Replies, Trac
                 Reply::Step(wire::read_step(&mut r).map_err(|err| TraciError::wire(&what, err))?)
             }
             Expect::Get { cmd, var } => {
-                let g = wire::read_get_response(&mut r)
-                    .map_err(|err| TraciError::wire(&what, err))?;
+                let g =
+                    wire::read_get_response(&mut r).map_err(|err| TraciError::wire(&what, err))?;
                 if g.response != cmd.wrapping_add(RESPONSE_OFFSET) || g.var != var {
                     return Err(TraciError::protocol(
                         format!("reply to {what}"),
@@ -419,8 +425,8 @@ pub(crate) fn decode_replies(body: &[u8], batch: &Batch) -> Result<Replies, Trac
                 Reply::Value(g.value)
             }
             Expect::Subscribe { cmd } => {
-                let s = wire::read_subscription(&mut r)
-                    .map_err(|err| TraciError::wire(&what, err))?;
+                let s =
+                    wire::read_subscription(&mut r).map_err(|err| TraciError::wire(&what, err))?;
                 if s.response != cmd.wrapping_add(RESPONSE_OFFSET) {
                     return Err(TraciError::protocol(
                         format!("reply to {what}"),
@@ -461,7 +467,12 @@ mod tests {
         let bad = batch.get::<String>(CMD_GET_VEHICLE_VARIABLE, VAR_ROAD_ID, "ghost", None);
         let good = batch.get::<f64>(CMD_GET_SIM_VARIABLE, VAR_TIME, "", None);
         let mut reply = Vec::new();
-        status(&mut reply, CMD_GET_VEHICLE_VARIABLE, RTYPE_ERR, "Vehicle 'ghost' is not known.");
+        status(
+            &mut reply,
+            CMD_GET_VEHICLE_VARIABLE,
+            RTYPE_ERR,
+            "Vehicle 'ghost' is not known.",
+        );
         status(&mut reply, CMD_GET_SIM_VARIABLE, RTYPE_OK, "");
         wire::put_command(&mut reply, CMD_GET_SIM_VARIABLE + RESPONSE_OFFSET, |b| {
             b.push(VAR_TIME);
@@ -471,7 +482,9 @@ mod tests {
         let mut replies = batch.decode(&reply).unwrap();
         assert_eq!(replies.failures(), 1);
         match replies.take(bad) {
-            Err(TraciError::Status { message, command, .. }) => {
+            Err(TraciError::Status {
+                message, command, ..
+            }) => {
                 assert_eq!(message, "Vehicle 'ghost' is not known.");
                 assert_eq!(command, "vehicle get 0x50");
             }
@@ -560,7 +573,12 @@ mod tests {
         );
         let time = batch.sim_time();
         let mut reply = Vec::new();
-        status(&mut reply, CMD_SUBSCRIBE_VEHICLE_VARIABLE, RTYPE_ERR, "Could not add subscription.");
+        status(
+            &mut reply,
+            CMD_SUBSCRIBE_VEHICLE_VARIABLE,
+            RTYPE_ERR,
+            "Could not add subscription.",
+        );
         wire::put_command(&mut reply, 0xe4, |b| {
             wire::put_string(b, "car0");
             b.push(1);
@@ -583,7 +601,12 @@ mod tests {
     fn batch_message_is_framed() {
         let mut batch = Batch::new();
         batch.step(0.0);
-        batch.get::<Vec<String>>(CMD_GET_VEHICLE_VARIABLE, VAR_TAXI_FLEET, "", Some(&Value::Int(-1)));
+        batch.get::<Vec<String>>(
+            CMD_GET_VEHICLE_VARIABLE,
+            VAR_TAXI_FLEET,
+            "",
+            Some(&Value::Int(-1)),
+        );
         let msg = batch.finish().to_vec();
         let (body, used) = wire::split_message(&msg).unwrap();
         assert_eq!(used, msg.len());

@@ -30,10 +30,12 @@ fn free_loopback_port() -> Result<u16, TraciError> {
         context: "finding a free port",
         source,
     })?;
-    l.local_addr().map(|a| a.port()).map_err(|source| TraciError::Io {
-        context: "finding a free port",
-        source,
-    })
+    l.local_addr()
+        .map(|a| a.port())
+        .map_err(|source| TraciError::Io {
+            context: "finding a free port",
+            source,
+        })
 }
 
 impl Client {

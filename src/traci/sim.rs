@@ -27,9 +27,7 @@ use super::error::TraciError;
 use super::process::SumoConfig;
 use super::types::{FleetFilter, ReservationFilter, TaxiState};
 use super::wire::{SubscriptionBody, SubscriptionResult, Value, VarRequest};
-use crate::backend::{
-    Action, EdgeStats, Observation, PersonObs, SimError, Simulation, TaxiObs,
-};
+use crate::backend::{Action, EdgeStats, Observation, PersonObs, SimError, Simulation, TaxiObs};
 
 /// What each step observes.
 #[derive(Debug, Clone, Copy)]
@@ -192,14 +190,19 @@ impl TraciSimulation {
         let res = b.taxi_reservations(self.opts.reservations);
         let pickup = b.taxi_fleet(FleetFilter::State(TaxiState::Pickup));
         let occupied = b.taxi_fleet(FleetFilter::State(TaxiState::Occupied));
-        let fleet = (!self.obs.departed_vehicles.is_empty()).then(|| b.taxi_fleet(FleetFilter::All));
+        let fleet =
+            (!self.obs.departed_vehicles.is_empty()).then(|| b.taxi_fleet(FleetFilter::All));
         let mut r = self.client.execute(b)?;
         self.obs.reservations = r.take(res)?;
         let pickup = r.take(pickup)?;
         let occupied = r.take(occupied)?;
         if let Some(fleet) = fleet {
-            let departed: HashSet<&str> =
-                self.obs.departed_vehicles.iter().map(String::as_str).collect();
+            let departed: HashSet<&str> = self
+                .obs
+                .departed_vehicles
+                .iter()
+                .map(String::as_str)
+                .collect();
             self.pending_taxis.extend(
                 r.take(fleet)?
                     .into_iter()
@@ -315,7 +318,13 @@ impl TraciSimulation {
             .map(|t| b.subscribe(CMD_SUBSCRIBE_VEHICLE_VARIABLE, t, &self.taxi_vars, 0.0, end))
             .collect();
         for p in self.pending_persons.drain(..) {
-            b.subscribe(CMD_SUBSCRIBE_PERSON_VARIABLE, &p, &self.person_vars, 0.0, end);
+            b.subscribe(
+                CMD_SUBSCRIBE_PERSON_VARIABLE,
+                &p,
+                &self.person_vars,
+                0.0,
+                end,
+            );
         }
         let step = b.step(0.0);
         let mut r = self.client.execute(b)?;

@@ -220,8 +220,9 @@ mod tests {
     #[test]
     fn wrong_shapes_are_errors() {
         assert!(Vec::<Reservation>::from_value(Value::Int(1)).is_err());
-        assert!(Vec::<Reservation>::from_value(Value::Compound(vec![Value::Compound(vec![])]))
-            .is_err());
+        assert!(
+            Vec::<Reservation>::from_value(Value::Compound(vec![Value::Compound(vec![])])).is_err()
+        );
         assert!(f64::from_value(Value::Str("x".into())).is_err());
         assert!(Vec::<StopData>::from_value(Value::Compound(vec![Value::Int(1)])).is_err());
     }

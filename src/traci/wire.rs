@@ -792,7 +792,11 @@ mod tests {
         roundtrip(Value::Double(13.89));
         roundtrip(Value::Str("A0A1".into()));
         roundtrip(Value::Str("ünïcode".into()));
-        roundtrip(Value::StrList(vec!["A0A1".into(), "A1A2".into(), String::new()]));
+        roundtrip(Value::StrList(vec![
+            "A0A1".into(),
+            "A1A2".into(),
+            String::new(),
+        ]));
         roundtrip(Value::Compound(vec![
             Value::Int(2),
             Value::Compound(vec![Value::Str("x".into())]),
@@ -810,7 +814,9 @@ mod tests {
     fn command_uses_short_form_up_to_255_bytes_and_long_form_beyond() {
         for payload_len in [0usize, 1, 253, 254, 300, 70_000] {
             let mut buf = Vec::new();
-            put_command(&mut buf, 0xc4, |b| b.extend_from_slice(&vec![7u8; payload_len]));
+            put_command(&mut buf, 0xc4, |b| {
+                b.extend_from_slice(&vec![7u8; payload_len])
+            });
             if payload_len + 2 <= 255 {
                 assert_eq!(buf.len(), payload_len + 2);
                 assert_eq!(buf[0] as usize, payload_len + 2);
