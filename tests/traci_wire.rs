@@ -178,7 +178,9 @@ fn every_command_encodes_to_a_well_formed_message() {
     }
     assert_eq!(ids.len(), n);
     assert_eq!(ids[0], CMD_GETVERSION);
-    assert_eq!(*ids.last().unwrap(), CMD_CLOSE);
+    // The step goes last whatever the order it was added in.
+    assert_eq!(*ids.last().unwrap(), CMD_SIMSTEP);
+    assert_eq!(ids[ids.len() - 2], CMD_CLOSE);
 }
 
 proptest! {
