@@ -133,24 +133,45 @@ impl Client {
 
     /// Sends `batch` as one message and reads the one reply.
     pub fn execute(&mut self, batch: &mut Batch) -> Result<Replies, TraciError> {
+        let mut out = self.execute_pipelined(&mut [batch])?;
+        out.pop()
+            .ok_or_else(|| TraciError::protocol("one reply", "none"))
+    }
+
+    /// Sends several messages at once and then reads their replies, in order.
+    /// SUMO handles messages one after the other, so a second message waits in
+    /// its socket while the first (say, a step) runs, and SUMO goes straight on to
+    /// it: one hand-over between the processes instead of one per message, which
+    /// matters most on a busy machine. A later batch cannot depend on an earlier
+    /// one's reply.
+    pub fn execute_pipelined(
+        &mut self,
+        batches: &mut [&mut Batch],
+    ) -> Result<Vec<Replies>, TraciError> {
         if self.closed {
             return Err(TraciError::Closed);
         }
-        if batch.is_empty() {
-            return batch.decode(&[]);
+        for batch in batches.iter_mut().filter(|b| !b.is_empty()) {
+            let msg = batch.finish();
+            if let Err(source) = self.stream.write_all(msg) {
+                return Err(self.dead_or(TraciError::Io {
+                    context: "sending",
+                    source,
+                }));
+            }
         }
-        let msg = batch.finish();
-        if let Err(source) = self.stream.write_all(msg) {
-            return Err(self.dead_or(TraciError::Io {
-                context: "sending",
-                source,
-            }));
+        let mut out = Vec::with_capacity(batches.len());
+        for batch in batches.iter() {
+            if batch.is_empty() {
+                out.push(batch.decode(&[])?);
+                continue;
+            }
+            let len = self.read_message()?;
+            let replies = batch.decode(&self.recv[4..len]);
+            self.recv.drain(..len);
+            out.push(replies?);
         }
-        let len = self.read_message()?;
-        let body = &self.recv[4..len];
-        let replies = batch.decode(body);
-        self.recv.drain(..len);
-        replies
+        Ok(out)
     }
 
     /// Runs a one-command batch built by `f` and returns its result.

@@ -1,5 +1,5 @@
-//! [`Simulation`] over TraCI: two round trips per step, kept cheap by
-//! subscriptions.
+//! [`Simulation`] over TraCI: two messages per step, sent back to back
+//! ([`Client::execute_pipelined`]), kept cheap by subscriptions.
 //!
 //! The first message subscribes the taxis that departed in the previous step (and
 //! the persons, if asked), then steps; its reply carries the simulation's time and
@@ -7,8 +7,8 @@
 //! taxi's road and lane position (plus route index and speed unless turned off).
 //! The second message reads the waiting reservations and the pick-up and occupied
 //! taxi lists (getTaxiFleet with a state flag), from which each taxi's state comes,
-//! and, in steps where vehicles departed, the whole fleet, to tell taxis from other
-//! traffic. It cannot ride in the first: SUMO runs a step after the other commands
+//! and the whole fleet, whose new members get subscribed (which tells taxis from
+//! other traffic). It cannot ride in the first: SUMO runs a step after the other commands
 //! of its message (see [`super::batch`]), and drops person-domain subscriptions on
 //! the empty id. A taxi shows up in [`Observation::taxis`] from the step after its
 //! departure; subscriptions end by themselves on arrival.
@@ -27,7 +27,9 @@ use super::error::TraciError;
 use super::process::SumoConfig;
 use super::types::{FleetFilter, ReservationFilter, TaxiState};
 use super::wire::{SubscriptionBody, SubscriptionResult, Value, VarRequest};
-use crate::backend::{Action, EdgeStats, Observation, PersonObs, SimError, Simulation, TaxiObs};
+use crate::backend::{
+    Action, EdgeStats, Observation, PersonObs, Reservation, SimError, Simulation, TaxiObs,
+};
 
 /// What each step observes.
 #[derive(Debug, Clone, Copy)]
@@ -72,6 +74,7 @@ pub struct TraciSimulation {
     pending_taxis: Vec<String>,
     pending_persons: Vec<String>,
     batch: Batch,
+    after: Batch,
     taxi_vars: Vec<VarRequest>,
     person_vars: Vec<VarRequest>,
 }
@@ -121,6 +124,7 @@ impl TraciSimulation {
             pending_taxis,
             pending_persons,
             batch: Batch::new(),
+            after: Batch::new(),
             taxi_vars,
             person_vars: PERSON_VARS.iter().map(|&v| v.into()).collect(),
         })
@@ -184,31 +188,14 @@ impl TraciSimulation {
         Ok(())
     }
 
-    /// The second round trip: reservations, taxi states, new taxis.
-    fn read_after_step(&mut self, b: &mut Batch) -> Result<(), SimError> {
-        b.clear();
-        let res = b.taxi_reservations(self.opts.reservations);
-        let pickup = b.taxi_fleet(FleetFilter::State(TaxiState::Pickup));
-        let occupied = b.taxi_fleet(FleetFilter::State(TaxiState::Occupied));
-        let fleet =
-            (!self.obs.departed_vehicles.is_empty()).then(|| b.taxi_fleet(FleetFilter::All));
-        let mut r = self.client.execute(b)?;
-        self.obs.reservations = r.take(res)?;
-        let pickup = r.take(pickup)?;
-        let occupied = r.take(occupied)?;
-        if let Some(fleet) = fleet {
-            let departed: HashSet<&str> = self
-                .obs
-                .departed_vehicles
-                .iter()
-                .map(String::as_str)
-                .collect();
-            self.pending_taxis.extend(
-                r.take(fleet)?
-                    .into_iter()
-                    .filter(|t| departed.contains(t.as_str())),
-            );
-        }
+    /// The second message's results: reservations, taxi states, new taxis.
+    fn read_after_step(&mut self, r: &mut Replies, h: &AfterStep) -> Result<(), SimError> {
+        self.obs.reservations = r.take(h.reservations)?;
+        let pickup = r.take(h.pickup)?;
+        let occupied = r.take(h.occupied)?;
+        let known = &self.taxis;
+        self.pending_taxis
+            .extend(r.take(h.fleet)?.into_iter().filter(|t| !known.contains(t)));
         if pickup.is_empty() && occupied.is_empty() {
             return Ok(());
         }
@@ -221,6 +208,14 @@ impl TraciSimulation {
         }
         Ok(())
     }
+}
+
+/// The handles of the message sent right behind the step.
+struct AfterStep {
+    reservations: Handle<Vec<Reservation>>,
+    pickup: Handle<Vec<String>>,
+    occupied: Handle<Vec<String>>,
+    fleet: Handle<Vec<String>>,
 }
 
 fn garbled(what: &str, detail: impl std::fmt::Display) -> SimError {
@@ -309,7 +304,7 @@ fn take_refusable<T: super::batch::FromReply>(
 }
 
 impl TraciSimulation {
-    fn step_with(&mut self, b: &mut Batch) -> Result<(), SimError> {
+    fn step_with(&mut self, b: &mut Batch, after: &mut Batch) -> Result<(), SimError> {
         b.clear();
         let end = INVALID_DOUBLE_VALUE;
         let taxis = std::mem::take(&mut self.pending_taxis);
@@ -327,7 +322,18 @@ impl TraciSimulation {
             );
         }
         let step = b.step(0.0);
-        let mut r = self.client.execute(b)?;
+        // Sent right behind the step, answered after it: the state after the step.
+        after.clear();
+        let h = AfterStep {
+            reservations: after.taxi_reservations(self.opts.reservations),
+            pickup: after.taxi_fleet(FleetFilter::State(TaxiState::Pickup)),
+            occupied: after.taxi_fleet(FleetFilter::State(TaxiState::Occupied)),
+            fleet: after.taxi_fleet(FleetFilter::All),
+        };
+        let mut replies = self.client.execute_pipelined(&mut [b, after])?;
+        let (Some(mut r2), Some(mut r)) = (replies.pop(), replies.pop()) else {
+            return Err(garbled("two replies", "fewer"));
+        };
         for (t, h) in taxis.into_iter().zip(handles) {
             match r.take(h) {
                 Ok(_) => {
@@ -340,15 +346,17 @@ impl TraciSimulation {
         }
         let subs = r.take(step)?;
         self.read_step(subs)?;
-        self.read_after_step(b)
+        self.read_after_step(&mut r2, &h)
     }
 }
 
 impl Simulation for TraciSimulation {
     fn step(&mut self) -> Result<&Observation, SimError> {
         let mut b = std::mem::take(&mut self.batch);
-        let result = self.step_with(&mut b);
+        let mut after = std::mem::take(&mut self.after);
+        let result = self.step_with(&mut b, &mut after);
         self.batch = b;
+        self.after = after;
         result?;
         Ok(&self.obs)
     }
