@@ -5,7 +5,7 @@ use std::io::{ErrorKind, Read, Write};
 use std::net::{Ipv4Addr, SocketAddr, TcpListener, TcpStream};
 use std::time::{Duration, Instant};
 
-use super::batch::{decode_replies, Batch, FromReply, Handle, Replies};
+use super::batch::{Batch, FromReply, Handle, Replies};
 use super::constants::TRACI_VERSION;
 use super::error::TraciError;
 use super::process::{SumoConfig, SumoProcess};
@@ -30,10 +30,12 @@ fn free_loopback_port() -> Result<u16, TraciError> {
         context: "finding a free port",
         source,
     })?;
-    l.local_addr().map(|a| a.port()).map_err(|source| TraciError::Io {
-        context: "finding a free port",
-        source,
-    })
+    l.local_addr()
+        .map(|a| a.port())
+        .map_err(|source| TraciError::Io {
+            context: "finding a free port",
+            source,
+        })
 }
 
 impl Client {
@@ -131,24 +133,45 @@ impl Client {
 
     /// Sends `batch` as one message and reads the one reply.
     pub fn execute(&mut self, batch: &mut Batch) -> Result<Replies, TraciError> {
+        let mut out = self.execute_pipelined(&mut [batch])?;
+        out.pop()
+            .ok_or_else(|| TraciError::protocol("one reply", "none"))
+    }
+
+    /// Sends several messages at once and then reads their replies, in order.
+    /// SUMO handles messages one after the other, so a second message waits in
+    /// its socket while the first (say, a step) runs, and SUMO goes straight on to
+    /// it: one hand-over between the processes instead of one per message, which
+    /// matters most on a busy machine. A later batch cannot depend on an earlier
+    /// one's reply.
+    pub fn execute_pipelined(
+        &mut self,
+        batches: &mut [&mut Batch],
+    ) -> Result<Vec<Replies>, TraciError> {
         if self.closed {
             return Err(TraciError::Closed);
         }
-        if batch.is_empty() {
-            return decode_replies(&[], &[]);
+        for batch in batches.iter_mut().filter(|b| !b.is_empty()) {
+            let msg = batch.finish();
+            if let Err(source) = self.stream.write_all(msg) {
+                return Err(self.dead_or(TraciError::Io {
+                    context: "sending",
+                    source,
+                }));
+            }
         }
-        let msg = batch.finish();
-        if let Err(source) = self.stream.write_all(msg) {
-            return Err(self.dead_or(TraciError::Io {
-                context: "sending",
-                source,
-            }));
+        let mut out = Vec::with_capacity(batches.len());
+        for batch in batches.iter() {
+            if batch.is_empty() {
+                out.push(batch.decode(&[])?);
+                continue;
+            }
+            let len = self.read_message()?;
+            let replies = batch.decode(&self.recv[4..len]);
+            self.recv.drain(..len);
+            out.push(replies?);
         }
-        let len = self.read_message()?;
-        let body = &self.recv[4..len];
-        let replies = decode_replies(body, &batch.expects);
-        self.recv.drain(..len);
-        replies
+        Ok(out)
     }
 
     /// Runs a one-command batch built by `f` and returns its result.
@@ -222,7 +245,8 @@ impl Client {
         }
     }
 
-    fn stderr_tail(&self) -> String {
+    /// The kept end of the SUMO child's stderr (empty when not started here).
+    pub fn stderr_tail(&self) -> String {
         self.child
             .as_ref()
             .map(SumoProcess::stderr_tail)

@@ -1,14 +1,21 @@
-//! [`Simulation`] over TraCI: one round trip per step, kept cheap by subscriptions.
+//! [`Simulation`] over TraCI: two messages per step, sent back to back
+//! ([`Client::execute_pipelined`]), kept cheap by subscriptions.
 //!
-//! Each step sends one message: subscriptions for the vehicles (and persons) that
-//! departed in the previous step, the step itself, and getTaxiReservations. The
-//! reply carries the simulation's departed/arrived lists and time (a simulation
-//! variable subscription), every subscribed taxi's road, lane position, route
-//! index, speed and `device.taxi.state` (variable subscriptions), and the waiting
-//! reservations. A vehicle therefore shows up in [`Observation::taxis`] from the
-//! step after its departure; SUMO refuses the subscription of a vehicle without a
-//! taxi device (its `device.taxi.state` does not exist), which is how taxis are
-//! told from other traffic. Subscriptions end by themselves on arrival.
+//! The first message subscribes the taxis that departed in the previous step (and
+//! the persons, if asked), then steps; its reply carries the simulation's time and
+//! departed/arrived lists (a simulation variable subscription) and every subscribed
+//! taxi's road and lane position (plus route index and speed unless turned off).
+//! The second message reads the waiting reservations and the pick-up and occupied
+//! taxi lists (getTaxiFleet with a state flag), from which each taxi's state comes,
+//! and the whole fleet, whose new members get subscribed (which tells taxis from
+//! other traffic). It cannot ride in the first: SUMO runs a step after the other commands
+//! of its message (see [`super::batch`]), and drops person-domain subscriptions on
+//! the empty id. A taxi shows up in [`Observation::taxis`] from the step after its
+//! departure; subscriptions end by themselves on arrival.
+//!
+//! Measured (docs/bench-traci.md): SUMO's cost per subscribed variable dominates
+//! the client's, so the taxi state is not a per-taxi `device.taxi.state`
+//! subscription but the two fleet lists, one domain-wide query each.
 
 use std::collections::HashSet;
 
@@ -18,7 +25,7 @@ use super::commands::StopRequest;
 use super::constants::*;
 use super::error::TraciError;
 use super::process::SumoConfig;
-use super::types::{ReservationFilter, TaxiState};
+use super::types::{FleetFilter, ReservationFilter, TaxiState};
 use super::wire::{SubscriptionBody, SubscriptionResult, Value, VarRequest};
 use crate::backend::{
     Action, EdgeStats, Observation, PersonObs, Reservation, SimError, Simulation, TaxiObs,
@@ -31,6 +38,8 @@ pub struct ObserveOptions {
     pub reservations: ReservationFilter,
     /// Also subscribe every person (road, lane position, waiting time).
     pub persons: bool,
+    /// Subscribe taxis' route index and speed too (else they stay -1 and 0).
+    pub route_and_speed: bool,
 }
 
 impl Default for ObserveOptions {
@@ -38,6 +47,7 @@ impl Default for ObserveOptions {
         ObserveOptions {
             reservations: ReservationFilter::WAITING,
             persons: false,
+            route_and_speed: true,
         }
     }
 }
@@ -50,19 +60,6 @@ const SIM_VARS: [u8; 5] = [
     VAR_ARRIVED_PERSONS_IDS,
 ];
 
-fn taxi_vars() -> [VarRequest; 5] {
-    [
-        VAR_ROAD_ID.into(),
-        VAR_LANEPOSITION.into(),
-        VAR_ROUTE_INDEX.into(),
-        VAR_SPEED.into(),
-        VarRequest {
-            var: VAR_PARAMETER,
-            param: Some(Value::Str("device.taxi.state".into())),
-        },
-    ]
-}
-
 const PERSON_VARS: [u8; 3] = [VAR_ROAD_ID, VAR_LANEPOSITION, VAR_WAITING_TIME];
 
 /// SUMO driven over TraCI.
@@ -73,11 +70,13 @@ pub struct TraciSimulation {
     obs: Observation,
     /// Taxis with a live subscription.
     taxis: HashSet<String>,
-    /// Vehicles and persons to subscribe in the next step's message.
-    pending_vehicles: Vec<String>,
+    /// Taxis and persons to subscribe in the next step's message.
+    pending_taxis: Vec<String>,
     pending_persons: Vec<String>,
     batch: Batch,
-    taxi_vars: [VarRequest; 5],
+    after: Batch,
+    taxi_vars: Vec<VarRequest>,
+    person_vars: Vec<VarRequest>,
 }
 
 impl TraciSimulation {
@@ -86,8 +85,8 @@ impl TraciSimulation {
         Self::new(Client::launch(cfg)?, opts)
     }
 
-    /// Uses an open connection (before the first step, or at any time: vehicles
-    /// already driving are subscribed in the next step).
+    /// Uses an open connection (before the first step, or at any time: taxis and
+    /// persons already there are subscribed in the next step).
     pub fn new(mut client: Client, opts: ObserveOptions) -> Result<Self, SimError> {
         let sim_vars: Vec<VarRequest> = SIM_VARS.iter().map(|&v| v.into()).collect();
         let mut b = Batch::new();
@@ -98,12 +97,12 @@ impl TraciSimulation {
             0.0,
             INVALID_DOUBLE_VALUE,
         );
-        let vehicles = b.vehicle_ids();
+        let fleet = b.taxi_fleet(FleetFilter::All);
         let persons = b.person_ids();
         let time = b.sim_time();
         let mut r = client.execute(&mut b)?;
         r.take(sub)?;
-        let pending_vehicles = r.take(vehicles)?;
+        let pending_taxis = r.take(fleet)?;
         let pending_persons = if opts.persons {
             r.take(persons)?
         } else {
@@ -113,15 +112,21 @@ impl TraciSimulation {
             time: r.take(time)?,
             ..Observation::default()
         };
+        let mut taxi_vars: Vec<VarRequest> = vec![VAR_ROAD_ID.into(), VAR_LANEPOSITION.into()];
+        if opts.route_and_speed {
+            taxi_vars.extend([VAR_ROUTE_INDEX.into(), VAR_SPEED.into()]);
+        }
         Ok(TraciSimulation {
             client,
             opts,
             obs,
             taxis: HashSet::new(),
-            pending_vehicles,
+            pending_taxis,
             pending_persons,
             batch: Batch::new(),
-            taxi_vars: taxi_vars(),
+            after: Batch::new(),
+            taxi_vars,
+            person_vars: PERSON_VARS.iter().map(|&v| v.into()).collect(),
         })
     }
 
@@ -130,15 +135,11 @@ impl TraciSimulation {
         &mut self.client
     }
 
-    fn read_step(
-        &mut self,
-        subs: Vec<SubscriptionResult>,
-        reservations: Vec<Reservation>,
-    ) -> Result<(), SimError> {
+    /// Fills the observation from the step's subscription results.
+    fn read_step(&mut self, subs: Vec<SubscriptionResult>) -> Result<(), SimError> {
         let obs = &mut self.obs;
         obs.taxis.clear();
         obs.persons.clear();
-        obs.reservations = reservations;
         for s in subs {
             let SubscriptionBody::Variable(vars) = s.body else {
                 continue;
@@ -160,10 +161,10 @@ impl TraciSimulation {
                             }
                             (VAR_ARRIVED_PERSONS_IDS, Value::StrList(l)) => obs.arrived_persons = l,
                             (var, value) => {
-                                return Err(SimError::Traci(TraciError::protocol(
+                                return Err(garbled(
                                     "simulation subscription values",
                                     format!("variable 0x{var:02x} = {}", value.kind()),
-                                )))
+                                ))
                             }
                         }
                     }
@@ -180,14 +181,41 @@ impl TraciSimulation {
         for a in &obs.arrived_vehicles {
             self.taxis.remove(a);
         }
-        self.pending_vehicles
-            .extend(obs.departed_vehicles.iter().cloned());
         if self.opts.persons {
             self.pending_persons
                 .extend(obs.departed_persons.iter().cloned());
         }
         Ok(())
     }
+
+    /// The second message's results: reservations, taxi states, new taxis.
+    fn read_after_step(&mut self, r: &mut Replies, h: &AfterStep) -> Result<(), SimError> {
+        self.obs.reservations = r.take(h.reservations)?;
+        let pickup = r.take(h.pickup)?;
+        let occupied = r.take(h.occupied)?;
+        let known = &self.taxis;
+        self.pending_taxis
+            .extend(r.take(h.fleet)?.into_iter().filter(|t| !known.contains(t)));
+        if pickup.is_empty() && occupied.is_empty() {
+            return Ok(());
+        }
+        let pickup: HashSet<&str> = pickup.iter().map(String::as_str).collect();
+        let occupied: HashSet<&str> = occupied.iter().map(String::as_str).collect();
+        for t in &mut self.obs.taxis {
+            let bits = i32::from(pickup.contains(t.id.as_str()))
+                | (i32::from(occupied.contains(t.id.as_str())) << 1);
+            t.state = TaxiState::from_bits(bits).unwrap_or(TaxiState::Empty);
+        }
+        Ok(())
+    }
+}
+
+/// The handles of the message sent right behind the step.
+struct AfterStep {
+    reservations: Handle<Vec<Reservation>>,
+    pickup: Handle<Vec<String>>,
+    occupied: Handle<Vec<String>>,
+    fleet: Handle<Vec<String>>,
 }
 
 fn garbled(what: &str, detail: impl std::fmt::Display) -> SimError {
@@ -211,13 +239,6 @@ fn taxi_from(id: String, vars: Vec<super::wire::VarResult>) -> Result<TaxiObs, S
             (VAR_LANEPOSITION, Value::Double(x)) => t.lane_pos = x,
             (VAR_ROUTE_INDEX, Value::Int(i)) => t.route_index = i,
             (VAR_SPEED, Value::Double(x)) => t.speed = x,
-            (VAR_PARAMETER, Value::Str(s)) => {
-                t.state = s
-                    .parse()
-                    .ok()
-                    .and_then(TaxiState::from_bits)
-                    .ok_or_else(|| garbled("a taxi state 0..3", format!("{s:?} for {}", t.id)))?
-            }
             (var, value) => {
                 return Err(garbled(
                     "taxi subscription values",
@@ -282,47 +303,61 @@ fn take_refusable<T: super::batch::FromReply>(
     })
 }
 
-impl Simulation for TraciSimulation {
-    fn step(&mut self) -> Result<&Observation, SimError> {
-        let mut b = std::mem::take(&mut self.batch);
+impl TraciSimulation {
+    fn step_with(&mut self, b: &mut Batch, after: &mut Batch) -> Result<(), SimError> {
         b.clear();
         let end = INVALID_DOUBLE_VALUE;
-        let mut vehicle_subs = Vec::with_capacity(self.pending_vehicles.len());
-        for v in &self.pending_vehicles {
-            let h = b.subscribe(
-                CMD_SUBSCRIBE_VEHICLE_VARIABLE,
-                v,
-                &self.taxi_vars,
+        let taxis = std::mem::take(&mut self.pending_taxis);
+        let handles: Vec<_> = taxis
+            .iter()
+            .map(|t| b.subscribe(CMD_SUBSCRIBE_VEHICLE_VARIABLE, t, &self.taxi_vars, 0.0, end))
+            .collect();
+        for p in self.pending_persons.drain(..) {
+            b.subscribe(
+                CMD_SUBSCRIBE_PERSON_VARIABLE,
+                &p,
+                &self.person_vars,
                 0.0,
                 end,
             );
-            vehicle_subs.push(h);
-        }
-        let person_vars: Vec<VarRequest> = PERSON_VARS.iter().map(|&v| v.into()).collect();
-        for p in &self.pending_persons {
-            b.subscribe(CMD_SUBSCRIBE_PERSON_VARIABLE, p, &person_vars, 0.0, end);
         }
         let step = b.step(0.0);
-        let res = b.taxi_reservations(self.opts.reservations);
-        let result = self.client.execute(&mut b);
-        self.batch = b;
-        let mut r = result?;
-        // A refused vehicle subscription is a vehicle without a taxi device; a
-        // refused person subscription a person who already left.
-        let pending = std::mem::take(&mut self.pending_vehicles);
-        for (v, h) in pending.into_iter().zip(vehicle_subs) {
+        // Sent right behind the step, answered after it: the state after the step.
+        after.clear();
+        let h = AfterStep {
+            reservations: after.taxi_reservations(self.opts.reservations),
+            pickup: after.taxi_fleet(FleetFilter::State(TaxiState::Pickup)),
+            occupied: after.taxi_fleet(FleetFilter::State(TaxiState::Occupied)),
+            fleet: after.taxi_fleet(FleetFilter::All),
+        };
+        let mut replies = self.client.execute_pipelined(&mut [b, after])?;
+        let (Some(mut r2), Some(mut r)) = (replies.pop(), replies.pop()) else {
+            return Err(garbled("two replies", "fewer"));
+        };
+        for (t, h) in taxis.into_iter().zip(handles) {
             match r.take(h) {
                 Ok(_) => {
-                    self.taxis.insert(v);
+                    self.taxis.insert(t);
                 }
+                // Arrived already (a taxi that ends within a step).
                 Err(TraciError::Status { .. }) => {}
                 Err(e) => return Err(e.into()),
             }
         }
-        self.pending_persons.clear();
         let subs = r.take(step)?;
-        let reservations = r.take(res)?;
-        self.read_step(subs, reservations)?;
+        self.read_step(subs)?;
+        self.read_after_step(&mut r2, &h)
+    }
+}
+
+impl Simulation for TraciSimulation {
+    fn step(&mut self) -> Result<&Observation, SimError> {
+        let mut b = std::mem::take(&mut self.batch);
+        let mut after = std::mem::take(&mut self.after);
+        let result = self.step_with(&mut b, &mut after);
+        self.batch = b;
+        self.after = after;
+        result?;
         Ok(&self.obs)
     }
 
