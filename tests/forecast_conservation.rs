@@ -240,7 +240,16 @@ fn trip_ends_split_by_popularity_and_time() {
     let rates = ConstantRates(vec![0.0; net.num_edges()]);
     let mut fc = Forecaster::new();
     let f = fc
-        .run(&net, &model, &init, &rates, Params { dt: 0.5, horizon: 30.0 })
+        .run(
+            &net,
+            &model,
+            &init,
+            &rates,
+            Params {
+                dt: 0.5,
+                horizon: 30.0,
+            },
+        )
         .unwrap();
     let first = f.occupied()[1] - f.occupied()[0];
     // Idle drivers reach nodes 6 and 8 by cruising too, but later: they are at

@@ -11,7 +11,7 @@ use crate::net::{EdgeIdx, Network};
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Tail {
     /// The paper: integrate only to the end of the path. Each extra edge can only
-    /// add to E[T_alloc], so over all prefixes this favours short paths.
+    /// add to `E[T_alloc]`, so over all prefixes this favours short paths.
     #[default]
     None,
     /// Add `S(T_pi) * c`: a driver still idle at the end waits, on average, `c`

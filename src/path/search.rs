@@ -202,11 +202,13 @@ impl PathSearch {
 
     /// Beam search of width `k`. Depth by depth, every kept partial path grows by each
     /// simple continuation; of all the new partial paths the `k` with the least rank
-    /// are kept. The rank is the objective of the partial path, plus for
-    /// [`Candidates::FullLength`] `S * (L - depth) * mean tau` (the cost of the edges
-    /// still to come if nothing more were allocated), so that paths of the same depth
-    /// compare on what they promise for a full-length path. Candidates are all
-    /// partial paths generated (or, for `Maximal`, the maximal ones among them).
+    /// are kept (ties: generation order). The rank is the objective of the partial
+    /// path; for [`Candidates::FullLength`] plus `S * (1 - exp(-h R)) / h`, the
+    /// expected time still to come over the remaining `R = (L - depth) * mean tau`
+    /// at the forecast's mean hazard h, so that paths compare on what they promise
+    /// for a full-length path. Candidates are all partial paths generated (for
+    /// `FullLength`, those of L edges or stopped early). Partial paths whose
+    /// integration stopped (S < epsilon) are candidates but are not grown.
     pub fn beam(
         &mut self,
         net: &Network,
