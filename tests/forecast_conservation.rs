@@ -55,6 +55,10 @@ fn paper_like_grid_conserves_drivers() {
     };
     let f = fc.run(&net, &s.model, &s.init, &s.rates, params).unwrap();
     assert_eq!(f.drivers(), 1012.0);
+    assert_eq!(f.steps(), 667);
+    assert_eq!(f.step_at(300.0), 333);
+    assert_eq!(f.step_at(1e9), 667);
+    assert_eq!(f.edge_steps(EdgeIdx(0)), 32); // 400 m / 13.89 m/s / 0.9 s
     assert_conserved_and_non_negative(f);
     // The paper's long-term picture: drivers get occupied, few wait at nodes.
     let last = f.steps();
@@ -195,7 +199,6 @@ fn default_turning_follows_connections() {
     let side = net.node_by_id("x1y0").unwrap();
     let sum: f64 = net.out_edges(side).iter().map(|e| t[e.ix()]).sum();
     assert!((sum - 1.0).abs() < 1e-12);
-    let _ = EdgeIdx(0);
 }
 
 proptest! {

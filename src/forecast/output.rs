@@ -48,6 +48,15 @@ impl Forecast {
     pub fn time(&self, step: usize) -> f64 {
         step as f64 * self.dt
     }
+    /// The state at or just before time `t` (floor(t / dt)), the last one past the
+    /// horizon.
+    pub fn step_at(&self, t: f64) -> usize {
+        if t.is_finite() && t > 0.0 {
+            ((t / self.dt).floor() as usize).min(self.steps)
+        } else {
+            0
+        }
+    }
     /// N: every driver, idle or occupied, at t = 0.
     pub fn drivers(&self) -> f64 {
         self.drivers

@@ -30,7 +30,7 @@ pub struct Forecaster {
     survival: Vec<f64>,
     /// 1 / C_e, kept alongside so that no step divides by C_e.
     inverse: Vec<f64>,
-    /// Last step whose survival factor 1 - h_e dt was exactly 0 (h_e dt = 1).
+    /// Last step whose survival factor 1 - h_e dt was 0 (h_e dt = 1) or below TINY.
     last_zero: Vec<i64>,
     /// Trip returns, one ring per destination j: `ret[j * W + slot]` drivers reach
     /// destination j at the step with `step % W == slot` (W = `ret_len`).
@@ -41,6 +41,7 @@ pub struct Forecaster {
     /// (delay, end) with the run's edges `ret_order[previous end..end]`. Summing a
     /// run before one ring update keeps the scatter free of store-to-load stalls.
     /// Drop-offs after the horizon are left out (those drivers stay occupied).
+    /// `ret_delay[j * E + e]` is tau_ej in steps (`u32::MAX` past the horizon).
     ret_delay: Vec<u32>,
     ret_order: Vec<u32>,
     ret_order_at: Vec<usize>,
@@ -52,7 +53,7 @@ pub struct Forecaster {
     from: Vec<u32>,
     to: Vec<u32>,
     enter: Vec<f64>,
-    /// Known returns as (step, node, count), sorted by step.
+    /// Known returns as (step, node, count), latest first (popped from the back).
     known: Vec<(usize, usize, f64)>,
 }
 
