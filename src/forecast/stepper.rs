@@ -300,8 +300,18 @@ impl Forecaster {
         let full = 1.0 - dt;
         let inv_full = if full > 0.0 { 1.0 / full } else { 1.0 };
         let mut allocated = 0.0;
+        // Slices of length E, so that indexing by e needs no bounds checks.
+        let lambdas = &self.lambda[..ne];
+        let (q_cur, q_next) = (&q_cur[..ne], &mut q_next[..ne]);
+        let (d_cur, d_next) = (&d_cur[..ne], &mut d_next[..ne]);
+        let (from, to, enter) = (&self.from[..ne], &self.to[..ne], &self.enter[..ne]);
+        let (survival, inverse) = (&mut self.survival[..ne], &mut self.inverse[..ne]);
+        let (last_zero, ring_pos) = (&mut self.last_zero[..ne], &mut self.ring_pos[..ne]);
+        let alloc = &mut self.alloc[..ne];
+        let ring_at = &self.ring_at[..ne + 1];
+        let cohorts = &mut self.cohort[..];
         for e in 0..ne {
-            let lambda = self.lambda[e];
+            let lambda = lambdas[e];
             if !(lambda.is_finite() && lambda >= 0.0) {
                 return Err(ForecastError::Rate {
                     edge: e,
@@ -325,50 +335,50 @@ impl Forecaster {
                 let inv = 1.0 / (d * g);
                 (g * g * inv, d * d * inv)
             };
-            let (lo, hi) = (self.ring_at[e], self.ring_at[e + 1]);
+            let (lo, hi) = (ring_at[e], ring_at[e + 1]);
             if f < TINY {
                 // A zero factor (h dt = 1) cannot enter a ratio of products: note
                 // when it happened instead; every cohort then on the edge is gone.
-                self.last_zero[e] = kk;
+                last_zero[e] = kk;
             } else if a > 0.0 {
-                let c = self.survival[e] * f;
-                self.inverse[e] *= inv_f;
+                let c = survival[e] * f;
+                inverse[e] *= inv_f;
                 if c < TINY {
                     // Rescale C_e, 1/C_e and the cohorts together; a cohort that
                     // underflows to 0 had a survival below about 1e-200.
-                    self.survival[e] = c * RESCALE;
-                    self.inverse[e] /= RESCALE;
-                    for x in &mut self.cohort[lo..hi] {
+                    survival[e] = c * RESCALE;
+                    inverse[e] /= RESCALE;
+                    for x in &mut cohorts[lo..hi] {
                         *x /= RESCALE;
                     }
                 } else {
-                    self.survival[e] = c;
+                    survival[e] = c;
                 }
             }
 
             // The cohort that entered m_e steps ago leaves now: its mass times
             // G_e = C_e(now) / C_e(entry); the ring holds mass / C_e(entry).
             let m = hi - lo;
-            let r = lo + self.ring_pos[e];
-            let cohort = self.cohort[r];
-            let exit = if cohort > 0.0 && self.last_zero[e] + (m as i64) <= kk {
-                cohort * self.survival[e]
+            let r = lo + ring_pos[e];
+            let cohort = cohorts[r];
+            let exit = if cohort > 0.0 && last_zero[e] + (m as i64) <= kk {
+                cohort * survival[e]
             } else {
                 0.0
             };
-            let (u, v) = (self.from[e] as usize, self.to[e] as usize);
-            let inflow = p_cur[u] * self.enter[e];
+            let (u, v) = (from[e] as usize, to[e] as usize);
+            let inflow = p_cur[u] * enter[e];
             d_next[e] = d - a * dt + inflow - exit;
-            self.cohort[r] = inflow * self.inverse[e];
-            self.ring_pos[e] = if self.ring_pos[e] + 1 == m {
+            cohorts[r] = inflow * inverse[e];
+            ring_pos[e] = if ring_pos[e] + 1 == m {
                 0
             } else {
-                self.ring_pos[e] + 1
+                ring_pos[e] + 1
             };
             p_next[u] -= inflow;
             p_next[v] += exit;
 
-            self.alloc[e] = a * dt;
+            alloc[e] = a * dt;
             allocated += a * dt;
         }
         // Allocated drivers start trips; schedule their drop-offs, destination by
