@@ -27,7 +27,6 @@
 mod error;
 mod model;
 mod output;
-mod shortest;
 mod stepper;
 
 pub use error::ForecastError;

@@ -131,7 +131,7 @@ impl TripEnds {
         check_positive_all("edge travel times", edge_time)?;
         let nd = dests.len();
         let mut tau = vec![f64::INFINITY; net.num_edges() * nd];
-        let mut dist = Vec::new();
+        let mut dijkstra = crate::net::paths::Dijkstra::new(net);
         for (j, &u) in dests.iter().enumerate() {
             if u.ix() >= net.num_nodes() {
                 return Err(ForecastError::TripEndNode {
@@ -139,7 +139,7 @@ impl TripEnds {
                     nodes: net.num_nodes(),
                 });
             }
-            super::shortest::time_to_node(net, edge_time, u, &mut dist);
+            let dist = dijkstra.to_node(net, u, |e| edge_time[e.ix()]);
             for e in 0..net.num_edges() {
                 tau[e * nd + j] = 0.5 * edge_time[e] + dist[e];
             }
