@@ -362,3 +362,93 @@ fn context_subscription_and_edge_stats() {
     }
     sim.close().unwrap();
 }
+
+#[test]
+fn stops_targets_and_person_removal() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}
+        <vehicle id="taxi0" type="taxi" depart="0"><route edges="B1B2"/></vehicle>
+        <person id="p0" depart="0" departPos="60"><ride from="H7H8" to="E4E5" lines="taxi"/></person>
+        </routes>"#
+    );
+    let mut sim =
+        TraciSimulation::launch(&config(dir.path(), &routes), ObserveOptions::default()).unwrap();
+    while sim.step().unwrap().reservations.is_empty() {
+        assert!(sim.time() < 20.0, "a reservation appears");
+    }
+    for _ in 0..5 {
+        sim.step().unwrap();
+    }
+    let waited = sim.client().person_waiting_time("p0").unwrap();
+    assert!(waited >= 4.0, "p0 waited {waited} s");
+    assert_eq!(sim.client().person_road_id("p0").unwrap(), "H7H8");
+    assert_eq!(sim.client().person_lane_position("p0").unwrap(), 60.0);
+
+    // Abandonment: removing the person cancels the reservation.
+    let res = sim
+        .apply(&[Action::RemovePerson {
+            person: "p0".into(),
+        }])
+        .unwrap();
+    assert!(res[0].is_ok(), "{:?}", res[0]);
+    let obs = sim.step().unwrap();
+    assert!(obs.reservations.is_empty());
+    assert!(sim.client().person_ids().unwrap().is_empty());
+
+    // A stop on the taxi's next edge shows in getStops; resume while driving is refused.
+    let (road, index) = loop {
+        let t = sim.step().unwrap().taxis[0].clone();
+        if !t.road.starts_with(':') {
+            break (t.road, t.route_index);
+        }
+    };
+    let route = sim.vehicle_route("taxi0").unwrap();
+    assert_eq!(route[index as usize], road);
+    let next = route
+        .get(index as usize + 1)
+        .cloned()
+        .expect("randomCircling keeps edges ahead");
+    let stop = wgc_sumo::backend::Stop {
+        edge: next.clone(),
+        pos: 30.0,
+        lane: 0,
+        duration: 5.0,
+        parking: false,
+    };
+    let res = sim
+        .apply(&[
+            Action::SetStop {
+                veh: "taxi0".into(),
+                stop,
+            },
+            Action::Resume {
+                veh: "taxi0".into(),
+            },
+            Action::ChangeTarget {
+                veh: "ghost".into(),
+                edge: "A0A1".into(),
+            },
+        ])
+        .unwrap();
+    assert!(res[0].is_ok(), "{:?}", res[0]);
+    assert!(res[1].is_err(), "resume of a driving taxi is refused");
+    assert!(res[2].is_err(), "unknown vehicle");
+    let stops = sim.client().vehicle_stops("taxi0", 0).unwrap();
+    assert_eq!(stops.len(), 1, "{stops:?}");
+    assert!(stops[0].lane.starts_with(&next), "{stops:?}");
+    assert_eq!(stops[0].end_pos, 30.0);
+    assert_eq!(stops[0].duration, 5.0);
+
+    // changeTarget routes the taxi to a far edge by SUMO's router.
+    let res = sim
+        .apply(&[Action::ChangeTarget {
+            veh: "taxi0".into(),
+            edge: "J9J8".into(),
+        }])
+        .unwrap();
+    assert!(res[0].is_ok(), "{:?}", res[0]);
+    assert_eq!(sim.vehicle_route("taxi0").unwrap().last().unwrap(), "J9J8");
+    assert!(sim.vehicle_route("ghost").is_err());
+    sim.close().unwrap();
+}

@@ -123,6 +123,22 @@ fn error_status_from_sumo_1_28_carries_its_message() {
 }
 
 #[test]
+fn get_stops_reply_from_sumo_1_28() {
+    let mut b = Batch::new();
+    let h = b.vehicle_stops("taxi0", 0);
+    assert_eq!(b.finish(), fixture("get_stops.request").as_slice());
+    let reply = fixture("get_stops.reply");
+    let stops = b.decode(body(&reply)).unwrap().take(h).unwrap();
+    assert_eq!(stops.len(), 1);
+    let s = &stops[0];
+    assert!(s.lane.ends_with("_0"), "{s:?}");
+    assert_eq!(s.end_pos, 30.0);
+    assert_eq!(s.duration, 5.0);
+    assert_eq!(s.flags, 0);
+    assert_eq!(s.until, INVALID_DOUBLE_VALUE);
+}
+
+#[test]
 fn every_command_encodes_to_a_well_formed_message() {
     let mut b = Batch::new();
     b.get_version();
@@ -207,7 +223,7 @@ proptest! {
     #[test]
     fn mutated_sumo_replies_never_panic(flips in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8),
                                         cut in any::<usize>()) {
-        for name in ["taxi_reservations_all.reply", "step_with_subscription.reply", "get_version.reply"] {
+        for name in ["taxi_reservations_all.reply", "step_with_subscription.reply", "get_version.reply", "get_stops.reply"] {
             let mut msg = fixture(name);
             for (at, x) in &flips {
                 let i = at % msg.len();
@@ -220,6 +236,9 @@ proptest! {
                 let _ = b.decode(body);
                 let mut b = Batch::new();
                 b.step(0.0);
+                let _ = b.decode(body);
+                let mut b = Batch::new();
+                b.vehicle_stops("taxi0", 0);
                 let _ = b.decode(body);
             }
         }

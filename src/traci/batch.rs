@@ -13,7 +13,7 @@ use std::marker::PhantomData;
 
 use super::constants::*;
 use super::error::TraciError;
-use super::types::FromValue;
+use super::types::{FromValue, StopData};
 use super::wire::{self, Status, StatusKind, SubscriptionResult, Value, VarRequest, Version};
 
 /// What a command's reply looks like after its status.
@@ -29,6 +29,11 @@ pub(crate) enum Expect {
         cmd: u8,
         var: u8,
     },
+    /// The getStops reply, whose compound count SUMO gets wrong.
+    GetStops {
+        cmd: u8,
+        var: u8,
+    },
     /// The step reply: subscription results.
     Step,
     Version,
@@ -41,7 +46,10 @@ pub(crate) enum Expect {
 impl Expect {
     fn cmd(self) -> u8 {
         match self {
-            Expect::Status { cmd, .. } | Expect::Get { cmd, .. } | Expect::Subscribe { cmd } => cmd,
+            Expect::Status { cmd, .. }
+            | Expect::Get { cmd, .. }
+            | Expect::GetStops { cmd, .. }
+            | Expect::Subscribe { cmd } => cmd,
             Expect::Step => CMD_SIMSTEP,
             Expect::Version => CMD_GETVERSION,
         }
@@ -61,7 +69,9 @@ impl Expect {
                 format!("{} set 0x{var:02x}", domain(cmd))
             }
             Expect::Status { cmd, .. } => format!("command 0x{cmd:02x}"),
-            Expect::Get { cmd, var } => format!("{} get 0x{var:02x}", domain(cmd)),
+            Expect::Get { cmd, var } | Expect::GetStops { cmd, var } => {
+                format!("{} get 0x{var:02x}", domain(cmd))
+            }
             Expect::Step => "simulation step".into(),
             Expect::Version => "getVersion".into(),
             Expect::Subscribe { cmd } => format!("{} subscribe", domain(cmd)),
@@ -184,6 +194,13 @@ impl Batch {
     }
 
     /// Any set request.
+    /// getStops (VAR_NEXT_STOPS2) with its `limit`; see [`wire::read_stops_response`].
+    pub(crate) fn get_stops(&mut self, object: &str, limit: i32) -> Handle<Vec<StopData>> {
+        let (cmd, var) = (CMD_GET_VEHICLE_VARIABLE, VAR_NEXT_STOPS2);
+        wire::put_get(&mut self.buf, cmd, var, object, Some(&Value::Int(limit)));
+        self.push(Expect::GetStops { cmd, var })
+    }
+
     pub fn set(&mut self, cmd: u8, var: u8, object: &str, value: &Value) -> Handle<()> {
         wire::put_set(&mut self.buf, cmd, var, object, value);
         self.push(Expect::Status { cmd, var })
@@ -394,7 +411,10 @@ pub(crate) fn decode_replies(body: &[u8], batch: &Batch) -> Result<Replies, Trac
             // A refused subscription is still followed by its (failed) result
             // command; a refused get is not. Response ids never collide with
             // request ids, so a peek tells.
-            if matches!(e, Expect::Subscribe { .. } | Expect::Get { .. }) {
+            if matches!(
+                e,
+                Expect::Subscribe { .. } | Expect::Get { .. } | Expect::GetStops { .. }
+            ) {
                 let mut peek = r.clone();
                 if let Ok(next) = peek.command() {
                     if next.id == e.cmd().wrapping_add(RESPONSE_OFFSET) {
@@ -413,9 +433,13 @@ pub(crate) fn decode_replies(body: &[u8], batch: &Batch) -> Result<Replies, Trac
             Expect::Step => {
                 Reply::Step(wire::read_step(&mut r).map_err(|err| TraciError::wire(&what, err))?)
             }
-            Expect::Get { cmd, var } => {
-                let g =
-                    wire::read_get_response(&mut r).map_err(|err| TraciError::wire(&what, err))?;
+            Expect::Get { cmd, var } | Expect::GetStops { cmd, var } => {
+                let g = if matches!(e, Expect::GetStops { .. }) {
+                    wire::read_stops_response(&mut r)
+                } else {
+                    wire::read_get_response(&mut r)
+                }
+                .map_err(|err| TraciError::wire(&what, err))?;
                 if g.response != cmd.wrapping_add(RESPONSE_OFFSET) || g.var != var {
                     return Err(TraciError::protocol(
                         format!("reply to {what}"),

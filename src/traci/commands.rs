@@ -96,12 +96,7 @@ impl Batch {
     }
     /// getStops(veh, limit): upcoming stops (limit 0: all; negative: past ones).
     pub fn vehicle_stops(&mut self, veh: &str, limit: i32) -> Handle<Vec<StopData>> {
-        self.get(
-            CMD_GET_VEHICLE_VARIABLE,
-            VAR_NEXT_STOPS2,
-            veh,
-            Some(&Value::Int(limit)),
-        )
+        self.get_stops(veh, limit)
     }
     /// getParameter, e.g. `device.taxi.state` or `device.taxi.currentCustomers`.
     pub fn vehicle_parameter(&mut self, veh: &str, key: &str) -> Handle<String> {

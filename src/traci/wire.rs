@@ -670,6 +670,35 @@ pub fn read_get_response(r: &mut Reader<'_>) -> Result<GetResponse, WireError> {
     parse(&mut p).map_err(|e| inside(e, at))
 }
 
+/// Reads a getStops (VAR_NEXT_STOPS2) reply command. SUMO 1.28 writes its value
+/// as a compound whose item count does not match what follows (5 for one stop of
+/// 16 fields), so the count is skipped: a typed int `n`, then `n` stops of 16
+/// typed values. Returned flat, as `Compound([Int(n), field, ...])`.
+pub fn read_stops_response(r: &mut Reader<'_>) -> Result<GetResponse, WireError> {
+    let at = r.position();
+    let cmd = r.command()?;
+    let mut p = Reader::new(cmd.payload);
+    let parse = |p: &mut Reader<'_>| -> Result<GetResponse, WireError> {
+        let var = p.u8()?;
+        let object = p.string()?;
+        p.compound()?;
+        let n = p.typed_int()?;
+        let n_stops = usize::try_from(n).map_err(|_| p.malformed(format!("{n} stops")))?;
+        let mut items = Vec::with_capacity(1 + (16 * n_stops).min(p.remaining() / 2));
+        items.push(Value::Int(n));
+        for _ in 0..16 * n_stops {
+            items.push(p.value()?);
+        }
+        Ok(GetResponse {
+            response: cmd.id,
+            var,
+            object,
+            value: Value::Compound(items),
+        })
+    };
+    parse(&mut p).map_err(|e| inside(e, at))
+}
+
 /// One variable in a subscription result: its value, or SUMO's error text.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VarResult {
