@@ -452,3 +452,23 @@ fn stops_targets_and_person_removal() {
     assert!(sim.vehicle_route("ghost").is_err());
     sim.close().unwrap();
 }
+
+#[test]
+fn the_sumo_child_is_killed_and_reaped_when_the_client_drops_in_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), "<routes/>");
+    let (tx, rx) = std::sync::mpsc::channel();
+    let joined = std::thread::spawn(move || {
+        let client = Client::launch(&cfg).unwrap();
+        tx.send(client.child_pid().unwrap()).unwrap();
+        panic!("the controller failed");
+    })
+    .join();
+    assert!(joined.is_err(), "the thread panicked");
+    let pid = rx.recv().unwrap();
+    // Reaped, so not even a zombie is left.
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists(),
+        "SUMO (pid {pid}) outlived its client"
+    );
+}
