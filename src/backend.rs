@@ -70,6 +70,8 @@ pub struct TaxiObs {
     pub route_index: i32,
     /// m/s.
     pub speed: f64,
+    /// Metres driven since departure (SUMO's `getDistance`).
+    pub distance: f64,
 }
 
 /// One person as seen after a step (only when the backend is asked to track them).
@@ -175,6 +177,9 @@ pub trait Simulation {
     /// Applies all of a step's actions together. The outer error is fatal; each
     /// inner one says why that action was refused.
     fn apply(&mut self, actions: &[Action]) -> Result<Vec<Result<(), SimError>>, SimError>;
+
+    /// A vehicle's generic parameter, e.g. `device.taxi.currentCustomers`.
+    fn vehicle_parameter(&mut self, veh: &str, key: &str) -> Result<String, SimError>;
 
     /// A vehicle's current route (edge ids); [`TaxiObs::route_index`] points in it.
     fn vehicle_route(&mut self, veh: &str) -> Result<Vec<String>, SimError>;

@@ -99,8 +99,8 @@ pub struct ForecastInputs {
     /// Forecast horizon T, seconds.
     #[arg(long, default_value_t = 600.0)]
     pub horizon: f64,
-    /// Euler step dt, seconds.
-    #[arg(long, default_value_t = 1.0)]
+    /// Euler step dt, seconds (forward Euler needs dt (mu + 1) <= 1).
+    #[arg(long, default_value_t = 0.9)]
     pub dt: f64,
 }
 
@@ -316,6 +316,7 @@ fn recommend_cmd(a: RecommendArgs) -> Result<()> {
         epsilon: w.epsilon,
         tail: a.tail,
         all_prefixes: a.all_prefixes,
+        hazard: w.hazard,
     };
     let (rec, secs) = offline::recommend(&net, off.forecast(), Start::Node(from), &spec, a.inputs.horizon)?;
     let ids: Vec<&str> = rec.edges.iter().map(|e| net.edge(*e).id.as_str()).collect();

@@ -59,6 +59,7 @@ pub struct SearchSpec {
     pub epsilon: f64,
     pub tail: bool,
     pub all_prefixes: bool,
+    pub hazard: TaggedHazard,
 }
 
 /// The best path from `from` at t = 0, and the seconds the query took (the hazard
@@ -71,7 +72,7 @@ pub fn recommend(
     spec: &SearchSpec,
     horizon: f64,
 ) -> Result<(Recommendation, f64), PathError> {
-    let table = HazardTable::new(forecast, TaggedHazard::Limit);
+    let table = HazardTable::new(forecast, spec.hazard);
     let params = PathParams {
         epsilon: spec.epsilon,
         tail: if spec.tail { Tail::LastHazard { cap: horizon } } else { Tail::None },

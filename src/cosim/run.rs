@@ -145,6 +145,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         // SUMO hands reservations to a client only under its `traci` dispatcher.
         reservations: if sumo_mode { None } else { Some(ReservationFilter::WAITING) },
         persons: false,
+        route_and_speed: true,
     };
     let log = EventLog::create(&files.events)?;
     let book = Book::new(&plan.requests);

@@ -12,6 +12,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::path::TaggedHazard;
+
 use super::DemandError;
 
 /// A whole scenario. `Scenario::default()` is the grid10 setup of
@@ -221,19 +223,25 @@ pub struct WgcParams {
     /// by default only full-length paths (`depth` edges, or stopped early because
     /// S < epsilon) compete, which compares like with like.
     pub all_prefixes: bool,
+    /// The hazard the recommended driver sees: `one_more` counts them as one more
+    /// driver, min(D+1, Q)/(D+1); `limit` is the paper's A/D with its limit 1 where
+    /// D = 0 < Q, which makes any edge with a trace of forecast demand and no
+    /// forecast driver look certain (1/s), so every path wins on its first edge.
+    pub hazard: TaggedHazard,
 }
 
 impl Default for WgcParams {
     fn default() -> Self {
         WgcParams {
             horizon: 600.0,
-            dt: 0.5,
+            dt: 0.9,
             depth: 8,
-            search: Search::Beam(16),
+            search: Search::Exhaustive,
             forecast_period: 30.0,
             epsilon: 1e-3,
             tail: false,
             all_prefixes: false,
+            hazard: TaggedHazard::OneMore,
         }
     }
 }

@@ -6,7 +6,8 @@ use crate::forecast::{allocation, Forecast};
 use crate::net::EdgeIdx;
 
 /// What hazard a tagged (extra) driver sees on an edge.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum TaggedHazard {
     /// The paper's `h = A_e / D_e` where D_e > 0; where D_e = 0 its limit as
     /// D_e -> 0+, that is 1 if Q_e > 0 and 0 otherwise (an empty edge with waiting

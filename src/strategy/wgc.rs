@@ -14,7 +14,7 @@ use crate::forecast::{
 };
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{
-    Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, TaggedHazard, Tail,
+    Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail,
 };
 
 use super::{Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
@@ -103,7 +103,7 @@ impl Wgc {
         let rates = Shifted { demand, t0: obs.time };
         let params = Params { dt: self.params.dt, horizon: self.params.horizon };
         let f = self.forecaster.run(net, &self.model, &init, &rates, params)?;
-        self.table.rebuild(f, TaggedHazard::Limit);
+        self.table.rebuild(f, self.params.hazard);
         if let Search::Beam(_) = self.params.search {
             self.guide.rebuild(net, &self.table, &self.path_params, self.params.depth);
         }

@@ -57,6 +57,8 @@ pub const ID_COUNT: u8 = 0x01;
 pub const LAST_STEP_VEHICLE_NUMBER: u8 = 0x10;
 pub const LAST_STEP_MEAN_SPEED: u8 = 0x11;
 pub const VAR_SPEED: u8 = 0x40;
+/// Distance driven since departure, metres (the taxi's odometer).
+pub const VAR_DISTANCE: u8 = 0x84;
 pub const VAR_ROAD_ID: u8 = 0x50;
 pub const VAR_EDGES: u8 = 0x54;
 pub const VAR_LANEPOSITION: u8 = 0x56;

@@ -34,18 +34,19 @@ use crate::backend::{
 /// What each step observes.
 #[derive(Debug, Clone, Copy)]
 pub struct ObserveOptions {
-    /// Which reservations [`Observation::reservations`] holds.
-    pub reservations: ReservationFilter,
+    /// Which reservations [`Observation::reservations`] holds; `None` reads none
+    /// (SUMO hands them to a client only under its `traci` dispatcher).
+    pub reservations: Option<ReservationFilter>,
     /// Also subscribe every person (road, lane position, waiting time).
     pub persons: bool,
-    /// Subscribe taxis' route index and speed too (else they stay -1 and 0).
+    /// Subscribe taxis' route index, speed and odometer too (else -1, 0 and 0).
     pub route_and_speed: bool,
 }
 
 impl Default for ObserveOptions {
     fn default() -> Self {
         ObserveOptions {
-            reservations: ReservationFilter::WAITING,
+            reservations: Some(ReservationFilter::WAITING),
             persons: false,
             route_and_speed: true,
         }
@@ -114,7 +115,7 @@ impl TraciSimulation {
         };
         let mut taxi_vars: Vec<VarRequest> = vec![VAR_ROAD_ID.into(), VAR_LANEPOSITION.into()];
         if opts.route_and_speed {
-            taxi_vars.extend([VAR_ROUTE_INDEX.into(), VAR_SPEED.into()]);
+            taxi_vars.extend([VAR_ROUTE_INDEX.into(), VAR_SPEED.into(), VAR_DISTANCE.into()]);
         }
         Ok(TraciSimulation {
             client,
@@ -190,7 +191,10 @@ impl TraciSimulation {
 
     /// The second message's results: reservations, taxi states, new taxis.
     fn read_after_step(&mut self, r: &mut Replies, h: &AfterStep) -> Result<(), SimError> {
-        self.obs.reservations = r.take(h.reservations)?;
+        self.obs.reservations = match h.reservations {
+            Some(h) => r.take(h)?,
+            None => Vec::new(),
+        };
         let pickup = r.take(h.pickup)?;
         let occupied = r.take(h.occupied)?;
         let known = &self.taxis;
@@ -212,7 +216,7 @@ impl TraciSimulation {
 
 /// The handles of the message sent right behind the step.
 struct AfterStep {
-    reservations: Handle<Vec<Reservation>>,
+    reservations: Option<Handle<Vec<Reservation>>>,
     pickup: Handle<Vec<String>>,
     occupied: Handle<Vec<String>>,
     fleet: Handle<Vec<String>>,
@@ -230,6 +234,7 @@ fn taxi_from(id: String, vars: Vec<super::wire::VarResult>) -> Result<TaxiObs, S
         lane_pos: 0.0,
         route_index: -1,
         speed: 0.0,
+        distance: 0.0,
     };
     for v in vars {
         // A variable SUMO could not evaluate this step keeps its default.
@@ -239,6 +244,7 @@ fn taxi_from(id: String, vars: Vec<super::wire::VarResult>) -> Result<TaxiObs, S
             (VAR_LANEPOSITION, Value::Double(x)) => t.lane_pos = x,
             (VAR_ROUTE_INDEX, Value::Int(i)) => t.route_index = i,
             (VAR_SPEED, Value::Double(x)) => t.speed = x,
+            (VAR_DISTANCE, Value::Double(x)) => t.distance = x,
             (var, value) => {
                 return Err(garbled(
                     "taxi subscription values",
@@ -325,7 +331,7 @@ impl TraciSimulation {
         // Sent right behind the step, answered after it: the state after the step.
         after.clear();
         let h = AfterStep {
-            reservations: after.taxi_reservations(self.opts.reservations),
+            reservations: self.opts.reservations.map(|f| after.taxi_reservations(f)),
             pickup: after.taxi_fleet(FleetFilter::State(TaxiState::Pickup)),
             occupied: after.taxi_fleet(FleetFilter::State(TaxiState::Occupied)),
             fleet: after.taxi_fleet(FleetFilter::All),
@@ -390,6 +396,13 @@ impl Simulation for TraciSimulation {
             .collect();
         let mut r = self.client.execute(&mut b)?;
         handles.into_iter().map(|h| per_action(r.take(h))).collect()
+    }
+
+    fn vehicle_parameter(&mut self, veh: &str, key: &str) -> Result<String, SimError> {
+        let mut b = Batch::new();
+        let h = b.vehicle_parameter(veh, key);
+        let mut r = self.client.execute(&mut b)?;
+        take_refusable(&mut r, h)
     }
 
     fn vehicle_route(&mut self, veh: &str) -> Result<Vec<String>, SimError> {
