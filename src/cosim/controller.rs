@@ -300,7 +300,10 @@ impl<'a> Controller<'a> {
     /// SUMO's current edge travel times (so tau_e follows congestion).
     fn estimate_and_forecast<S: Simulation>(&mut self, sim: &mut S, now: f64) -> Result<(), RunError> {
         let Mode::Cruise(strategy) = &mut self.mode else { return Ok(()) };
-        if !strategy.wants_observation(now) {
+        // Taxis show up one step after they depart; a forecast before that would
+        // see demand and no competition.
+        let seen = self.book.taxis.iter().any(|t| t.state.is_some());
+        if !seen || !strategy.wants_observation(now) {
             return Ok(());
         }
         let stats = sim.edge_stats(&self.edge_ids)?;
@@ -426,8 +429,24 @@ impl<'a> Controller<'a> {
             }
             let mut new_route = committed;
             new_route.extend_from_slice(&rec.path);
+            // A short path (WGC stops early where allocation is near certain) is
+            // extended from its end, so SUMO always has MIN_AHEAD edges to drive.
+            let mut path = rec.path.clone();
+            for _ in 0..MIN_AHEAD {
+                if new_route.len() > MIN_AHEAD {
+                    break;
+                }
+                let last = *new_route.last().expect("not empty");
+                let more_eta = eta + path.iter().map(|e| self.travel_time[e.ix()]).sum::<f64>();
+                let more = strategy.recommend(&ctx, i, last, more_eta).path;
+                if more.is_empty() {
+                    break;
+                }
+                path.extend_from_slice(&more);
+                new_route.extend_from_slice(&more);
+            }
             let ids: Vec<String> = new_route.iter().map(|e| self.net.edge(*e).id.clone()).collect();
-            let path_ids: Vec<String> = rec.path.iter().map(|e| self.net.edge(*e).id.clone()).collect();
+            let path_ids: Vec<String> = path.iter().map(|e| self.net.edge(*e).id.clone()).collect();
             t.route = Some(new_route);
             t.route_index = 0;
             t.needs_path = false;
