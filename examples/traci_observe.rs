@@ -119,7 +119,7 @@ fn main() -> anyhow::Result<()> {
         Cmd::Run(r) => {
             let started = Instant::now();
             let opts = ObserveOptions {
-                reservations: ReservationFilter::ALL,
+                reservations: Some(ReservationFilter::ALL),
                 persons: false,
                 // The workload is edge, position and state.
                 route_and_speed: false,

@@ -9,8 +9,8 @@ use crate::demand::{place_fleet, Demand, Scenario};
 use crate::forecast::{Forecast, ForecastError, Forecaster, InitialState, Model, Params, TripEnds};
 use crate::net::{Network, NodeIdx};
 use crate::path::{
-    Candidates, CostToGo, HazardTable, PathError, PathParams, PathSearch, Query, Recommendation, Start, TaggedHazard,
-    Tail,
+    Candidates, CostToGo, HazardTable, PathError, PathParams, PathSearch, Query, Recommendation,
+    Start, TaggedHazard, Tail,
 };
 
 /// A forecast from the paper's initial condition: every driver idle at a node.
@@ -31,10 +31,17 @@ impl Offline {
         dt: f64,
     ) -> Result<Offline, ForecastError> {
         let probs = demand.destination_probs();
-        let (dests, p): (Vec<NodeIdx>, Vec<f64>) =
-            net.node_indices().filter(|u| probs[u.ix()] > 0.0).map(|u| (u, probs[u.ix()])).unzip();
+        let (dests, p): (Vec<NodeIdx>, Vec<f64>) = net
+            .node_indices()
+            .filter(|u| probs[u.ix()] > 0.0)
+            .map(|u| (u, probs[u.ix()]))
+            .unzip();
         let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
-        let model = Model::new(net, demand.mu(), TripEnds::shortest_paths(net, &free, dests, p)?);
+        let model = Model::new(
+            net,
+            demand.mu(),
+            TripEnds::shortest_paths(net, &free, dests, p)?,
+        );
         let mut init = InitialState::empty(net);
         for t in place_fleet(demand, net, scenario.run.seed, drivers, 0.0) {
             init.p[net.edge(t.edge).from.ix()] += 1.0;
@@ -43,7 +50,12 @@ impl Offline {
         let started = Instant::now();
         let rates = |t: f64, out: &mut [f64]| demand.fill_rates(t, out);
         forecaster.run(net, &model, &init, &rates, Params { dt, horizon })?;
-        Ok(Offline { forecaster, model, drivers, seconds: started.elapsed().as_secs_f64() })
+        Ok(Offline {
+            forecaster,
+            model,
+            drivers,
+            seconds: started.elapsed().as_secs_f64(),
+        })
     }
 
     pub fn forecast(&self) -> &Forecast {
@@ -75,10 +87,22 @@ pub fn recommend(
     let table = HazardTable::new(forecast, spec.hazard);
     let params = PathParams {
         epsilon: spec.epsilon,
-        tail: if spec.tail { Tail::LastHazard { cap: horizon } } else { Tail::None },
-        candidates: if spec.all_prefixes { Candidates::AllPrefixes } else { Candidates::FullLength },
+        tail: if spec.tail {
+            Tail::LastHazard { cap: horizon }
+        } else {
+            Tail::None
+        },
+        candidates: if spec.all_prefixes {
+            Candidates::AllPrefixes
+        } else {
+            Candidates::FullLength
+        },
     };
-    let q = Query { start: from, depth: spec.depth, start_time: 0.0 };
+    let q = Query {
+        start: from,
+        depth: spec.depth,
+        start_time: 0.0,
+    };
     let mut search = PathSearch::new();
     let started = Instant::now();
     let rec = match spec.search {

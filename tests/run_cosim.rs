@@ -17,7 +17,18 @@ fn bin() -> Command {
 
 fn run(out: &Path, extra: &[&str]) -> Output {
     let mut c = bin();
-    c.args(["run", "nets/grid10.sumocfg", "--quiet", "--fleet", "40", "--end", "300", "--out"]).arg(out).args(extra);
+    c.args([
+        "run",
+        "nets/grid10.sumocfg",
+        "--quiet",
+        "--fleet",
+        "40",
+        "--end",
+        "300",
+        "--out",
+    ])
+    .arg(out)
+    .args(extra);
     c.output().expect("the wgc-sumo binary runs")
 }
 
@@ -44,16 +55,30 @@ fn summary(dir: &Path) -> serde_json::Value {
 fn check_accounting(dir: &Path, fleet: usize) {
     let s = summary(dir);
     let p = &s["passengers"];
-    let n = |k: &str| p[k].as_u64().unwrap_or_else(|| panic!("passengers.{k} in {s}"));
+    let n = |k: &str| {
+        p[k].as_u64()
+            .unwrap_or_else(|| panic!("passengers.{k} in {s}"))
+    };
     assert!(n("requests") > 0, "no requests in {s}");
-    assert_eq!(n("requests"), n("served") + n("abandoned") + n("still_waiting"), "{s}");
+    assert_eq!(
+        n("requests"),
+        n("served") + n("abandoned") + n("still_waiting"),
+        "{s}"
+    );
     let timeline = read(&dir.join("timeline.csv"));
     let mut rows = 0;
     for line in timeline.lines().skip(1) {
-        let v: Vec<f64> = line.split(',').map(|x| x.parse().expect("number")).collect();
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|x| x.parse().expect("number"))
+            .collect();
         let taxis = (v[1] + v[2] + v[3]) as usize;
         // All taxis depart at t = 0 and are seen from the first step on.
-        assert_eq!(taxis, fleet, "at t = {} taxis idle+pickup+occupied = {taxis}, fleet {fleet}", v[0]);
+        assert_eq!(
+            taxis, fleet,
+            "at t = {} taxis idle+pickup+occupied = {taxis}, fleet {fleet}",
+            v[0]
+        );
         rows += 1;
     }
     assert!(rows >= 299, "timeline has {rows} rows");
@@ -68,7 +93,16 @@ fn every_strategy_runs_and_writes_valid_outputs() {
         ok(&o);
         let stdout = String::from_utf8_lossy(&o.stdout);
         assert!(stdout.contains("driver time to allocation"), "{stdout}");
-        for f in ["events.csv", "summary.json", "tripinfo.xml", "timeline.csv", "timeline.svg", "taxis.rou.xml", "persons.rou.xml", "replay.sumocfg"] {
+        for f in [
+            "events.csv",
+            "summary.json",
+            "tripinfo.xml",
+            "timeline.csv",
+            "timeline.svg",
+            "taxis.rou.xml",
+            "persons.rou.xml",
+            "replay.sumocfg",
+        ] {
             assert!(out.join(f).is_file(), "{strategy}: {f} missing");
         }
         let s = summary(&out);
@@ -76,18 +110,33 @@ fn every_strategy_runs_and_writes_valid_outputs() {
         assert_eq!(s["settings"]["fleet"], 40);
         check_accounting(&out, 40);
         let events = read(&out.join("events.csv"));
-        assert!(events.starts_with("time,event,"), "{strategy}: events header");
-        assert!(events.contains(",request,"), "{strategy}: no request events");
+        assert!(
+            events.starts_with("time,event,"),
+            "{strategy}: events header"
+        );
+        assert!(
+            events.contains(",request,"),
+            "{strategy}: no request events"
+        );
         let served = s["passengers"]["served"].as_u64().unwrap();
-        assert!(served > 0, "{strategy}: nobody served in 300 s with 40 taxis: {s}");
+        assert!(
+            served > 0,
+            "{strategy}: nobody served in 300 s with 40 taxis: {s}"
+        );
         if strategy != "sumo" {
-            assert!(events.contains(",recommendation,"), "{strategy}: no recommendations");
+            assert!(
+                events.contains(",recommendation,"),
+                "{strategy}: no recommendations"
+            );
         } else {
             assert_eq!(s["settings"]["sumo_dispatch"], "greedy");
             assert_eq!(s["settings"]["sumo_idle"], "stop");
         }
         // SUMO's tripinfo agrees with the events on who was picked up.
-        assert!(stdout.contains("tripinfo cross-check: agrees"), "{strategy}: {stdout}");
+        assert!(
+            stdout.contains("tripinfo cross-check: agrees"),
+            "{strategy}: {stdout}"
+        );
     }
 }
 
@@ -107,7 +156,10 @@ fn the_same_seed_gives_an_identical_summary() {
 
 #[test]
 fn a_wrong_sumocfg_path_is_a_clear_error() {
-    let o = bin().args(["run", "nets/no-such.sumocfg", "--quiet"]).output().unwrap();
+    let o = bin()
+        .args(["run", "nets/no-such.sumocfg", "--quiet"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("nets/no-such.sumocfg"), "{err}");
@@ -117,7 +169,11 @@ fn a_wrong_sumocfg_path_is_a_clear_error() {
 fn a_scenario_edge_the_network_lacks_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let sc = dir.path().join("bad.wgc.toml");
-    std::fs::write(&sc, "[demand]\nhotspots = { edges = [\"A0A1\", \"Z9Z8\"] }\n").unwrap();
+    std::fs::write(
+        &sc,
+        "[demand]\nhotspots = { edges = [\"A0A1\", \"Z9Z8\"] }\n",
+    )
+    .unwrap();
     let out = dir.path().join("out");
     let o = run(&out, &["--scenario", sc.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
@@ -131,8 +187,21 @@ fn sumo_killed_mid_run_is_an_error_and_keeps_the_events() {
     use std::time::{Duration, Instant};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("killed");
-    let mut child = bin()
-        .args(["run", "nets/grid10.sumocfg", "--quiet", "--fleet", "200", "--end", "100000", "--strategy", "random", "--timeout", "5", "--out"])
+    let child = bin()
+        .args([
+            "run",
+            "nets/grid10.sumocfg",
+            "--quiet",
+            "--fleet",
+            "200",
+            "--end",
+            "100000",
+            "--strategy",
+            "random",
+            "--timeout",
+            "5",
+            "--out",
+        ])
         .arg(&out)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -142,12 +211,24 @@ fn sumo_killed_mid_run_is_an_error_and_keeps_the_events() {
     let events = out.join("events.csv");
     let start = Instant::now();
     while read_len(&events) < 20_000 {
-        assert!(start.elapsed() < Duration::from_secs(60), "run did not get going");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "run did not get going"
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
-    let children = std::fs::read_to_string(format!("/proc/{0}/task/{0}/children", child.id())).unwrap();
-    let sumo: i32 = children.split_whitespace().next().expect("SUMO is a child").parse().unwrap();
-    let killed = Command::new("kill").args(["-9", &sumo.to_string()]).status().unwrap();
+    let children =
+        std::fs::read_to_string(format!("/proc/{0}/task/{0}/children", child.id())).unwrap();
+    let sumo: i32 = children
+        .split_whitespace()
+        .next()
+        .expect("SUMO is a child")
+        .parse()
+        .unwrap();
+    let killed = Command::new("kill")
+        .args(["-9", &sumo.to_string()])
+        .status()
+        .unwrap();
     assert!(killed.success());
     let o = child.wait_with_output().unwrap();
     assert!(start.elapsed() < Duration::from_secs(90));
@@ -156,8 +237,14 @@ fn sumo_killed_mid_run_is_an_error_and_keeps_the_events() {
     assert!(err.contains("SUMO"), "{err}");
     assert!(read_len(&events) >= 20_000, "events were lost");
     let s = summary(&out);
-    let status = s["settings"]["extra"]["status"].as_str().unwrap_or_default().to_string();
-    assert!(status.starts_with("aborted"), "summary should say the run was cut short: {s}");
+    let status = s["settings"]["extra"]["status"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    assert!(
+        status.starts_with("aborted"),
+        "summary should say the run was cut short: {s}"
+    );
 }
 
 fn read_len(p: &Path) -> u64 {

@@ -56,7 +56,13 @@ fn refused(r: &Result<(), SimError>) -> Option<String> {
 }
 
 impl<'a> Controller<'a> {
-    pub fn new(net: &'a Network, demand: &'a Demand, mode: Mode, book: Book, log: EventLog) -> Self {
+    pub fn new(
+        net: &'a Network,
+        demand: &'a Demand,
+        mode: Mode,
+        book: Book,
+        log: EventLog,
+    ) -> Self {
         Controller {
             net,
             demand,
@@ -102,7 +108,9 @@ impl<'a> Controller<'a> {
     fn observe(&mut self, obs: &Observation) -> Result<Vec<usize>, RunError> {
         let now = obs.time;
         for p in &obs.departed_persons {
-            let Some(&r) = self.book.req_ix.get(p) else { continue };
+            let Some(&r) = self.book.req_ix.get(p) else {
+                continue;
+            };
             let req = &mut self.book.reqs[r];
             if req.state == ReqState::Future {
                 req.state = ReqState::Waiting { since: now };
@@ -110,7 +118,15 @@ impl<'a> Controller<'a> {
                 let dest = self.net.edge(req.dest).id.clone();
                 let edge = self.net.edge(req.edge).id.clone();
                 let patience = req.patience;
-                self.log.log(now, EventKind::Request { person: p.clone(), edge, dest, patience })?;
+                self.log.log(
+                    now,
+                    EventKind::Request {
+                        person: p.clone(),
+                        edge,
+                        dest,
+                        patience,
+                    },
+                )?;
             }
         }
         for res in &obs.reservations {
@@ -146,7 +162,14 @@ impl<'a> Controller<'a> {
             match (prev, t.state) {
                 (None, TaxiState::Empty) => {
                     taxi.needs_path = true;
-                    self.log.log(now, EventKind::TaxiIdle { taxi: id, edge: here, odometer })?;
+                    self.log.log(
+                        now,
+                        EventKind::TaxiIdle {
+                            taxi: id,
+                            edge: here,
+                            odometer,
+                        },
+                    )?;
                 }
                 (_, TaxiState::Pickup) => taxi.dispatched = false,
                 (_, TaxiState::Occupied) | (_, TaxiState::PickupAndOccupied) => {
@@ -161,7 +184,15 @@ impl<'a> Controller<'a> {
                     if let Some(c) = board {
                         self.book.reqs[c].state = ReqState::OnBoard { taxi: i };
                         let person = self.book.reqs[c].id.clone();
-                        self.log.log(now, EventKind::Pickup { taxi: id, person, edge: here, odometer })?;
+                        self.log.log(
+                            now,
+                            EventKind::Pickup {
+                                taxi: id,
+                                person,
+                                edge: here,
+                                odometer,
+                            },
+                        )?;
                     }
                 }
                 (Some(_), TaxiState::Empty) => {
@@ -170,20 +201,37 @@ impl<'a> Controller<'a> {
                     taxi.needs_path = true;
                     taxi.route = None;
                     taxi.dispatched = false;
-                    self.log.log(now, EventKind::TaxiIdle { taxi: id, edge: here, odometer })?;
+                    self.log.log(
+                        now,
+                        EventKind::TaxiIdle {
+                            taxi: id,
+                            edge: here,
+                            odometer,
+                        },
+                    )?;
                 }
             }
         }
         // A ride ends when its person arrives (the person's plan ends with the ride).
         for p in &obs.arrived_persons {
-            let Some(&r) = self.book.req_ix.get(p) else { continue };
+            let Some(&r) = self.book.req_ix.get(p) else {
+                continue;
+            };
             if let ReqState::OnBoard { taxi } = self.book.reqs[r].state {
                 self.book.reqs[r].state = ReqState::Delivered;
                 let t = &mut self.book.taxis[taxi];
                 t.customers.retain(|&c| c != r);
                 let (id, odometer) = (t.id.clone(), t.odometer);
                 let edge = self.net.edge(self.book.reqs[r].dest).id.clone();
-                self.log.log(now, EventKind::DropOff { taxi: id, person: p.clone(), edge, odometer })?;
+                self.log.log(
+                    now,
+                    EventKind::DropOff {
+                        taxi: id,
+                        person: p.clone(),
+                        edge,
+                        odometer,
+                    },
+                )?;
             }
         }
         for v in &obs.arrived_vehicles {
@@ -196,15 +244,25 @@ impl<'a> Controller<'a> {
 
     /// Under SUMO's dispatcher: who was assigned to whom, from the taxi device's
     /// `device.taxi.currentCustomers` of the taxis whose state changed.
-    fn read_assignments<S: Simulation>(&mut self, sim: &mut S, changed: &[usize], now: f64) -> Result<(), RunError> {
+    fn read_assignments<S: Simulation>(
+        &mut self,
+        sim: &mut S,
+        changed: &[usize],
+        now: f64,
+    ) -> Result<(), RunError> {
         for &i in changed {
-            if !matches!(self.book.taxis[i].state, Some(TaxiState::Pickup) | Some(TaxiState::PickupAndOccupied)) {
+            if !matches!(
+                self.book.taxis[i].state,
+                Some(TaxiState::Pickup) | Some(TaxiState::PickupAndOccupied)
+            ) {
                 continue;
             }
             let id = self.book.taxis[i].id.clone();
             let customers = sim.vehicle_parameter(&id, "device.taxi.currentCustomers")?;
             for p in customers.split_whitespace() {
-                let Some(&r) = self.book.req_ix.get(p) else { continue };
+                let Some(&r) = self.book.req_ix.get(p) else {
+                    continue;
+                };
                 if let ReqState::Waiting { .. } = self.book.reqs[r].state {
                     self.book.reqs[r].state = ReqState::Matched { taxi: i };
                     self.book.taxis[i].customers.push(r);
@@ -213,7 +271,13 @@ impl<'a> Controller<'a> {
                     let reservation = self.book.reqs[r].reservation.clone().unwrap_or_default();
                     self.log.log(
                         now,
-                        EventKind::Match { taxi: id.clone(), reservation, person: p.to_string(), edge, odometer: t.odometer },
+                        EventKind::Match {
+                            taxi: id.clone(),
+                            reservation,
+                            person: p.to_string(),
+                            edge,
+                            odometer: t.odometer,
+                        },
                     )?;
                 }
             }
@@ -232,10 +296,18 @@ impl<'a> Controller<'a> {
             match req.state {
                 ReqState::Waiting { .. } if req.deadline().is_some_and(|d| d <= now) => {
                     req.state = ReqState::Abandoned;
-                    self.actions.push(Action::RemovePerson { person: req.id.clone() });
+                    self.actions.push(Action::RemovePerson {
+                        person: req.id.clone(),
+                    });
                     self.intents.push(Intent::Remove);
                     let edge = self.net.edge(req.edge).id.clone();
-                    self.log.log(now, EventKind::Abandon { person: req.id.clone(), edge })?;
+                    self.log.log(
+                        now,
+                        EventKind::Abandon {
+                            person: req.id.clone(),
+                            edge,
+                        },
+                    )?;
                     self.open.swap_remove(k);
                 }
                 ReqState::Waiting { .. } | ReqState::Future => k += 1,
@@ -257,7 +329,13 @@ impl<'a> Controller<'a> {
             .iter()
             .enumerate()
             .filter(|(_, t)| t.is_idle())
-            .filter_map(|(i, t)| t.road.map(|edge| IdleTaxi { taxi: i, edge, pos: t.pos }))
+            .filter_map(|(i, t)| {
+                t.road.map(|edge| IdleTaxi {
+                    taxi: i,
+                    edge,
+                    pos: t.pos,
+                })
+            })
             .collect();
         let waiting: Vec<Waiting> = self
             .open
@@ -265,9 +343,12 @@ impl<'a> Controller<'a> {
             .filter_map(|&r| {
                 let req = &self.book.reqs[r];
                 match (req.state, &req.reservation) {
-                    (ReqState::Waiting { since }, Some(_)) => {
-                        Some(Waiting { request: r, edge: req.edge, pos: req.pos, since })
-                    }
+                    (ReqState::Waiting { since }, Some(_)) => Some(Waiting {
+                        request: r,
+                        edge: req.edge,
+                        pos: req.pos,
+                        since,
+                    }),
                     _ => None,
                 }
             })
@@ -286,20 +367,42 @@ impl<'a> Controller<'a> {
             taxi.needs_path = false;
             taxi.route = None;
             taxi.customers.push(r);
-            self.actions.push(Action::DispatchTaxi { veh: taxi.id.clone(), reservations: vec![res.clone()] });
-            self.intents.push(Intent::Dispatch { taxi: ti, req: r, since });
+            self.actions.push(Action::DispatchTaxi {
+                veh: taxi.id.clone(),
+                reservations: vec![res.clone()],
+            });
+            self.intents.push(Intent::Dispatch {
+                taxi: ti,
+                req: r,
+                since,
+            });
             let edge = self.net.edge(self.book.reqs[r].edge).id.clone();
             let person = self.book.reqs[r].id.clone();
             let (id, odometer) = (taxi.id.clone(), taxi.odometer);
-            self.log.log(now, EventKind::Match { taxi: id, reservation: res, person, edge, odometer })?;
+            self.log.log(
+                now,
+                EventKind::Match {
+                    taxi: id,
+                    reservation: res,
+                    person,
+                    edge,
+                    odometer,
+                },
+            )?;
         }
         Ok(())
     }
 
     /// Estimate and forecast: when the strategy wants it, the observed state with
     /// SUMO's current edge travel times (so tau_e follows congestion).
-    fn estimate_and_forecast<S: Simulation>(&mut self, sim: &mut S, now: f64) -> Result<(), RunError> {
-        let Mode::Cruise(strategy) = &mut self.mode else { return Ok(()) };
+    fn estimate_and_forecast<S: Simulation>(
+        &mut self,
+        sim: &mut S,
+        now: f64,
+    ) -> Result<(), RunError> {
+        let Mode::Cruise(strategy) = &mut self.mode else {
+            return Ok(());
+        };
         // Taxis show up one step after they depart; a forecast before that would
         // see demand and no competition.
         let seen = self.book.taxis.iter().any(|t| t.state.is_some());
@@ -329,7 +432,11 @@ impl<'a> Controller<'a> {
             if t.gone {
                 continue;
             }
-            let at = t.road.or_else(|| t.route.as_ref().and_then(|r| r.get(t.route_index + 1).copied()));
+            let at = t.road.or_else(|| {
+                t.route
+                    .as_ref()
+                    .and_then(|r| r.get(t.route_index + 1).copied())
+            });
             if t.is_idle() {
                 if let Some(e) = at {
                     obs.idle_on_edge[e.ix()] += 1;
@@ -338,20 +445,29 @@ impl<'a> Controller<'a> {
             }
             // Occupied or on the way: idle again at the destination of its last
             // customer, after the shortest time from here (plus the pickup leg).
-            let Some(&last) = t.customers.last() else { continue };
+            let Some(&last) = t.customers.last() else {
+                continue;
+            };
             let dest = self.net.edge(self.book.reqs[last].dest).to;
             let times = to_node.entry(dest).or_insert_with(|| {
                 let tt = &self.travel_time;
-                self.dijkstra.to_node(self.net, dest, |e| tt[e.ix()]).to_vec()
+                self.dijkstra
+                    .to_node(self.net, dest, |e| tt[e.ix()])
+                    .to_vec()
             });
             let mut eta = at.map_or(f64::INFINITY, |e| times[e.ix()]);
-            if let Some(ReqState::Matched { .. }) = t.customers.first().map(|&c| self.book.reqs[c].state) {
+            if let Some(ReqState::Matched { .. }) =
+                t.customers.first().map(|&c| self.book.reqs[c].state)
+            {
                 // Still to pick up: roughly the time to the passenger's edge on top.
                 let pick = self.book.reqs[t.customers[0]].edge;
                 eta += self.travel_time[pick.ix()];
             }
             if eta.is_finite() {
-                obs.occupied.push(OccupiedTaxi { dropoff: dest, eta: now + eta });
+                obs.occupied.push(OccupiedTaxi {
+                    dropoff: dest,
+                    eta: now + eta,
+                });
             }
         }
         for &r in &self.open {
@@ -359,7 +475,10 @@ impl<'a> Controller<'a> {
                 obs.waiting_on_edge[self.book.reqs[r].edge.ix()] += 1;
             }
         }
-        let ctx = StrategyCtx { net: self.net, demand: self.demand };
+        let ctx = StrategyCtx {
+            net: self.net,
+            demand: self.demand,
+        };
         strategy.observe(&ctx, &obs);
         Ok(())
     }
@@ -367,8 +486,13 @@ impl<'a> Controller<'a> {
     /// Recommend: a path for every idle taxi that asks (it just became idle, or it
     /// is near the end of its path, unmatched).
     fn recommend<S: Simulation>(&mut self, sim: &mut S, now: f64) -> Result<(), RunError> {
-        let Mode::Cruise(strategy) = &mut self.mode else { return Ok(()) };
-        let ctx = StrategyCtx { net: self.net, demand: self.demand };
+        let Mode::Cruise(strategy) = &mut self.mode else {
+            return Ok(());
+        };
+        let ctx = StrategyCtx {
+            net: self.net,
+            demand: self.demand,
+        };
         for i in 0..self.book.taxis.len() {
             let t = &mut self.book.taxis[i];
             if !t.is_idle() {
@@ -387,7 +511,8 @@ impl<'a> Controller<'a> {
                     }
                     Err(e) => return Err(e.into()),
                 };
-                let parsed: Option<Vec<EdgeIdx>> = edges.iter().map(|e| self.net.edge_by_id(e).ok()).collect();
+                let parsed: Option<Vec<EdgeIdx>> =
+                    edges.iter().map(|e| self.net.edge_by_id(e).ok()).collect();
                 match parsed {
                     Some(r) if !r.is_empty() => t.route = Some(r),
                     // A route through edges taxis may not use: leave it to SUMO.
@@ -406,12 +531,18 @@ impl<'a> Controller<'a> {
             // The edges it is committed to: the current one, and on a junction the
             // one it is turning into; when extending, the whole rest of the route.
             let committed: Vec<EdgeIdx> = if t.needs_path {
-                let end = if t.road.is_some() { ri } else { (ri + 1).min(route.len() - 1) };
+                let end = if t.road.is_some() {
+                    ri
+                } else {
+                    (ri + 1).min(route.len() - 1)
+                };
                 route[ri..=end].to_vec()
             } else {
                 route[ri..].to_vec()
             };
-            let Some(&at_edge) = committed.last() else { continue };
+            let Some(&at_edge) = committed.last() else {
+                continue;
+            };
             // When it will leave `at_edge`: the rest of the current edge, then the
             // committed edges at their current travel times.
             let mut eta = now;
@@ -445,17 +576,27 @@ impl<'a> Controller<'a> {
                 path.extend_from_slice(&more);
                 new_route.extend_from_slice(&more);
             }
-            let ids: Vec<String> = new_route.iter().map(|e| self.net.edge(*e).id.clone()).collect();
+            let ids: Vec<String> = new_route
+                .iter()
+                .map(|e| self.net.edge(*e).id.clone())
+                .collect();
             let path_ids: Vec<String> = path.iter().map(|e| self.net.edge(*e).id.clone()).collect();
             t.route = Some(new_route);
             t.route_index = 0;
             t.needs_path = false;
-            self.actions.push(Action::SetRoute { veh: t.id.clone(), edges: ids });
+            self.actions.push(Action::SetRoute {
+                veh: t.id.clone(),
+                edges: ids,
+            });
             self.intents.push(Intent::Route { taxi: i });
             let taxi = t.id.clone();
             self.log.log(
                 now,
-                EventKind::Recommendation { taxi, path: path_ids, expected_alloc: rec.expected_alloc },
+                EventKind::Recommendation {
+                    taxi,
+                    path: path_ids,
+                    expected_alloc: rec.expected_alloc,
+                },
             )?;
         }
         Ok(())
@@ -471,7 +612,10 @@ impl<'a> Controller<'a> {
             let Some(why) = refused(res) else { continue };
             match intent {
                 Intent::Dispatch { taxi, req, since } => {
-                    eprintln!("wgc-sumo: dispatch of {} refused: {why}", self.book.taxis[taxi].id);
+                    eprintln!(
+                        "wgc-sumo: dispatch of {} refused: {why}",
+                        self.book.taxis[taxi].id
+                    );
                     self.book.reqs[req].state = ReqState::Waiting { since };
                     self.open.push(req);
                     let t = &mut self.book.taxis[taxi];

@@ -14,10 +14,16 @@ pub enum ReqState {
     /// Not yet departed in SUMO.
     Future,
     /// Asked for a ride at `since`, not matched yet: patience runs.
-    Waiting { since: f64 },
+    Waiting {
+        since: f64,
+    },
     /// Assigned to a taxi (index in the fleet table).
-    Matched { taxi: usize },
-    OnBoard { taxi: usize },
+    Matched {
+        taxi: usize,
+    },
+    OnBoard {
+        taxi: usize,
+    },
     Delivered,
     Abandoned,
 }
@@ -121,8 +127,17 @@ pub struct Book {
 impl Book {
     pub fn new(requests: &[Request]) -> Book {
         let reqs: Vec<Req> = requests.iter().map(Req::from_plan).collect();
-        let req_ix = reqs.iter().enumerate().map(|(i, r)| (r.id.clone(), i)).collect();
-        Book { taxis: Vec::new(), taxi_ix: HashMap::new(), reqs, req_ix }
+        let req_ix = reqs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.id.clone(), i))
+            .collect();
+        Book {
+            taxis: Vec::new(),
+            taxi_ix: HashMap::new(),
+            reqs,
+            req_ix,
+        }
     }
 
     /// The taxi's index, adding it on first sight.

@@ -74,7 +74,10 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
         extra.insert("wgc.horizon".into(), w.horizon.to_string());
         extra.insert("wgc.dt".into(), w.dt.to_string());
         extra.insert("wgc.depth".into(), w.depth.to_string());
-        extra.insert("wgc.search".into(), format!("{:?}", w.search).to_lowercase());
+        extra.insert(
+            "wgc.search".into(),
+            format!("{:?}", w.search).to_lowercase(),
+        );
         extra.insert("wgc.forecast_period".into(), w.forecast_period.to_string());
     }
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
@@ -84,9 +87,17 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
         seed: s.run.seed,
         end: s.run.end,
         network: net_file.display().to_string(),
-        sumo_dispatch: if sumo_mode { s.sumo.dispatch_algorithm.clone() } else { "traci".into() },
+        sumo_dispatch: if sumo_mode {
+            s.sumo.dispatch_algorithm.clone()
+        } else {
+            "traci".into()
+        },
         sumo_dispatch_period: s.sumo.dispatch_period,
-        sumo_idle: if sumo_mode { s.sumo.idle_algorithm.clone() } else { "randomCircling".into() },
+        sumo_idle: if sumo_mode {
+            s.sumo.idle_algorithm.clone()
+        } else {
+            "randomCircling".into()
+        },
         extra,
     }
 }
@@ -95,7 +106,9 @@ fn strategy_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode,
     let s = &cfg.scenario;
     Ok(match cfg.strategy.as_str() {
         "sumo" => Mode::SumoDispatch,
-        "wgc" => Mode::Cruise(Box::new(Wgc::new(&s.strategy.wgc, net, demand)?) as Box<dyn Strategy>),
+        "wgc" => {
+            Mode::Cruise(Box::new(Wgc::new(&s.strategy.wgc, net, demand)?) as Box<dyn Strategy>)
+        }
         name => Mode::Cruise(baseline(name, s, net, demand)?),
     })
 }
@@ -108,7 +121,14 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let net_name = sumocfg.net_file.display().to_string();
     let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
     let plan = Plan::generate(&cfg.scenario, &demand, &net);
-    let routes = write_all(&cfg.out_dir, &sumocfg.net_file, &net, &cfg.scenario, &plan.fleet, &plan.requests)?;
+    let routes = write_all(
+        &cfg.out_dir,
+        &sumocfg.net_file,
+        &net,
+        &cfg.scenario,
+        &plan.fleet,
+        &plan.requests,
+    )?;
     let files = OutputFiles {
         dir: cfg.out_dir.clone(),
         events: cfg.out_dir.join(EVENTS_FILE),
@@ -131,10 +151,21 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         step_length: Some(s.run.step_length),
         seed: Some(s.run.seed),
         tripinfo_output: Some(files.tripinfo.clone()),
-        dispatch_algorithm: Some(if sumo_mode { s.sumo.dispatch_algorithm.clone() } else { "traci".into() }),
-        idle_algorithm: Some(if sumo_mode { s.sumo.idle_algorithm.clone() } else { "randomCircling".into() }),
+        dispatch_algorithm: Some(if sumo_mode {
+            s.sumo.dispatch_algorithm.clone()
+        } else {
+            "traci".into()
+        }),
+        idle_algorithm: Some(if sumo_mode {
+            s.sumo.idle_algorithm.clone()
+        } else {
+            "randomCircling".into()
+        }),
         extra_args: if sumo_mode {
-            vec!["--device.taxi.dispatch-period".into(), s.sumo.dispatch_period.to_string()]
+            vec![
+                "--device.taxi.dispatch-period".into(),
+                s.sumo.dispatch_period.to_string(),
+            ]
         } else {
             Vec::new()
         },
@@ -143,7 +174,11 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     };
     let opts = ObserveOptions {
         // SUMO hands reservations to a client only under its `traci` dispatcher.
-        reservations: if sumo_mode { None } else { Some(ReservationFilter::WAITING) },
+        reservations: if sumo_mode {
+            None
+        } else {
+            Some(ReservationFilter::WAITING)
+        },
         persons: false,
         route_and_speed: true,
     };
@@ -161,18 +196,30 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
         for t in &ctl.book.taxis {
-            ctl.log.log(reached, EventKind::TaxiEnd { taxi: t.id.clone(), odometer: t.odometer })?;
+            ctl.log.log(
+                reached,
+                EventKind::TaxiEnd {
+                    taxi: t.id.clone(),
+                    odometer: t.odometer,
+                },
+            )?;
         }
         Ok(())
     })();
-    let closed = if outcome.is_ok() { sim.close().map_err(RunError::from) } else { Ok(()) };
+    let closed = if outcome.is_ok() {
+        sim.close().map_err(RunError::from)
+    } else {
+        Ok(())
+    };
     let strategy_cost = match &ctl.mode {
         Mode::Cruise(s) => s.cost(),
         Mode::SumoDispatch => None,
     };
     let mut settings = settings;
     if let Err(e) = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref()) {
-        settings.extra.insert("status".into(), format!("aborted at t = {reached}: {e}"));
+        settings
+            .extra
+            .insert("status".into(), format!("aborted at t = {reached}: {e}"));
     }
     let summary = Summary::from_events(ctl.log.events(), settings)?;
     write_summary_json(&files.summary, &summary)?;
@@ -180,7 +227,9 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     ended?;
     closed?;
     timeline_written?;
-    let crosscheck = TripInfos::load(&files.tripinfo).ok().map(|t| crosscheck(ctl.log.events(), &t));
+    let crosscheck = TripInfos::load(&files.tripinfo)
+        .ok()
+        .map(|t| crosscheck(ctl.log.events(), &t));
     Ok(RunReport {
         summary,
         crosscheck,
@@ -194,7 +243,10 @@ fn progress_bar(show: bool, end: f64) -> ProgressBar {
     if !show {
         return ProgressBar::hidden();
     }
-    let bar = ProgressBar::with_draw_target(Some(end.max(1.0) as u64), ProgressDrawTarget::stderr_with_hz(5));
+    let bar = ProgressBar::with_draw_target(
+        Some(end.max(1.0) as u64),
+        ProgressDrawTarget::stderr_with_hz(5),
+    );
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} s simulated  {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -217,15 +269,30 @@ impl Timeline {
         let mut text = String::from(Self::HEADER);
         text.push('\n');
         for (t, c) in &self.rows {
-            text.push_str(&format!("{t},{},{},{},{},{},{},{}\n", c[0], c[1], c[2], c[3], c[4], c[5], c[6]));
+            text.push_str(&format!(
+                "{t},{},{},{},{},{},{},{}\n",
+                c[0], c[1], c[2], c[3], c[4], c[5], c[6]
+            ));
         }
         let io = |path: &Path| {
             let path = path.to_path_buf();
             move |source| RunError::Write { path, source }
         };
         std::fs::write(csv, text).map_err(io(csv))?;
-        let mut chart = LineChart::new(&format!("Taxis and passengers over time ({strategy})"), "time (s)", "count");
-        for (k, name) in ["taxis idle", "taxis picking up", "taxis occupied", "passengers waiting"].iter().enumerate() {
+        let mut chart = LineChart::new(
+            &format!("Taxis and passengers over time ({strategy})"),
+            "time (s)",
+            "count",
+        );
+        for (k, name) in [
+            "taxis idle",
+            "taxis picking up",
+            "taxis occupied",
+            "passengers waiting",
+        ]
+        .iter()
+        .enumerate()
+        {
             let pts = self.rows.iter().map(|(t, c)| (*t, c[k] as f64)).collect();
             chart.series.push(Series::new(*name, pts));
         }
@@ -245,7 +312,10 @@ fn drive<S: Simulation>(
         let now = ctl.step(sim)?;
         let (idle, pickup, occ) = ctl.book.state_counts();
         let (waiting, matched, delivered, abandoned) = ctl.book.request_counts();
-        timeline.rows.push((now, [idle, pickup, occ, waiting, matched, delivered, abandoned]));
+        timeline.rows.push((
+            now,
+            [idle, pickup, occ, waiting, matched, delivered, abandoned],
+        ));
         if !bar.is_hidden() {
             bar.set_position(now as u64);
             bar.set_message(format!(

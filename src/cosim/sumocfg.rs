@@ -26,7 +26,10 @@ impl SumoCfg {
             source,
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let bad = |message: String| RunError::Config { path: path.to_path_buf(), message };
+        let bad = |message: String| RunError::Config {
+            path: path.to_path_buf(),
+            message,
+        };
         let mut reader = Reader::from_str(&text);
         let (mut net, mut routes) = (None, Vec::new());
         loop {
@@ -64,14 +67,25 @@ impl SumoCfg {
         }
         let net_file = net.ok_or_else(|| bad("names no <net-file value=\"...\"/>".into()))?;
         if !net_file.exists() {
-            return Err(bad(format!("its net-file {} does not exist", net_file.display())));
+            return Err(bad(format!(
+                "its net-file {} does not exist",
+                net_file.display()
+            )));
         }
-        Ok(SumoCfg { path: path.to_path_buf(), net_file, route_files: routes })
+        Ok(SumoCfg {
+            path: path.to_path_buf(),
+            net_file,
+            route_files: routes,
+        })
     }
 
     /// The scenario beside the config: `grid10.sumocfg` -> `grid10.wgc.toml`.
     pub fn companion_scenario(&self) -> PathBuf {
-        let stem = self.path.file_stem().and_then(|s| s.to_str()).unwrap_or("scenario");
+        let stem = self
+            .path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("scenario");
         self.path.with_file_name(format!("{stem}.wgc.toml"))
     }
 }
@@ -104,10 +118,23 @@ mod tests {
         assert!(e.contains("nope.sumocfg"), "{e}");
         let cfg = dir.path().join("b.sumocfg");
         std::fs::write(&cfg, "<configuration><input/></configuration>").unwrap();
-        assert!(SumoCfg::read(&cfg).unwrap_err().to_string().contains("net-file"));
-        std::fs::write(&cfg, r#"<configuration><net-file value="x.net.xml"/></configuration>"#).unwrap();
-        assert!(SumoCfg::read(&cfg).unwrap_err().to_string().contains("does not exist"));
+        assert!(SumoCfg::read(&cfg)
+            .unwrap_err()
+            .to_string()
+            .contains("net-file"));
+        std::fs::write(
+            &cfg,
+            r#"<configuration><net-file value="x.net.xml"/></configuration>"#,
+        )
+        .unwrap();
+        assert!(SumoCfg::read(&cfg)
+            .unwrap_err()
+            .to_string()
+            .contains("does not exist"));
         std::fs::write(&cfg, "<configuration><input></configuration>").unwrap();
-        assert!(SumoCfg::read(&cfg).unwrap_err().to_string().contains("malformed"));
+        assert!(SumoCfg::read(&cfg)
+            .unwrap_err()
+            .to_string()
+            .contains("malformed"));
     }
 }

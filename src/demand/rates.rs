@@ -112,7 +112,10 @@ impl Demand {
         // two of them always has a route, and a taxi dropped there can come back.
         let comps = net.strongly_connected_components();
         let big = comps.largest();
-        let usable: Vec<bool> = net.edge_indices().map(|e| Some(comps.of(e)) == big).collect();
+        let usable: Vec<bool> = net
+            .edge_indices()
+            .map(|e| Some(comps.of(e)) == big)
+            .collect();
         let usable_edges: Vec<EdgeIdx> = net.edge_indices().filter(|e| usable[e.ix()]).collect();
         // One edge alone cannot carry a ride (origin and destination must differ).
         if usable_edges.len() < 2 {

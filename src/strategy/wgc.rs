@@ -13,9 +13,7 @@ use crate::forecast::{
     ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
 };
 use crate::net::{EdgeIdx, Network, NodeIdx};
-use crate::path::{
-    Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail,
-};
+use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail};
 
 use super::{Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
 
@@ -64,8 +62,18 @@ impl Wgc {
         Ok(Wgc {
             path_params: PathParams {
                 epsilon: params.epsilon,
-                tail: if params.tail { Tail::LastHazard { cap: params.horizon } } else { Tail::None },
-                candidates: if params.all_prefixes { Candidates::AllPrefixes } else { Candidates::FullLength },
+                tail: if params.tail {
+                    Tail::LastHazard {
+                        cap: params.horizon,
+                    }
+                } else {
+                    Tail::None
+                },
+                candidates: if params.all_prefixes {
+                    Candidates::AllPrefixes
+                } else {
+                    Candidates::FullLength
+                },
             },
             params: params.clone(),
             model,
@@ -81,12 +89,23 @@ impl Wgc {
     }
 
     /// Stage 1: the forecast from the observed state.
-    fn forecast(&mut self, net: &Network, demand: &Demand, obs: &Observed) -> Result<(), ForecastError> {
+    fn forecast(
+        &mut self,
+        net: &Network,
+        demand: &Demand,
+        obs: &Observed,
+    ) -> Result<(), ForecastError> {
         let started = std::time::Instant::now();
-        if obs.travel_time.len() == net.num_edges() && obs.travel_time.iter().all(|t| *t > 0.0 && t.is_finite()) {
+        if obs.travel_time.len() == net.num_edges()
+            && obs.travel_time.iter().all(|t| *t > 0.0 && t.is_finite())
+        {
             self.model.tau.clone_from(&obs.travel_time);
-            self.model.trip_ends =
-                TripEnds::shortest_paths(net, &obs.travel_time, self.dests.0.clone(), self.dests.1.clone())?;
+            self.model.trip_ends = TripEnds::shortest_paths(
+                net,
+                &obs.travel_time,
+                self.dests.0.clone(),
+                self.dests.1.clone(),
+            )?;
         }
         let mut init = InitialState::empty(net);
         for (e, &n) in obs.idle_on_edge.iter().enumerate() {
@@ -98,14 +117,27 @@ impl Wgc {
         init.returns = obs
             .occupied
             .iter()
-            .map(|o| KnownReturn { node: o.dropoff, time: (o.eta - obs.time).max(0.0), count: 1.0 })
+            .map(|o| KnownReturn {
+                node: o.dropoff,
+                time: (o.eta - obs.time).max(0.0),
+                count: 1.0,
+            })
             .collect();
-        let rates = Shifted { demand, t0: obs.time };
-        let params = Params { dt: self.params.dt, horizon: self.params.horizon };
-        let f = self.forecaster.run(net, &self.model, &init, &rates, params)?;
+        let rates = Shifted {
+            demand,
+            t0: obs.time,
+        };
+        let params = Params {
+            dt: self.params.dt,
+            horizon: self.params.horizon,
+        };
+        let f = self
+            .forecaster
+            .run(net, &self.model, &init, &rates, params)?;
         self.table.rebuild(f, self.params.hazard);
         if let Search::Beam(_) = self.params.search {
-            self.guide.rebuild(net, &self.table, &self.path_params, self.params.depth);
+            self.guide
+                .rebuild(net, &self.table, &self.path_params, self.params.depth);
         }
         self.t0 = Some(obs.time);
         self.cost.forecasts += 1;
@@ -132,13 +164,25 @@ impl Strategy for Wgc {
         // A forecast that fails keeps the previous one; its inputs come from SUMO and
         // the scenario, both validated, so this is a broken invariant worth a report.
         if let Err(e) = self.forecast(ctx.net, ctx.demand, obs) {
-            eprintln!("wgc: forecast at t = {} failed, keeping the previous one: {e}", obs.time);
+            eprintln!(
+                "wgc: forecast at t = {} failed, keeping the previous one: {e}",
+                obs.time
+            );
         }
     }
 
-    fn recommend(&mut self, ctx: &StrategyCtx, _taxi: usize, at_edge: EdgeIdx, now: f64) -> Recommendation {
+    fn recommend(
+        &mut self,
+        ctx: &StrategyCtx,
+        _taxi: usize,
+        at_edge: EdgeIdx,
+        now: f64,
+    ) -> Recommendation {
         let Some(t0) = self.t0 else {
-            return Recommendation { path: Vec::new(), expected_alloc: None };
+            return Recommendation {
+                path: Vec::new(),
+                expected_alloc: None,
+            };
         };
         let started = std::time::Instant::now();
         let q = Query {
@@ -148,16 +192,26 @@ impl Strategy for Wgc {
             start_time: (now - t0).clamp(0.0, self.params.horizon),
         };
         let found = match self.params.search {
-            Search::Exhaustive => self.search.exhaustive(ctx.net, &self.table, &self.path_params, &q),
+            Search::Exhaustive => {
+                self.search
+                    .exhaustive(ctx.net, &self.table, &self.path_params, &q)
+            }
             Search::Beam(k) => {
-                self.search.beam_guided(ctx.net, &self.table, &self.guide, &self.path_params, &q, k)
+                self.search
+                    .beam_guided(ctx.net, &self.table, &self.guide, &self.path_params, &q, k)
             }
         };
         self.cost.queries += 1;
         self.cost.query_seconds += started.elapsed().as_secs_f64();
         match found {
-            Ok(r) => Recommendation { path: r.edges, expected_alloc: Some(r.expected_time) },
-            Err(_) => Recommendation { path: Vec::new(), expected_alloc: None },
+            Ok(r) => Recommendation {
+                path: r.edges,
+                expected_alloc: Some(r.expected_time),
+            },
+            Err(_) => Recommendation {
+                path: Vec::new(),
+                expected_alloc: None,
+            },
         }
     }
 }

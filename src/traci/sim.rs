@@ -115,7 +115,11 @@ impl TraciSimulation {
         };
         let mut taxi_vars: Vec<VarRequest> = vec![VAR_ROAD_ID.into(), VAR_LANEPOSITION.into()];
         if opts.route_and_speed {
-            taxi_vars.extend([VAR_ROUTE_INDEX.into(), VAR_SPEED.into(), VAR_DISTANCE.into()]);
+            taxi_vars.extend([
+                VAR_ROUTE_INDEX.into(),
+                VAR_SPEED.into(),
+                VAR_DISTANCE.into(),
+            ]);
         }
         Ok(TraciSimulation {
             client,
