@@ -242,6 +242,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     Ok(())
 }
 
+/// Seconds by which a pickup in the events may precede SUMO's ride departure.
+const PICKUP_TOLERANCE: f64 = 30.0;
+
 fn secs(x: Option<f64>) -> String {
     x.map_or("-".into(), |v| format!("{v:.1}"))
 }
@@ -309,10 +312,18 @@ fn print_report(r: &RunReport) {
         );
     }
     if let Some(c) = &r.crosscheck {
-        let ok = if c.agrees(5.0) { "agrees" } else { "DISAGREES" };
+        // tripinfo's ride `depart` is when the taxi leaves the stop with the
+        // passenger, which can be some seconds after boarding (merging back in).
+        let ok = if c.agrees(PICKUP_TOLERANCE) {
+            "agrees"
+        } else {
+            "DISAGREES"
+        };
         println!(
-            "  tripinfo cross-check: {ok} (served: events {}, tripinfo {})",
-            c.served_events, c.served_tripinfo
+            "  tripinfo cross-check: {ok} (served: events {}, tripinfo {}; pickup times within {} s)",
+            c.served_events,
+            c.served_tripinfo,
+            c.max_pickup_time_diff.map_or("-".into(), |d| format!("{d:.0}"))
         );
     }
     let f = &r.files;
