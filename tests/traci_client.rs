@@ -96,6 +96,8 @@ fn a_garbled_reply_is_a_protocol_error() {
         wire::end_message(&mut buf, start);
         s.write_all(&buf).unwrap();
     });
+    // (The handshake's error; a client that got one later would refuse further
+    // commands with `Closed`, since it no longer knows where SUMO's replies start.)
     match Client::connect(addr, Duration::from_secs(5)) {
         Err(TraciError::Protocol { expected, .. }) => {
             assert!(expected.contains("getVersion"), "{expected}")

@@ -169,7 +169,14 @@ impl Client {
             let len = self.read_message()?;
             let replies = batch.decode(&self.recv[4..len]);
             self.recv.drain(..len);
-            out.push(replies?);
+            match replies {
+                Ok(r) => out.push(r),
+                Err(e) => {
+                    // A garbled reply leaves client and SUMO out of step for good.
+                    self.closed = true;
+                    return Err(e);
+                }
+            }
         }
         Ok(out)
     }

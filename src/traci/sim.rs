@@ -8,9 +8,9 @@
 //! The second message reads the waiting reservations and the pick-up and occupied
 //! taxi lists (getTaxiFleet with a state flag), from which each taxi's state comes,
 //! and the whole fleet, whose new members get subscribed (which tells taxis from
-//! other traffic). It cannot ride in the first: SUMO runs a step after the other commands
-//! of its message (see [`super::batch`]), and drops person-domain subscriptions on
-//! the empty id. A taxi shows up in [`Observation::taxis`] from the step after its
+//! other traffic). It cannot ride in the first: SUMO runs a step after the other
+//! commands of its message (see [`super::batch`]), and drops person-domain
+//! subscriptions on the empty id. A taxi shows up in [`Observation::taxis`] from the step after its
 //! departure; subscriptions end by themselves on arrival.
 //!
 //! Measured (docs/bench-traci.md): SUMO's cost per subscribed variable dominates
