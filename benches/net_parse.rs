@@ -1,6 +1,7 @@
 //! Loading the Ingolstadt network (5.4 MB of XML, gzip-compressed) from disk:
 //! decompression, streaming parse, taxi filter and CSR build. Target: under 1 s.
-//! The committed 10x10 grid is timed beside it.
+//! The committed 10x10 grid is timed beside it, and one backward Dijkstra on the
+//! city (the trip-return times toward one node).
 //!
 //!     cargo bench --bench net_parse
 
@@ -8,7 +9,8 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use wgc_sumo::net::Network;
+use wgc_sumo::net::paths::{free_flow, Dijkstra};
+use wgc_sumo::net::{EdgeIdx, Network};
 
 fn shared(rel: &str) -> PathBuf {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -37,6 +39,15 @@ fn net_parse(c: &mut Criterion) {
         b.iter(|| Network::load(black_box(&grid10)).map(|n| n.num_edges()))
     });
     g.finish();
+
+    // Trip-return times toward one destination (tau_eu for one u), the workspace
+    // reused as the forecast would.
+    let net = Network::load_for_taxis(&ingolstadt).expect("the shared network loads");
+    let mut d = Dijkstra::new(&net);
+    let u = net.edge(EdgeIdx(0)).to;
+    c.bench_function("ingolstadt_dijkstra_to_node", |b| {
+        b.iter(|| d.to_node(&net, black_box(u), free_flow(&net))[0])
+    });
 }
 
 criterion_group!(benches, net_parse);

@@ -22,7 +22,7 @@ fn ingolstadt(name: &str) -> PathBuf {
 fn ingolstadt_taxi_network_loads_with_plausible_counts() {
     let path = ingolstadt("ingolstadt_taxi.net.xml.gz");
     let (net, s) = Network::load_with(&path, LoadOptions::default()).unwrap();
-    println!("{s:#?}");
+    println!("{s}");
     // The file's NOTICE: 1699 edges and 791 junctions; 1349 taxi edges, all
     // mutually reachable.
     assert_eq!(s.junctions, 791);
@@ -60,7 +60,7 @@ fn ingolstadt_taxi_network_loads_with_plausible_counts() {
 fn raw_ingolstadt_restricts_to_its_largest_component() {
     let path = ingolstadt("ingolstadt.net.xml.gz");
     let (all, s) = Network::load_with(&path, LoadOptions::default()).unwrap();
-    println!("{s:#?}");
+    println!("{s}");
     // The NOTICE: taxis may use 1401 of the 1754 edges; the largest strongly
     // connected part has 1349.
     assert_eq!(s.edges, 1401);
@@ -90,4 +90,27 @@ fn raw_ingolstadt_restricts_to_its_largest_component() {
     }
     let same = Network::load_for_taxis(&path).unwrap();
     assert_eq!(same.num_edges(), taxi.num_edges());
+}
+
+#[test]
+fn every_node_and_edge_is_reachable_by_dijkstra_on_the_city() {
+    use wgc_sumo::net::paths::{free_flow, Dijkstra, Origin};
+    let net = Network::load_for_taxis(&ingolstadt("ingolstadt_taxi.net.xml.gz")).unwrap();
+    let mut d = Dijkstra::new(&net);
+    let start = net.edge_indices().next().unwrap();
+    let to_nodes = d.from_origin(&net, Origin::Edge(start), free_flow(&net));
+    assert!(
+        to_nodes.iter().all(|t| t.is_finite()),
+        "a node is unreachable"
+    );
+    // The city is about 2 km across: no node should be more than 15 minutes away.
+    let worst = to_nodes.iter().copied().fold(0.0, f64::max);
+    assert!(worst > 60.0 && worst < 900.0, "farthest node {worst} s");
+    let target = net.edge(start).from;
+    let back = d.to_node(&net, target, free_flow(&net));
+    assert!(
+        back.iter().all(|t| t.is_finite()),
+        "an edge cannot reach the target"
+    );
+    assert!(back.iter().any(|&t| t == 0.0));
 }

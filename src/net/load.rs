@@ -43,6 +43,30 @@ pub struct NetSummary {
     pub largest_component: usize,
 }
 
+impl std::fmt::Display for NetSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let d = &self.dropped;
+        write!(
+            f,
+            "{} edges and {} nodes kept ({} junctions in the file); dropped {} internal, \
+             {} crossing/walking-area/connector, {} without a taxi lane, {} outside the \
+             largest component; {} turns from {} lane connections; {} strongly connected \
+             component(s), the largest with {} edges",
+            self.edges,
+            self.nodes,
+            self.junctions,
+            d.internal,
+            d.special,
+            d.no_taxi_lane,
+            d.outside_largest_component,
+            self.turns,
+            self.lane_connections,
+            self.components,
+            self.largest_component
+        )
+    }
+}
+
 /// How much of the file to keep.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct LoadOptions {
