@@ -53,8 +53,9 @@ impl Edge {
     }
 }
 
-/// Nodes, edges and three CSR adjacency lists built once: successor edges of an edge
-/// (SUMO connections), edges leaving a node and edges entering a node.
+/// Nodes, edges and four CSR adjacency lists built once: successor edges of an edge
+/// (SUMO connections), predecessor edges (the same turns reversed, for searches
+/// toward a target), edges leaving a node and edges entering a node.
 #[derive(Debug, Clone)]
 pub struct Network {
     nodes: Vec<Node>,
