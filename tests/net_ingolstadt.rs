@@ -112,5 +112,5 @@ fn every_node_and_edge_is_reachable_by_dijkstra_on_the_city() {
         back.iter().all(|t| t.is_finite()),
         "an edge cannot reach the target"
     );
-    assert!(back.iter().any(|&t| t == 0.0));
+    assert!(back.contains(&0.0));
 }
