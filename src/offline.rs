@@ -7,11 +7,12 @@ use std::time::Instant;
 use crate::demand::scenario::Search;
 use crate::demand::{place_fleet, Demand, Scenario};
 use crate::forecast::{Forecast, ForecastError, Forecaster, InitialState, Model, Params, TripEnds};
-use crate::net::{Network, NodeIdx};
+use crate::net::Network;
 use crate::path::{
     Candidates, CostToGo, HazardTable, PathError, PathParams, PathSearch, Query, Recommendation,
     Start, TaggedHazard, Tail,
 };
+use crate::strategy::{trip_end_support, TRIP_END_SUPPORT};
 
 /// A forecast from the paper's initial condition: every driver idle at a node.
 pub struct Offline {
@@ -30,12 +31,7 @@ impl Offline {
         horizon: f64,
         dt: f64,
     ) -> Result<Offline, ForecastError> {
-        let probs = demand.destination_probs();
-        let (dests, p): (Vec<NodeIdx>, Vec<f64>) = net
-            .node_indices()
-            .filter(|u| probs[u.ix()] > 0.0)
-            .map(|u| (u, probs[u.ix()]))
-            .unzip();
+        let (dests, p) = trip_end_support(demand.destination_probs(), TRIP_END_SUPPORT);
         let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
         let model = Model::new(
             net,

@@ -17,6 +17,72 @@ use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Que
 
 use super::{Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
 
+/// Destinations the forecast's trip returns keep. Returns cost E per destination per
+/// step, and a city has hundreds of junctions (Ingolstadt: 610, a 5 s forecast
+/// with all of them); two dozen reproduce where and when drivers come back.
+pub const TRIP_END_SUPPORT: usize = 24;
+
+/// The paper's R restricted to at most `max` destinations: the most popular nodes
+/// first, then the others evenly spread over the node list (junction order is
+/// roughly spatial in SUMO networks), the left-out mass shared by the kept
+/// ordinary nodes so that the probabilities still sum to one.
+pub fn trip_end_support(probs: &[f64], max: usize) -> (Vec<NodeIdx>, Vec<f64>) {
+    let all: Vec<usize> = (0..probs.len()).filter(|&u| probs[u] > 0.0).collect();
+    if all.len() <= max.max(1) {
+        return all.iter().map(|&u| (NodeIdx(u as u32), probs[u])).unzip();
+    }
+    let base = all.iter().map(|&u| probs[u]).fold(f64::INFINITY, f64::min);
+    let mut popular: Vec<usize> = all
+        .iter()
+        .copied()
+        .filter(|&u| probs[u] > base * (1.0 + 1e-9))
+        .collect();
+    popular.sort_by(|&a, &b| probs[b].total_cmp(&probs[a]).then(a.cmp(&b)));
+    popular.truncate(max.saturating_sub(1).max(1));
+    let rest: Vec<usize> = all
+        .iter()
+        .copied()
+        .filter(|u| !popular.contains(u))
+        .collect();
+    let slots = max - popular.len();
+    let picked: Vec<usize> = (0..slots.min(rest.len()))
+        .map(|i| rest[i * rest.len() / slots.min(rest.len())])
+        .collect();
+    let kept: f64 = popular.iter().map(|&u| probs[u]).sum();
+    let share = (1.0 - kept).max(0.0) / picked.len().max(1) as f64;
+    let mut out: Vec<(NodeIdx, f64)> = popular
+        .iter()
+        .map(|&u| (NodeIdx(u as u32), probs[u]))
+        .collect();
+    out.extend(picked.iter().map(|&u| (NodeIdx(u as u32), share)));
+    let total: f64 = out.iter().map(|x| x.1).sum();
+    out.sort_by_key(|x| x.0);
+    out.into_iter().map(|(u, p)| (u, p / total)).unzip()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trip_end_support_keeps_popular_nodes_and_sums_to_one() {
+        let mut probs = vec![1.0; 100];
+        probs[7] = 5.0;
+        probs[42] = 5.0;
+        let total: f64 = probs.iter().sum();
+        probs.iter_mut().for_each(|p| *p /= total);
+        let (nodes, p) = trip_end_support(&probs, 10);
+        assert_eq!(nodes.len(), 10);
+        assert!(nodes.contains(&NodeIdx(7)) && nodes.contains(&NodeIdx(42)));
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // Popular ones keep their probability; the others share the rest.
+        let i7 = nodes.iter().position(|&u| u == NodeIdx(7)).unwrap();
+        assert!((p[i7] - probs[7]).abs() < 1e-12);
+        let (n_all, _) = trip_end_support(&probs, 200);
+        assert_eq!(n_all.len(), 100);
+    }
+}
+
 /// lambda_e(t0 + t): the demand model read from the forecast's own clock.
 struct Shifted<'a> {
     demand: &'a Demand,
@@ -50,12 +116,7 @@ pub struct Wgc {
 
 impl Wgc {
     pub fn new(params: &WgcParams, net: &Network, demand: &Demand) -> Result<Wgc, ForecastError> {
-        let probs = demand.destination_probs();
-        let (nodes, p): (Vec<NodeIdx>, Vec<f64>) = net
-            .node_indices()
-            .filter(|u| probs[u.ix()] > 0.0)
-            .map(|u| (u, probs[u.ix()]))
-            .unzip();
+        let (nodes, p) = trip_end_support(demand.destination_probs(), TRIP_END_SUPPORT);
         let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
         let trip_ends = TripEnds::shortest_paths(net, &free, nodes.clone(), p.clone())?;
         let model = Model::new(net, demand.mu(), trip_ends);

@@ -13,7 +13,7 @@
 //! subscriptions on the empty id. A taxi shows up in [`Observation::taxis`] from the step after its
 //! departure; subscriptions end by themselves on arrival.
 //!
-//! Measured (docs/bench-traci.md): SUMO's cost per subscribed variable dominates
+//! Measured (docs/BENCHMARKS.md, "TraCI client"): SUMO's cost per subscribed variable dominates
 //! the client's, so the taxi state is not a per-taxi `device.taxi.state`
 //! subscription but the two fleet lists, one domain-wide query each.
 
