@@ -60,29 +60,6 @@ pub fn trip_end_support(probs: &[f64], max: usize) -> (Vec<NodeIdx>, Vec<f64>) {
     out.into_iter().map(|(u, p)| (u, p / total)).unzip()
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn trip_end_support_keeps_popular_nodes_and_sums_to_one() {
-        let mut probs = vec![1.0; 100];
-        probs[7] = 5.0;
-        probs[42] = 5.0;
-        let total: f64 = probs.iter().sum();
-        probs.iter_mut().for_each(|p| *p /= total);
-        let (nodes, p) = trip_end_support(&probs, 10);
-        assert_eq!(nodes.len(), 10);
-        assert!(nodes.contains(&NodeIdx(7)) && nodes.contains(&NodeIdx(42)));
-        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
-        // Popular ones keep their probability; the others share the rest.
-        let i7 = nodes.iter().position(|&u| u == NodeIdx(7)).unwrap();
-        assert!((p[i7] - probs[7]).abs() < 1e-12);
-        let (n_all, _) = trip_end_support(&probs, 200);
-        assert_eq!(n_all.len(), 100);
-    }
-}
-
 /// lambda_e(t0 + t): the demand model read from the forecast's own clock.
 struct Shifted<'a> {
     demand: &'a Demand,
@@ -274,5 +251,28 @@ impl Strategy for Wgc {
                 expected_alloc: None,
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trip_end_support_keeps_popular_nodes_and_sums_to_one() {
+        let mut probs = vec![1.0; 100];
+        probs[7] = 5.0;
+        probs[42] = 5.0;
+        let total: f64 = probs.iter().sum();
+        probs.iter_mut().for_each(|p| *p /= total);
+        let (nodes, p) = trip_end_support(&probs, 10);
+        assert_eq!(nodes.len(), 10);
+        assert!(nodes.contains(&NodeIdx(7)) && nodes.contains(&NodeIdx(42)));
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // Popular ones keep their probability; the others share the rest.
+        let i7 = nodes.iter().position(|&u| u == NodeIdx(7)).unwrap();
+        assert!((p[i7] - probs[7]).abs() < 1e-12);
+        let (n_all, _) = trip_end_support(&probs, 200);
+        assert_eq!(n_all.len(), 100);
     }
 }
