@@ -80,9 +80,11 @@ pub struct RunArgs {
     /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).
     #[arg(long)]
     pub sumo_bin: Option<PathBuf>,
-    /// Seconds SUMO may take to answer before it counts as hung.
-    #[arg(long, default_value_t = 60.0)]
-    pub timeout: f64,
+    /// Seconds SUMO may take to answer one step before it counts as hung (default
+    /// 60, or 3600 with `--strategy sumo`: SUMO's own dispatcher can spend minutes
+    /// in one dispatch step with thousands of taxis).
+    #[arg(long)]
+    pub timeout: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -212,11 +214,11 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             s.fleet.size, s.run.seed
         ))
     });
-    if !(a.timeout.is_finite() && a.timeout > 0.0) {
-        bail!(
-            "--timeout must be a positive number of seconds, not {}",
-            a.timeout
-        );
+    let timeout = a
+        .timeout
+        .unwrap_or(if strategy == "sumo" { 3600.0 } else { 60.0 });
+    if !(timeout.is_finite() && timeout > 0.0) {
+        bail!("--timeout must be a positive number of seconds, not {timeout}");
     }
     let cfg = RunConfig {
         sumocfg: a.sumocfg.clone(),
@@ -225,7 +227,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         out_dir: out.clone(),
         sumo_bin: a.sumo_bin,
         progress: !a.quiet,
-        read_timeout: Duration::from_secs_f64(a.timeout),
+        read_timeout: Duration::from_secs_f64(timeout),
     };
     let report = cosim::run(&cfg).with_context(|| {
         format!(
