@@ -426,6 +426,7 @@ impl<'a> Controller<'a> {
             waiting_on_edge: vec![0; ne],
             occupied: Vec::new(),
             travel_time: self.travel_time.clone(),
+            idle_exits: Vec::new(),
         };
         let mut to_node: HashMap<NodeIdx, Vec<f64>> = HashMap::new();
         for t in &self.book.taxis {
@@ -440,6 +441,15 @@ impl<'a> Controller<'a> {
             if t.is_idle() {
                 if let Some(e) = at {
                     obs.idle_on_edge[e.ix()] += 1;
+                    // The rest of its edge at the edge's current travel time (on a
+                    // junction, the whole next edge).
+                    let len = self.net.edge(e).length;
+                    let left = if t.road.is_some() {
+                        (len - t.pos).max(0.0) / len
+                    } else {
+                        1.0
+                    };
+                    obs.idle_exits.push((e, left * self.travel_time[e.ix()]));
                 }
                 continue;
             }

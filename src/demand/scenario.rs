@@ -228,6 +228,17 @@ pub struct WgcParams {
     /// D = 0 < Q, which makes any edge with a trace of forecast demand and no
     /// forecast driver look certain (1/s), so every path wins on its first edge.
     pub hazard: TaggedHazard,
+    /// Sequential claims: each recommended driver joins the forecast competition
+    /// (D_e along its path, weighted by its survival) that later queries in the same
+    /// forecast period see, so drivers asking together spread out instead of all
+    /// taking the same best path. See `HazardTable::claim` and docs/wgc-cosim.md.
+    pub claims: bool,
+    /// With `claims`: a claimed driver also takes the passengers the paper's fluid
+    /// says it would (only where passengers outnumber drivers).
+    pub claim_passengers: bool,
+    /// Idle taxis enter the forecast with their known exit times from their edges
+    /// (from SUMO's lane positions) instead of spread uniformly along them.
+    pub known_exits: bool,
 }
 
 impl Default for WgcParams {
@@ -242,6 +253,9 @@ impl Default for WgcParams {
             tail: false,
             all_prefixes: false,
             hazard: TaggedHazard::OneMore,
+            claims: true,
+            claim_passengers: true,
+            known_exits: false,
         }
     }
 }

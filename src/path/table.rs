@@ -1,6 +1,14 @@
 //! The forecast, laid out for path evaluation: per edge, the tagged driver's hazard
 //! h_e(t_k) and survival factor exp(-h_e dt) for every step, contiguous in time so a
 //! walk along an edge reads memory in order.
+//!
+//! Claims: a forecast is frozen between observations, so every driver who asks in
+//! one forecast period would see the same competition and get the same best path.
+//! [`HazardTable::claim`] adds a recommended driver to that competition: along its
+//! path, at the steps it is expected on each edge, its survival S(t_k) joins D_e(t_k)
+//! in an overlay, and the tagged hazard of those cells is recomputed, so the next
+//! query sees one more (expected) competitor there. [`HazardTable::rebuild`] clears
+//! the overlay.
 
 use crate::forecast::{allocation, Forecast};
 use crate::net::EdgeIdx;
@@ -48,6 +56,25 @@ pub struct HazardTable {
     pub(crate) tau_steps: Vec<u32>,
     pub(crate) mean_tau: f64,
     pub(crate) mean_hazard: f64,
+    rule: TaggedHazard,
+    /// The forecast's D_e(t_k) and Q_e(t_k), same layout, to recompute claimed cells.
+    d: Vec<f64>,
+    q: Vec<f64>,
+    /// The overlay: expected claimed drivers added to D, passengers taken from Q.
+    claim_d: Vec<f64>,
+    claim_q: Vec<f64>,
+    claims: usize,
+}
+
+/// What one claim added to the table.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Claimed {
+    /// Cells (edge, step) whose D_e was raised.
+    pub cells: usize,
+    /// Expected presence added, `sum_k S(t_k) dt`: driver-seconds on the path.
+    pub presence: f64,
+    /// Expected passengers taken from the queues (zero unless `consume`).
+    pub consumed: f64,
 }
 
 impl HazardTable {
@@ -67,13 +94,27 @@ impl HazardTable {
         self.h.resize(ne * stride, 0.0);
         self.factor.clear();
         self.factor.resize(ne * stride, 1.0);
+        self.rule = rule;
+        for v in [
+            &mut self.d,
+            &mut self.q,
+            &mut self.claim_d,
+            &mut self.claim_q,
+        ] {
+            v.clear();
+            v.resize(ne * stride, 0.0);
+        }
+        self.claims = 0;
         for k in 0..stride {
             let (q, d) = (f.q(k), f.d(k));
             for e in 0..ne {
+                let cell = e * stride + k;
+                self.d[cell] = d[e];
+                self.q[cell] = q[e];
                 let h = rule.hazard(d[e], q[e]);
-                self.h[e * stride + k] = h;
+                self.h[cell] = h;
                 if h > 0.0 {
-                    self.factor[e * stride + k] = (-h * f.dt()).exp();
+                    self.factor[cell] = (-h * f.dt()).exp();
                 }
             }
         }
@@ -88,6 +129,80 @@ impl HazardTable {
         } else {
             0.0
         };
+    }
+
+    /// Adds a recommended driver to the competition (see the module notes). It sets
+    /// off at `start_step` along `edges` and is expected idle on edge e at step k
+    /// with probability S(t_k), the survival of the path evaluation (same steps, same
+    /// early stop at `epsilon`, read from the table as it was before this claim).
+    /// For each such cell, D_e(t_k) += S(t_k), then `h = rule(D_e, Q_e)` and
+    /// `exp(-h dt)` are recomputed. Steps past the horizon are not claimed (the last
+    /// state stands for all of them).
+    ///
+    /// With `consume`, the driver also takes passengers, as the paper's fluid does:
+    /// its extra allocation `min(D + S, Q) - min(D, Q)` (zero where drivers already
+    /// outnumber passengers) leaves Q_e for the rest of its stay on that edge. After
+    /// it leaves the edge the removed passengers are not carried on (that would cost
+    /// O(horizon) per edge; a later driver on the same cells is what matters here).
+    ///
+    /// O(path steps), no allocation.
+    pub fn claim(
+        &mut self,
+        start_step: usize,
+        edges: &[EdgeIdx],
+        epsilon: f64,
+        consume: bool,
+    ) -> Claimed {
+        let stride = self.steps + 1;
+        let mut out = Claimed::default();
+        let (mut k, mut s) = (start_step, 1.0f64);
+        'path: for &e in edges {
+            let row = e.ix() * stride;
+            // Passengers this driver took earlier on this edge.
+            let mut taken = 0.0;
+            for _ in 0..self.tau_steps[e.ix()] {
+                if s < epsilon || k > self.steps {
+                    break 'path;
+                }
+                let cell = row + k;
+                let x = self.factor[cell];
+                self.claim_q[cell] += taken;
+                let d = self.d[cell] + self.claim_d[cell];
+                let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
+                if consume {
+                    taken += (allocation(d + s, q) - allocation(d, q)) * self.dt;
+                }
+                self.claim_d[cell] += s;
+                let h = self.rule.hazard(d + s, q);
+                self.h[cell] = h;
+                self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
+                out.cells += 1;
+                out.presence += s * self.dt;
+                s *= x;
+                k += 1;
+            }
+            out.consumed += taken;
+        }
+        self.claims += 1;
+        out
+    }
+
+    /// Claims since the last rebuild.
+    pub fn claims(&self) -> usize {
+        self.claims
+    }
+
+    /// The forecast's D_e at step `k` plus what claims added (`k` clamped to the
+    /// horizon).
+    pub fn drivers(&self, e: EdgeIdx, k: usize) -> f64 {
+        let cell = e.ix() * (self.steps + 1) + k.min(self.steps);
+        self.d[cell] + self.claim_d[cell]
+    }
+
+    /// The forecast's Q_e at step `k` less what claims took.
+    pub fn passengers(&self, e: EdgeIdx, k: usize) -> f64 {
+        let cell = e.ix() * (self.steps + 1) + k.min(self.steps);
+        (self.q[cell] - self.claim_q[cell]).max(0.0)
     }
 
     pub fn dt(&self) -> f64 {

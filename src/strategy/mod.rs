@@ -51,6 +51,9 @@ pub struct Observed {
     pub occupied: Vec<OccupiedTaxi>,
     /// Current travel time estimate per edge, seconds (follows congestion).
     pub travel_time: Vec<f64>,
+    /// Each idle taxi counted in `idle_on_edge`: its edge and the seconds until it
+    /// leaves it (known from its lane position), for the forecast's `EdgeExit`s.
+    pub idle_exits: Vec<(EdgeIdx, f64)>,
 }
 
 /// A strategy's answer: the next edges (the first is a successor of the taxi's

@@ -6,11 +6,18 @@
 //! integrated over the horizon ([`crate::forecast::Forecaster`]). Stage 2, whenever
 //! an idle taxi asks: the path with the least E[T_alloc] from the end of its edge
 //! ([`crate::path::PathSearch`], exhaustive or beam).
+//!
+//! With `claims` (the default), each recommended driver then joins the competition
+//! the next queries of the same forecast period see ([`HazardTable::claim`]): the
+//! forecast models the other drivers as random walkers, and without the claims every
+//! taxi asking before the next forecast would get the same best path and herd onto
+//! it. The guide of guided beam search stays on the unclaimed forecast (it only ranks
+//! partial paths; their values are read from the claimed table).
 
 use crate::demand::scenario::{Search, WgcParams};
 use crate::demand::Demand;
 use crate::forecast::{
-    ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
+    EdgeExit, ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
 };
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail};
@@ -108,8 +115,20 @@ impl Wgc {
             )?;
         }
         let mut init = InitialState::empty(net);
-        for (e, &n) in obs.idle_on_edge.iter().enumerate() {
-            init.d[e] = n as f64;
+        if self.params.known_exits && !obs.idle_exits.is_empty() {
+            init.edge_exits = obs
+                .idle_exits
+                .iter()
+                .map(|&(edge, after)| EdgeExit {
+                    edge,
+                    after,
+                    count: 1.0,
+                })
+                .collect();
+        } else {
+            for (e, &n) in obs.idle_on_edge.iter().enumerate() {
+                init.d[e] = n as f64;
+            }
         }
         for (e, &n) in obs.waiting_on_edge.iter().enumerate() {
             init.q[e] = n as f64;
@@ -185,11 +204,12 @@ impl Strategy for Wgc {
             };
         };
         let started = std::time::Instant::now();
+        // Past the horizon the table holds its last state; clamp to stay inside.
+        let start_time = (now - t0).clamp(0.0, self.params.horizon);
         let q = Query {
             start: Start::AfterEdge(at_edge),
             depth: self.params.depth,
-            // Past the horizon the table holds its last state; clamp to stay inside.
-            start_time: (now - t0).clamp(0.0, self.params.horizon),
+            start_time,
         };
         let found = match self.params.search {
             Search::Exhaustive => {
@@ -201,6 +221,16 @@ impl Strategy for Wgc {
                     .beam_guided(ctx.net, &self.table, &self.guide, &self.path_params, &q, k)
             }
         };
+        if let (Ok(r), true) = (&found, self.params.claims) {
+            // The same start step as the search's (floor of t / dt).
+            let step = (start_time / self.table.dt()).floor() as usize;
+            self.table.claim(
+                step,
+                &r.edges,
+                self.path_params.epsilon,
+                self.params.claim_passengers,
+            );
+        }
         self.cost.queries += 1;
         self.cost.query_seconds += started.elapsed().as_secs_f64();
         match found {

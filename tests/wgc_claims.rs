@@ -1,0 +1,195 @@
+//! Sequential claims (`HazardTable::claim`): a recommended driver joins the
+//! competition D_e along its path, so a second identical query sees a lower hazard
+//! there and is steered elsewhere or told to expect a longer time to allocation.
+
+use wgc_sumo::forecast::{ConstantRates, Forecaster, InitialState, Model, Params, TripEnds};
+use wgc_sumo::net::{EdgeIdx, Network, NodeIdx};
+use wgc_sumo::path::{
+    evaluate_path, HazardTable, PathParams, PathSearch, Query, Start, TaggedHazard,
+};
+
+const DT: f64 = 0.5;
+
+/// A 3x3 grid whose only demand is `rate` on two out-edges `a`, `b` of the centre
+/// junction, with no drivers: the tagged driver's hazard there is `Q` under
+/// `OneMore` (Q < 1 for a low rate), zero everywhere else.
+fn two_hot_edges(rate: f64) -> (Network, HazardTable, EdgeIdx, EdgeIdx) {
+    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
+    let centre = NodeIdx(4);
+    let (a, b) = (net.out_edges(centre)[0], net.out_edges(centre)[1]);
+    let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(0)], vec![1.0], |_, _| 5.0).unwrap();
+    let model = Model::new(&net, 0.1, trip_ends);
+    let mut lambda = vec![0.0; net.num_edges()];
+    lambda[a.ix()] = rate;
+    lambda[b.ix()] = rate;
+    let mut fc = Forecaster::new();
+    let f = fc
+        .run(
+            &net,
+            &model,
+            &InitialState::empty(&net),
+            &ConstantRates(lambda),
+            Params {
+                dt: DT,
+                horizon: 100.0,
+            },
+        )
+        .unwrap();
+    let table = HazardTable::new(f, TaggedHazard::OneMore);
+    (net, table, a, b)
+}
+
+fn params() -> PathParams {
+    PathParams {
+        epsilon: 1e-9,
+        ..PathParams::default()
+    }
+}
+
+#[test]
+fn a_claim_raises_d_on_its_steps_only_and_lowers_the_hazard() {
+    let (_, mut table, a, b) = two_hot_edges(0.05);
+    let k0 = 20; // t = 10 s: Q ~ 0.2 on the hot edges
+    let m = table.edge_steps(a);
+    assert_eq!(m, 20); // 100 m at 10 m/s in 0.5 s steps
+    let before: Vec<(f64, f64)> = (0..=table.steps())
+        .map(|k| (table.drivers(a, k), table.hazard(a, k)))
+        .collect();
+    let (progress, _) = evaluate_path(&table, &params(), k0, &[a]);
+
+    let c = table.claim(k0, &[a], params().epsilon, false);
+    assert_eq!(c.cells, m);
+    assert_eq!(table.claims(), 1);
+    // Presence S(t_k): 1 at the first step, then the survival of the evaluation.
+    assert!((table.drivers(a, k0) - before[k0].0 - 1.0).abs() < 1e-12);
+    let mut s = 1.0;
+    for k in k0..k0 + m {
+        let added = table.drivers(a, k) - before[k].0;
+        assert!((added - s).abs() < 1e-12, "step {k}: added {added}, S {s}");
+        // Q > 0 there, so h = Q / (D + 1) fell with the extra driver.
+        assert!(table.hazard(a, k) < before[k].1, "step {k}");
+        assert!(table.factor(a, k) > (-before[k].1 * DT).exp());
+        s *= (-before[k].1 * DT).exp();
+    }
+    assert!((s - progress.survival).abs() < 1e-12);
+    assert!(s < 1.0 && s > 0.0, "the hot edge allocates: S = {s}");
+    // Outside the window, and on the other edge, nothing changed.
+    for k in (0..k0).chain(k0 + m..=table.steps()) {
+        assert_eq!(table.drivers(a, k), before[k].0);
+        assert_eq!(table.hazard(a, k), before[k].1);
+    }
+    assert_eq!(table.drivers(b, k0), 0.0);
+    // Without `consume`, no passenger was taken.
+    assert_eq!(c.consumed, 0.0);
+    assert!(
+        (c.presence - (k0..k0 + m).map(|k| table.drivers(a, k)).sum::<f64>() * DT).abs() < 1e-9
+    );
+}
+
+#[test]
+fn a_second_identical_query_is_steered_elsewhere_then_expects_longer() {
+    let (net, mut table, a, b) = two_hot_edges(0.05);
+    let mut search = PathSearch::new();
+    let q = Query {
+        start: Start::Node(NodeIdx(4)),
+        depth: 1,
+        start_time: 10.0,
+    };
+    let k0 = (q.start_time / DT).floor() as usize;
+    let first = search.exhaustive(&net, &table, &params(), &q).unwrap();
+    // a and b tie; the tie-break takes the lower edge index.
+    assert_eq!(first.edges, vec![a.min(b)]);
+    let other = a.max(b);
+    table.claim(k0, &first.edges, params().epsilon, false);
+
+    let (_, again) = evaluate_path(&table, &params(), k0, &first.edges);
+    assert!(
+        again > first.expected_time + 1e-6,
+        "the claimed edge must look slower: {again} vs {}",
+        first.expected_time
+    );
+    let second = search.exhaustive(&net, &table, &params(), &q).unwrap();
+    assert_eq!(
+        second.edges,
+        vec![other],
+        "steered to the unclaimed hot edge"
+    );
+    assert!((second.expected_time - first.expected_time).abs() < 1e-12);
+    table.claim(k0, &second.edges, params().epsilon, false);
+
+    // Both hot edges claimed once: a third driver expects more than the first did.
+    let third = search.exhaustive(&net, &table, &params(), &q).unwrap();
+    assert!(third.expected_time > first.expected_time + 1e-6);
+}
+
+#[test]
+fn passengers_are_consumed_only_where_they_outnumber_drivers() {
+    // Shortage: lambda = 2/s, Q ~ 20 >> D + S, so the claimed driver takes a
+    // passenger as fast as the fluid allows, and Q falls over its stay.
+    let (_, mut table, a, _) = two_hot_edges(2.0);
+    let k0 = 40;
+    let m = table.edge_steps(a);
+    let q_before: Vec<f64> = (0..=table.steps())
+        .map(|k| table.passengers(a, k))
+        .collect();
+    let c = table.claim(k0, &[a], 1e-9, true);
+    // At most one passenger per unit of presence: ~1 (Euler's left sum of e^-t).
+    assert!(
+        c.consumed > 0.0 && c.consumed <= c.presence + 1e-12,
+        "{c:?}"
+    );
+    assert_eq!(table.passengers(a, k0), q_before[k0]);
+    let last = k0 + m - 1;
+    let taken = q_before[last] - table.passengers(a, last);
+    assert!(taken > 0.0 && taken <= c.consumed + 1e-12, "taken {taken}");
+    // After the driver's stay the forecast's Q stands again.
+    assert_eq!(table.passengers(a, k0 + m), q_before[k0 + m]);
+
+    // Surplus: a first claim makes D + S > Q on the low-rate edge; the extra
+    // allocation min(D + S, Q) - min(D, Q) of a second claim is then zero.
+    let (_, mut table, a, _) = two_hot_edges(0.05);
+    table.claim(20, &[a], 1e-9, true);
+    let q_mid: Vec<f64> = (20..40).map(|k| table.passengers(a, k)).collect();
+    let c2 = table.claim(20, &[a], 1e-9, true);
+    assert_eq!(c2.consumed, 0.0);
+    let q_after: Vec<f64> = (20..40).map(|k| table.passengers(a, k)).collect();
+    assert_eq!(q_mid, q_after);
+}
+
+#[test]
+fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
+    let (_, mut table, a, _) = two_hot_edges(0.05);
+    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
+    let k_last = table.steps();
+    let h_last = table.hazard(a, k_last);
+    // Starting 5 steps before the horizon: only those steps (and the last state)
+    // are claimed, never the held-over state past it.
+    let c = table.claim(k_last - 5, &[a], 1e-9, false);
+    assert_eq!(c.cells, 6);
+    assert!(table.hazard(a, k_last) < h_last);
+    let c = table.claim(k_last + 1, &[a], 1e-9, false);
+    assert_eq!(c.cells, 0);
+
+    // A fresh forecast, same inputs: the claims are gone.
+    let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(0)], vec![1.0], |_, _| 5.0).unwrap();
+    let model = Model::new(&net, 0.1, trip_ends);
+    let mut lambda = vec![0.0; net.num_edges()];
+    lambda[a.ix()] = 0.05;
+    let mut fc = Forecaster::new();
+    let f = fc
+        .run(
+            &net,
+            &model,
+            &InitialState::empty(&net),
+            &ConstantRates(lambda),
+            Params {
+                dt: DT,
+                horizon: 100.0,
+            },
+        )
+        .unwrap();
+    table.rebuild(f, TaggedHazard::OneMore);
+    assert_eq!(table.claims(), 0);
+    assert_eq!(table.drivers(a, k_last), 0.0);
+    assert_eq!(table.hazard(a, k_last), h_last);
+}
