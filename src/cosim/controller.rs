@@ -12,7 +12,7 @@ use crate::demand::Demand;
 use crate::events::{EventKind, EventLog};
 use crate::net::paths::Dijkstra;
 use crate::net::{EdgeIdx, Network, NodeIdx};
-use crate::strategy::{Observed, OccupiedTaxi, Strategy, StrategyCtx};
+use crate::strategy::{IdleAt, Observed, OccupiedTaxi, Strategy, StrategyCtx};
 
 /// A cruising taxi keeps at least this many edges ahead of it, so SUMO's
 /// randomCircling never steps in (SUMO-NOTES: it acts below 2 edges or 200 m).
@@ -429,7 +429,7 @@ impl<'a> Controller<'a> {
             idle_exits: Vec::new(),
         };
         let mut to_node: HashMap<NodeIdx, Vec<f64>> = HashMap::new();
-        for t in &self.book.taxis {
+        for (i, t) in self.book.taxis.iter().enumerate() {
             if t.gone {
                 continue;
             }
@@ -449,7 +449,11 @@ impl<'a> Controller<'a> {
                     } else {
                         1.0
                     };
-                    obs.idle_exits.push((e, left * self.travel_time[e.ix()]));
+                    obs.idle_exits.push(IdleAt {
+                        taxi: i,
+                        edge: e,
+                        exit_after: left * self.travel_time[e.ix()],
+                    });
                 }
                 continue;
             }

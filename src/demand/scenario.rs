@@ -236,6 +236,10 @@ pub struct WgcParams {
     /// With `claims`: a claimed driver also takes the passengers the paper's fluid
     /// says it would (only where passengers outnumber drivers).
     pub claim_passengers: bool,
+    /// With `claims`: at each new forecast, taxis still following their WGC path
+    /// are claimed along the rest of it (and become random walkers only at its end)
+    /// instead of entering the forecast as random walkers.
+    pub carry_claims: bool,
     /// Idle taxis enter the forecast with their known exit times from their edges
     /// (from SUMO's lane positions) instead of spread uniformly along them.
     pub known_exits: bool,
@@ -255,6 +259,7 @@ impl Default for WgcParams {
             hazard: TaggedHazard::OneMore,
             claims: true,
             claim_passengers: true,
+            carry_claims: true,
             known_exits: false,
         }
     }

@@ -51,9 +51,19 @@ pub struct Observed {
     pub occupied: Vec<OccupiedTaxi>,
     /// Current travel time estimate per edge, seconds (follows congestion).
     pub travel_time: Vec<f64>,
-    /// Each idle taxi counted in `idle_on_edge`: its edge and the seconds until it
-    /// leaves it (known from its lane position), for the forecast's `EdgeExit`s.
-    pub idle_exits: Vec<(EdgeIdx, f64)>,
+    /// Each idle taxi counted in `idle_on_edge`, with the seconds until it leaves
+    /// its edge (known from its lane position).
+    pub idle_exits: Vec<IdleAt>,
+}
+
+/// An idle taxi as observed: which one, on which edge, and when it leaves it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdleAt {
+    /// The controller's dense taxi index (as in [`Strategy::recommend`]).
+    pub taxi: usize,
+    pub edge: EdgeIdx,
+    /// Seconds until it leaves `edge`.
+    pub exit_after: f64,
 }
 
 /// A strategy's answer: the next edges (the first is a successor of the taxi's

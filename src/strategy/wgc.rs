@@ -22,7 +22,7 @@ use crate::forecast::{
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail};
 
-use super::{Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
+use super::{IdleAt, Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
 
 /// lambda_e(t0 + t): the demand model read from the forecast's own clock.
 struct Shifted<'a> {
@@ -53,6 +53,18 @@ pub struct Wgc {
     /// trip times when travel times change.
     dests: (Vec<NodeIdx>, Vec<f64>),
     cost: StrategyCost,
+    /// The path last recommended to each taxi (by the controller's taxi index).
+    plans: Vec<Plan>,
+    /// Routed taxis of the current forecast: (taxi, first edge of the rest of its
+    /// plan, step it enters it), claimed once the table is built.
+    carried: Vec<(usize, usize, usize)>,
+}
+
+/// A path WGC recommended: the taxi leaves `from` onto `edges`.
+#[derive(Debug, Clone, Default)]
+struct Plan {
+    from: Option<EdgeIdx>,
+    edges: Vec<EdgeIdx>,
 }
 
 impl Wgc {
@@ -92,7 +104,48 @@ impl Wgc {
             next_forecast: 0.0,
             dests: (nodes, p),
             cost: StrategyCost::default(),
+            plans: Vec::new(),
+            carried: Vec::new(),
         })
+    }
+
+    /// Where idle taxi `x` is in the plan WGC gave it, if it is still following it:
+    /// the index of the first planned edge after the one it is on (`None` when it is
+    /// on its plan's last edge, off its plan, or carrying plans is off).
+    fn plan_rest(&self, x: &IdleAt) -> Option<usize> {
+        if !(self.params.claims && self.params.carry_claims) {
+            return None;
+        }
+        let plan = self.plans.get(x.taxi)?;
+        let rest = if plan.from == Some(x.edge) {
+            0
+        } else {
+            // The latest pass if the plan crosses the edge twice (it may, after an
+            // extension): the shorter rest, so claims err towards too few.
+            plan.edges.iter().rposition(|&e| e == x.edge)? + 1
+        };
+        (rest < plan.edges.len()).then_some(rest)
+    }
+
+    /// Remembers the path recommended to `taxi` from `at_edge`: a new plan, or the
+    /// extension of its current one when it starts where that one ends.
+    fn remember(&mut self, taxi: usize, at_edge: EdgeIdx, path: &[EdgeIdx]) {
+        if self.plans.len() <= taxi {
+            self.plans.resize_with(taxi + 1, Plan::default);
+        }
+        let plan = &mut self.plans[taxi];
+        if plan.edges.last() != Some(&at_edge) {
+            plan.from = Some(at_edge);
+            plan.edges.clear();
+        }
+        plan.edges.extend_from_slice(path);
+        // A taxi cruising long extends its plan again and again: keep its end.
+        let cap = 4 * self.params.depth.max(1);
+        if plan.edges.len() > cap {
+            let cut = plan.edges.len() - cap / 2;
+            plan.from = Some(plan.edges[cut - 1]);
+            plan.edges.drain(..cut);
+        }
     }
 
     /// Stage 1: the forecast from the observed state.
@@ -115,21 +168,6 @@ impl Wgc {
             )?;
         }
         let mut init = InitialState::empty(net);
-        if self.params.known_exits && !obs.idle_exits.is_empty() {
-            init.edge_exits = obs
-                .idle_exits
-                .iter()
-                .map(|&(edge, after)| EdgeExit {
-                    edge,
-                    after,
-                    count: 1.0,
-                })
-                .collect();
-        } else {
-            for (e, &n) in obs.idle_on_edge.iter().enumerate() {
-                init.d[e] = n as f64;
-            }
-        }
         for (e, &n) in obs.waiting_on_edge.iter().enumerate() {
             init.q[e] = n as f64;
         }
@@ -142,6 +180,43 @@ impl Wgc {
                 count: 1.0,
             })
             .collect();
+        self.carried.clear();
+        if obs.idle_exits.is_empty() {
+            for (e, &n) in obs.idle_on_edge.iter().enumerate() {
+                init.d[e] = n as f64;
+            }
+        }
+        for x in &obs.idle_exits {
+            if let Some(rest) = self.plan_rest(x) {
+                // Routed: claimed along the rest of its plan (below), and a random
+                // walker again only from the plan's end.
+                let plan = &self.plans[x.taxi].edges;
+                let ends = x.exit_after
+                    + plan[rest..]
+                        .iter()
+                        .map(|e| self.model.tau[e.ix()])
+                        .sum::<f64>();
+                if let Some(&last) = plan.last() {
+                    init.returns.push(KnownReturn {
+                        node: net.edge(last).to,
+                        time: ends,
+                        count: 1.0,
+                    });
+                    let step = (x.exit_after / self.params.dt).floor() as usize;
+                    self.carried.push((x.taxi, rest, step));
+                    continue;
+                }
+            }
+            if self.params.known_exits {
+                init.edge_exits.push(EdgeExit {
+                    edge: x.edge,
+                    after: x.exit_after,
+                    count: 1.0,
+                });
+            } else {
+                init.d[x.edge.ix()] += 1.0;
+            }
+        }
         let rates = Shifted {
             demand,
             t0: obs.time,
@@ -154,6 +229,14 @@ impl Wgc {
             .forecaster
             .run(net, &self.model, &init, &rates, params)?;
         self.table.rebuild(f, self.params.hazard);
+        for &(taxi, rest, step) in &self.carried {
+            self.table.claim(
+                step,
+                &self.plans[taxi].edges[rest..],
+                self.path_params.epsilon,
+                self.params.claim_passengers,
+            );
+        }
         if let Search::Beam(_) = self.params.search {
             self.guide
                 .rebuild(net, &self.table, &self.path_params, self.params.depth);
@@ -193,7 +276,7 @@ impl Strategy for Wgc {
     fn recommend(
         &mut self,
         ctx: &StrategyCtx,
-        _taxi: usize,
+        taxi: usize,
         at_edge: EdgeIdx,
         now: f64,
     ) -> Recommendation {
@@ -221,6 +304,9 @@ impl Strategy for Wgc {
                     .beam_guided(ctx.net, &self.table, &self.guide, &self.path_params, &q, k)
             }
         };
+        if let Ok(r) = &found {
+            self.remember(taxi, at_edge, &r.edges);
+        }
         if let (Ok(r), true) = (&found, self.params.claims) {
             // The same start step as the search's (floor of t / dt).
             let step = (start_time / self.table.dt()).floor() as usize;
