@@ -57,19 +57,19 @@ fn a_claim_raises_d_on_its_steps_only_and_lowers_the_hazard() {
         .collect();
     let (progress, _) = evaluate_path(&table, &params(), k0, &[a]);
 
-    let c = table.claim(k0, &[a], params().epsilon, false);
+    let c = table.claim(k0, &[a], params().epsilon, None);
     assert_eq!(c.cells, m);
     assert_eq!(table.claims(), 1);
     // Presence S(t_k): 1 at the first step, then the survival of the evaluation.
     assert!((table.drivers(a, k0) - before[k0].0 - 1.0).abs() < 1e-12);
     let mut s = 1.0;
-    for k in k0..k0 + m {
-        let added = table.drivers(a, k) - before[k].0;
+    for (k, &(d0, h0)) in before.iter().enumerate().skip(k0).take(m) {
+        let added = table.drivers(a, k) - d0;
         assert!((added - s).abs() < 1e-12, "step {k}: added {added}, S {s}");
         // Q > 0 there, so h = Q / (D + 1) fell with the extra driver.
-        assert!(table.hazard(a, k) < before[k].1, "step {k}");
-        assert!(table.factor(a, k) > (-before[k].1 * DT).exp());
-        s *= (-before[k].1 * DT).exp();
+        assert!(table.hazard(a, k) < h0, "step {k}");
+        assert!(table.factor(a, k) > (-h0 * DT).exp());
+        s *= (-h0 * DT).exp();
     }
     assert!((s - progress.survival).abs() < 1e-12);
     assert!(s < 1.0 && s > 0.0, "the hot edge allocates: S = {s}");
@@ -100,7 +100,7 @@ fn a_second_identical_query_is_steered_elsewhere_then_expects_longer() {
     // a and b tie; the tie-break takes the lower edge index.
     assert_eq!(first.edges, vec![a.min(b)]);
     let other = a.max(b);
-    table.claim(k0, &first.edges, params().epsilon, false);
+    table.claim(k0, &first.edges, params().epsilon, None);
 
     let (_, again) = evaluate_path(&table, &params(), k0, &first.edges);
     assert!(
@@ -115,7 +115,7 @@ fn a_second_identical_query_is_steered_elsewhere_then_expects_longer() {
         "steered to the unclaimed hot edge"
     );
     assert!((second.expected_time - first.expected_time).abs() < 1e-12);
-    table.claim(k0, &second.edges, params().epsilon, false);
+    table.claim(k0, &second.edges, params().epsilon, None);
 
     // Both hot edges claimed once: a third driver expects more than the first did.
     let third = search.exhaustive(&net, &table, &params(), &q).unwrap();
@@ -132,7 +132,7 @@ fn passengers_are_consumed_only_where_they_outnumber_drivers() {
     let q_before: Vec<f64> = (0..=table.steps())
         .map(|k| table.passengers(a, k))
         .collect();
-    let c = table.claim(k0, &[a], 1e-9, true);
+    let c = table.claim(k0, &[a], 1e-9, Some(0.1));
     // At most one passenger per unit of presence: ~1 (Euler's left sum of e^-t).
     assert!(
         c.consumed > 0.0 && c.consumed <= c.presence + 1e-12,
@@ -142,15 +142,24 @@ fn passengers_are_consumed_only_where_they_outnumber_drivers() {
     let last = k0 + m - 1;
     let taken = q_before[last] - table.passengers(a, last);
     assert!(taken > 0.0 && taken <= c.consumed + 1e-12, "taken {taken}");
-    // After the driver's stay the forecast's Q stands again.
-    assert_eq!(table.passengers(a, k0 + m), q_before[k0 + m]);
+    // After its stay the passengers it took stay missing, decaying at mu alone
+    // (no forecast driver there would have taken them).
+    let after = |k: usize| q_before[k] - table.passengers(a, k);
+    let gone = after(k0 + m);
+    assert!((gone - c.consumed).abs() < 1e-9, "{gone} vs {}", c.consumed);
+    let later = k0 + m + 20;
+    let decayed = c.consumed * (-0.1 * DT * 20.0f64).exp();
+    assert!((after(later) - decayed).abs() < 1e-9);
+    let end = table.steps();
+    let decayed = c.consumed * (-0.1 * DT * (end - k0 - m) as f64).exp();
+    assert!((after(end) - decayed).abs() < 1e-9);
 
     // Surplus: a first claim makes D + S > Q on the low-rate edge; the extra
     // allocation min(D + S, Q) - min(D, Q) of a second claim is then zero.
     let (_, mut table, a, _) = two_hot_edges(0.05);
-    table.claim(20, &[a], 1e-9, true);
+    table.claim(20, &[a], 1e-9, Some(0.1));
     let q_mid: Vec<f64> = (20..40).map(|k| table.passengers(a, k)).collect();
-    let c2 = table.claim(20, &[a], 1e-9, true);
+    let c2 = table.claim(20, &[a], 1e-9, Some(0.1));
     assert_eq!(c2.consumed, 0.0);
     let q_after: Vec<f64> = (20..40).map(|k| table.passengers(a, k)).collect();
     assert_eq!(q_mid, q_after);
@@ -164,10 +173,10 @@ fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
     let h_last = table.hazard(a, k_last);
     // Starting 5 steps before the horizon: only those steps (and the last state)
     // are claimed, never the held-over state past it.
-    let c = table.claim(k_last - 5, &[a], 1e-9, false);
+    let c = table.claim(k_last - 5, &[a], 1e-9, None);
     assert_eq!(c.cells, 6);
     assert!(table.hazard(a, k_last) < h_last);
-    let c = table.claim(k_last + 1, &[a], 1e-9, false);
+    let c = table.claim(k_last + 1, &[a], 1e-9, None);
     assert_eq!(c.cells, 0);
 
     // A fresh forecast, same inputs: the claims are gone.
@@ -192,4 +201,70 @@ fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
     assert_eq!(table.claims(), 0);
     assert_eq!(table.drivers(a, k_last), 0.0);
     assert_eq!(table.hazard(a, k_last), h_last);
+}
+
+mod demand_support;
+
+use wgc_sumo::demand::{Demand, Scenario};
+use wgc_sumo::strategy::{is_valid_path, IdleAt, Observed, Strategy, StrategyCtx, Wgc};
+
+/// WGC as a strategy on grid10: ten taxis on one edge asking in one forecast period.
+/// Without claims they all get the same path; with claims they spread out, and each
+/// one's predicted E[T_alloc] is at least the one before (claims only add drivers).
+#[test]
+fn taxis_asking_together_spread_out_only_with_claims() {
+    let net = demand_support::grid10();
+    let s = Scenario::default();
+    let demand = Demand::resolve(&s, &net, "grid10").unwrap();
+    let ctx = StrategyCtx {
+        net: &net,
+        demand: &demand,
+    };
+    let ne = net.num_edges();
+    let at = net.edge_by_id("E4E5").unwrap();
+    // 1000 idle taxis, spread evenly; the ten that ask are the first ones on `at`.
+    let mut obs = Observed {
+        time: 60.0,
+        idle_on_edge: vec![0; ne],
+        waiting_on_edge: vec![0; ne],
+        occupied: Vec::new(),
+        travel_time: net.edges().iter().map(|e| e.free_flow_time()).collect(),
+        idle_exits: Vec::new(),
+    };
+    for i in 0..1000 {
+        let edge = if i < 10 { at } else { EdgeIdx((i % ne) as u32) };
+        obs.idle_on_edge[edge.ix()] += 1;
+        obs.idle_exits.push(IdleAt {
+            taxi: i,
+            edge,
+            exit_after: 20.0,
+        });
+    }
+    let ask = |claims: bool| {
+        let mut p = s.strategy.wgc.clone();
+        p.claims = claims;
+        p.horizon = 300.0; // enough for 8 edges; keeps the debug test fast
+        let mut wgc = Wgc::new(&p, &net, &demand).unwrap();
+        assert!(wgc.wants_observation(obs.time));
+        wgc.observe(&ctx, &obs);
+        (0..10)
+            .map(|taxi| wgc.recommend(&ctx, taxi, at, obs.time + 20.0))
+            .collect::<Vec<_>>()
+    };
+    let frozen = ask(false);
+    assert!(
+        frozen.iter().all(|r| r == &frozen[0]),
+        "no claims: one path"
+    );
+    let claimed = ask(true);
+    assert_eq!(claimed[0], frozen[0], "the first query sees no claim");
+    let mut distinct: Vec<&Vec<EdgeIdx>> = claimed.iter().map(|r| &r.path).collect();
+    distinct.sort();
+    distinct.dedup();
+    assert!(distinct.len() >= 3, "claims spread ten taxis: {distinct:?}");
+    for w in claimed.windows(2) {
+        assert!(is_valid_path(&net, at, &w[1].path));
+        let (a, b) = (w[0].expected_alloc.unwrap(), w[1].expected_alloc.unwrap());
+        assert!(b >= a - 1e-9, "E[T_alloc] fell from {a} to {b}");
+    }
 }

@@ -66,6 +66,9 @@ pub struct HazardTable {
     claims: usize,
 }
 
+/// Below this many passengers, what a claim took is no longer carried forward.
+pub const CLAIM_RESIDUE: f64 = 1e-3;
+
 /// What one claim added to the table.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Claimed {
@@ -73,7 +76,7 @@ pub struct Claimed {
     pub cells: usize,
     /// Expected presence added, `sum_k S(t_k) dt`: driver-seconds on the path.
     pub presence: f64,
-    /// Expected passengers taken from the queues (zero unless `consume`).
+    /// Expected passengers taken from the queues (zero unless consuming).
     pub consumed: f64,
 }
 
@@ -139,52 +142,88 @@ impl HazardTable {
     /// `exp(-h dt)` are recomputed. Steps past the horizon are not claimed (the last
     /// state stands for all of them).
     ///
-    /// With `consume`, the driver also takes passengers, as the paper's fluid does:
-    /// its extra allocation `min(D + S, Q) - min(D, Q)` (zero where drivers already
-    /// outnumber passengers) leaves Q_e for the rest of its stay on that edge. After
-    /// it leaves the edge the removed passengers are not carried on (that would cost
-    /// O(horizon) per edge; a later driver on the same cells is what matters here).
+    /// With `consume = Some(mu)`, the driver also takes passengers, as the paper's
+    /// fluid does: its extra allocation `min(D + S, Q) - min(D, Q)` (zero where
+    /// drivers already outnumber passengers) leaves Q_e for the rest of its stay on
+    /// the edge. After it leaves, the passengers it took stay missing from Q_e as
+    /// the linearised queue equation says, `d(dQ)/dt = -(mu + dA/dQ) dQ` with
+    /// `dA/dQ = 1` where drivers outnumber passengers and 0 otherwise (they would
+    /// have abandoned, or been taken by another driver), until less than
+    /// [`CLAIM_RESIDUE`] of a passenger is left or the horizon.
     ///
-    /// O(path steps), no allocation.
+    /// O(path steps) plus that decay (a few steps where drivers abound, up to the
+    /// horizon per edge where none are forecast); no allocation.
     pub fn claim(
         &mut self,
         start_step: usize,
         edges: &[EdgeIdx],
         epsilon: f64,
-        consume: bool,
+        consume: Option<f64>,
     ) -> Claimed {
         let stride = self.steps + 1;
         let mut out = Claimed::default();
         let (mut k, mut s) = (start_step, 1.0f64);
-        'path: for &e in edges {
+        for &e in edges {
             let row = e.ix() * stride;
             // Passengers this driver took earlier on this edge.
             let mut taken = 0.0;
+            let mut stopped = false;
             for _ in 0..self.tau_steps[e.ix()] {
                 if s < epsilon || k > self.steps {
-                    break 'path;
+                    stopped = true;
+                    break;
                 }
                 let cell = row + k;
                 let x = self.factor[cell];
                 self.claim_q[cell] += taken;
                 let d = self.d[cell] + self.claim_d[cell];
                 let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
-                if consume {
+                if consume.is_some() {
                     taken += (allocation(d + s, q) - allocation(d, q)) * self.dt;
                 }
                 self.claim_d[cell] += s;
-                let h = self.rule.hazard(d + s, q);
-                self.h[cell] = h;
-                self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
+                self.refresh(cell);
                 out.cells += 1;
                 out.presence += s * self.dt;
                 s *= x;
                 k += 1;
             }
-            out.consumed += taken;
+            if let Some(mu) = consume {
+                out.consumed += taken;
+                self.carry_taken(row, k, taken, mu);
+            }
+            if stopped {
+                break;
+            }
         }
         self.claims += 1;
         out
+    }
+
+    /// The passengers a claim took on the edge of `row`, still missing from its
+    /// queue from step `k` on (see [`Self::claim`]).
+    fn carry_taken(&mut self, row: usize, mut k: usize, mut missing: f64, mu: f64) {
+        while missing >= CLAIM_RESIDUE && k <= self.steps {
+            let cell = row + k;
+            let q = self.q[cell] - self.claim_q[cell];
+            let gone = missing.min(q.max(0.0));
+            self.claim_q[cell] += gone;
+            self.refresh(cell);
+            let d = self.d[cell] + self.claim_d[cell];
+            let served = if d > q { 1.0 } else { 0.0 };
+            missing = gone * (-(mu + served) * self.dt).exp();
+            k += 1;
+        }
+    }
+
+    /// Recomputes the hazard and factor of one cell from its D and Q with claims.
+    #[inline]
+    fn refresh(&mut self, cell: usize) {
+        let d = self.d[cell] + self.claim_d[cell];
+        let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
+        let h = self.rule.hazard(d, q);
+        self.h[cell] = h;
+        self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
     }
 
     /// Claims since the last rebuild.

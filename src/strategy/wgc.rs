@@ -234,7 +234,7 @@ impl Wgc {
                 step,
                 &self.plans[taxi].edges[rest..],
                 self.path_params.epsilon,
-                self.params.claim_passengers,
+                self.params.claim_passengers.then_some(self.model.mu),
             );
         }
         if let Search::Beam(_) = self.params.search {
@@ -314,7 +314,7 @@ impl Strategy for Wgc {
                 step,
                 &r.edges,
                 self.path_params.epsilon,
-                self.params.claim_passengers,
+                self.params.claim_passengers.then_some(self.model.mu),
             );
         }
         self.cost.queries += 1;
