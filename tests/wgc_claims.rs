@@ -166,6 +166,21 @@ fn passengers_are_consumed_only_where_they_outnumber_drivers() {
 }
 
 #[test]
+fn a_taxi_already_on_an_edge_is_claimed_for_what_is_left_of_it() {
+    let (net, mut table, a, _) = two_hot_edges(0.05);
+    let next = net.successors(a)[0];
+    let m = table.edge_steps(next);
+    let c = table.claim_from_edge(a, 5, &[next], 1e-9, None);
+    assert_eq!(c.cells, 5 + m);
+    assert!((table.drivers(a, 0) - 1.0).abs() < 1e-12);
+    assert!(table.drivers(a, 4) > 0.0);
+    assert_eq!(table.drivers(a, 5), 0.0);
+    assert!(table.drivers(next, 5) > 0.0);
+    assert_eq!(table.drivers(next, 4), 0.0);
+    assert_eq!(table.drivers(next, 5 + m), 0.0);
+}
+
+#[test]
 fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
     let (_, mut table, a, _) = two_hot_edges(0.05);
     let net = Network::grid(3, 100.0, 10.0, false).unwrap();

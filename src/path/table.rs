@@ -160,15 +160,49 @@ impl HazardTable {
         epsilon: f64,
         consume: Option<f64>,
     ) -> Claimed {
+        self.claim_legs(start_step, None, edges, epsilon, consume)
+    }
+
+    /// [`Self::claim`] for a driver already on edge `on`, leaving it after
+    /// `left_steps`, then driving `rest`; from step 0 (an observation's time).
+    pub fn claim_from_edge(
+        &mut self,
+        on: EdgeIdx,
+        left_steps: usize,
+        rest: &[EdgeIdx],
+        epsilon: f64,
+        consume: Option<f64>,
+    ) -> Claimed {
+        self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume)
+    }
+
+    /// The walk of a claim: the partial edge `first` (edge, steps), if any, then
+    /// each edge of `rest` for its tau_e.
+    fn claim_legs(
+        &mut self,
+        start_step: usize,
+        first: Option<(EdgeIdx, usize)>,
+        rest: &[EdgeIdx],
+        epsilon: f64,
+        consume: Option<f64>,
+    ) -> Claimed {
         let stride = self.steps + 1;
         let mut out = Claimed::default();
         let (mut k, mut s) = (start_step, 1.0f64);
-        for &e in edges {
+        let skip = usize::from(first.is_some());
+        for i in 0..rest.len() + skip {
+            let (e, m) = match first {
+                Some(f) if i == 0 => f,
+                _ => {
+                    let e = rest[i - skip];
+                    (e, self.tau_steps[e.ix()] as usize)
+                }
+            };
             let row = e.ix() * stride;
             // Passengers this driver took earlier on this edge.
             let mut taken = 0.0;
             let mut stopped = false;
-            for _ in 0..self.tau_steps[e.ix()] {
+            for _ in 0..m {
                 if s < epsilon || k > self.steps {
                     stopped = true;
                     break;

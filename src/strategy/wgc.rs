@@ -55,9 +55,9 @@ pub struct Wgc {
     cost: StrategyCost,
     /// The path last recommended to each taxi (by the controller's taxi index).
     plans: Vec<Plan>,
-    /// Routed taxis of the current forecast: (taxi, first edge of the rest of its
-    /// plan, step it enters it), claimed once the table is built.
-    carried: Vec<(usize, usize, usize)>,
+    /// Routed taxis of the current forecast: (taxi, the edge it is on, steps until
+    /// it leaves it, index of the rest of its plan), claimed once the table is built.
+    carried: Vec<(usize, EdgeIdx, usize, usize)>,
 }
 
 /// A path WGC recommended: the taxi leaves `from` onto `edges`.
@@ -202,8 +202,8 @@ impl Wgc {
                         time: ends,
                         count: 1.0,
                     });
-                    let step = (x.exit_after / self.params.dt).floor() as usize;
-                    self.carried.push((x.taxi, rest, step));
+                    let left = (x.exit_after / self.params.dt).round() as usize;
+                    self.carried.push((x.taxi, x.edge, left, rest));
                     continue;
                 }
             }
@@ -229,9 +229,10 @@ impl Wgc {
             .forecaster
             .run(net, &self.model, &init, &rates, params)?;
         self.table.rebuild(f, self.params.hazard);
-        for &(taxi, rest, step) in &self.carried {
-            self.table.claim(
-                step,
+        for &(taxi, on, left, rest) in &self.carried {
+            self.table.claim_from_edge(
+                on,
+                left,
                 &self.plans[taxi].edges[rest..],
                 self.path_params.epsilon,
                 self.params.claim_passengers.then_some(self.model.mu),
