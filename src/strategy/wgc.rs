@@ -11,8 +11,12 @@
 //! the next queries of the same forecast period see ([`HazardTable::claim`]): the
 //! forecast models the other drivers as random walkers, and without the claims every
 //! taxi asking before the next forecast would get the same best path and herd onto
-//! it. The guide of guided beam search stays on the unclaimed forecast (it only ranks
-//! partial paths; their values are read from the claimed table).
+//! it. With `claim_passengers` a claim also takes the passengers the fluid says it
+//! would; with `carry_claims` a taxi still on its WGC path at the next forecast is
+//! claimed along the rest of it instead of entering the forecast as a random walker
+//! (it becomes one at the path's end, a known return). The guide of guided beam
+//! search stays on the unclaimed forecast (it only ranks partial paths; their values
+//! are read from the claimed table). Measurements: docs/wgc-cosim.md.
 
 use crate::demand::scenario::{Search, WgcParams};
 use crate::demand::Demand;
