@@ -12,7 +12,7 @@ use crate::demand::Demand;
 use crate::events::{EventKind, EventLog};
 use crate::net::paths::Dijkstra;
 use crate::net::{EdgeIdx, Network, NodeIdx};
-use crate::strategy::{Observed, OccupiedTaxi, Strategy, StrategyCtx};
+use crate::strategy::{IdleAt, Observed, OccupiedTaxi, Strategy, StrategyCtx};
 
 /// A cruising taxi keeps at least this many edges ahead of it, so SUMO's
 /// randomCircling never steps in (SUMO-NOTES: it acts below 2 edges or 200 m).
@@ -426,9 +426,10 @@ impl<'a> Controller<'a> {
             waiting_on_edge: vec![0; ne],
             occupied: Vec::new(),
             travel_time: self.travel_time.clone(),
+            idle_exits: Vec::new(),
         };
         let mut to_node: HashMap<NodeIdx, Vec<f64>> = HashMap::new();
-        for t in &self.book.taxis {
+        for (i, t) in self.book.taxis.iter().enumerate() {
             if t.gone {
                 continue;
             }
@@ -440,6 +441,19 @@ impl<'a> Controller<'a> {
             if t.is_idle() {
                 if let Some(e) = at {
                     obs.idle_on_edge[e.ix()] += 1;
+                    // The rest of its edge at the edge's current travel time (on a
+                    // junction, the whole next edge).
+                    let len = self.net.edge(e).length;
+                    let left = if t.road.is_some() {
+                        (len - t.pos).max(0.0) / len
+                    } else {
+                        1.0
+                    };
+                    obs.idle_exits.push(IdleAt {
+                        taxi: i,
+                        edge: e,
+                        exit_after: left * self.travel_time[e.ix()],
+                    });
                 }
                 continue;
             }

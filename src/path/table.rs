@@ -1,6 +1,14 @@
 //! The forecast, laid out for path evaluation: per edge, the tagged driver's hazard
 //! h_e(t_k) and survival factor exp(-h_e dt) for every step, contiguous in time so a
 //! walk along an edge reads memory in order.
+//!
+//! Claims: a forecast is frozen between observations, so every driver who asks in
+//! one forecast period would see the same competition and get the same best path.
+//! [`HazardTable::claim`] adds a recommended driver to that competition: along its
+//! path, at the steps it is expected on each edge, its survival S(t_k) joins D_e(t_k)
+//! in an overlay, and the tagged hazard of those cells is recomputed, so the next
+//! query sees one more (expected) competitor there. [`HazardTable::rebuild`] clears
+//! the overlay.
 
 use crate::forecast::{allocation, Forecast};
 use crate::net::EdgeIdx;
@@ -48,6 +56,28 @@ pub struct HazardTable {
     pub(crate) tau_steps: Vec<u32>,
     pub(crate) mean_tau: f64,
     pub(crate) mean_hazard: f64,
+    rule: TaggedHazard,
+    /// The forecast's D_e(t_k) and Q_e(t_k), same layout, to recompute claimed cells.
+    d: Vec<f64>,
+    q: Vec<f64>,
+    /// The overlay: expected claimed drivers added to D, passengers taken from Q.
+    claim_d: Vec<f64>,
+    claim_q: Vec<f64>,
+    claims: usize,
+}
+
+/// Below this many passengers, what a claim took is no longer carried forward.
+pub const CLAIM_RESIDUE: f64 = 1e-3;
+
+/// What one claim added to the table.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Claimed {
+    /// Cells (edge, step) whose D_e was raised.
+    pub cells: usize,
+    /// Expected presence added, `sum_k S(t_k) dt`: driver-seconds on the path.
+    pub presence: f64,
+    /// Expected passengers taken from the queues (zero unless consuming).
+    pub consumed: f64,
 }
 
 impl HazardTable {
@@ -67,13 +97,27 @@ impl HazardTable {
         self.h.resize(ne * stride, 0.0);
         self.factor.clear();
         self.factor.resize(ne * stride, 1.0);
+        self.rule = rule;
+        for v in [
+            &mut self.d,
+            &mut self.q,
+            &mut self.claim_d,
+            &mut self.claim_q,
+        ] {
+            v.clear();
+            v.resize(ne * stride, 0.0);
+        }
+        self.claims = 0;
         for k in 0..stride {
             let (q, d) = (f.q(k), f.d(k));
             for e in 0..ne {
+                let cell = e * stride + k;
+                self.d[cell] = d[e];
+                self.q[cell] = q[e];
                 let h = rule.hazard(d[e], q[e]);
-                self.h[e * stride + k] = h;
+                self.h[cell] = h;
                 if h > 0.0 {
-                    self.factor[e * stride + k] = (-h * f.dt()).exp();
+                    self.factor[cell] = (-h * f.dt()).exp();
                 }
             }
         }
@@ -88,6 +132,150 @@ impl HazardTable {
         } else {
             0.0
         };
+    }
+
+    /// Adds a recommended driver to the competition (see the module notes). It sets
+    /// off at `start_step` along `edges` and is expected idle on edge e at step k
+    /// with probability S(t_k), the survival of the path evaluation (same steps, same
+    /// early stop at `epsilon`, read from the table as it was before this claim).
+    /// For each such cell, D_e(t_k) += S(t_k), then `h = rule(D_e, Q_e)` and
+    /// `exp(-h dt)` are recomputed. Steps past the horizon are not claimed (the last
+    /// state stands for all of them).
+    ///
+    /// With `consume = Some(mu)`, the driver also takes passengers, as the paper's
+    /// fluid does: its extra allocation `min(D + S, Q) - min(D, Q)` (zero where
+    /// drivers already outnumber passengers) leaves Q_e for the rest of its stay on
+    /// the edge. After it leaves, the passengers it took stay missing from Q_e as
+    /// the linearised queue equation says, `d(dQ)/dt = -(mu + dA/dQ) dQ` with
+    /// `dA/dQ = 1` where drivers outnumber passengers and 0 otherwise (they would
+    /// have abandoned, or been taken by another driver), until less than
+    /// [`CLAIM_RESIDUE`] of a passenger is left or the horizon.
+    ///
+    /// O(path steps) plus that decay (a few steps where drivers abound, up to the
+    /// horizon per edge where none are forecast); no allocation.
+    pub fn claim(
+        &mut self,
+        start_step: usize,
+        edges: &[EdgeIdx],
+        epsilon: f64,
+        consume: Option<f64>,
+    ) -> Claimed {
+        self.claim_legs(start_step, None, edges, epsilon, consume)
+    }
+
+    /// [`Self::claim`] for a driver already on edge `on`, leaving it after
+    /// `left_steps`, then driving `rest`; from step 0 (an observation's time).
+    pub fn claim_from_edge(
+        &mut self,
+        on: EdgeIdx,
+        left_steps: usize,
+        rest: &[EdgeIdx],
+        epsilon: f64,
+        consume: Option<f64>,
+    ) -> Claimed {
+        self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume)
+    }
+
+    /// The walk of a claim: the partial edge `first` (edge, steps), if any, then
+    /// each edge of `rest` for its tau_e.
+    fn claim_legs(
+        &mut self,
+        start_step: usize,
+        first: Option<(EdgeIdx, usize)>,
+        rest: &[EdgeIdx],
+        epsilon: f64,
+        consume: Option<f64>,
+    ) -> Claimed {
+        let stride = self.steps + 1;
+        let mut out = Claimed::default();
+        let (mut k, mut s) = (start_step, 1.0f64);
+        let skip = usize::from(first.is_some());
+        for i in 0..rest.len() + skip {
+            let (e, m) = match first {
+                Some(f) if i == 0 => f,
+                _ => {
+                    let e = rest[i - skip];
+                    (e, self.tau_steps[e.ix()] as usize)
+                }
+            };
+            let row = e.ix() * stride;
+            // Passengers this driver took earlier on this edge.
+            let mut taken = 0.0;
+            let mut stopped = false;
+            for _ in 0..m {
+                if s < epsilon || k > self.steps {
+                    stopped = true;
+                    break;
+                }
+                let cell = row + k;
+                let x = self.factor[cell];
+                self.claim_q[cell] += taken;
+                let d = self.d[cell] + self.claim_d[cell];
+                let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
+                if consume.is_some() {
+                    taken += (allocation(d + s, q) - allocation(d, q)) * self.dt;
+                }
+                self.claim_d[cell] += s;
+                self.refresh(cell);
+                out.cells += 1;
+                out.presence += s * self.dt;
+                s *= x;
+                k += 1;
+            }
+            if let Some(mu) = consume {
+                out.consumed += taken;
+                self.carry_taken(row, k, taken, mu);
+            }
+            if stopped {
+                break;
+            }
+        }
+        self.claims += 1;
+        out
+    }
+
+    /// The passengers a claim took on the edge of `row`, still missing from its
+    /// queue from step `k` on (see [`Self::claim`]).
+    fn carry_taken(&mut self, row: usize, mut k: usize, mut missing: f64, mu: f64) {
+        while missing >= CLAIM_RESIDUE && k <= self.steps {
+            let cell = row + k;
+            let q = self.q[cell] - self.claim_q[cell];
+            let gone = missing.min(q.max(0.0));
+            self.claim_q[cell] += gone;
+            self.refresh(cell);
+            let d = self.d[cell] + self.claim_d[cell];
+            let served = if d > q { 1.0 } else { 0.0 };
+            missing = gone * (-(mu + served) * self.dt).exp();
+            k += 1;
+        }
+    }
+
+    /// Recomputes the hazard and factor of one cell from its D and Q with claims.
+    #[inline]
+    fn refresh(&mut self, cell: usize) {
+        let d = self.d[cell] + self.claim_d[cell];
+        let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
+        let h = self.rule.hazard(d, q);
+        self.h[cell] = h;
+        self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
+    }
+
+    /// Claims since the last rebuild.
+    pub fn claims(&self) -> usize {
+        self.claims
+    }
+
+    /// The forecast's D_e at step `k` plus what claims added (`k` clamped to the
+    /// horizon).
+    pub fn drivers(&self, e: EdgeIdx, k: usize) -> f64 {
+        let cell = e.ix() * (self.steps + 1) + k.min(self.steps);
+        self.d[cell] + self.claim_d[cell]
+    }
+
+    /// The forecast's Q_e at step `k` less what claims took.
+    pub fn passengers(&self, e: EdgeIdx, k: usize) -> f64 {
+        let cell = e.ix() * (self.steps + 1) + k.min(self.steps);
+        (self.q[cell] - self.claim_q[cell]).max(0.0)
     }
 
     pub fn dt(&self) -> f64 {

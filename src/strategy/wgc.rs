@@ -6,16 +6,27 @@
 //! integrated over the horizon ([`crate::forecast::Forecaster`]). Stage 2, whenever
 //! an idle taxi asks: the path with the least E[T_alloc] from the end of its edge
 //! ([`crate::path::PathSearch`], exhaustive or beam).
+//!
+//! With `claims` (the default), each recommended driver then joins the competition
+//! the next queries of the same forecast period see ([`HazardTable::claim`]): the
+//! forecast models the other drivers as random walkers, and without the claims every
+//! taxi asking before the next forecast would get the same best path and herd onto
+//! it. With `claim_passengers` a claim also takes the passengers the fluid says it
+//! would; with `carry_claims` a taxi still on its WGC path at the next forecast is
+//! claimed along the rest of it instead of entering the forecast as a random walker
+//! (it becomes one at the path's end, a known return). The guide of guided beam
+//! search stays on the unclaimed forecast (it only ranks partial paths; their values
+//! are read from the claimed table). Measurements: docs/wgc-cosim.md.
 
 use crate::demand::scenario::{Search, WgcParams};
 use crate::demand::Demand;
 use crate::forecast::{
-    ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
+    EdgeExit, ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
 };
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail};
 
-use super::{Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
+use super::{IdleAt, Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
 
 /// Destinations the forecast's trip returns keep. Returns cost E per destination per
 /// step, and a city has hundreds of junctions (Ingolstadt: 610, a 5 s forecast
@@ -89,6 +100,18 @@ pub struct Wgc {
     /// trip times when travel times change.
     dests: (Vec<NodeIdx>, Vec<f64>),
     cost: StrategyCost,
+    /// The path last recommended to each taxi (by the controller's taxi index).
+    plans: Vec<Plan>,
+    /// Routed taxis of the current forecast: (taxi, the edge it is on, steps until
+    /// it leaves it, index of the rest of its plan), claimed once the table is built.
+    carried: Vec<(usize, EdgeIdx, usize, usize)>,
+}
+
+/// A path WGC recommended: the taxi leaves `from` onto `edges`.
+#[derive(Debug, Clone, Default)]
+struct Plan {
+    from: Option<EdgeIdx>,
+    edges: Vec<EdgeIdx>,
 }
 
 impl Wgc {
@@ -123,7 +146,48 @@ impl Wgc {
             next_forecast: 0.0,
             dests: (nodes, p),
             cost: StrategyCost::default(),
+            plans: Vec::new(),
+            carried: Vec::new(),
         })
+    }
+
+    /// Where idle taxi `x` is in the plan WGC gave it, if it is still following it:
+    /// the index of the first planned edge after the one it is on (`None` when it is
+    /// on its plan's last edge, off its plan, or carrying plans is off).
+    fn plan_rest(&self, x: &IdleAt) -> Option<usize> {
+        if !(self.params.claims && self.params.carry_claims) {
+            return None;
+        }
+        let plan = self.plans.get(x.taxi)?;
+        let rest = if plan.from == Some(x.edge) {
+            0
+        } else {
+            // The latest pass if the plan crosses the edge twice (it may, after an
+            // extension): the shorter rest, so claims err towards too few.
+            plan.edges.iter().rposition(|&e| e == x.edge)? + 1
+        };
+        (rest < plan.edges.len()).then_some(rest)
+    }
+
+    /// Remembers the path recommended to `taxi` from `at_edge`: a new plan, or the
+    /// extension of its current one when it starts where that one ends.
+    fn remember(&mut self, taxi: usize, at_edge: EdgeIdx, path: &[EdgeIdx]) {
+        if self.plans.len() <= taxi {
+            self.plans.resize_with(taxi + 1, Plan::default);
+        }
+        let plan = &mut self.plans[taxi];
+        if plan.edges.last() != Some(&at_edge) {
+            plan.from = Some(at_edge);
+            plan.edges.clear();
+        }
+        plan.edges.extend_from_slice(path);
+        // A taxi cruising long extends its plan again and again: keep its end.
+        let cap = 4 * self.params.depth.max(1);
+        if plan.edges.len() > cap {
+            let cut = plan.edges.len() - cap / 2;
+            plan.from = Some(plan.edges[cut - 1]);
+            plan.edges.drain(..cut);
+        }
     }
 
     /// Stage 1: the forecast from the observed state.
@@ -146,9 +210,6 @@ impl Wgc {
             )?;
         }
         let mut init = InitialState::empty(net);
-        for (e, &n) in obs.idle_on_edge.iter().enumerate() {
-            init.d[e] = n as f64;
-        }
         for (e, &n) in obs.waiting_on_edge.iter().enumerate() {
             init.q[e] = n as f64;
         }
@@ -161,6 +222,43 @@ impl Wgc {
                 count: 1.0,
             })
             .collect();
+        self.carried.clear();
+        if obs.idle_exits.is_empty() {
+            for (e, &n) in obs.idle_on_edge.iter().enumerate() {
+                init.d[e] = n as f64;
+            }
+        }
+        for x in &obs.idle_exits {
+            if let Some(rest) = self.plan_rest(x) {
+                // Routed: claimed along the rest of its plan (below), and a random
+                // walker again only from the plan's end.
+                let plan = &self.plans[x.taxi].edges;
+                let ends = x.exit_after
+                    + plan[rest..]
+                        .iter()
+                        .map(|e| self.model.tau[e.ix()])
+                        .sum::<f64>();
+                if let Some(&last) = plan.last() {
+                    init.returns.push(KnownReturn {
+                        node: net.edge(last).to,
+                        time: ends,
+                        count: 1.0,
+                    });
+                    let left = (x.exit_after / self.params.dt).round() as usize;
+                    self.carried.push((x.taxi, x.edge, left, rest));
+                    continue;
+                }
+            }
+            if self.params.known_exits {
+                init.edge_exits.push(EdgeExit {
+                    edge: x.edge,
+                    after: x.exit_after,
+                    count: 1.0,
+                });
+            } else {
+                init.d[x.edge.ix()] += 1.0;
+            }
+        }
         let rates = Shifted {
             demand,
             t0: obs.time,
@@ -173,6 +271,15 @@ impl Wgc {
             .forecaster
             .run(net, &self.model, &init, &rates, params)?;
         self.table.rebuild(f, self.params.hazard);
+        for &(taxi, on, left, rest) in &self.carried {
+            self.table.claim_from_edge(
+                on,
+                left,
+                &self.plans[taxi].edges[rest..],
+                self.path_params.epsilon,
+                self.params.claim_passengers.then_some(self.model.mu),
+            );
+        }
         if let Search::Beam(_) = self.params.search {
             self.guide
                 .rebuild(net, &self.table, &self.path_params, self.params.depth);
@@ -212,7 +319,7 @@ impl Strategy for Wgc {
     fn recommend(
         &mut self,
         ctx: &StrategyCtx,
-        _taxi: usize,
+        taxi: usize,
         at_edge: EdgeIdx,
         now: f64,
     ) -> Recommendation {
@@ -223,11 +330,12 @@ impl Strategy for Wgc {
             };
         };
         let started = std::time::Instant::now();
+        // Past the horizon the table holds its last state; clamp to stay inside.
+        let start_time = (now - t0).clamp(0.0, self.params.horizon);
         let q = Query {
             start: Start::AfterEdge(at_edge),
             depth: self.params.depth,
-            // Past the horizon the table holds its last state; clamp to stay inside.
-            start_time: (now - t0).clamp(0.0, self.params.horizon),
+            start_time,
         };
         let found = match self.params.search {
             Search::Exhaustive => {
@@ -239,6 +347,19 @@ impl Strategy for Wgc {
                     .beam_guided(ctx.net, &self.table, &self.guide, &self.path_params, &q, k)
             }
         };
+        if let Ok(r) = &found {
+            self.remember(taxi, at_edge, &r.edges);
+        }
+        if let (Ok(r), true) = (&found, self.params.claims) {
+            // The same start step as the search's (floor of t / dt).
+            let step = (start_time / self.table.dt()).floor() as usize;
+            self.table.claim(
+                step,
+                &r.edges,
+                self.path_params.epsilon,
+                self.params.claim_passengers.then_some(self.model.mu),
+            );
+        }
         self.cost.queries += 1;
         self.cost.query_seconds += started.elapsed().as_secs_f64();
         match found {
