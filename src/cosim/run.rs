@@ -79,6 +79,20 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
             format!("{:?}", w.search).to_lowercase(),
         );
         extra.insert("wgc.forecast_period".into(), w.forecast_period.to_string());
+        extra.insert(
+            "wgc.hazard".into(),
+            format!("{:?}", w.hazard).to_lowercase(),
+        );
+        for (k, v) in [
+            ("wgc.tail", w.tail),
+            ("wgc.all_prefixes", w.all_prefixes),
+            ("wgc.claims", w.claims),
+            ("wgc.claim_passengers", w.claim_passengers),
+            ("wgc.carry_claims", w.carry_claims),
+            ("wgc.known_exits", w.known_exits),
+        ] {
+            extra.insert(k.into(), v.to_string());
+        }
     }
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
     Settings {
