@@ -1,6 +1,6 @@
 //! What the co-simulation needs from a traffic simulator, independent of how it is
-//! reached: TraCI over a socket ([`crate::traci::TraciSimulation`]) or, later,
-//! libsumo in-process. Both answer a whole step (the step and everything observed
+//! reached: TraCI over a socket ([`crate::traci::TraciSimulation`]) or libsumo
+//! in-process ([`crate::libsumo::LibsumoSimulation`]). Both answer a whole step (the step and everything observed
 //! after it) in one call, and take all of a step's actions in one call, so a
 //! socket backend pays one round trip for each.
 
@@ -161,9 +161,51 @@ pub enum SimError {
     /// The connection to SUMO failed: the run cannot go on.
     #[error(transparent)]
     Traci(#[from] crate::traci::TraciError),
+    /// libsumo could not be loaded, or SUMO failed inside it: the run cannot go on.
+    #[error(transparent)]
+    Libsumo(#[from] crate::libsumo::LibsumoError),
     /// The simulator refused one action or query; the run can go on.
     #[error("{what} refused: {message}")]
     Refused { what: String, message: String },
+}
+
+/// Which simulator implementation a run drives (`--backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// SUMO as a child process over a TraCI socket: any SUMO build, and `sumo-gui`.
+    #[default]
+    Traci,
+    /// SUMO inside this process through libsumo: no socket round trips; one
+    /// simulation per process, no GUI; needs the `libsumo` cargo feature.
+    Libsumo,
+}
+
+impl Backend {
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Traci => "traci",
+            Backend::Libsumo => "libsumo",
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "traci" => Ok(Backend::Traci),
+            "libsumo" => Ok(Backend::Libsumo),
+            other => Err(format!(
+                "unknown backend {other:?}; choose traci or libsumo"
+            )),
+        }
+    }
 }
 
 /// A traffic simulator the co-simulation drives.

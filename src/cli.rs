@@ -6,6 +6,7 @@ use std::time::Duration;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
+use wgc_sumo::backend::Backend;
 use wgc_sumo::cosim::{self, RunConfig, RunReport};
 use wgc_sumo::demand::scenario::{Search, STRATEGIES};
 use wgc_sumo::demand::{Demand, Scenario};
@@ -80,9 +81,13 @@ pub struct RunArgs {
     /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).
     #[arg(long)]
     pub sumo_bin: Option<PathBuf>,
-    /// Seconds SUMO may take to answer before it counts as hung.
+    /// Seconds SUMO may take to answer before it counts as hung (TraCI only).
     #[arg(long, default_value_t = 60.0)]
     pub timeout: f64,
+    /// traci (SUMO as a child process) or libsumo (in this process; needs a build
+    /// with `--features libsumo`).
+    #[arg(long, default_value_t = Backend::Traci)]
+    pub backend: Backend,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -226,6 +231,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         sumo_bin: a.sumo_bin,
         progress: !a.quiet,
         read_timeout: Duration::from_secs_f64(a.timeout),
+        backend: a.backend,
     };
     let report = cosim::run(&cfg).with_context(|| {
         format!(

@@ -120,7 +120,7 @@ fn found(binary: PathBuf, fallback: Option<PathBuf>) -> Located {
     }
 }
 
-fn venv_candidates() -> Vec<PathBuf> {
+pub(crate) fn venv_candidates() -> Vec<PathBuf> {
     if let Some(v) = std::env::var_os("WGC_SUMO_VENV") {
         return vec![PathBuf::from(v)];
     }

@@ -11,9 +11,10 @@ use super::controller::{Controller, Mode};
 use super::fleet::Book;
 use super::sumocfg::SumoCfg;
 use super::RunError;
-use crate::backend::Simulation;
+use crate::backend::{Backend, Simulation};
 use crate::demand::{write_all, Demand, Plan, RouteFiles, Scenario};
 use crate::events::{EventKind, EventLog};
+use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
 use crate::net::Network;
 use crate::output::tripinfo::TripInfos;
@@ -33,8 +34,10 @@ pub struct RunConfig {
     pub sumo_bin: Option<PathBuf>,
     /// Draw a progress bar on stderr.
     pub progress: bool,
-    /// How long SUMO may take to answer one step before it counts as hung.
+    /// How long SUMO may take to answer one step before it counts as hung (TraCI).
     pub read_timeout: Duration,
+    /// TraCI (SUMO as a child process) or libsumo (in this process).
+    pub backend: Backend,
 }
 
 /// The files a run writes.
@@ -184,9 +187,40 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     };
     let log = EventLog::create(&files.events)?;
     let book = Book::new(&plan.requests);
-    let mut ctl = Controller::new(&net, &demand, mode, book, log);
-    let mut sim = TraciSimulation::launch(&sumo_cfg, opts)?;
+    let ctl = Controller::new(&net, &demand, mode, book, log);
+    let parts = Parts {
+        ctl,
+        files,
+        settings,
+        started,
+    };
+    match cfg.backend {
+        Backend::Traci => finish(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Libsumo => finish(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
+    }
+}
 
+/// What a run has set up before the simulator starts.
+struct Parts<'a> {
+    ctl: Controller<'a>,
+    files: OutputFiles,
+    settings: Settings,
+    started: Instant,
+}
+
+/// Drives `sim` to the end and writes the outputs; the same for every backend.
+fn finish<S: Simulation>(
+    cfg: &RunConfig,
+    parts: Parts<'_>,
+    mut sim: S,
+) -> Result<RunReport, RunError> {
+    let Parts {
+        mut ctl,
+        files,
+        settings,
+        started,
+    } = parts;
+    let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
     let mut timeline = Timeline::default();
     let outcome = drive(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);

@@ -1,0 +1,535 @@
+//! [`Simulation`] over libsumo, in this process: the same observations, in the same
+//! order and at the same moments as [`crate::traci::TraciSimulation`], so a run
+//! gives the same result through either backend.
+//!
+//! Per step, a fixed number of Python calls whatever the fleet size: subscribe the
+//! taxis that departed in the previous step, `simulationStep`, then the
+//! simulation's and all vehicles' subscription results (`getAllSubscriptionResults`,
+//! one dict for the whole fleet), the waiting reservations, and the pick-up,
+//! occupied and whole fleet lists (`getTaxiFleet`). Taxis are listed in the order
+//! they were subscribed, as SUMO's TraCI server answers them; libsumo's dict is
+//! sorted by id instead.
+
+use std::collections::HashSet;
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::error::LibsumoError;
+use super::python::import_libsumo;
+use super::slot::Slot;
+use crate::backend::{
+    Action, EdgeStats, Observation, PersonObs, Reservation, SimError, Simulation, TaxiObs,
+    TaxiState,
+};
+use crate::traci::constants::*;
+use crate::traci::{ObserveOptions, SumoConfig};
+
+const SIM_VARS: [u8; 5] = [
+    VAR_TIME,
+    VAR_DEPARTED_VEHICLES_IDS,
+    VAR_ARRIVED_VEHICLES_IDS,
+    VAR_DEPARTED_PERSONS_IDS,
+    VAR_ARRIVED_PERSONS_IDS,
+];
+
+const PERSON_VARS: [u8; 3] = [VAR_ROAD_ID, VAR_LANEPOSITION, VAR_WAITING_TIME];
+
+/// A command's name as the TraCI backend gives it in [`SimError::Refused`]
+/// (`vehicle set 0x57`), so both backends refuse alike.
+fn traci_name(domain: &str, kind: &str, var: u8) -> String {
+    format!("{domain} {kind} 0x{var:02x}")
+}
+
+/// SUMO driven through libsumo in this process.
+#[derive(Debug)]
+pub struct LibsumoSimulation {
+    libsumo: Py<PyModule>,
+    /// `libsumo.TraCIException`: SUMO refused one command; the run goes on.
+    refused: Py<PyAny>,
+    opts: ObserveOptions,
+    obs: Observation,
+    /// Taxis with a live subscription, and the order they were subscribed in.
+    taxis: HashSet<String>,
+    order: Vec<String>,
+    persons: Vec<String>,
+    pending_taxis: Vec<String>,
+    pending_persons: Vec<String>,
+    taxi_vars: Vec<i32>,
+    open: bool,
+    /// Declared last: released after `Drop` has closed SUMO.
+    _slot: Slot,
+}
+
+fn fatal(py: Python<'_>, call: &str, e: PyErr) -> SimError {
+    SimError::Libsumo(LibsumoError::Fatal {
+        call: call.into(),
+        message: e.value(py).to_string(),
+    })
+}
+
+fn garbled(call: &str, detail: impl std::fmt::Display) -> SimError {
+    SimError::Libsumo(LibsumoError::Fatal {
+        call: call.into(),
+        message: format!("unexpected value: {detail}"),
+    })
+}
+
+impl LibsumoSimulation {
+    /// Starts SUMO in this process with `cfg`'s command line and sets up the
+    /// subscriptions. Waits while another libsumo simulation of this process runs.
+    /// `cfg.read_timeout` does not apply: there is no socket to wait on.
+    pub fn launch(cfg: &SumoConfig, opts: ObserveOptions) -> Result<Self, SimError> {
+        let located = cfg.locate_sumo().map_err(|e| {
+            SimError::Libsumo(LibsumoError::Start {
+                message: e.to_string(),
+            })
+        })?;
+        let mut argv = vec![located.binary.into_os_string()];
+        argv.extend(cfg.args());
+        let slot = Slot::acquire();
+        Python::with_gil(|py| {
+            let libsumo = import_libsumo(py).map_err(SimError::Libsumo)?;
+            let refused = libsumo
+                .getattr("TraCIException")
+                .map_err(|e| fatal(py, "libsumo.TraCIException", e))?;
+            libsumo.call_method1("start", (argv,)).map_err(|e| {
+                SimError::Libsumo(LibsumoError::Start {
+                    message: e.value(py).to_string(),
+                })
+            })?;
+            let mut sim = LibsumoSimulation {
+                libsumo: libsumo.clone().unbind(),
+                refused: refused.unbind(),
+                opts,
+                obs: Observation::default(),
+                taxis: HashSet::new(),
+                order: Vec::new(),
+                persons: Vec::new(),
+                pending_taxis: Vec::new(),
+                pending_persons: Vec::new(),
+                taxi_vars: vec![i32::from(VAR_ROAD_ID), i32::from(VAR_LANEPOSITION)],
+                open: true,
+                _slot: slot,
+            };
+            if opts.route_and_speed {
+                sim.taxi_vars
+                    .extend([VAR_ROUTE_INDEX, VAR_SPEED, VAR_DISTANCE].map(i32::from));
+            }
+            let m = sim.libsumo.bind(py);
+            let sim_vars: Vec<i32> = SIM_VARS.iter().map(|&v| i32::from(v)).collect();
+            call(m, "simulation", "subscribe", (sim_vars,))
+                .map_err(|e| fatal(py, "simulation.subscribe", e))?;
+            sim.pending_taxis = call(m, "vehicle", "getTaxiFleet", (-1,))
+                .and_then(|v| v.extract())
+                .map_err(|e| fatal(py, "vehicle.getTaxiFleet", e))?;
+            if opts.persons {
+                sim.pending_persons = call(m, "person", "getIDList", ())
+                    .and_then(|v| v.extract())
+                    .map_err(|e| fatal(py, "person.getIDList", e))?;
+            }
+            sim.obs.time = call(m, "simulation", "getTime", ())
+                .and_then(|v| v.extract())
+                .map_err(|e| fatal(py, "simulation.getTime", e))?;
+            Ok(sim)
+        })
+    }
+
+    /// A refusal by SUMO, named like the TraCI backend names it; else fatal.
+    fn classify(&self, py: Python<'_>, what: String, e: PyErr) -> SimError {
+        if e.is_instance(py, self.refused.bind(py)) {
+            SimError::Refused {
+                what,
+                message: e.value(py).to_string(),
+            }
+        } else {
+            fatal(py, &what, e)
+        }
+    }
+
+    fn check_open(&self) -> Result<(), SimError> {
+        if self.open {
+            Ok(())
+        } else {
+            Err(SimError::Libsumo(LibsumoError::Closed))
+        }
+    }
+
+    fn step_in(&mut self, py: Python<'_>) -> Result<(), SimError> {
+        let m = self.libsumo.bind(py).clone();
+        for t in std::mem::take(&mut self.pending_taxis) {
+            match call(&m, "vehicle", "subscribe", (&t, &self.taxi_vars)) {
+                Ok(_) => {
+                    self.taxis.insert(t.clone());
+                    self.order.push(t);
+                }
+                // Arrived already (a taxi that ends within a step).
+                Err(e) if e.is_instance(py, self.refused.bind(py)) => {}
+                Err(e) => return Err(fatal(py, "vehicle.subscribe", e)),
+            }
+        }
+        let person_vars: Vec<i32> = PERSON_VARS.iter().map(|&v| i32::from(v)).collect();
+        for p in std::mem::take(&mut self.pending_persons) {
+            match call(&m, "person", "subscribe", (&p, &person_vars)) {
+                Ok(_) => self.persons.push(p),
+                Err(e) if e.is_instance(py, self.refused.bind(py)) => {}
+                Err(e) => return Err(fatal(py, "person.subscribe", e)),
+            }
+        }
+        m.call_method0("simulationStep")
+            .map_err(|e| fatal(py, "simulationStep", e))?;
+        self.read_sim(&m)?;
+        self.read_taxis(&m)?;
+        if self.opts.persons {
+            self.read_persons(&m)?;
+        }
+        self.read_after_step(&m)
+    }
+
+    /// Time and the departed/arrived lists.
+    fn read_sim(&mut self, m: &Bound<'_, PyModule>) -> Result<(), SimError> {
+        let py = m.py();
+        let what = "simulation.getSubscriptionResults";
+        let res =
+            call(m, "simulation", "getSubscriptionResults", ()).map_err(|e| fatal(py, what, e))?;
+        let res = res
+            .downcast_into::<PyDict>()
+            .map_err(|e| garbled(what, e))?;
+        let obs = &mut self.obs;
+        for (k, v) in res.iter() {
+            let var: u8 = k.extract().map_err(|e| garbled(what, e))?;
+            let list = || v.extract::<Vec<String>>().map_err(|e| garbled(what, e));
+            match var {
+                VAR_TIME => obs.time = v.extract().map_err(|e| garbled(what, e))?,
+                VAR_DEPARTED_VEHICLES_IDS => obs.departed_vehicles = list()?,
+                VAR_ARRIVED_VEHICLES_IDS => obs.arrived_vehicles = list()?,
+                VAR_DEPARTED_PERSONS_IDS => obs.departed_persons = list()?,
+                VAR_ARRIVED_PERSONS_IDS => obs.arrived_persons = list()?,
+                other => return Err(garbled(what, format!("variable 0x{other:02x}"))),
+            }
+        }
+        Ok(())
+    }
+
+    /// Every subscribed taxi, in subscription order; arrived ones drop out.
+    fn read_taxis(&mut self, m: &Bound<'_, PyModule>) -> Result<(), SimError> {
+        let py = m.py();
+        let what = "vehicle.getAllSubscriptionResults";
+        let all =
+            call(m, "vehicle", "getAllSubscriptionResults", ()).map_err(|e| fatal(py, what, e))?;
+        let all = all
+            .downcast_into::<PyDict>()
+            .map_err(|e| garbled(what, e))?;
+        self.obs.taxis.clear();
+        let mut kept = Vec::with_capacity(self.order.len());
+        for id in std::mem::take(&mut self.order) {
+            let Some(vars) = all.get_item(&id).map_err(|e| fatal(py, what, e))? else {
+                continue;
+            };
+            let vars = vars
+                .downcast_into::<PyDict>()
+                .map_err(|e| garbled(what, e))?;
+            self.obs.taxis.push(taxi_from(id.clone(), &vars)?);
+            kept.push(id);
+        }
+        self.order = kept;
+        for a in &self.obs.arrived_vehicles {
+            self.taxis.remove(a);
+        }
+        Ok(())
+    }
+
+    fn read_persons(&mut self, m: &Bound<'_, PyModule>) -> Result<(), SimError> {
+        let py = m.py();
+        let what = "person.getAllSubscriptionResults";
+        let all =
+            call(m, "person", "getAllSubscriptionResults", ()).map_err(|e| fatal(py, what, e))?;
+        let all = all
+            .downcast_into::<PyDict>()
+            .map_err(|e| garbled(what, e))?;
+        self.obs.persons.clear();
+        let mut kept = Vec::with_capacity(self.persons.len());
+        for id in std::mem::take(&mut self.persons) {
+            let Some(vars) = all.get_item(&id).map_err(|e| fatal(py, what, e))? else {
+                continue;
+            };
+            let vars = vars
+                .downcast_into::<PyDict>()
+                .map_err(|e| garbled(what, e))?;
+            self.obs.persons.push(person_from(id.clone(), &vars)?);
+            kept.push(id);
+        }
+        self.persons = kept;
+        self.pending_persons
+            .extend(self.obs.departed_persons.iter().cloned());
+        Ok(())
+    }
+
+    /// Reservations, taxi states, and new taxis to subscribe next step.
+    fn read_after_step(&mut self, m: &Bound<'_, PyModule>) -> Result<(), SimError> {
+        let py = m.py();
+        self.obs.reservations = match self.opts.reservations {
+            Some(f) => {
+                let what = "person.getTaxiReservations";
+                let list = call(m, "person", "getTaxiReservations", (f.0,))
+                    .map_err(|e| fatal(py, what, e))?;
+                let mut out = Vec::new();
+                for r in list.try_iter().map_err(|e| garbled(what, e))? {
+                    out.push(reservation_from(&r.map_err(|e| garbled(what, e))?)?);
+                }
+                out
+            }
+            None => Vec::new(),
+        };
+        let fleet = |flag: i32| -> Result<Vec<String>, SimError> {
+            call(m, "vehicle", "getTaxiFleet", (flag,))
+                .and_then(|v| v.extract())
+                .map_err(|e| fatal(py, "vehicle.getTaxiFleet", e))
+        };
+        let pickup = fleet(TaxiState::Pickup.bits())?;
+        let occupied = fleet(TaxiState::Occupied.bits())?;
+        let known = &self.taxis;
+        self.pending_taxis
+            .extend(fleet(-1)?.into_iter().filter(|t| !known.contains(t)));
+        if pickup.is_empty() && occupied.is_empty() {
+            return Ok(());
+        }
+        let pickup: HashSet<&str> = pickup.iter().map(String::as_str).collect();
+        let occupied: HashSet<&str> = occupied.iter().map(String::as_str).collect();
+        for t in &mut self.obs.taxis {
+            let bits = i32::from(pickup.contains(t.id.as_str()))
+                | (i32::from(occupied.contains(t.id.as_str())) << 1);
+            t.state = TaxiState::from_bits(bits).unwrap_or(TaxiState::Empty);
+        }
+        Ok(())
+    }
+
+    /// One action; SUMO's refusal is the inner error.
+    fn act(&self, m: &Bound<'_, PyModule>, a: &Action) -> Result<Result<(), SimError>, SimError> {
+        let set = |var: u8| traci_name("vehicle", "set", var);
+        let (what, r) = match a {
+            Action::SetRoute { veh, edges } => {
+                (set(VAR_ROUTE), call(m, "vehicle", "setRoute", (veh, edges)))
+            }
+            Action::ChangeTarget { veh, edge } => (
+                set(CMD_CHANGETARGET),
+                call(m, "vehicle", "changeTarget", (veh, edge)),
+            ),
+            Action::Resume { veh } => (set(CMD_RESUME), call(m, "vehicle", "resume", (veh,))),
+            Action::SetStop { veh, stop } => {
+                let flags = if stop.parking {
+                    STOP_PARKING
+                } else {
+                    STOP_DEFAULT
+                };
+                let args = (veh, &stop.edge, stop.pos, stop.lane, stop.duration, flags);
+                (set(CMD_STOP), call(m, "vehicle", "setStop", args))
+            }
+            Action::DispatchTaxi { veh, reservations } => (
+                set(CMD_TAXI_DISPATCH),
+                call(m, "vehicle", "dispatchTaxi", (veh, reservations)),
+            ),
+            Action::RemovePerson { person } => (
+                traci_name("person", "set", REMOVE),
+                call(m, "person", "remove", (person, REMOVE_VAPORIZED)),
+            ),
+        };
+        match r {
+            Ok(_) => Ok(Ok(())),
+            Err(e) => match self.classify(m.py(), what, e) {
+                refused @ SimError::Refused { .. } => Ok(Err(refused)),
+                fatal => Err(fatal),
+            },
+        }
+    }
+
+    /// A get that SUMO may refuse (unknown object), named as over TraCI.
+    fn get<'py, T: FromPyObject<'py>>(
+        &self,
+        m: &Bound<'py, PyModule>,
+        (domain, var): (&str, u8),
+        function: &str,
+        args: impl IntoPyObject<'py, Target = pyo3::types::PyTuple>,
+    ) -> Result<T, SimError> {
+        let what = || traci_name(domain, "get", var);
+        call(m, domain, function, args)
+            .map_err(|e| self.classify(m.py(), what(), e))?
+            .extract()
+            .map_err(|e| garbled(&what(), e))
+    }
+}
+
+/// `libsumo.<domain>.<function>(*args)`.
+fn call<'py>(
+    m: &Bound<'py, PyModule>,
+    domain: &str,
+    function: &str,
+    args: impl IntoPyObject<'py, Target = pyo3::types::PyTuple>,
+) -> PyResult<Bound<'py, PyAny>> {
+    m.getattr(domain)?.call_method1(function, args)
+}
+
+fn taxi_from(id: String, vars: &Bound<'_, PyDict>) -> Result<TaxiObs, SimError> {
+    let what = "taxi subscription values";
+    let mut t = TaxiObs {
+        id,
+        state: TaxiState::Empty,
+        road: String::new(),
+        lane_pos: 0.0,
+        route_index: -1,
+        speed: 0.0,
+        distance: 0.0,
+    };
+    for (k, v) in vars.iter() {
+        let var: u8 = k.extract().map_err(|e| garbled(what, e))?;
+        let bad = |e: PyErr| garbled(what, format!("variable 0x{var:02x}: {e}"));
+        match var {
+            VAR_ROAD_ID => t.road = v.extract().map_err(bad)?,
+            VAR_LANEPOSITION => t.lane_pos = v.extract().map_err(bad)?,
+            VAR_ROUTE_INDEX => t.route_index = v.extract().map_err(bad)?,
+            VAR_SPEED => t.speed = v.extract().map_err(bad)?,
+            VAR_DISTANCE => t.distance = v.extract().map_err(bad)?,
+            other => return Err(garbled(what, format!("variable 0x{other:02x}"))),
+        }
+    }
+    Ok(t)
+}
+
+fn person_from(id: String, vars: &Bound<'_, PyDict>) -> Result<PersonObs, SimError> {
+    let what = "person subscription values";
+    let mut p = PersonObs {
+        id,
+        road: String::new(),
+        lane_pos: 0.0,
+        waiting_time: 0.0,
+    };
+    for (k, v) in vars.iter() {
+        let var: u8 = k.extract().map_err(|e| garbled(what, e))?;
+        let bad = |e: PyErr| garbled(what, format!("variable 0x{var:02x}: {e}"));
+        match var {
+            VAR_ROAD_ID => p.road = v.extract().map_err(bad)?,
+            VAR_LANEPOSITION => p.lane_pos = v.extract().map_err(bad)?,
+            VAR_WAITING_TIME => p.waiting_time = v.extract().map_err(bad)?,
+            other => return Err(garbled(what, format!("variable 0x{other:02x}"))),
+        }
+    }
+    Ok(p)
+}
+
+/// libsumo's `TraCIReservation` object: the same ten fields as over TraCI.
+fn reservation_from(r: &Bound<'_, PyAny>) -> Result<Reservation, SimError> {
+    fn field<'py, T: FromPyObject<'py>>(r: &Bound<'py, PyAny>, name: &str) -> Result<T, SimError> {
+        r.getattr(name)
+            .and_then(|v| v.extract())
+            .map_err(|e| garbled("reservation", format!("field {name}: {e}")))
+    }
+    Ok(Reservation {
+        id: field(r, "id")?,
+        persons: field(r, "persons")?,
+        group: field(r, "group")?,
+        from_edge: field(r, "fromEdge")?,
+        to_edge: field(r, "toEdge")?,
+        depart_pos: field(r, "departPos")?,
+        arrival_pos: field(r, "arrivalPos")?,
+        depart: field(r, "depart")?,
+        reservation_time: field(r, "reservationTime")?,
+        state: field(r, "state")?,
+    })
+}
+
+impl Simulation for LibsumoSimulation {
+    fn step(&mut self) -> Result<&Observation, SimError> {
+        self.check_open()?;
+        Python::with_gil(|py| self.step_in(py))?;
+        Ok(&self.obs)
+    }
+
+    fn observation(&self) -> &Observation {
+        &self.obs
+    }
+
+    fn apply(&mut self, actions: &[Action]) -> Result<Vec<Result<(), SimError>>, SimError> {
+        self.check_open()?;
+        Python::with_gil(|py| {
+            let m = self.libsumo.bind(py);
+            actions.iter().map(|a| self.act(m, a)).collect()
+        })
+    }
+
+    fn vehicle_parameter(&mut self, veh: &str, key: &str) -> Result<String, SimError> {
+        self.check_open()?;
+        Python::with_gil(|py| {
+            let m = self.libsumo.bind(py);
+            self.get(m, ("vehicle", VAR_PARAMETER), "getParameter", (veh, key))
+        })
+    }
+
+    fn vehicle_route(&mut self, veh: &str) -> Result<Vec<String>, SimError> {
+        self.check_open()?;
+        Python::with_gil(|py| {
+            let m = self.libsumo.bind(py);
+            self.get(m, ("vehicle", VAR_EDGES), "getRoute", (veh,))
+        })
+    }
+
+    fn edge_stats(&mut self, edges: &[String]) -> Result<Vec<EdgeStats>, SimError> {
+        self.check_open()?;
+        Python::with_gil(|py| {
+            let m = self.libsumo.bind(py);
+            edges
+                .iter()
+                .map(|e| {
+                    Ok(EdgeStats {
+                        vehicles: self.get(
+                            m,
+                            ("edge", LAST_STEP_VEHICLE_NUMBER),
+                            "getLastStepVehicleNumber",
+                            (e,),
+                        )?,
+                        mean_speed: self.get(
+                            m,
+                            ("edge", LAST_STEP_MEAN_SPEED),
+                            "getLastStepMeanSpeed",
+                            (e,),
+                        )?,
+                        travel_time: self.get(
+                            m,
+                            ("edge", VAR_CURRENT_TRAVELTIME),
+                            "getTraveltime",
+                            (e,),
+                        )?,
+                    })
+                })
+                .collect()
+        })
+    }
+
+    fn time(&self) -> f64 {
+        self.obs.time
+    }
+
+    fn close(mut self) -> Result<(), SimError> {
+        self.check_open()?;
+        self.open = false;
+        Python::with_gil(|py| {
+            self.libsumo
+                .bind(py)
+                .call_method0("close")
+                .map(drop)
+                .map_err(|e| fatal(py, "close", e))
+        })
+    }
+}
+
+impl Drop for LibsumoSimulation {
+    /// Closes SUMO if the run did not (an error, a panic), so that the next
+    /// simulation of this process can start.
+    fn drop(&mut self) {
+        if self.open {
+            self.open = false;
+            Python::with_gil(|py| {
+                let _ = self.libsumo.bind(py).call_method0("close");
+            });
+        }
+    }
+}
