@@ -223,6 +223,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             a.timeout
         );
     }
+    if a.backend == Backend::Libsumo && !wgc_sumo::libsumo::AVAILABLE {
+        return Err(wgc_sumo::libsumo::LibsumoError::NotBuilt.into());
+    }
     let cfg = RunConfig {
         sumocfg: a.sumocfg.clone(),
         scenario: s,

@@ -1,0 +1,44 @@
+//! A build without the `libsumo` feature: `--backend libsumo` fails at once, says
+//! why and how to rebuild, and starts no SUMO. scripts/test runs this one test
+//! without the feature (everything else runs with it).
+#![cfg(not(feature = "libsumo"))]
+
+use std::path::PathBuf;
+use std::process::Command;
+
+#[test]
+fn backend_libsumo_without_the_feature_says_how_to_rebuild() {
+    assert!(!wgc_sumo::libsumo::AVAILABLE);
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"))
+        .current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")))
+        .args([
+            "run",
+            "nets/grid10.sumocfg",
+            "--quiet",
+            "--fleet",
+            "3",
+            "--end",
+            "5",
+        ])
+        .args(["--backend", "libsumo", "--out"])
+        .arg(dir.path())
+        .output()
+        .expect("the wgc-sumo binary runs");
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("built without the `libsumo` feature"), "{err}");
+    assert!(err.contains("--features libsumo"), "{err}");
+    assert!(err.contains("--backend traci"), "{err}");
+}
+
+#[test]
+fn an_unknown_backend_is_refused_by_the_argument_parser() {
+    let o = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"))
+        .args(["run", "nets/grid10.sumocfg", "--backend", "carla"])
+        .output()
+        .expect("the wgc-sumo binary runs");
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("choose traci or libsumo"), "{err}");
+}
