@@ -103,3 +103,37 @@ fn libsumo_that_cannot_be_imported_says_where_it_looked_and_how_to_fix() {
     assert!(err.contains("no-venv/lib/python3."), "{err}");
     assert!(err.contains("scripts/setup-sumo"), "{err}");
 }
+
+#[test]
+fn a_venv_of_another_python_version_is_named_as_such() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let sumo = wgc_sumo::locate::locate("sumo", None).expect("SUMO from scripts/setup-sumo");
+    let dir = tempfile::tempdir().unwrap();
+    let venv = dir.path().join("old-venv");
+    let pkg = venv.join("lib/python3.6/site-packages/libsumo");
+    std::fs::create_dir_all(&pkg).unwrap();
+    std::fs::write(pkg.join("__init__.py"), "").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"))
+        .current_dir(&root)
+        .env("WGC_SUMO_VENV", &venv)
+        .env("WGC_SUMO_BIN", &sumo.binary)
+        .env_remove("SUMO_HOME")
+        .env_remove("PYTHONPATH")
+        .args([
+            "run",
+            "nets/grid10.sumocfg",
+            "--quiet",
+            "--fleet",
+            "3",
+            "--end",
+            "5",
+        ])
+        .args(["--backend", "libsumo", "--out"])
+        .arg(dir.path().join("out"))
+        .output()
+        .expect("the wgc-sumo binary runs");
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("site-packages only for python3.6"), "{err}");
+    assert!(err.contains("embeds Python 3."), "{err}");
+}

@@ -32,6 +32,8 @@ pub enum LibsumoError {
         found: String,
         version: String,
     },
+    #[error(transparent)]
+    Locate(#[from] crate::locate::LocateError),
     #[error("Python error while {context}: {message}")]
     Python { context: String, message: String },
     /// libsumo.start failed: SUMO printed why on this process's stderr.

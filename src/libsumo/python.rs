@@ -29,10 +29,20 @@ fn has_libsumo(dir: &Path) -> bool {
     dir.join("libsumo").join("__init__.py").is_file()
 }
 
-/// Where to look, in order, and what each place was (for the error).
-fn search_path(minor: u8) -> Result<(Vec<PathBuf>, Vec<String>), LibsumoError> {
+/// Where libsumo may be.
+struct Places {
+    /// Directories that hold it, first found first.
+    dirs: Vec<PathBuf>,
+    /// Everything looked at, for the error.
+    looked: Vec<String>,
+    /// A venv with libsumo for another Python version only, and those versions.
+    mismatch: Option<(PathBuf, String)>,
+}
+
+fn search_path(minor: u8) -> Places {
     let mut dirs = Vec::new();
     let mut looked = Vec::new();
+    let mut mismatch = None;
     for venv in venv_candidates() {
         let site = venv.join(format!("lib/python3.{minor}/site-packages"));
         looked.push(site.display().to_string());
@@ -51,12 +61,8 @@ fn search_path(minor: u8) -> Result<(Vec<PathBuf>, Vec<String>), LibsumoError> {
                     && has_libsumo(&venv.join("lib").join(n).join("site-packages"))
             })
             .collect();
-        if !others.is_empty() && dirs.is_empty() {
-            return Err(LibsumoError::VersionMismatch {
-                venv,
-                found: others.join(", "),
-                version: format!("3.{minor}"),
-            });
+        if !others.is_empty() && mismatch.is_none() {
+            mismatch = Some((venv, others.join(", ")));
         }
     }
     if let Some(home) = std::env::var_os("SUMO_HOME").map(PathBuf::from) {
@@ -69,7 +75,11 @@ fn search_path(minor: u8) -> Result<(Vec<PathBuf>, Vec<String>), LibsumoError> {
         looked.push("$SUMO_HOME/tools (SUMO_HOME not set)".into());
     }
     looked.push("the embedded Python's sys.path (PYTHONPATH, its site-packages)".into());
-    Ok((dirs, looked))
+    Places {
+        dirs,
+        looked,
+        mismatch,
+    }
 }
 
 fn python_error(py: Python<'_>, context: &str, e: PyErr) -> LibsumoError {
@@ -82,7 +92,11 @@ fn python_error(py: Python<'_>, context: &str, e: PyErr) -> LibsumoError {
 /// Imports libsumo, putting the directories that hold it first on `sys.path`.
 pub(super) fn import_libsumo(py: Python<'_>) -> Result<Bound<'_, PyModule>, LibsumoError> {
     let (major, minor) = version(py);
-    let (dirs, looked) = search_path(minor)?;
+    let Places {
+        dirs,
+        looked,
+        mismatch,
+    } = search_path(minor);
     let sys_path = py
         .import("sys")
         .and_then(|sys| sys.getattr("path"))
@@ -101,10 +115,17 @@ pub(super) fn import_libsumo(py: Python<'_>) -> Result<Bound<'_, PyModule>, Libs
                 .map_err(|e| python_error(py, "extending sys.path", e))?;
         }
     }
-    py.import("libsumo").map_err(|e| LibsumoError::Import {
-        version: format!("{major}.{minor}"),
-        cause: e.value(py).to_string(),
-        looked,
+    py.import("libsumo").map_err(|e| match mismatch {
+        Some((venv, found)) => LibsumoError::VersionMismatch {
+            venv,
+            found,
+            version: format!("{major}.{minor}"),
+        },
+        None => LibsumoError::Import {
+            version: format!("{major}.{minor}"),
+            cause: e.value(py).to_string(),
+            looked,
+        },
     })
 }
 

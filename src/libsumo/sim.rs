@@ -13,7 +13,7 @@
 use std::collections::HashSet;
 
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 
 use super::error::LibsumoError;
 use super::python::import_libsumo;
@@ -49,9 +49,10 @@ pub struct LibsumoSimulation {
     refused: Py<PyAny>,
     opts: ObserveOptions,
     obs: Observation,
-    /// Taxis with a live subscription, and the order they were subscribed in.
+    /// Taxis with a live subscription, and the order they were subscribed in
+    /// (with their Python id, whose hash Python keeps for the dict lookups).
     taxis: HashSet<String>,
-    order: Vec<String>,
+    order: Vec<(String, Py<PyString>)>,
     persons: Vec<String>,
     pending_taxis: Vec<String>,
     pending_persons: Vec<String>,
@@ -80,11 +81,9 @@ impl LibsumoSimulation {
     /// subscriptions. Waits while another libsumo simulation of this process runs.
     /// `cfg.read_timeout` does not apply: there is no socket to wait on.
     pub fn launch(cfg: &SumoConfig, opts: ObserveOptions) -> Result<Self, SimError> {
-        let located = cfg.locate_sumo().map_err(|e| {
-            SimError::Libsumo(LibsumoError::Start {
-                message: e.to_string(),
-            })
-        })?;
+        // libsumo takes SUMO's command line; its first word only names the program.
+        let located = crate::locate::locate("sumo", cfg.sumo_bin.as_deref())
+            .map_err(|e| SimError::Libsumo(e.into()))?;
         let mut argv = vec![located.binary.into_os_string()];
         argv.extend(cfg.args());
         let slot = Slot::acquire();
@@ -161,14 +160,15 @@ impl LibsumoSimulation {
             match call(&m, "vehicle", "subscribe", (&t, &self.taxi_vars)) {
                 Ok(_) => {
                     self.taxis.insert(t.clone());
-                    self.order.push(t);
+                    let key = PyString::new(py, &t).unbind();
+                    self.order.push((t, key));
                 }
                 // Arrived already (a taxi that ends within a step).
                 Err(e) if e.is_instance(py, self.refused.bind(py)) => {}
                 Err(e) => return Err(fatal(py, "vehicle.subscribe", e)),
             }
         }
-        let person_vars: Vec<i32> = PERSON_VARS.iter().map(|&v| i32::from(v)).collect();
+        let person_vars = PERSON_VARS.map(i32::from);
         for p in std::mem::take(&mut self.pending_persons) {
             match call(&m, "person", "subscribe", (&p, &person_vars)) {
                 Ok(_) => self.persons.push(p),
@@ -222,15 +222,15 @@ impl LibsumoSimulation {
             .map_err(|e| garbled(what, e))?;
         self.obs.taxis.clear();
         let mut kept = Vec::with_capacity(self.order.len());
-        for id in std::mem::take(&mut self.order) {
-            let Some(vars) = all.get_item(&id).map_err(|e| fatal(py, what, e))? else {
+        for (id, key) in std::mem::take(&mut self.order) {
+            let Some(vars) = all.get_item(key.bind(py)).map_err(|e| fatal(py, what, e))? else {
                 continue;
             };
             let vars = vars
                 .downcast_into::<PyDict>()
                 .map_err(|e| garbled(what, e))?;
             self.obs.taxis.push(taxi_from(id.clone(), &vars)?);
-            kept.push(id);
+            kept.push((id, key));
         }
         self.order = kept;
         for a in &self.obs.arrived_vehicles {
@@ -288,9 +288,13 @@ impl LibsumoSimulation {
         };
         let pickup = fleet(TaxiState::Pickup.bits())?;
         let occupied = fleet(TaxiState::Occupied.bits())?;
-        let known = &self.taxis;
-        self.pending_taxis
-            .extend(fleet(-1)?.into_iter().filter(|t| !known.contains(t)));
+        // The fleet grows only by departures: without any, there is no new taxi
+        // (and the whole fleet's ids need not cross into Rust every step).
+        if !self.obs.departed_vehicles.is_empty() {
+            let known = &self.taxis;
+            self.pending_taxis
+                .extend(fleet(-1)?.into_iter().filter(|t| !known.contains(t)));
+        }
         if pickup.is_empty() && occupied.is_empty() {
             return Ok(());
         }
@@ -338,7 +342,7 @@ impl LibsumoSimulation {
             Ok(_) => Ok(Ok(())),
             Err(e) => match self.classify(m.py(), what, e) {
                 refused @ SimError::Refused { .. } => Ok(Err(refused)),
-                fatal => Err(fatal),
+                other => Err(other),
             },
         }
     }
