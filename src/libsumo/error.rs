@@ -42,6 +42,4 @@ pub enum LibsumoError {
     /// SUMO ended or broke mid-run (libsumo's FatalTraCIError and the like).
     #[error("libsumo {call} failed: {message}")]
     Fatal { call: String, message: String },
-    #[error("the libsumo simulation is closed")]
-    Closed,
 }

@@ -1,8 +1,9 @@
 //! The libsumo backend: SUMO as a library inside this process, reached through its
 //! Python bindings (pyo3 embeds CPython), behind the same
 //! [`crate::backend::Simulation`] as TraCI and observing exactly what it observes.
-//! No socket, no second process: what remains is SUMO's own work plus a few
-//! Python calls per step. Built with cargo feature `libsumo`; without it,
+//! No socket, no second process, a fixed number of Python calls per step; the
+//! Python objects those calls build make it no faster than TraCI on a large
+//! fleet (docs/bench-libsumo.md). Built with cargo feature `libsumo`; without it,
 //! [`LibsumoSimulation::launch`] says how to rebuild. One SUMO per process: a
 //! second simulation waits until the first is closed. How Python is found:
 //! docs/libsumo.md.

@@ -57,6 +57,7 @@ pub struct LibsumoSimulation {
     pending_taxis: Vec<String>,
     pending_persons: Vec<String>,
     taxi_vars: Vec<i32>,
+    /// Until `close`; `Drop` closes SUMO otherwise.
     open: bool,
     /// Declared last: released after `Drop` has closed SUMO.
     _slot: Slot,
@@ -116,7 +117,7 @@ impl LibsumoSimulation {
                     .extend([VAR_ROUTE_INDEX, VAR_SPEED, VAR_DISTANCE].map(i32::from));
             }
             let m = sim.libsumo.bind(py);
-            let sim_vars: Vec<i32> = SIM_VARS.iter().map(|&v| i32::from(v)).collect();
+            let sim_vars = SIM_VARS.map(i32::from);
             call(m, "simulation", "subscribe", (sim_vars,))
                 .map_err(|e| fatal(py, "simulation.subscribe", e))?;
             sim.pending_taxis = call(m, "vehicle", "getTaxiFleet", (-1,))
@@ -143,14 +144,6 @@ impl LibsumoSimulation {
             }
         } else {
             fatal(py, &what, e)
-        }
-    }
-
-    fn check_open(&self) -> Result<(), SimError> {
-        if self.open {
-            Ok(())
-        } else {
-            Err(SimError::Libsumo(LibsumoError::Closed))
         }
     }
 
@@ -443,7 +436,6 @@ fn reservation_from(r: &Bound<'_, PyAny>) -> Result<Reservation, SimError> {
 
 impl Simulation for LibsumoSimulation {
     fn step(&mut self) -> Result<&Observation, SimError> {
-        self.check_open()?;
         Python::with_gil(|py| self.step_in(py))?;
         Ok(&self.obs)
     }
@@ -453,7 +445,6 @@ impl Simulation for LibsumoSimulation {
     }
 
     fn apply(&mut self, actions: &[Action]) -> Result<Vec<Result<(), SimError>>, SimError> {
-        self.check_open()?;
         Python::with_gil(|py| {
             let m = self.libsumo.bind(py);
             actions.iter().map(|a| self.act(m, a)).collect()
@@ -461,7 +452,6 @@ impl Simulation for LibsumoSimulation {
     }
 
     fn vehicle_parameter(&mut self, veh: &str, key: &str) -> Result<String, SimError> {
-        self.check_open()?;
         Python::with_gil(|py| {
             let m = self.libsumo.bind(py);
             self.get(m, ("vehicle", VAR_PARAMETER), "getParameter", (veh, key))
@@ -469,7 +459,6 @@ impl Simulation for LibsumoSimulation {
     }
 
     fn vehicle_route(&mut self, veh: &str) -> Result<Vec<String>, SimError> {
-        self.check_open()?;
         Python::with_gil(|py| {
             let m = self.libsumo.bind(py);
             self.get(m, ("vehicle", VAR_EDGES), "getRoute", (veh,))
@@ -477,7 +466,6 @@ impl Simulation for LibsumoSimulation {
     }
 
     fn edge_stats(&mut self, edges: &[String]) -> Result<Vec<EdgeStats>, SimError> {
-        self.check_open()?;
         Python::with_gil(|py| {
             let m = self.libsumo.bind(py);
             edges
@@ -513,7 +501,6 @@ impl Simulation for LibsumoSimulation {
     }
 
     fn close(mut self) -> Result<(), SimError> {
-        self.check_open()?;
         self.open = false;
         Python::with_gil(|py| {
             self.libsumo
