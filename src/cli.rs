@@ -6,6 +6,7 @@ use std::time::Duration;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
+use wgc_sumo::backend::Backend;
 use wgc_sumo::cosim::{self, RunConfig, RunReport};
 use wgc_sumo::demand::scenario::{Search, STRATEGIES};
 use wgc_sumo::demand::{Demand, Scenario};
@@ -85,6 +86,10 @@ pub struct RunArgs {
     /// in one dispatch step with thousands of taxis).
     #[arg(long)]
     pub timeout: Option<f64>,
+    /// traci (SUMO as a child process) or libsumo (in this process; needs a build
+    /// with `--features libsumo`).
+    #[arg(long, default_value_t = Backend::Traci)]
+    pub backend: Backend,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -220,6 +225,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     if !(timeout.is_finite() && timeout > 0.0) {
         bail!("--timeout must be a positive number of seconds, not {timeout}");
     }
+    if a.backend == Backend::Libsumo && !wgc_sumo::libsumo::AVAILABLE {
+        return Err(wgc_sumo::libsumo::LibsumoError::NotBuilt.into());
+    }
     let cfg = RunConfig {
         sumocfg: a.sumocfg.clone(),
         scenario: s,
@@ -228,6 +236,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         sumo_bin: a.sumo_bin,
         progress: !a.quiet,
         read_timeout: Duration::from_secs_f64(timeout),
+        backend: a.backend,
     };
     let report = cosim::run(&cfg).with_context(|| {
         format!(
