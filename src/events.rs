@@ -95,7 +95,7 @@ pub const EVENTS_HEADER: &str = "time,event,taxi,person,reservation,edge,dest,va
 /// Writing `events.csv` failed.
 #[derive(Debug, thiserror::Error)]
 pub enum EventsError {
-    #[error("cannot write events to {path}: {source}")]
+    #[error("cannot write events to {path}")]
     Write {
         path: PathBuf,
         #[source]

@@ -11,17 +11,29 @@ use std::path::PathBuf;
 
 pub use run::{run, OutputFiles, RunConfig, RunReport};
 
+/// An error and its causes on one line, as `anyhow`'s `{:#}` prints them.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cause = c.source();
+    }
+    s
+}
+
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("cannot read {what} {path}: {source}")]
+    #[error("cannot read {what} {path}")]
     Io {
         what: &'static str,
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Write {
         path: PathBuf,
         #[source]
@@ -35,9 +47,9 @@ pub enum RunError {
     Demand(#[from] crate::demand::DemandError),
     #[error(transparent)]
     Strategy(#[from] crate::strategy::StrategyError),
-    #[error("WGC forecast: {0}")]
+    #[error("WGC forecast")]
     Forecast(#[from] crate::forecast::ForecastError),
-    #[error("SUMO: {0}")]
+    #[error("SUMO")]
     Sim(#[from] crate::backend::SimError),
     #[error(transparent)]
     Events(#[from] crate::events::EventsError),

@@ -267,7 +267,7 @@ fn finish<S: Simulation>(
     if let Err(e) = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref()) {
         settings
             .extra
-            .insert("status".into(), format!("aborted at t = {reached}: {e}"));
+            .insert("status".into(), format!("aborted at t = {reached}: {}", super::error_chain(e)));
     }
     let summary = Summary::from_events(ctl.log.events(), settings)?;
     write_summary_json(&files.summary, &summary)?;

@@ -4,13 +4,13 @@ use std::path::PathBuf;
 /// files written from it.
 #[derive(Debug, thiserror::Error)]
 pub enum DemandError {
-    #[error("cannot read scenario file {path}: {source}")]
+    #[error("cannot read scenario file {path}")]
     Read {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    #[error("invalid scenario {origin}: {source}")]
+    #[error("invalid scenario {origin}")]
     Parse {
         /// The file, or `<string>` / `<preset NAME>`.
         origin: String,
@@ -48,7 +48,7 @@ pub enum DemandError {
     },
     #[error("network {network} has no strongly connected set of edges to put demand on")]
     NoUsableEdges { network: String },
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Write {
         path: PathBuf,
         #[source]

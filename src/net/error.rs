@@ -4,7 +4,7 @@ use std::path::PathBuf;
 /// a file are 1-based lines and columns (columns count characters).
 #[derive(Debug, thiserror::Error)]
 pub enum NetError {
-    #[error("cannot read network file {path}: {source}")]
+    #[error("cannot read network file {path}")]
     Io {
         path: PathBuf,
         #[source]

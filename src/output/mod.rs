@@ -17,7 +17,7 @@ pub const TRIPINFO_FILE: &str = "tripinfo.xml";
 
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Write {
         path: PathBuf,
         #[source]

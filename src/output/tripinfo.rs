@@ -13,7 +13,7 @@ use quick_xml::Reader;
 
 #[derive(Debug, thiserror::Error)]
 pub enum TripinfoError {
-    #[error("cannot read tripinfo file {path}: {source}")]
+    #[error("cannot read tripinfo file {path}")]
     Io {
         path: PathBuf,
         #[source]

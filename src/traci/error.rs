@@ -9,13 +9,13 @@ use crate::locate::LocateError;
 pub enum TraciError {
     #[error(transparent)]
     Locate(#[from] LocateError),
-    #[error("cannot start {binary}: {source}")]
+    #[error("cannot start {binary}")]
     Spawn {
         binary: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    #[error("TraCI socket error while {context}: {source}")]
+    #[error("TraCI socket error while {context}")]
     Io {
         context: &'static str,
         #[source]
