@@ -14,6 +14,7 @@ use wgc_sumo::net::Network;
 use wgc_sumo::offline::{self, Offline, SearchSpec};
 use wgc_sumo::path::Start;
 use wgc_sumo::plot::{EdgeMap, LineChart, MapLayer, Series};
+use wgc_sumo::sweep;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -34,6 +35,12 @@ pub enum Command {
     Recommend(RecommendArgs),
     /// Write the WGC forecast's trajectories (CSV) and two pictures (SVG).
     Forecast(ForecastArgs),
+    /// Every strategy at one fleet size on the same demand per seed, with 95% CIs.
+    Compare(CompareArgs),
+    /// The paper's Table I protocol: strategies x fleet sizes x seeds, in parallel.
+    Sweep(SweepArgs),
+    /// Run one run spec (JSON, as a sweep writes them) and write its result.json.
+    RunSpec(RunSpecArgs),
 }
 
 #[derive(Args, Debug, Clone)]
@@ -154,6 +161,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Run(a) => run_cmd(a),
         Command::Recommend(a) => recommend_cmd(a),
         Command::Forecast(a) => forecast_cmd(a),
+        Command::Compare(a) => compare_cmd(a),
+        Command::Sweep(a) => sweep_cmd(a),
+        Command::RunSpec(a) => run_spec_cmd(a),
     }
 }
 
@@ -505,4 +515,333 @@ fn forecast_cmd(a: ForecastArgs) -> Result<()> {
         side("-map.svg").display()
     );
     Ok(())
+}
+
+// ---- compare, sweep and run-spec -------------------------------------------------
+
+#[derive(Args, Debug)]
+pub struct SweepCommon {
+    /// The SUMO configuration naming the network.
+    pub sumocfg: PathBuf,
+    /// The scenario; `--seed` is the first seed (seeds are consecutive from it).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Strategies, comma-separated, in the order of the table's columns.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "wgc,greedy,random,hotspot,sumo"
+    )]
+    pub strategies: Vec<String>,
+    /// Runs at the same time (each one controller process and one SUMO).
+    #[arg(short = 'j', long, default_value_t = 2)]
+    pub jobs: usize,
+    /// Skip runs whose result.json is complete (an interrupted sweep continues).
+    #[arg(long)]
+    pub resume: bool,
+    /// Simulated seconds per run (default: the scenario's, 600).
+    #[arg(long)]
+    pub end: Option<f64>,
+    /// The sweep's directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// SUMO's own dispatch is slow with many taxis: at fleets of at least this size,
+    /// the `sumo` strategy runs only `--sumo-large-seeds` seeds (said in the table).
+    #[arg(long, default_value_t = 4000)]
+    pub sumo_large_fleet: usize,
+    #[arg(long, default_value_t = 2)]
+    pub sumo_large_seeds: u64,
+    /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).
+    #[arg(long)]
+    pub sumo_bin: Option<PathBuf>,
+    /// Seconds SUMO may take to answer before it counts as hung.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub common: SweepCommon,
+    /// Number of taxis.
+    #[arg(long, default_value_t = 1000)]
+    pub fleet: usize,
+    /// Seeds per strategy.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u64,
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub common: SweepCommon,
+    /// Fleet sizes, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "100,500,1000,2000,4000,5000"
+    )]
+    pub fleet: Vec<usize>,
+    /// Seeds per strategy and fleet.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+}
+
+#[derive(Args, Debug)]
+pub struct RunSpecArgs {
+    /// A run spec (JSON), e.g. `<sweep>/specs/wgc-n1000-s1.json`.
+    pub file: PathBuf,
+    /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).
+    #[arg(long)]
+    pub sumo_bin: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Stop when stdin closes (the sweep holds it open; its death ends the run).
+    #[arg(long, hide = true)]
+    pub exit_with_parent: bool,
+}
+
+fn run_spec_cmd(a: RunSpecArgs) -> Result<()> {
+    if a.exit_with_parent {
+        std::thread::spawn(|| {
+            let _ = std::io::copy(&mut std::io::stdin(), &mut std::io::sink());
+            eprintln!("wgc-sumo run-spec: the sweep is gone; stopping this run");
+            std::process::exit(3);
+        });
+    }
+    let spec = sweep::RunSpec::load(&a.file)?;
+    let report = cosim::run(&spec.run_config(a.sumo_bin, !a.quiet)).with_context(|| {
+        format!(
+            "run {} failed; what was measured so far is in {}",
+            spec.id(),
+            spec.out_dir.display()
+        )
+    })?;
+    let path = sweep::RunRecord::new(&spec, &report).save()?;
+    print_report(&report);
+    println!("    {}", path.display());
+    Ok(())
+}
+
+/// One spec per (fleet, seed, strategy), all on the same scenario.
+fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Result<SweepPlan> {
+    let cfg_file = cosim::sumocfg::SumoCfg::read(&c.sumocfg)?;
+    let base = load_scenario(&c.scenario, Some(&cfg_file.companion_scenario()))?;
+    let end = c.end.unwrap_or(base.run.end);
+    if fleets.is_empty() || fleets.contains(&0) {
+        bail!("--fleet needs one or more fleet sizes above zero");
+    }
+    if seeds == 0 || c.jobs == 0 {
+        bail!("--seeds and -j must be at least 1");
+    }
+    for st in &c.strategies {
+        if !STRATEGIES.contains(&st.as_str()) {
+            bail!(
+                "unknown strategy {st:?}; choose from {}",
+                STRATEGIES.join(", ")
+            );
+        }
+    }
+    let sumocfg = std::path::absolute(&c.sumocfg)
+        .with_context(|| format!("cannot resolve {}", c.sumocfg.display()))?;
+    let first = base.run.seed;
+    let mut specs = Vec::new();
+    for &fleet in fleets {
+        for k in 0..seeds {
+            for st in &c.strategies {
+                if st == "sumo" && fleet >= c.sumo_large_fleet && k >= c.sumo_large_seeds {
+                    continue;
+                }
+                let mut s = base.clone();
+                s.strategy.name = st.clone();
+                let mut spec = sweep::RunSpec {
+                    sumocfg: sumocfg.clone(),
+                    strategy: st.clone(),
+                    fleet,
+                    seed: first + k,
+                    end,
+                    backend: sweep::Backend::Traci,
+                    out_dir: PathBuf::new(),
+                    timeout: c.timeout,
+                    scenario: s,
+                };
+                spec.scenario = spec.scenario();
+                spec.out_dir = dir.join("runs").join(spec.id());
+                specs.push(spec);
+            }
+        }
+    }
+    Ok(SweepPlan { specs, end, seeds })
+}
+
+struct SweepPlan {
+    specs: Vec<sweep::RunSpec>,
+    end: f64,
+    seeds: u64,
+}
+
+/// Runs the planned specs; returns the aggregated rows (and the outcome).
+fn execute_sweep(
+    c: &SweepCommon,
+    plan: &SweepPlan,
+    dir: &Path,
+) -> Result<(Vec<sweep::Row>, sweep::SweepOutcome)> {
+    let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
+    let mut child_args = Vec::new();
+    if let Some(b) = &c.sumo_bin {
+        child_args.push("--sumo-bin".into());
+        child_args.push(b.clone().into_os_string());
+    }
+    let cfg = sweep::SweepConfig {
+        dir: dir.to_path_buf(),
+        specs: plan.specs.clone(),
+        jobs: c.jobs,
+        resume: c.resume,
+        exe,
+        child_args,
+        progress: !c.quiet,
+    };
+    eprintln!(
+        "wgc-sumo: {} runs, {} at a time, in {}",
+        plan.specs.len(),
+        c.jobs,
+        dir.display()
+    );
+    let outcome = sweep::run_sweep(&cfg)?;
+    let rows = sweep::aggregate(&outcome.records, &c.strategies);
+    let mut times = String::from("id,strategy,fleet,seed,wall_seconds\n");
+    for r in &outcome.records {
+        times.push_str(&format!(
+            "{},{},{},{},{:.3}\n",
+            r.id, r.spec.strategy, r.spec.fleet, r.spec.seed, r.wall_seconds
+        ));
+    }
+    write_file(&dir.join("times.csv"), &times)?;
+    write_file(&dir.join("table.csv"), &sweep::table::csv(&rows))?;
+    Ok((rows, outcome))
+}
+
+fn write_file(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Says what ran, what was skipped and what failed; fails when a run failed.
+fn finish_sweep(outcome: &sweep::SweepOutcome, dir: &Path, files: &[&str]) -> Result<()> {
+    let busy: f64 = outcome.records.iter().map(|r| r.wall_seconds).sum();
+    println!(
+        "{} runs now, {} already finished (skipped), {} failed; {:.0} s wall ({:.0} s of run time)",
+        outcome.ran.len(),
+        outcome.skipped.len(),
+        outcome.failed.len(),
+        outcome.wall_seconds,
+        busy
+    );
+    println!("outputs in {}:", dir.display());
+    for f in files
+        .iter()
+        .chain(["table.csv", "times.csv", sweep::INDEX_FILE].iter())
+    {
+        println!("    {}", dir.join(f).display());
+    }
+    if !outcome.failed.is_empty() {
+        for f in &outcome.failed {
+            eprintln!(
+                "  {} failed: {} (log: {})",
+                f.id,
+                f.message,
+                f.log.display()
+            );
+        }
+        bail!(
+            "{} of the runs failed; the table has the others; rerun with --resume to retry them",
+            outcome.failed.len()
+        );
+    }
+    Ok(())
+}
+
+fn sumo_cap_note(c: &SweepCommon, seeds: u64, fleets: &[usize]) -> String {
+    let capped = c.strategies.iter().any(|s| s == "sumo")
+        && c.sumo_large_seeds < seeds
+        && fleets.iter().any(|&f| f >= c.sumo_large_fleet);
+    if capped {
+        format!(
+            "SUMO's own dispatch (`sumo`) is slow with many taxis, so at fleets of {} \
+and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
+`--sumo-large-seeds`).\n",
+            c.sumo_large_fleet, c.sumo_large_seeds
+        )
+    } else {
+        String::new()
+    }
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .and_then(|x| x.to_str())
+        .unwrap_or("run")
+        .to_string()
+}
+
+fn sweep_cmd(a: SweepArgs) -> Result<()> {
+    let c = &a.common;
+    let dir = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", stem(&c.sumocfg))));
+    let dir = std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
+    let plan = plan_sweep(c, &a.fleet, a.seeds, &dir)?;
+    let (rows, outcome) = execute_sweep(c, &plan, &dir)?;
+    let t1 = sweep::table::table_i_markdown(&rows, &c.strategies);
+    let pass = sweep::table::passengers_markdown(&rows, &c.strategies);
+    let md = format!(
+        "# Sweep: {}, {} s per run, {} seeds\n\n\
+## Driver time to allocation (seconds), shaped like the paper's Table I\n\n{t1}\n\
+## Passengers\n\n{pass}\n## Notes\n\n{}{}",
+        stem(&c.sumocfg),
+        plan.end,
+        plan.seeds,
+        sweep::table::notes(plan.end, plan.seeds as usize),
+        sumo_cap_note(c, plan.seeds, &a.fleet)
+    );
+    write_file(&dir.join("table.md"), &md)?;
+    let mut files = vec!["table.md".to_string()];
+    for (name, svg) in sweep::plots::fleet_charts(&rows, &c.strategies) {
+        write_file(&dir.join(&name), &svg)?;
+        files.push(name);
+    }
+    println!("{t1}\n{pass}");
+    let names: Vec<&str> = files.iter().map(String::as_str).collect();
+    finish_sweep(&outcome, &dir, &names)
+}
+
+fn compare_cmd(a: CompareArgs) -> Result<()> {
+    let c = &a.common;
+    let dir = c.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out").join(format!("compare-{}-n{}", stem(&c.sumocfg), a.fleet))
+    });
+    let dir = std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
+    let plan = plan_sweep(c, &[a.fleet], a.seeds, &dir)?;
+    let (rows, outcome) = execute_sweep(c, &plan, &dir)?;
+    let table = sweep::table::compare_markdown(&rows);
+    let md = format!(
+        "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Notes\n\n{}{}",
+        stem(&c.sumocfg),
+        a.fleet,
+        plan.end,
+        plan.seeds,
+        sweep::table::notes(plan.end, plan.seeds as usize),
+        sumo_cap_note(c, plan.seeds, &[a.fleet])
+    );
+    write_file(&dir.join("table.md"), &md)?;
+    write_file(
+        &dir.join("compare.svg"),
+        &sweep::plots::compare_chart(&rows, &c.strategies, a.fleet),
+    )?;
+    println!("{table}");
+    finish_sweep(&outcome, &dir, &["table.md", "compare.svg"])
 }

@@ -18,4 +18,5 @@ pub mod output;
 pub mod path;
 pub mod plot;
 pub mod strategy;
+pub mod sweep;
 pub mod traci;

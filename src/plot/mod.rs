@@ -3,9 +3,11 @@
 //! test and need no font or rendering library.
 
 mod axis;
+mod bars;
 mod chart;
 mod map;
 
+pub use bars::BarChart;
 pub use chart::{LineChart, Series};
 pub use map::{EdgeMap, MapLayer};
 

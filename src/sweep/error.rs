@@ -1,0 +1,33 @@
+use std::path::PathBuf;
+
+/// Why a sweep, or one of its runs, could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error("cannot read {path}: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path} is not a run spec: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("run {id}: {message}")]
+    BadSpec { id: String, message: String },
+    #[error("two runs of the sweep would write to {dir} ({id})")]
+    DuplicateRun { id: String, dir: PathBuf },
+    #[error("cannot start {exe} for run {id}: {source}")]
+    Spawn {
+        exe: PathBuf,
+        id: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("a sweep needs at least one run")]
+    Empty,
+}

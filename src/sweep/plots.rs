@@ -1,0 +1,75 @@
+//! SVG charts of a sweep: time to allocation against fleet size, one line per
+//! strategy with 95% interval bars, and the comparison at one fleet as grouped bars.
+
+use super::table::{Metric, Row};
+use crate::plot::{BarChart, LineChart, Series};
+
+/// The line charts over fleet size: (file name, SVG).
+pub fn fleet_charts(rows: &[Row], strategies: &[String]) -> Vec<(String, String)> {
+    [
+        (
+            Metric::AllocMean,
+            "alloc_mean_vs_fleet.svg",
+            "Mean driver time to allocation (completed spells)",
+        ),
+        (
+            Metric::AllocWorst,
+            "alloc_worst_vs_fleet.svg",
+            "Worst driver time to allocation (completed spells)",
+        ),
+        (
+            Metric::AllocMeanInclCensored,
+            "alloc_mean_incl_open_vs_fleet.svg",
+            "Mean time to allocation incl. open spells (lower bound)",
+        ),
+    ]
+    .into_iter()
+    .map(|(m, file, title)| {
+        let mut chart = LineChart::new(title, "fleet size (taxis)", "seconds");
+        chart.markers = true;
+        for st in strategies {
+            let mine: Vec<&Row> = rows.iter().filter(|r| &r.strategy == st).collect();
+            let est: Vec<(f64, f64, f64)> = mine
+                .iter()
+                .filter_map(|r| {
+                    r.get(m)
+                        .map(|e| (r.fleet as f64, e.mean, e.half_width.unwrap_or(0.0)))
+                })
+                .collect();
+            if est.is_empty() {
+                continue;
+            }
+            let mut s = Series::new(st.clone(), est.iter().map(|p| (p.0, p.1)).collect());
+            s.errors = Some(est.iter().map(|p| p.2).collect());
+            chart.series.push(s);
+        }
+        (file.to_string(), chart.to_svg())
+    })
+    .collect()
+}
+
+/// Grouped bars at one fleet size: the time metrics (seconds) per strategy.
+pub fn compare_chart(rows: &[Row], strategies: &[String], fleet: usize) -> String {
+    let metrics = [
+        (Metric::AllocMean, "mean T_alloc"),
+        (Metric::AllocWorst, "worst T_alloc"),
+        (Metric::AllocMeanInclCensored, "mean incl. open (≥)"),
+        (Metric::WaitMean, "passenger wait"),
+    ];
+    let mut chart = BarChart::new(
+        &format!("Strategies at {fleet} taxis (mean over seeds, 95% CI)"),
+        "seconds",
+        metrics.iter().map(|(_, l)| l.to_string()).collect(),
+    );
+    for st in strategies {
+        let Some(r) = rows.iter().find(|r| r.fleet == fleet && &r.strategy == st) else {
+            continue;
+        };
+        let vals = metrics
+            .iter()
+            .map(|(m, _)| r.get(*m).map(|e| (e.mean, e.half_width)))
+            .collect();
+        chart.series.push((st.clone(), vals));
+    }
+    chart.to_svg()
+}

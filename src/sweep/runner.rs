@@ -1,0 +1,275 @@
+//! The sweep runner: every spec written to `specs/<id>.json` first (a job array can
+//! take them from there), then `jobs` worker threads, each running one spec at a
+//! time as a child `wgc-sumo run-spec FILE` process, so a run that crashes or hangs
+//! takes nothing else with it. A finished run's `result.json` is written by the
+//! child and a line appended to `runs.jsonl` at once; `resume` skips every run whose
+//! result is complete. The child watches its stdin (a pipe held by the worker) and
+//! quits when it closes, so killing the sweep also stops its runs.
+
+use std::collections::{HashSet, VecDeque};
+use std::ffi::OsString;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::spec::{write_atomic, RunRecord, RunSpec};
+use super::SweepError;
+
+/// One JSON line per finished run, in the order they finished.
+pub const INDEX_FILE: &str = "runs.jsonl";
+/// A run's captured stdout and stderr, in its directory.
+pub const LOG_FILE: &str = "run.log";
+
+/// A sweep to run.
+#[derive(Debug, Clone)]
+pub struct SweepConfig {
+    /// The sweep's directory: `specs/`, `runs.jsonl` (and, by convention, `runs/`).
+    pub dir: PathBuf,
+    pub specs: Vec<RunSpec>,
+    /// Runs at the same time (each is one controller and one SUMO).
+    pub jobs: usize,
+    /// Skip runs whose `result.json` is complete; otherwise every run is redone.
+    pub resume: bool,
+    /// The program started as `EXE run-spec FILE`: normally the current executable.
+    pub exe: PathBuf,
+    /// Arguments added after `run-spec FILE` (e.g. `--sumo-bin PATH`).
+    pub child_args: Vec<OsString>,
+    /// A progress bar over runs on stderr.
+    pub progress: bool,
+}
+
+/// A run that did not finish.
+#[derive(Debug, Clone)]
+pub struct Failure {
+    pub id: String,
+    pub message: String,
+    /// Its captured output.
+    pub log: PathBuf,
+}
+
+/// What a sweep did.
+#[derive(Debug, Clone)]
+pub struct SweepOutcome {
+    /// The finished runs (run now or before), in the order of the specs.
+    pub records: Vec<RunRecord>,
+    /// Ids of the runs run now, and of those skipped as already finished.
+    pub ran: Vec<String>,
+    pub skipped: Vec<String>,
+    pub failed: Vec<Failure>,
+    pub wall_seconds: f64,
+}
+
+/// Where a spec's file goes in the sweep directory.
+pub fn spec_path(dir: &Path, spec: &RunSpec) -> PathBuf {
+    dir.join("specs").join(format!("{}.json", spec.id()))
+}
+
+/// Runs the sweep. Errors are about the sweep itself (a bad or duplicate spec, an
+/// unwritable directory); a run that fails is reported in
+/// [`SweepOutcome::failed`] and the others go on.
+pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
+    let started = Instant::now();
+    if cfg.specs.is_empty() {
+        return Err(SweepError::Empty);
+    }
+    let (mut ids, mut dirs) = (HashSet::new(), HashSet::new());
+    for s in &cfg.specs {
+        s.validate()?;
+        if !ids.insert(s.id()) || !dirs.insert(s.out_dir.clone()) {
+            return Err(SweepError::DuplicateRun {
+                id: s.id(),
+                dir: s.out_dir.clone(),
+            });
+        }
+    }
+    let files: Vec<PathBuf> = cfg.specs.iter().map(|s| spec_path(&cfg.dir, s)).collect();
+    for (s, f) in cfg.specs.iter().zip(&files) {
+        s.save(f)?;
+    }
+    let index = cfg.dir.join(INDEX_FILE);
+    if !cfg.resume {
+        write_atomic(&index, "")?;
+    }
+
+    let mut records: Vec<Option<RunRecord>> = vec![None; cfg.specs.len()];
+    let mut todo = VecDeque::new();
+    let mut skipped = Vec::new();
+    for (i, s) in cfg.specs.iter().enumerate() {
+        match s.finished().filter(|_| cfg.resume) {
+            Some(rec) => {
+                skipped.push(rec.id.clone());
+                records[i] = Some(rec);
+            }
+            None => {
+                // A stale result must not make a half-redone run look finished.
+                let stale = s.result_path();
+                match std::fs::remove_file(&stale) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                        return Err(SweepError::Write {
+                            path: stale,
+                            source: e,
+                        })
+                    }
+                    _ => {}
+                }
+                todo.push_back(i);
+            }
+        }
+    }
+
+    let bar = progress_bar(cfg.progress, cfg.specs.len() as u64);
+    bar.set_position(skipped.len() as u64);
+    let queue = Mutex::new(todo);
+    let done: Mutex<Vec<(usize, Result<RunRecord, Failure>)>> = Mutex::new(Vec::new());
+    let index_error: Mutex<Option<SweepError>> = Mutex::new(None);
+    let workers = cfg.jobs.max(1);
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                let Some(i) = queue.lock().ok().and_then(|mut q| q.pop_front()) else {
+                    return;
+                };
+                let spec = &cfg.specs[i];
+                bar.set_message(format!("running {}", spec.id()));
+                let result = run_child(cfg, spec, &files[i]);
+                if let Ok(rec) = &result {
+                    if let Err(e) = append_line(&index, &rec.index_line()) {
+                        if let Ok(mut slot) = index_error.lock() {
+                            slot.get_or_insert(e);
+                        }
+                    }
+                }
+                bar.inc(1);
+                bar.set_message(match &result {
+                    Ok(r) => format!("finished {} ({:.0} s)", r.id, r.wall_seconds),
+                    Err(f) => format!("FAILED {}", f.id),
+                });
+                if let Ok(mut d) = done.lock() {
+                    d.push((i, result));
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    if let Some(e) = index_error.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let mut ran = Vec::new();
+    let mut failed = Vec::new();
+    let mut finished = done.into_inner().unwrap_or_default();
+    finished.sort_by_key(|(i, _)| *i);
+    for (i, r) in finished {
+        match r {
+            Ok(rec) => {
+                ran.push(rec.id.clone());
+                records[i] = Some(rec);
+            }
+            Err(f) => failed.push(f),
+        }
+    }
+    Ok(SweepOutcome {
+        records: records.into_iter().flatten().collect(),
+        ran,
+        skipped,
+        failed,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Runs one spec in a child process and reads back its `result.json`.
+fn run_child(cfg: &SweepConfig, spec: &RunSpec, file: &Path) -> Result<RunRecord, Failure> {
+    let log = spec.out_dir.join(LOG_FILE);
+    let fail = |message: String| Failure {
+        id: spec.id(),
+        message,
+        log: log.clone(),
+    };
+    std::fs::create_dir_all(&spec.out_dir)
+        .map_err(|e| fail(format!("cannot create {}: {e}", spec.out_dir.display())))?;
+    let out =
+        File::create(&log).map_err(|e| fail(format!("cannot write {}: {e}", log.display())))?;
+    let err = out
+        .try_clone()
+        .map_err(|e| fail(format!("cannot write {}: {e}", log.display())))?;
+    let mut child = Command::new(&cfg.exe)
+        .arg("run-spec")
+        .arg(file)
+        .args(["--quiet", "--exit-with-parent"])
+        .args(&cfg.child_args)
+        .stdin(Stdio::piped())
+        .stdout(out)
+        .stderr(err)
+        .spawn()
+        .map_err(|e| {
+            fail(
+                SweepError::Spawn {
+                    exe: cfg.exe.clone(),
+                    id: spec.id(),
+                    source: e,
+                }
+                .to_string(),
+            )
+        })?;
+    // Held open while the child runs: its closing (this process gone) stops the child.
+    let stdin = child.stdin.take();
+    let status = child.wait();
+    drop(stdin);
+    let status = status.map_err(|e| fail(format!("lost the child process: {e}")))?;
+    if !status.success() {
+        return Err(fail(format!("{status}: {}", last_line(&log))));
+    }
+    spec.finished().ok_or_else(|| {
+        fail(format!(
+            "exited successfully but wrote no matching {}",
+            spec.result_path().display()
+        ))
+    })
+}
+
+/// The last non-empty line of a log, where the child's error message is.
+fn last_line(log: &Path) -> String {
+    std::fs::read_to_string(log)
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .rev()
+                .find(|l| !l.trim().is_empty())
+                .map(String::from)
+        })
+        .unwrap_or_else(|| "no output".into())
+}
+
+fn append_line(path: &Path, line: &str) -> Result<(), SweepError> {
+    let err = |source| SweepError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut f = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(err)?;
+    // One write of the whole line, so a reader never sees half of one.
+    f.write_all(format!("{line}\n").as_bytes()).map_err(err)?;
+    f.flush().map_err(err)
+}
+
+fn progress_bar(show: bool, len: u64) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr_with_hz(4));
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} runs  eta {eta}  {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
+}

@@ -1,0 +1,264 @@
+//! One run of a sweep, as a file: [`RunSpec`] says what to run (`wgc-sumo run-spec
+//! FILE` runs exactly it, so a cluster scheduler can run a sweep as a job array),
+//! and [`RunRecord`] (`result.json` in the run's directory) says what came out.
+//! A run counts as finished only when its `result.json` exists and names the same
+//! spec: it is written last, by rename, after every other output.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use super::SweepError;
+use crate::cosim::{RunConfig, RunReport};
+use crate::demand::Scenario;
+use crate::metrics::{round3, Summary};
+
+/// The file in a run's directory that marks it finished.
+pub const RESULT_FILE: &str = "result.json";
+
+/// How the controller talks to SUMO.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// SUMO as a child process over a TraCI socket.
+    #[default]
+    Traci,
+}
+
+/// Everything one run needs. `fleet`, `seed` and `end` win over the same fields of
+/// `scenario` (which is otherwise used as is: inline, so the file alone is the run).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// The SUMO configuration naming the network (relative to the working directory).
+    pub sumocfg: PathBuf,
+    /// `wgc`, `random`, `greedy`, `hotspot` or `sumo`.
+    pub strategy: String,
+    pub fleet: usize,
+    pub seed: u64,
+    /// Simulated seconds (the horizon of the run).
+    pub end: f64,
+    #[serde(default)]
+    pub backend: Backend,
+    /// Where the run writes its files (routes, events, summary, tripinfo, result).
+    pub out_dir: PathBuf,
+    /// Seconds SUMO may take to answer one step before it counts as hung.
+    #[serde(default = "default_timeout")]
+    pub timeout: f64,
+    pub scenario: Scenario,
+}
+
+fn default_timeout() -> f64 {
+    60.0
+}
+
+impl RunSpec {
+    /// `greedy-n1000-s3`: unique within a sweep, used for file names.
+    pub fn id(&self) -> String {
+        format!("{}-n{}-s{}", self.strategy, self.fleet, self.seed)
+    }
+
+    /// The scenario with this spec's fleet, seed and end applied.
+    pub fn scenario(&self) -> Scenario {
+        let mut s = self.scenario.clone();
+        s.fleet.size = self.fleet;
+        s.run.seed = self.seed;
+        s.run.end = self.end;
+        s
+    }
+
+    /// The co-simulation's configuration; SUMO is found as for `wgc-sumo run`.
+    pub fn run_config(&self, sumo_bin: Option<PathBuf>, progress: bool) -> RunConfig {
+        RunConfig {
+            sumocfg: self.sumocfg.clone(),
+            scenario: self.scenario(),
+            strategy: self.strategy.clone(),
+            out_dir: self.out_dir.clone(),
+            sumo_bin,
+            progress,
+            read_timeout: Duration::from_secs_f64(self.timeout),
+        }
+    }
+
+    /// Checks what serde cannot: a known strategy, a sane end and timeout, a valid
+    /// scenario.
+    pub fn validate(&self) -> Result<(), SweepError> {
+        let bad = |message: String| SweepError::BadSpec {
+            id: self.id(),
+            message,
+        };
+        if !crate::demand::scenario::STRATEGIES.contains(&self.strategy.as_str()) {
+            return Err(bad(format!(
+                "unknown strategy {:?}; choose one of {}",
+                self.strategy,
+                crate::demand::scenario::STRATEGIES.join(", ")
+            )));
+        }
+        if !(self.end.is_finite() && self.end > 0.0) {
+            return Err(bad(format!(
+                "end must be positive seconds, not {}",
+                self.end
+            )));
+        }
+        if !(self.timeout.is_finite() && self.timeout > 0.0) {
+            return Err(bad(format!(
+                "timeout must be positive seconds, not {}",
+                self.timeout
+            )));
+        }
+        self.scenario()
+            .validate()
+            .map_err(|e| bad(format!("scenario: {e}")))
+    }
+
+    /// Two specs describe the same run, wherever their outputs go.
+    pub fn same_run(&self, other: &RunSpec) -> bool {
+        let mut a = self.clone();
+        a.out_dir = other.out_dir.clone();
+        a == *other
+    }
+
+    pub fn load(path: &Path) -> Result<RunSpec, SweepError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let spec: RunSpec = serde_json::from_str(&text).map_err(|e| SweepError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    pub fn save(&self, path: &Path) -> Result<(), SweepError> {
+        write_atomic(path, &to_json(self))
+    }
+
+    pub fn result_path(&self) -> PathBuf {
+        self.out_dir.join(RESULT_FILE)
+    }
+
+    /// This run's record, if it finished (a `result.json` for the same run).
+    pub fn finished(&self) -> Option<RunRecord> {
+        let text = std::fs::read_to_string(self.result_path()).ok()?;
+        let rec: RunRecord = serde_json::from_str(&text).ok()?;
+        rec.spec.same_run(self).then_some(rec)
+    }
+}
+
+/// What the sweep tables are made of, from one run's [`Summary`], seconds unless
+/// said otherwise. Driver time to allocation is the paper's metric: idle (entering,
+/// or after a drop-off) to the next match. Spells still open at the end are
+/// censored: only a lower bound of their length is known.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunMetrics {
+    /// Completed idle-to-match spells.
+    pub alloc_count: usize,
+    /// Their mean and maximum (Table I's "Mean" and "Worst").
+    pub alloc_mean: Option<f64>,
+    pub alloc_worst: Option<f64>,
+    /// Idle spells open at the end.
+    pub censored: usize,
+    /// Mean over completed and open spells, the open ones at their length so far:
+    /// a lower bound of the true mean over all spells.
+    pub alloc_mean_incl_censored: Option<f64>,
+    /// The same for the maximum.
+    pub alloc_worst_incl_censored: Option<f64>,
+    pub requests: usize,
+    pub served: usize,
+    pub abandoned: usize,
+    /// Request to pickup, served passengers.
+    pub wait_mean: Option<f64>,
+}
+
+impl RunMetrics {
+    /// Numbers rounded to thousandths like `summary.json`, so a record read back
+    /// gives the same table as one just made.
+    pub fn from_summary(s: &Summary) -> RunMetrics {
+        let a = &s.drivers.time_to_allocation;
+        let c = &s.drivers.censored;
+        let total = a.count + c.count;
+        let sum = a.mean.unwrap_or(0.0) * a.count as f64 + c.mean.unwrap_or(0.0) * c.count as f64;
+        let worst = match (a.worst, c.worst) {
+            (Some(x), Some(y)) => Some(x.max(y)),
+            (x, y) => x.or(y),
+        };
+        let r = |x: Option<f64>| x.map(round3);
+        RunMetrics {
+            alloc_count: a.count,
+            alloc_mean: r(a.mean),
+            alloc_worst: r(a.worst),
+            censored: c.count,
+            alloc_mean_incl_censored: r((total > 0).then(|| sum / total as f64)),
+            alloc_worst_incl_censored: r(worst),
+            requests: s.passengers.requests,
+            served: s.passengers.served,
+            abandoned: s.passengers.abandoned,
+            wait_mean: r(s.passengers.wait.mean),
+        }
+    }
+
+    /// Share of requests, percent; none without requests.
+    pub fn percent_of_requests(&self, k: usize) -> Option<f64> {
+        (self.requests > 0).then(|| 100.0 * k as f64 / self.requests as f64)
+    }
+}
+
+/// `result.json`: the spec that ran and what came of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    pub id: String,
+    pub metrics: RunMetrics,
+    /// Wall time of the run, seconds (varies with load; never in the tables).
+    pub wall_seconds: f64,
+    pub spec: RunSpec,
+}
+
+impl RunRecord {
+    pub fn new(spec: &RunSpec, report: &RunReport) -> RunRecord {
+        RunRecord {
+            id: spec.id(),
+            metrics: RunMetrics::from_summary(&report.summary),
+            wall_seconds: (report.wall_seconds * 1000.0).round() / 1000.0,
+            spec: spec.clone(),
+        }
+    }
+
+    /// Writes `result.json` into the run's directory, by rename, so a reader sees
+    /// either no record or a whole one.
+    pub fn save(&self) -> Result<PathBuf, SweepError> {
+        let path = self.spec.result_path();
+        write_atomic(&path, &to_json(self))?;
+        Ok(path)
+    }
+
+    /// One line of the sweep's runs index.
+    pub fn index_line(&self) -> String {
+        // Plain structs of strings and finite numbers always serialise.
+        serde_json::to_string(self).unwrap_or_default()
+    }
+}
+
+fn to_json<T: Serialize>(v: &T) -> String {
+    let mut s = serde_json::to_string_pretty(v).unwrap_or_default();
+    s.push('\n');
+    s
+}
+
+/// Writes `text` to `path` through a temporary file beside it and a rename.
+pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), SweepError> {
+    let err = |source| SweepError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(err)?;
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, text).map_err(err)?;
+    std::fs::rename(&tmp, path).map_err(err)
+}

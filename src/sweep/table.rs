@@ -1,0 +1,355 @@
+//! The aggregation of a sweep: runs grouped by (strategy, fleet), each metric's
+//! across-seed [`Estimate`], and the tables made of them: a long CSV, the
+//! comparison at one fleet size, and Table I's shape (fleet x metric x strategy)
+//! with the paper's figures beside ours.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use serde::Serialize;
+
+use super::paper;
+use super::spec::{RunMetrics, RunRecord};
+use super::stats::Estimate;
+
+/// A per-run number aggregated over seeds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Metric {
+    /// Mean driver time to allocation over completed spells (Table I's "Mean").
+    AllocMean,
+    /// Longest completed spell (Table I's "Worst").
+    AllocWorst,
+    /// Mean including the spells open at the end, at their length so far: a lower
+    /// bound.
+    AllocMeanInclCensored,
+    /// Idle spells open at the end (censored).
+    Censored,
+    /// Passenger wait, request to pickup, served passengers.
+    WaitMean,
+    /// Abandoned, percent of requests.
+    AbandonedPct,
+    /// Served (picked up), percent of requests.
+    ServedPct,
+    Requests,
+}
+
+impl Metric {
+    pub const ALL: [Metric; 8] = [
+        Metric::AllocMean,
+        Metric::AllocWorst,
+        Metric::AllocMeanInclCensored,
+        Metric::Censored,
+        Metric::WaitMean,
+        Metric::AbandonedPct,
+        Metric::ServedPct,
+        Metric::Requests,
+    ];
+
+    /// The CSV name.
+    pub fn key(self) -> &'static str {
+        match self {
+            Metric::AllocMean => "alloc_mean_s",
+            Metric::AllocWorst => "alloc_worst_s",
+            Metric::AllocMeanInclCensored => "alloc_mean_incl_censored_s",
+            Metric::Censored => "censored_spells",
+            Metric::WaitMean => "wait_mean_s",
+            Metric::AbandonedPct => "abandoned_pct",
+            Metric::ServedPct => "served_pct",
+            Metric::Requests => "requests",
+        }
+    }
+
+    /// The table heading.
+    pub fn label(self) -> &'static str {
+        match self {
+            Metric::AllocMean => "Mean",
+            Metric::AllocWorst => "Worst",
+            Metric::AllocMeanInclCensored => "Mean incl. open (≥)",
+            Metric::Censored => "Open spells",
+            Metric::WaitMean => "Passenger wait (s)",
+            Metric::AbandonedPct => "Abandoned (%)",
+            Metric::ServedPct => "Served (%)",
+            Metric::Requests => "Requests",
+        }
+    }
+
+    pub fn of(self, m: &RunMetrics) -> Option<f64> {
+        match self {
+            Metric::AllocMean => m.alloc_mean,
+            Metric::AllocWorst => m.alloc_worst,
+            Metric::AllocMeanInclCensored => m.alloc_mean_incl_censored,
+            Metric::Censored => Some(m.censored as f64),
+            Metric::WaitMean => m.wait_mean,
+            Metric::AbandonedPct => m.percent_of_requests(m.abandoned),
+            Metric::ServedPct => m.percent_of_requests(m.served),
+            Metric::Requests => Some(m.requests as f64),
+        }
+    }
+
+    fn digits(self) -> usize {
+        match self {
+            Metric::Censored | Metric::Requests => 0,
+            _ => 1,
+        }
+    }
+}
+
+/// One (strategy, fleet) cell group: how many seeds, and each metric's estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub strategy: String,
+    pub fleet: usize,
+    pub seeds: usize,
+    pub estimates: Vec<(Metric, Option<Estimate>)>,
+}
+
+impl Row {
+    pub fn get(&self, m: Metric) -> Option<&Estimate> {
+        self.estimates
+            .iter()
+            .find(|(k, _)| *k == m)
+            .and_then(|(_, e)| e.as_ref())
+    }
+
+    fn cell(&self, m: Metric, seeds: usize) -> String {
+        let Some(e) = self.get(m) else {
+            return "–".into();
+        };
+        let mut s = e.display(m.digits());
+        if e.n != seeds {
+            let _ = write!(s, " (n={})", e.n);
+        }
+        s
+    }
+}
+
+/// Groups records by (strategy, fleet): fleets ascending, strategies in `order`
+/// (any others after, by name).
+pub fn aggregate(records: &[RunRecord], order: &[String]) -> Vec<Row> {
+    let mut groups: BTreeMap<(usize, usize, String), Vec<&RunMetrics>> = BTreeMap::new();
+    for r in records {
+        let s = &r.spec.strategy;
+        let rank = order.iter().position(|o| o == s).unwrap_or(order.len());
+        groups
+            .entry((r.spec.fleet, rank, s.clone()))
+            .or_default()
+            .push(&r.metrics);
+    }
+    groups
+        .into_iter()
+        .map(|((fleet, _, strategy), runs)| Row {
+            seeds: runs.len(),
+            estimates: Metric::ALL
+                .iter()
+                .map(|&m| (m, Estimate::of(runs.iter().map(|r| m.of(r)))))
+                .collect(),
+            strategy,
+            fleet,
+        })
+        .collect()
+}
+
+/// Long form, one line per (strategy, fleet, metric); empty fields where there is
+/// no value or no interval.
+pub fn csv(rows: &[Row]) -> String {
+    let mut s = String::from("strategy,fleet,metric,n,mean,ci95_low,ci95_high,min,max\n");
+    let num = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.3}"));
+    for r in rows {
+        for &(m, e) in &r.estimates {
+            let _ = match e {
+                Some(e) => writeln!(
+                    s,
+                    "{},{},{},{},{:.3},{},{},{:.3},{:.3}",
+                    r.strategy,
+                    r.fleet,
+                    m.key(),
+                    e.n,
+                    e.mean,
+                    num(e.interval().map(|i| i.0)),
+                    num(e.interval().map(|i| i.1)),
+                    e.min,
+                    e.max
+                ),
+                None => writeln!(s, "{},{},{},0,,,,,", r.strategy, r.fleet, m.key()),
+            };
+        }
+    }
+    s
+}
+
+/// The most seeds of any row: the sweep's seed count, against which a row with
+/// fewer is marked `(n=k)`.
+fn max_seeds(rows: &[Row]) -> usize {
+    rows.iter().map(|r| r.seeds).max().unwrap_or(0)
+}
+
+/// The columns of the comparison table, in order.
+pub const COMPARE_METRICS: [Metric; 7] = [
+    Metric::AllocMean,
+    Metric::AllocWorst,
+    Metric::AllocMeanInclCensored,
+    Metric::Censored,
+    Metric::WaitMean,
+    Metric::AbandonedPct,
+    Metric::ServedPct,
+];
+
+/// One line per (fleet, strategy), a column per metric.
+pub fn compare_markdown(rows: &[Row]) -> String {
+    let seeds = max_seeds(rows);
+    let mut s = String::from("| Fleet | Strategy | Seeds |");
+    for m in COMPARE_METRICS {
+        let _ = write!(s, " {} |", compare_heading(m));
+    }
+    s.push_str("\n|---:|---|---:|");
+    s.push_str(&"---:|".repeat(COMPARE_METRICS.len()));
+    s.push('\n');
+    for r in rows {
+        let _ = write!(s, "| {} | {} | {} |", r.fleet, r.strategy, r.seeds);
+        for m in COMPARE_METRICS {
+            let _ = write!(s, " {} |", r.cell(m, seeds));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn compare_heading(m: Metric) -> &'static str {
+    match m {
+        Metric::AllocMean => "Time to allocation, mean (s)",
+        Metric::AllocWorst => "worst (s)",
+        Metric::AllocMeanInclCensored => "mean incl. open (≥, s)",
+        Metric::Censored => "open spells",
+        other => other.label(),
+    }
+}
+
+/// The rows of Table I's shape for each fleet.
+const TABLE_I_METRICS: [Metric; 4] = [
+    Metric::AllocMean,
+    Metric::AllocWorst,
+    Metric::AllocMeanInclCensored,
+    Metric::Censored,
+];
+
+/// Table I's shape: a block per fleet, a row per metric, our strategies as columns
+/// (the lowest mean of each time row in bold), then the paper's four columns when
+/// the paper has any of the fleet sizes.
+pub fn table_i_markdown(rows: &[Row], strategies: &[String]) -> String {
+    let seeds = max_seeds(rows);
+    let mut fleets: Vec<usize> = rows.iter().map(|r| r.fleet).collect();
+    fleets.dedup();
+    let paper_cols: &[&str] = if fleets.iter().any(|f| paper::FLEETS.contains(f)) {
+        &paper::STRATEGIES
+    } else {
+        &[]
+    };
+    let mut s = String::from("| Fleet | Metric |");
+    for st in strategies {
+        let _ = write!(s, " {st} |");
+    }
+    for st in paper_cols {
+        let _ = write!(s, " paper {st} |");
+    }
+    s.push_str("\n|---:|---|");
+    s.push_str(&"---:|".repeat(strategies.len() + paper_cols.len()));
+    s.push('\n');
+    for &fleet in &fleets {
+        for (k, &m) in TABLE_I_METRICS.iter().enumerate() {
+            let cells: Vec<Option<&Row>> = strategies
+                .iter()
+                .map(|st| rows.iter().find(|r| r.fleet == fleet && &r.strategy == st))
+                .collect();
+            let best = (m != Metric::Censored)
+                .then(|| {
+                    cells
+                        .iter()
+                        .filter_map(|r| r.and_then(|r| r.get(m)).map(|e| e.mean))
+                        .fold(None, |b: Option<f64>, x| Some(b.map_or(x, |b| b.min(x))))
+                })
+                .flatten();
+            let lead = if k == 0 {
+                fleet.to_string()
+            } else {
+                String::new()
+            };
+            let _ = write!(s, "| {lead} | {} |", m.label());
+            for r in &cells {
+                let text = r.map_or("–".into(), |r| r.cell(m, seeds));
+                let is_best = r
+                    .and_then(|r| r.get(m))
+                    .is_some_and(|e| Some(e.mean) == best && cells.len() > 1);
+                if is_best {
+                    let _ = write!(s, " **{text}** |");
+                } else {
+                    let _ = write!(s, " {text} |");
+                }
+            }
+            for st in paper_cols {
+                let v = paper::table_i(st, fleet).and_then(|(mean, worst)| match m {
+                    Metric::AllocMean => Some(mean),
+                    Metric::AllocWorst => Some(worst),
+                    _ => None,
+                });
+                let _ = write!(s, " {} |", v.map_or(String::new(), |v| format!("{v:.2}")));
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// The passengers' side at every fleet: wait, abandoned and served per strategy.
+pub fn passengers_markdown(rows: &[Row], strategies: &[String]) -> String {
+    let seeds = max_seeds(rows);
+    let metrics = [Metric::WaitMean, Metric::AbandonedPct, Metric::ServedPct];
+    let mut s = String::from("| Fleet | Metric |");
+    for st in strategies {
+        let _ = write!(s, " {st} |");
+    }
+    s.push_str("\n|---:|---|");
+    s.push_str(&"---:|".repeat(strategies.len()));
+    s.push('\n');
+    let mut fleets: Vec<usize> = rows.iter().map(|r| r.fleet).collect();
+    fleets.dedup();
+    for &fleet in &fleets {
+        for (k, m) in metrics.iter().enumerate() {
+            let lead = if k == 0 {
+                fleet.to_string()
+            } else {
+                String::new()
+            };
+            let _ = write!(s, "| {lead} | {} |", m.label());
+            for st in strategies {
+                let cell = rows
+                    .iter()
+                    .find(|r| r.fleet == fleet && &r.strategy == st)
+                    .map_or("–".into(), |r| r.cell(*m, seeds));
+                let _ = write!(s, " {cell} |");
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// What the numbers are, said under every table.
+pub fn notes(end: f64, seeds: usize) -> String {
+    format!(
+        "Each cell: mean over seeds ± half-width of the 95% confidence interval \
+(Student t, n−1 degrees of freedom; no interval for one seed); `(n=k)` marks a cell \
+with fewer seeds than the sweep's {seeds}. A seed fixes the city (hotspots, rates) and \
+the demand, the same for every strategy. Runs last {end} s of simulated time.\n\n\
+Driver time to allocation (seconds) is the paper's metric: from becoming idle \
+(entering, or after a drop-off) to the next match. **Mean** and **Worst** (the \
+longest spell in a run, then averaged over seeds, like Table I) are over completed \
+spells only. Spells still open at the end are censored: **Open spells** counts them \
+per run, and **Mean incl. open (≥)** averages completed and open spells together, \
+the open ones at their length so far, so it is a lower bound of the true mean. When \
+many spells are open (large fleets), the completed-spell mean is biased low: only \
+the short spells had time to end; read it with the open-spell count.\n\n\
+The `paper` columns are the published Table I of the Wise Goose Chase paper: its \
+own fluid model (CTMC drivers, forward Euler, 10 s mean patience, 100 trials), \
+not SUMO. They are there for the shape of the comparison, not for equality.\n"
+    )
+}

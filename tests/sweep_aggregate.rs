@@ -1,0 +1,227 @@
+//! The sweep's aggregation on numbers worked out by hand: across-seed means, the
+//! worst spell, Student-t 95% intervals, censoring, and the tables made of them.
+
+use std::path::PathBuf;
+
+use wgc_sumo::demand::Scenario;
+use wgc_sumo::metrics::{DistanceStats, DriverStats, PassengerStats, Settings, Spread, Summary};
+use wgc_sumo::sweep::table::{compare_markdown, csv, table_i_markdown};
+use wgc_sumo::sweep::{aggregate, t975, Backend, Estimate, Metric, RunMetrics, RunRecord, RunSpec};
+
+fn spec(strategy: &str, fleet: usize, seed: u64) -> RunSpec {
+    RunSpec {
+        sumocfg: PathBuf::from("nets/grid10.sumocfg"),
+        strategy: strategy.into(),
+        fleet,
+        seed,
+        end: 600.0,
+        backend: Backend::Traci,
+        out_dir: PathBuf::from(format!("runs/{strategy}-{fleet}-{seed}")),
+        timeout: 60.0,
+        scenario: Scenario::default(),
+    }
+}
+
+fn metrics(mean: Option<f64>, worst: Option<f64>, censored: usize) -> RunMetrics {
+    RunMetrics {
+        alloc_count: 10,
+        alloc_mean: mean,
+        alloc_worst: worst,
+        censored,
+        alloc_mean_incl_censored: mean.map(|m| m + 1.0),
+        alloc_worst_incl_censored: worst,
+        requests: 200,
+        served: 50,
+        abandoned: 100,
+        wait_mean: Some(20.0),
+    }
+}
+
+fn record(strategy: &str, fleet: usize, seed: u64, m: RunMetrics) -> RunRecord {
+    let spec = spec(strategy, fleet, seed);
+    RunRecord {
+        id: spec.id(),
+        metrics: m,
+        wall_seconds: 1.0,
+        spec,
+    }
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-9
+}
+
+#[test]
+fn mean_and_student_t_interval_of_three_seeds() {
+    // Mean 12, sample sd 2, half-width t(0.975, 2) * 2 / sqrt(3) = 4.303 * 1.1547.
+    let e = Estimate::of([Some(10.0), Some(12.0), Some(14.0)]).expect("three values");
+    assert_eq!(e.n, 3);
+    assert!(close(e.mean, 12.0));
+    let h = e.half_width.expect("an interval for n = 3");
+    assert!(close(h, 4.303 * 2.0 / 3f64.sqrt()), "{h}");
+    let (lo, hi) = e.interval().expect("interval");
+    assert!(close(lo, 12.0 - h) && close(hi, 12.0 + h));
+    assert_eq!((e.min, e.max), (10.0, 14.0));
+    assert_eq!(e.display(1), "12.0 ± 5.0");
+}
+
+#[test]
+fn one_seed_has_no_interval_and_missing_values_are_left_out() {
+    let e = Estimate::of([None, Some(7.5), None]).expect("one value");
+    assert_eq!(e.n, 1);
+    assert_eq!(e.half_width, None);
+    assert_eq!(e.display(2), "7.50");
+    assert_eq!(Estimate::of([None, None]), None);
+    assert_eq!(Estimate::of([Some(f64::NAN)]), None);
+    // Identical values: a zero-width interval, not NaN.
+    let z = Estimate::of([Some(3.0), Some(3.0)]).expect("two values");
+    assert_eq!(z.half_width, Some(0.0));
+}
+
+#[test]
+fn t_quantiles_from_the_table() {
+    assert_eq!(t975(1), Some(12.706));
+    assert_eq!(t975(4), Some(2.776));
+    assert_eq!(t975(9), Some(2.262));
+    assert_eq!(t975(30), Some(2.042));
+    let big = t975(10_000).expect("df 10000");
+    assert!((big - 1.960).abs() < 1e-3, "{big}");
+}
+
+#[test]
+fn runs_group_by_strategy_and_fleet() {
+    let records = vec![
+        record("wgc", 100, 1, metrics(Some(10.0), Some(30.0), 4)),
+        record("wgc", 100, 2, metrics(Some(12.0), Some(40.0), 6)),
+        record("wgc", 100, 3, metrics(Some(14.0), Some(50.0), 8)),
+        record("random", 100, 1, metrics(Some(20.0), Some(60.0), 0)),
+        // No completed spell in this run: no mean, no worst, but its censored count.
+        record("random", 100, 2, metrics(None, None, 10)),
+        record("wgc", 500, 1, metrics(Some(5.0), Some(9.0), 1)),
+    ];
+    let order = vec!["wgc".to_string(), "random".to_string()];
+    let rows = aggregate(&records, &order);
+    let keys: Vec<(usize, &str, usize)> = rows
+        .iter()
+        .map(|r| (r.fleet, r.strategy.as_str(), r.seeds))
+        .collect();
+    assert_eq!(keys, [(100, "wgc", 3), (100, "random", 2), (500, "wgc", 1)]);
+
+    let wgc = &rows[0];
+    let mean = wgc.get(Metric::AllocMean).expect("mean");
+    assert!(close(mean.mean, 12.0));
+    // Worst: each run's longest spell, averaged: (30 + 40 + 50) / 3, sd 10.
+    let worst = wgc.get(Metric::AllocWorst).expect("worst");
+    assert!(close(worst.mean, 40.0));
+    assert!(close(
+        worst.half_width.unwrap_or(0.0),
+        4.303 * 10.0 / 3f64.sqrt()
+    ));
+    assert_eq!(worst.max, 50.0);
+    assert!(close(
+        wgc.get(Metric::Censored).expect("censored").mean,
+        6.0
+    ));
+    assert!(close(
+        wgc.get(Metric::AbandonedPct).expect("abandoned").mean,
+        50.0
+    ));
+    assert!(close(
+        wgc.get(Metric::ServedPct).expect("served").mean,
+        25.0
+    ));
+
+    let random = &rows[1];
+    let m = random.get(Metric::AllocMean).expect("one seed has a mean");
+    assert_eq!((m.n, m.mean, m.half_width), (1, 20.0, None));
+    assert!(close(random.get(Metric::Censored).expect("c").mean, 5.0));
+
+    // Long CSV: one line per (row, metric) after the header.
+    let text = csv(&rows);
+    assert_eq!(text.lines().count(), 1 + rows.len() * Metric::ALL.len());
+    assert!(
+        text.contains("wgc,100,alloc_mean_s,3,12.000,7.031,16.969,10.000,14.000"),
+        "{text}"
+    );
+    assert!(
+        text.contains("random,100,alloc_mean_s,1,20.000,,,20.000,20.000"),
+        "{text}"
+    );
+
+    // Table I's shape: the paper's figures beside ours at fleet 100 and 500, the
+    // lower mean in bold, a thinner cell marked with its seed count.
+    let t = table_i_markdown(&rows, &order);
+    assert!(
+        t.starts_with("| Fleet | Metric | wgc | random | paper wgc |"),
+        "{t}"
+    );
+    assert!(
+        t.contains("| 100 | Mean | **12.0 ± 5.0** | 20.0 (n=1) | 15.91 | 16.07 | 19.78 | 20.05 |"),
+        "{t}"
+    );
+    assert!(
+        t.contains("| 500 | Mean | **5.0 (n=1)** | – | 32.42 |"),
+        "{t}"
+    );
+    assert!(
+        t.contains("|  | Worst | **40.0 ± 24.8** | 60.0 (n=1) | 47.84 |"),
+        "{t}"
+    );
+
+    let c = compare_markdown(&rows);
+    assert!(c.contains("| 100 | wgc | 3 | 12.0 ± 5.0 | 40.0 ± 24.8 | 13.0 ± 5.0 | 6 ± 5 | 20.0 ± 0.0 | 50.0 ± 0.0 | 25.0 ± 0.0 |"), "{c}");
+}
+
+fn spread(sample: &[f64]) -> Spread {
+    Spread::of(sample.to_vec())
+}
+
+#[test]
+fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
+    let settings = Settings {
+        strategy: "wgc".into(),
+        fleet: 5,
+        seed: 1,
+        end: 600.0,
+        network: "n".into(),
+        sumo_dispatch: "traci".into(),
+        sumo_dispatch_period: 60.0,
+        sumo_idle: "randomCircling".into(),
+        extra: Default::default(),
+    };
+    let s = Summary {
+        settings,
+        drivers: DriverStats {
+            time_to_allocation: spread(&[10.0, 20.0, 30.0]),
+            censored: spread(&[100.0, 300.0]),
+        },
+        passengers: PassengerStats {
+            requests: 40,
+            served: 10,
+            delivered: 8,
+            in_vehicle: 2,
+            abandoned: 25,
+            still_waiting: 5,
+            assigned: 1,
+            waiting: 4,
+            wait: spread(&[5.0, 7.0]),
+            wait_for_match: spread(&[1.0]),
+        },
+        distance: DistanceStats {
+            total_km: 1.0,
+            occupied_km: 0.5,
+            empty_km: 0.5,
+            empty_km_per_served: Some(0.05),
+        },
+        recommendations: 0,
+    };
+    let m = RunMetrics::from_summary(&s);
+    assert_eq!((m.alloc_count, m.censored), (3, 2));
+    assert_eq!(m.alloc_mean, Some(20.0));
+    assert_eq!(m.alloc_worst, Some(30.0));
+    // (10 + 20 + 30 + 100 + 300) / 5 = 92; the open 300 s spell is the worst so far.
+    assert_eq!(m.alloc_mean_incl_censored, Some(92.0));
+    assert_eq!(m.alloc_worst_incl_censored, Some(300.0));
+    assert_eq!(m.wait_mean, Some(6.0));
+    assert_eq!(m.percent_of_requests(m.abandoned), Some(62.5));
+}

@@ -1,0 +1,231 @@
+//! `wgc-sumo sweep` and `run-spec` end to end on headless SUMO (grid10, tiny fleets,
+//! 60 s): a sweep completes; killed after its first finished run and resumed, it
+//! reruns nothing that had finished and ends with the same table as a sweep never
+//! interrupted; `run-spec` on a sweep's spec file gives the same summary. These need
+//! SUMO (scripts/test installs it) and fail, never skip, without it.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant, SystemTime};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"));
+    c.current_dir(root());
+    c
+}
+
+/// 2 fleets x 2 strategies x 2 seeds = 8 runs of 60 s.
+fn sweep_cmd(out: &Path, resume: bool) -> Command {
+    let mut c = bin();
+    c.args([
+        "sweep",
+        "nets/grid10.sumocfg",
+        "--fleet",
+        "20,40",
+        "--seeds",
+        "2",
+        "--strategies",
+        "random,greedy",
+        "--end",
+        "60",
+        "-j",
+        "2",
+        "--quiet",
+        "--out",
+    ])
+    .arg(out);
+    if resume {
+        c.arg("--resume");
+    }
+    c
+}
+
+fn ok(o: &Output) -> String {
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "wgc-sumo failed ({}):\nstdout:\n{stdout}\nstderr:\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    stdout
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{} should exist: {e}", p.display()))
+}
+
+const IDS: [&str; 8] = [
+    "random-n20-s1",
+    "greedy-n20-s1",
+    "random-n20-s2",
+    "greedy-n20-s2",
+    "random-n40-s1",
+    "greedy-n40-s1",
+    "random-n40-s2",
+    "greedy-n40-s2",
+];
+
+/// The runs with a result.json, and when each was written.
+fn finished(dir: &Path) -> BTreeMap<String, SystemTime> {
+    IDS.iter()
+        .filter_map(|id| {
+            let p = dir.join("runs").join(id).join("result.json");
+            let t = std::fs::metadata(&p).and_then(|m| m.modified()).ok()?;
+            Some((id.to_string(), t))
+        })
+        .collect()
+}
+
+fn index_lines(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("runs.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("each index line is JSON"))
+        .collect()
+}
+
+#[test]
+fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let whole = tmp.path().join("whole");
+    let cut = tmp.path().join("cut");
+
+    // Uninterrupted.
+    let stdout = ok(&sweep_cmd(&whole, false).output().expect("wgc-sumo runs"));
+    assert!(
+        stdout.contains("8 runs now, 0 already finished"),
+        "{stdout}"
+    );
+    assert_eq!(finished(&whole).len(), 8);
+    assert_eq!(index_lines(&whole).len(), 8);
+    for id in IDS {
+        let spec = whole.join("specs").join(format!("{id}.json"));
+        let s: serde_json::Value = serde_json::from_str(&read(&spec)).expect("spec is JSON");
+        assert_eq!(s["backend"], "traci");
+        assert!(s["scenario"]["fleet"]["size"].as_u64().is_some(), "{s}");
+        let summary = read(&whole.join("runs").join(id).join("summary.json"));
+        assert!(summary.contains("\"requests\""), "{summary}");
+    }
+    let csv = read(&whole.join("table.csv"));
+    assert_eq!(csv.lines().count(), 1 + 4 * 8, "{csv}");
+    assert!(csv.contains("random,20,alloc_mean_s,"), "{csv}");
+    let md = read(&whole.join("table.md"));
+    assert!(
+        md.contains("| 20 | Mean |") && md.contains("| 40 | Mean |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("|  | Worst |") && md.contains("|  | Open spells |"),
+        "{md}"
+    );
+    for svg in ["alloc_mean_vs_fleet.svg", "alloc_worst_vs_fleet.svg"] {
+        assert!(read(&whole.join(svg)).contains("<polyline"), "{svg}");
+    }
+
+    // Killed once the index shows a finished run.
+    let mut child = sweep_cmd(&cut, false)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("wgc-sumo starts");
+    let start = Instant::now();
+    while index_lines(&cut).is_empty() {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no run finished in 2 minutes"
+        );
+        if let Ok(Some(status)) = child.try_wait() {
+            panic!("the sweep ended ({status}) before it was killed");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().expect("kill the sweep");
+    let _ = child.wait();
+    // Its runs see their stdin close and stop; give them a moment.
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = finished(&cut);
+    assert!(!before.is_empty());
+    assert!(
+        before.len() < 8,
+        "every run finished before the kill: nothing to resume"
+    );
+    let indexed = index_lines(&cut).len();
+
+    let stdout = ok(&sweep_cmd(&cut, true).output().expect("wgc-sumo runs"));
+    let expect = format!(
+        "{} runs now, {} already finished (skipped)",
+        8 - before.len(),
+        before.len()
+    );
+    assert!(stdout.contains(&expect), "{expect:?} not in:\n{stdout}");
+    let after = finished(&cut);
+    assert_eq!(after.len(), 8);
+    for (id, t) in &before {
+        assert_eq!(after.get(id), Some(t), "{id} was rerun");
+    }
+    assert_eq!(index_lines(&cut).len(), indexed + 8 - before.len());
+    assert_eq!(read(&cut.join("table.csv")), csv);
+    assert_eq!(read(&cut.join("table.md")), md);
+
+    // A second resume has nothing left to do.
+    let stdout = ok(&sweep_cmd(&cut, true).output().expect("wgc-sumo runs"));
+    assert!(
+        stdout.contains("0 runs now, 8 already finished"),
+        "{stdout}"
+    );
+
+    // run-spec on a sweep's spec file, written elsewhere, gives the same summary.
+    let id = "greedy-n40-s2";
+    let mut spec: serde_json::Value =
+        serde_json::from_str(&read(&whole.join("specs").join(format!("{id}.json"))))
+            .expect("spec JSON");
+    let alone = tmp.path().join("alone");
+    spec["out_dir"] = serde_json::Value::String(alone.display().to_string());
+    let file = tmp.path().join("one.json");
+    std::fs::write(&file, spec.to_string()).expect("write spec");
+    ok(&bin()
+        .args(["run-spec", "--quiet"])
+        .arg(&file)
+        .output()
+        .expect("wgc-sumo runs"));
+    assert_eq!(
+        read(&alone.join("summary.json")),
+        read(&whole.join("runs").join(id).join("summary.json"))
+    );
+    let rec: serde_json::Value =
+        serde_json::from_str(&read(&alone.join("result.json"))).expect("result JSON");
+    let rec_sweep: serde_json::Value =
+        serde_json::from_str(&read(&whole.join("runs").join(id).join("result.json")))
+            .expect("result JSON");
+    assert_eq!(rec["metrics"], rec_sweep["metrics"]);
+}
+
+#[test]
+fn run_spec_rejects_bad_files_clearly() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let cases = [
+        ("{not json", "is not a run spec"),
+        (
+            r#"{"sumocfg":"nets/grid10.sumocfg","strategy":"teleport","fleet":5,"seed":1,"end":60,"out_dir":"x","scenario":{}}"#,
+            "unknown strategy",
+        ),
+        (
+            r#"{"sumocfg":"nets/grid10.sumocfg","strategy":"random","fleet":5,"seed":1,"end":60,"backend":"carrier-pigeon","out_dir":"x","scenario":{}}"#,
+            "unknown variant",
+        ),
+    ];
+    for (i, (text, expect)) in cases.iter().enumerate() {
+        let f = tmp.path().join(format!("bad{i}.json"));
+        std::fs::write(&f, text).expect("write");
+        let o = bin().arg("run-spec").arg(&f).output().expect("runs");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(expect), "{expect:?} not in {err}");
+    }
+}
