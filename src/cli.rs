@@ -539,6 +539,10 @@ pub struct SweepCommon {
     /// Skip runs whose result.json is complete (an interrupted sweep continues).
     #[arg(long)]
     pub resume: bool,
+    /// Run nothing: tabulate the runs already finished (of a sweep still going, or
+    /// cut short).
+    #[arg(long)]
+    pub table_only: bool,
     /// Simulated seconds per run (default: the scenario's, 600).
     #[arg(long)]
     pub end: Option<f64>,
@@ -701,6 +705,7 @@ fn execute_sweep(
         specs: plan.specs.clone(),
         jobs: c.jobs,
         resume: c.resume,
+        collect_only: c.table_only,
         exe,
         child_args,
         progress: !c.quiet,
@@ -740,6 +745,13 @@ fn finish_sweep(outcome: &sweep::SweepOutcome, dir: &Path, files: &[&str]) -> Re
         outcome.wall_seconds,
         busy
     );
+    if !outcome.pending.is_empty() {
+        println!(
+            "{} runs not finished yet (--table-only): {}",
+            outcome.pending.len(),
+            outcome.pending.join(", ")
+        );
+    }
     println!("outputs in {}:", dir.display());
     for f in files
         .iter()

@@ -3,6 +3,9 @@ use std::fmt::Write;
 use super::axis::{label, nice_ticks};
 use super::{esc, PALETTE};
 
+/// One bar: its height and, optionally, the half-width of an error whisker.
+pub type Bar = (f64, Option<f64>);
+
 /// Grouped bars: a group per category (e.g. a metric), a bar per series (e.g. a
 /// strategy) in the series' palette colour, each with an optional error whisker.
 #[derive(Debug, Clone)]
@@ -12,7 +15,7 @@ pub struct BarChart {
     pub groups: Vec<String>,
     /// (name, one value per group, with an optional half-width); a missing value
     /// leaves a gap.
-    pub series: Vec<(String, Vec<Option<(f64, Option<f64>)>>)>,
+    pub series: Vec<(String, Vec<Option<Bar>>)>,
     pub width: f64,
     pub height: f64,
 }

@@ -7,7 +7,7 @@ mod bars;
 mod chart;
 mod map;
 
-pub use bars::BarChart;
+pub use bars::{Bar, BarChart};
 pub use chart::{LineChart, Series};
 pub use map::{EdgeMap, MapLayer};
 

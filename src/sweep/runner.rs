@@ -35,6 +35,9 @@ pub struct SweepConfig {
     pub jobs: usize,
     /// Skip runs whose `result.json` is complete; otherwise every run is redone.
     pub resume: bool,
+    /// Run nothing: only collect the runs already finished (implies `resume`), to
+    /// tabulate a sweep that is still going or was cut short.
+    pub collect_only: bool,
     /// The program started as `EXE run-spec FILE`: normally the current executable.
     pub exe: PathBuf,
     /// Arguments added after `run-spec FILE` (e.g. `--sumo-bin PATH`).
@@ -60,6 +63,8 @@ pub struct SweepOutcome {
     /// Ids of the runs run now, and of those skipped as already finished.
     pub ran: Vec<String>,
     pub skipped: Vec<String>,
+    /// Ids of runs left to do (with `collect_only`).
+    pub pending: Vec<String>,
     pub failed: Vec<Failure>,
     pub wall_seconds: f64,
 }
@@ -92,7 +97,8 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
         s.save(f)?;
     }
     let index = cfg.dir.join(INDEX_FILE);
-    if !cfg.resume {
+    let resume = cfg.resume || cfg.collect_only;
+    if !resume {
         write_atomic(&index, "")?;
     }
 
@@ -100,11 +106,12 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
     let mut todo = VecDeque::new();
     let mut skipped = Vec::new();
     for (i, s) in cfg.specs.iter().enumerate() {
-        match s.finished().filter(|_| cfg.resume) {
+        match s.finished().filter(|_| resume) {
             Some(rec) => {
                 skipped.push(rec.id.clone());
                 records[i] = Some(rec);
             }
+            None if cfg.collect_only => todo.push_back(i),
             None => {
                 // A stale result must not make a half-redone run look finished.
                 let stale = s.result_path();
@@ -122,6 +129,16 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
         }
     }
 
+    if cfg.collect_only {
+        return Ok(SweepOutcome {
+            records: records.into_iter().flatten().collect(),
+            ran: Vec::new(),
+            skipped,
+            pending: todo.iter().map(|&i| cfg.specs[i].id()).collect(),
+            failed: Vec::new(),
+            wall_seconds: started.elapsed().as_secs_f64(),
+        });
+    }
     let bar = progress_bar(cfg.progress, cfg.specs.len() as u64);
     bar.set_position(skipped.len() as u64);
     let queue = Mutex::new(todo);
@@ -176,6 +193,7 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
         records: records.into_iter().flatten().collect(),
         ran,
         skipped,
+        pending: Vec::new(),
         failed,
         wall_seconds: started.elapsed().as_secs_f64(),
     })
