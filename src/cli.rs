@@ -558,9 +558,13 @@ pub struct SweepCommon {
     /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).
     #[arg(long)]
     pub sumo_bin: Option<PathBuf>,
-    /// Seconds SUMO may take to answer before it counts as hung.
+    /// Seconds SUMO may take to answer one step before it counts as hung.
     #[arg(long, default_value_t = 60.0)]
     pub timeout: f64,
+    /// The same for the `sumo` strategy: one step of SUMO's greedy dispatch takes
+    /// minutes with thousands of taxis.
+    #[arg(long, default_value_t = 3600.0)]
+    pub sumo_timeout: f64,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -670,7 +674,11 @@ fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Resu
                     end,
                     backend: sweep::Backend::Traci,
                     out_dir: PathBuf::new(),
-                    timeout: c.timeout,
+                    timeout: if st == "sumo" {
+                        c.sumo_timeout
+                    } else {
+                        c.timeout
+                    },
                     scenario: s,
                 };
                 spec.scenario = spec.scenario();

@@ -249,17 +249,17 @@ fn run_child(cfg: &SweepConfig, spec: &RunSpec, file: &Path) -> Result<RunRecord
     })
 }
 
-/// The last non-empty line of a log, where the child's error message is.
+/// The child's error message: the last line of its log naming an error, else the
+/// last non-empty line.
 fn last_line(log: &Path) -> String {
-    std::fs::read_to_string(log)
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .rev()
-                .find(|l| !l.trim().is_empty())
-                .map(String::from)
-        })
-        .unwrap_or_else(|| "no output".into())
+    let text = std::fs::read_to_string(log).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    lines
+        .iter()
+        .rev()
+        .find(|l| l.contains("error:"))
+        .or(lines.last())
+        .map_or_else(|| "no output".to_string(), |l| l.to_string())
 }
 
 fn append_line(path: &Path, line: &str) -> Result<(), SweepError> {

@@ -112,10 +112,12 @@ impl RunSpec {
             .map_err(|e| bad(format!("scenario: {e}")))
     }
 
-    /// Two specs describe the same run, wherever their outputs go.
+    /// Two specs describe the same run, wherever their outputs go and however long
+    /// SUMO may take per step (neither changes what the run computes).
     pub fn same_run(&self, other: &RunSpec) -> bool {
         let mut a = self.clone();
         a.out_dir = other.out_dir.clone();
+        a.timeout = other.timeout;
         a == *other
     }
 
