@@ -1,0 +1,92 @@
+//! Run specs as files: a spec survives its JSON round trip exactly (a sweep's spec
+//! file is the run), and a finished result is recognised only for the same run.
+
+use std::path::PathBuf;
+
+use wgc_sumo::demand::Scenario;
+use wgc_sumo::sweep::{Backend, RunMetrics, RunRecord, RunSpec};
+
+fn spec(dir: &std::path::Path) -> RunSpec {
+    let mut scenario = Scenario::default();
+    scenario.demand.sinusoid.phase = 0.1 + 0.2; // not exactly representable
+    RunSpec {
+        sumocfg: PathBuf::from("nets/grid10.sumocfg"),
+        strategy: "wgc".into(),
+        fleet: 300,
+        seed: 7,
+        end: 120.0,
+        backend: Backend::Traci,
+        out_dir: dir.join("run"),
+        timeout: 60.0,
+        scenario,
+    }
+}
+
+#[test]
+fn a_spec_round_trips_and_applies_its_fleet_seed_and_end() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let s = spec(tmp.path());
+    let file = tmp.path().join("s.json");
+    s.save(&file).expect("save");
+    let back = RunSpec::load(&file).expect("load");
+    assert_eq!(back, s);
+    assert_eq!(s.id(), "wgc-n300-s7");
+    let sc = s.scenario();
+    assert_eq!((sc.fleet.size, sc.run.seed, sc.run.end), (300, 7, 120.0));
+    let cfg = s.run_config(None, false);
+    assert_eq!(cfg.strategy, "wgc");
+    assert_eq!(cfg.out_dir, s.out_dir);
+    assert_eq!(cfg.read_timeout.as_secs(), 60);
+}
+
+#[test]
+fn a_result_counts_only_for_the_same_run() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let s = spec(tmp.path());
+    assert!(s.finished().is_none(), "nothing written yet");
+    let rec = RunRecord {
+        id: s.id(),
+        metrics: RunMetrics {
+            alloc_count: 1,
+            alloc_mean: Some(1.0),
+            alloc_worst: Some(1.0),
+            censored: 0,
+            alloc_mean_incl_censored: Some(1.0),
+            alloc_worst_incl_censored: Some(1.0),
+            requests: 1,
+            served: 1,
+            abandoned: 0,
+            wait_mean: Some(2.0),
+        },
+        wall_seconds: 0.5,
+        spec: s.clone(),
+    };
+    rec.save().expect("save result");
+    assert_eq!(s.finished(), Some(rec.clone()));
+    // Another timeout changes nothing the run computes: still finished.
+    let mut t = s.clone();
+    t.timeout = 3600.0;
+    assert!(t.finished().is_some());
+    // Another seed, horizon or scenario is another run.
+    let mut u = s.clone();
+    u.end = 121.0;
+    assert!(u.finished().is_none());
+    let mut v = s.clone();
+    v.scenario.patience.mean = 10.0;
+    assert!(v.finished().is_none());
+    // A truncated result is not a result.
+    std::fs::write(s.result_path(), "{\"id\":").expect("write");
+    assert!(s.finished().is_none());
+}
+
+#[test]
+fn bad_values_are_refused_with_the_run_named() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let mut s = spec(tmp.path());
+    s.end = -1.0;
+    let e = s.validate().expect_err("negative end").to_string();
+    assert!(e.contains("wgc-n300-s7") && e.contains("end"), "{e}");
+    let mut s = spec(tmp.path());
+    s.scenario.patience.mean = -5.0;
+    assert!(s.validate().is_err());
+}
