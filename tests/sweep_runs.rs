@@ -229,3 +229,42 @@ fn run_spec_rejects_bad_files_clearly() {
         assert!(err.contains(expect), "{expect:?} not in {err}");
     }
 }
+
+#[test]
+fn compare_tabulates_every_strategy_on_the_same_demand() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let out = tmp.path().join("cmp");
+    let stdout = ok(&bin()
+        .args([
+            "compare",
+            "nets/grid10.sumocfg",
+            "--fleet",
+            "20",
+            "--seeds",
+            "2",
+            "--strategies",
+            "random,sumo",
+            "--end",
+            "60",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .expect("wgc-sumo runs"));
+    assert!(stdout.contains("4 runs now"), "{stdout}");
+    let md = read(&out.join("table.md"));
+    assert!(
+        md.contains("| 20 | random | 2 |") && md.contains("| 20 | sumo | 2 |"),
+        "{md}"
+    );
+    assert!(md.contains("Student t"), "{md}");
+    // Same demand per seed: both strategies saw the same requests.
+    let requests = |id: &str| read(&out.join("runs").join(id).join("requests.csv"));
+    assert_eq!(requests("random-n20-s1"), requests("sumo-n20-s1"));
+    assert_ne!(requests("random-n20-s1"), requests("random-n20-s2"));
+    let svg = read(&out.join("compare.svg"));
+    assert!(svg.contains("<rect") && svg.contains("random") && svg.contains("sumo"));
+    let csv = read(&out.join("table.csv"));
+    assert_eq!(csv.lines().count(), 1 + 2 * 8, "{csv}");
+}

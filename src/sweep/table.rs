@@ -347,7 +347,9 @@ spells only. Spells still open at the end are censored: **Open spells** counts t
 per run, and **Mean incl. open (≥)** averages completed and open spells together, \
 the open ones at their length so far, so it is a lower bound of the true mean. When \
 many spells are open (large fleets), the completed-spell mean is biased low: only \
-the short spells had time to end; read it with the open-spell count.\n\n\
+the short spells had time to end; read it with the open-spell count. For `sumo` \
+(SUMO's own dispatch) a taxi counts as allocated at the pickup, since SUMO's \
+dispatchers are seen only then, so its times include the drive to the passenger.\n\n\
 The `paper` columns are the published Table I of the Wise Goose Chase paper: its \
 own fluid model (CTMC drivers, forward Euler, 10 s mean patience, 100 trials), \
 not SUMO. They are there for the shape of the comparison, not for equality.\n"
