@@ -19,4 +19,5 @@ pub mod output;
 pub mod path;
 pub mod plot;
 pub mod strategy;
+pub mod sweep;
 pub mod traci;
