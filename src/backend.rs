@@ -170,7 +170,8 @@ pub enum SimError {
 }
 
 /// Which simulator implementation a run drives (`--backend`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// SUMO as a child process over a TraCI socket: any SUMO build, and `sumo-gui`.
     #[default]

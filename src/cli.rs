@@ -531,6 +531,9 @@ fn forecast_cmd(a: ForecastArgs) -> Result<()> {
 pub struct SweepCommon {
     /// The SUMO configuration naming the network.
     pub sumocfg: PathBuf,
+    /// traci or libsumo (one SUMO per run either way: each run is its own process).
+    #[arg(long, default_value_t = Backend::Traci)]
+    pub backend: Backend,
     /// The scenario; `--seed` is the first seed (seeds are consecutive from it).
     #[command(flatten)]
     pub scenario: ScenarioArgs,
@@ -663,6 +666,9 @@ fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Resu
             );
         }
     }
+    if c.backend == Backend::Libsumo && !wgc_sumo::libsumo::AVAILABLE {
+        return Err(wgc_sumo::libsumo::LibsumoError::NotBuilt.into());
+    }
     let sumocfg = std::path::absolute(&c.sumocfg)
         .with_context(|| format!("cannot resolve {}", c.sumocfg.display()))?;
     let first = base.run.seed;
@@ -681,7 +687,7 @@ fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Resu
                     fleet,
                     seed: first + k,
                     end,
-                    backend: sweep::Backend::Traci,
+                    backend: c.backend,
                     out_dir: PathBuf::new(),
                     timeout: if st == "sumo" {
                         c.sumo_timeout

@@ -265,9 +265,10 @@ fn finish<S: Simulation>(
     };
     let mut settings = settings;
     if let Err(e) = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref()) {
-        settings
-            .extra
-            .insert("status".into(), format!("aborted at t = {reached}: {}", super::error_chain(e)));
+        settings.extra.insert(
+            "status".into(),
+            format!("aborted at t = {reached}: {}", super::error_chain(e)),
+        );
     }
     let summary = Summary::from_events(ctl.log.events(), settings)?;
     write_summary_json(&files.summary, &summary)?;

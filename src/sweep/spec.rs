@@ -17,14 +17,7 @@ use crate::metrics::{round3, Summary};
 /// The file in a run's directory that marks it finished.
 pub const RESULT_FILE: &str = "result.json";
 
-/// How the controller talks to SUMO.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Backend {
-    /// SUMO as a child process over a TraCI socket.
-    #[default]
-    Traci,
-}
+pub use crate::backend::Backend;
 
 /// Everything one run needs. `fleet`, `seed` and `end` win over the same fields of
 /// `scenario` (which is otherwise used as is: inline, so the file alone is the run).
@@ -78,6 +71,7 @@ impl RunSpec {
             sumo_bin,
             progress,
             read_timeout: Duration::from_secs_f64(self.timeout),
+            backend: self.backend,
         }
     }
 
