@@ -564,7 +564,7 @@ pub struct SweepCommon {
     /// the `sumo` strategy runs only `--sumo-large-seeds` seeds (said in the table).
     #[arg(long, default_value_t = 2000)]
     pub sumo_large_fleet: usize,
-    /// Seeds of `sumo` at those fleets (docs/bench-sweep.md has the costs).
+    /// Seeds of `sumo` at those fleets (docs/BENCHMARKS.md has the costs).
     #[arg(long, default_value_t = 2)]
     pub sumo_large_seeds: u64,
     /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).

@@ -3,7 +3,7 @@
 //! [`crate::backend::Simulation`] as TraCI and observing exactly what it observes.
 //! No socket, no second process, a fixed number of Python calls per step; the
 //! Python objects those calls build make it no faster than TraCI on a large
-//! fleet (docs/bench-libsumo.md). Built with cargo feature `libsumo`; without it,
+//! fleet (docs/BENCHMARKS.md). Built with cargo feature `libsumo`; without it,
 //! [`LibsumoSimulation::launch`] says how to rebuild. One SUMO per process: a
 //! second simulation waits until the first is closed. How Python is found:
 //! docs/libsumo.md.
