@@ -442,6 +442,10 @@ fn forecast_cmd(a: ForecastArgs) -> Result<()> {
     let (net, _s, off) = offline_forecast(&a.inputs)?;
     let f = off.forecast();
     let write = |p: &Path, text: String| -> Result<()> {
+        if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+        }
         std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))
     };
     let mut csv =

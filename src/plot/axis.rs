@@ -25,10 +25,13 @@ pub(crate) fn nice_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64, f64
     let step = [1.0, 2.0, 5.0, 10.0]
         .iter()
         .map(|m| m * mag)
-        .find(|s| *s >= raw)
+        // A little slack so 1000.0000001 / 5 still takes the step of 200.
+        .find(|s| *s >= raw * (1.0 - 1e-3))
         .unwrap_or(10.0 * mag);
-    let start = (lo / step).floor() * step;
-    let end = (hi / step).ceil() * step;
+    // Values a rounding error past a tick (600.3 s from 667 steps of 0.9 s) do not
+    // add a whole empty interval.
+    let start = (lo / step + 0.01).floor() * step;
+    let end = (hi / step - 0.01).ceil() * step;
     let n = ((end - start) / step).round() as usize;
     let ticks = (0..=n).map(|i| start + i as f64 * step).collect();
     (ticks, start, end)
@@ -58,6 +61,10 @@ mod tests {
         assert_eq!(lo, 0.0);
         assert_eq!(hi, 100.0);
         assert_eq!(t, vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0]);
+        let (_, _, hi) = nice_ticks(0.0, 600.3, 6);
+        assert_eq!(hi, 600.0);
+        let (_, _, hi) = nice_ticks(0.0, 1000.000_000_1, 5);
+        assert_eq!(hi, 1000.0);
         let (t, _, _) = nice_ticks(5.0, 5.0, 4);
         assert!(t.len() >= 2);
         assert_eq!(label(0.5), "0.5");
