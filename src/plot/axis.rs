@@ -63,7 +63,7 @@ mod tests {
         assert_eq!(t, vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0]);
         let (_, _, hi) = nice_ticks(0.0, 600.3, 6);
         assert_eq!(hi, 600.0);
-        let (_, _, hi) = nice_ticks(0.0, 1000.000_000_1, 5);
+        let (_, _, hi) = nice_ticks(0.0, 1_000.000_000_1, 5);
         assert_eq!(hi, 1000.0);
         let (t, _, _) = nice_ticks(5.0, 5.0, 4);
         assert!(t.len() >= 2);
