@@ -57,6 +57,20 @@ pub struct Reservation {
     pub state: i32,
 }
 
+/// Sets each taxi's state from SUMO's fleet lists (`getTaxiFleet(1)` and `(2)`): a
+/// taxi in both is picking up while occupied. Both backends read states this way,
+/// since one list per state is far cheaper than a parameter per taxi.
+pub fn set_fleet_states(taxis: &mut [TaxiObs], pickup: &[String], occupied: &[String]) {
+    use std::collections::HashSet;
+    let pickup: HashSet<&str> = pickup.iter().map(String::as_str).collect();
+    let occupied: HashSet<&str> = occupied.iter().map(String::as_str).collect();
+    for t in taxis {
+        let bits = i32::from(pickup.contains(t.id.as_str()))
+            | (i32::from(occupied.contains(t.id.as_str())) << 1);
+        t.state = TaxiState::from_bits(bits).unwrap_or(TaxiState::Empty);
+    }
+}
+
 /// One taxi as seen after a step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TaxiObs {

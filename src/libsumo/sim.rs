@@ -291,13 +291,7 @@ impl LibsumoSimulation {
         if pickup.is_empty() && occupied.is_empty() {
             return Ok(());
         }
-        let pickup: HashSet<&str> = pickup.iter().map(String::as_str).collect();
-        let occupied: HashSet<&str> = occupied.iter().map(String::as_str).collect();
-        for t in &mut self.obs.taxis {
-            let bits = i32::from(pickup.contains(t.id.as_str()))
-                | (i32::from(occupied.contains(t.id.as_str())) << 1);
-            t.state = TaxiState::from_bits(bits).unwrap_or(TaxiState::Empty);
-        }
+        crate::backend::set_fleet_states(&mut self.obs.taxis, &pickup, &occupied);
         Ok(())
     }
 

@@ -37,6 +37,34 @@ pub(crate) fn nice_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64, f64
     (ticks, start, end)
 }
 
+/// The opening of a chart: the SVG element, a white page and the title centred at `cx`.
+pub(crate) fn svg_open(w: f64, h: f64, cx: f64, title: &str) -> String {
+    format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">
+<rect width="100%" height="100%" fill="white"/>
+<text x="{cx}" y="22" font-size="15" text-anchor="middle">{}</text>
+"#,
+        super::esc(title)
+    )
+}
+
+/// Horizontal grid lines with their labels at the y ticks, across the plot area that
+/// starts at `ml` and is `pw` wide.
+pub(crate) fn y_grid(s: &mut String, ticks: &[f64], sy: impl Fn(f64) -> f64, ml: f64, pw: f64) {
+    use std::fmt::Write;
+    for &t in ticks {
+        let y = sy(t);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{ml}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e5e5e5"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+            ml + pw,
+            ml - 6.0,
+            y + 4.0,
+            label(t)
+        );
+    }
+}
+
 /// Formats a tick label without trailing zeros.
 pub(crate) fn label(v: f64) -> String {
     if v == 0.0 {

@@ -1,6 +1,6 @@
 use std::fmt::Write;
 
-use super::axis::{label, nice_ticks};
+use super::axis::{label, nice_ticks, svg_open, y_grid};
 use super::{esc, PALETTE};
 
 /// One bar: its height and, optionally, the half-width of an error whisker.
@@ -50,27 +50,8 @@ impl BarChart {
         let gw = pw / groups;
         let bw = gw * 0.8 / self.series.len().max(1) as f64;
 
-        let mut s = String::new();
-        let _ = write!(
-            s,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">
-<rect width="100%" height="100%" fill="white"/>
-<text x="{}" y="22" font-size="15" text-anchor="middle">{}</text>
-"#,
-            ml + pw / 2.0,
-            esc(&self.title)
-        );
-        for &t in &yt {
-            let y = sy(t);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{ml}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e5e5e5"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                ml + pw,
-                ml - 6.0,
-                y + 4.0,
-                label(t)
-            );
-        }
+        let mut s = svg_open(w, h, ml + pw / 2.0, &self.title);
+        y_grid(&mut s, &yt, sy, ml, pw);
         for (g, name) in self.groups.iter().enumerate() {
             let _ = writeln!(
                 s,

@@ -1,6 +1,6 @@
 use std::fmt::Write;
 
-use super::axis::{label, nice_ticks};
+use super::axis::{label, nice_ticks, svg_open, y_grid};
 use super::{esc, PALETTE};
 
 /// One named line, optionally with a symmetric error band (e.g. a 95% interval).
@@ -83,27 +83,8 @@ impl LineChart {
         let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| mt + ph - (y - y0) / (y1 - y0) * ph;
 
-        let mut s = String::new();
-        let _ = write!(
-            s,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">
-<rect width="100%" height="100%" fill="white"/>
-<text x="{}" y="22" font-size="15" text-anchor="middle">{}</text>
-"#,
-            ml + pw / 2.0,
-            esc(&self.title)
-        );
-        for &t in &yt {
-            let y = sy(t);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{ml}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e5e5e5"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                ml + pw,
-                ml - 6.0,
-                y + 4.0,
-                label(t)
-            );
-        }
+        let mut s = svg_open(w, h, ml + pw / 2.0, &self.title);
+        y_grid(&mut s, &yt, sy, ml, pw);
         for &t in &xt {
             let x = sx(t);
             let _ = writeln!(
