@@ -12,20 +12,18 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use wgc_sumo::net::paths::{free_flow, Dijkstra};
 use wgc_sumo::net::{EdgeIdx, Network};
 
-fn shared(rel: &str) -> PathBuf {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/nets")
-        .join(rel);
+fn repo_net(rel: &str) -> PathBuf {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("nets").join(rel);
     assert!(
         path.is_file(),
-        "missing {}: the benchmark needs the shared networks beside the repository",
+        "missing {}: the benchmark reads the networks in the repository's nets/",
         path.display()
     );
     path
 }
 
 fn net_parse(c: &mut Criterion) {
-    let ingolstadt = shared("ingolstadt/ingolstadt_taxi.net.xml.gz");
+    let ingolstadt = repo_net("ingolstadt/ingolstadt_taxi.net.xml.gz");
     let grid10 = Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/grid10.net.xml");
     let mut g = c.benchmark_group("net_parse");
     g.sample_size(20);
@@ -42,7 +40,7 @@ fn net_parse(c: &mut Criterion) {
 
     // Trip-return times toward one destination (tau_eu for one u), the workspace
     // reused as the forecast would.
-    let net = Network::load_for_taxis(&ingolstadt).expect("the shared network loads");
+    let net = Network::load_for_taxis(&ingolstadt).expect("the Ingolstadt network loads");
     let mut d = Dijkstra::new(&net);
     let u = net.edge(EdgeIdx(0)).to;
     c.bench_function("ingolstadt_dijkstra_to_node", |b| {

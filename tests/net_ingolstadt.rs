@@ -1,5 +1,6 @@
-//! The real city network shared beside the repository: it must load, with plausible
-//! counts, and every taxi edge of the prepared file must reach every other.
+//! The real city network kept in `nets/ingolstadt/` (with its NOTICE and licence):
+//! it must load, with plausible counts, and every taxi edge of the prepared file must
+//! reach every other.
 
 use std::path::PathBuf;
 
@@ -7,12 +8,11 @@ use wgc_sumo::net::{LoadOptions, Network};
 
 fn ingolstadt(name: &str) -> PathBuf {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/nets/ingolstadt")
+        .join("nets/ingolstadt")
         .join(name);
     assert!(
         path.is_file(),
-        "missing {}: the tests need the shared networks beside the repository \
-         (a copy of shared/ next to the clone)",
+        "missing {}: the Ingolstadt network is part of the repository (nets/ingolstadt/)",
         path.display()
     );
     path

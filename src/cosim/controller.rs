@@ -15,7 +15,7 @@ use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::strategy::{IdleAt, Observed, OccupiedTaxi, Strategy, StrategyCtx};
 
 /// A cruising taxi keeps at least this many edges ahead of it, so SUMO's
-/// randomCircling never steps in (SUMO-NOTES: it acts below 2 edges or 200 m).
+/// randomCircling never steps in (docs/sumo.md: it acts below 2 edges or 200 m).
 pub const MIN_AHEAD: usize = 3;
 
 /// Who matches passengers to taxis.

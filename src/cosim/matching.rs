@@ -28,7 +28,7 @@ pub struct Waiting {
 
 /// Pairs passengers with taxis on the same edge. A taxi can stop for a passenger only
 /// if it is at least `margin` metres before them: closer, SUMO would send it round the
-/// block (SUMO-NOTES: braking distance at 13.9 m/s is about 21 m). Passengers are taken
+/// block (docs/sumo.md: braking distance at 13.9 m/s is about 21 m). Passengers are taken
 /// oldest first; each gets the nearest taxi behind them. Returns (taxi, request) pairs.
 pub fn match_en_route(
     taxis: &[IdleTaxi],

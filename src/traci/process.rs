@@ -18,7 +18,7 @@ const STDERR_KEEP: usize = 16 * 1024;
 
 /// What SUMO is started with. The co-simulation needs the `traci` dispatch
 /// algorithm (SUMO only tracks reservations, the client dispatches) and
-/// `randomCircling` idling (see SUMO-NOTES): these are the defaults.
+/// `randomCircling` idling (docs/sumo.md): these are the defaults.
 #[derive(Debug, Clone)]
 pub struct SumoConfig {
     /// The `sumo` binary; found by [`locate`] when `None`.

@@ -82,7 +82,7 @@ impl ReservationFilter {
     pub const RETRIEVED: Self = ReservationFilter(2);
     pub const ASSIGNED: Self = ReservationFilter(4);
     pub const ON_BOARD: Self = ReservationFilter(8);
-    /// New or retrieved and not yet dispatched: the waiting ones (SUMO-NOTES).
+    /// New or retrieved and not yet dispatched: the waiting ones (docs/sumo.md).
     pub const WAITING: Self = ReservationFilter(3);
 }
 

@@ -872,7 +872,7 @@ mod tests {
 
     #[test]
     fn get_request_matches_bytes_seen_from_python_traci() {
-        // getTaxiReservations(0), as in SUMO-NOTES.
+        // getTaxiReservations(0), bytes recorded from Python traci (docs/traci.md).
         let mut buf = Vec::new();
         put_get(
             &mut buf,

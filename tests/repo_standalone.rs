@@ -1,0 +1,61 @@
+//! The repository stands alone: a clone has no sibling folders, so no source, test,
+//! bench, script or doc may point outside it, and the networks it ships carry their
+//! licence notices.
+
+use std::path::{Path, PathBuf};
+
+fn files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if name.starts_with('.') || name == "target" || name == "out" {
+            continue;
+        }
+        if path.is_dir() {
+            files(&path, out);
+        } else {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn nothing_in_the_repository_reads_a_sibling_folder() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut all = Vec::new();
+    files(root, &mut all);
+    // Spelled in two pieces so that this file does not match itself.
+    let needle = format!("../{}", "shared");
+    let mut offenders = Vec::new();
+    for path in &all {
+        let Ok(text) = std::fs::read_to_string(path) else {
+            continue; // binary (gzip networks, byte fixtures)
+        };
+        for (n, line) in text.lines().enumerate() {
+            if line.contains(&needle) {
+                offenders.push(format!("{}:{}: {line}", path.display(), n + 1));
+            }
+        }
+    }
+    assert!(offenders.len() < all.len(), "walked {} files", all.len());
+    assert!(
+        offenders.is_empty(),
+        "these lines read outside the repository:\n{}",
+        offenders.join("\n")
+    );
+}
+
+#[test]
+fn shipped_city_networks_carry_their_notice_and_licence() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/ingolstadt");
+    for f in [
+        "NOTICE.md",
+        "LICENSE-Apache-2.0.md",
+        "ingolstadt_taxi.net.xml.gz",
+        "ingolstadt.net.xml.gz",
+    ] {
+        assert!(dir.join(f).is_file(), "nets/ingolstadt/{f} is missing");
+    }
+    let notice = std::fs::read_to_string(dir.join("NOTICE.md")).unwrap();
+    assert!(notice.contains("Apache License 2.0") && notice.contains("OpenStreetMap"));
+}
