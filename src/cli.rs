@@ -73,6 +73,10 @@ pub struct RunArgs {
     /// Simulated seconds.
     #[arg(long)]
     pub end: Option<f64>,
+    /// Seconds at the start excluded from every metric (the summary also reports
+    /// the window [0, end - warmup) without it).
+    #[arg(long)]
+    pub warmup: Option<f64>,
     /// Output directory. Default: out/<stem>-<strategy>-n<fleet>-s<seed>.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -200,6 +204,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     if let Some(e) = a.end {
         s.run.end = e;
     }
+    if let Some(w) = a.warmup {
+        s.run.warmup = w;
+    }
     if let Some(d) = a.sumo_dispatch {
         s.sumo.dispatch_algorithm = d;
     }
@@ -312,6 +319,32 @@ fn print_report(r: &RunReport) {
         "  requests {}: served {} ({} delivered), abandoned {}, still waiting {}",
         p.requests, p.served, p.delivered, p.abandoned, p.still_waiting
     );
+    if let Some(b) = &s.bound {
+        println!(
+            "  demand bound (ideal fleet, rides at {:.2} x free flow): mean time to allocation incl. open {} s, served {}",
+            b.slowdown,
+            secs(b.mean_incl_open),
+            b.served
+        );
+    }
+    if s.window.from > 0.0 {
+        println!(
+            "  (measured over [{}, {}) s after a warm-up of {} s)",
+            s.window.from, s.window.to, s.window.from
+        );
+    }
+    if let Some(nw) = &s.no_warmup {
+        let a = &nw.drivers.time_to_allocation;
+        println!(
+            "  without warm-up, [0, {}) s: time to allocation mean {} s (n = {}), {} open; served {}, abandoned {}",
+            nw.window.to,
+            secs(a.mean),
+            a.count,
+            nw.drivers.censored.count,
+            nw.passengers.served,
+            nw.passengers.abandoned
+        );
+    }
     println!(
         "  empty km per served trip: {}   (empty {:.1} km of {:.1} km driven)",
         s.distance
@@ -561,6 +594,10 @@ pub struct SweepCommon {
     /// Simulated seconds per run (default: the scenario's, 600).
     #[arg(long)]
     pub end: Option<f64>,
+    /// Seconds at the start of each run excluded from every metric (default: the
+    /// scenario's, 0); the tables then also show the window [0, end - warmup).
+    #[arg(long)]
+    pub warmup: Option<f64>,
     /// The sweep's directory.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -654,8 +691,17 @@ fn run_spec_cmd(a: RunSpecArgs) -> Result<()> {
 /// One spec per (fleet, seed, strategy), all on the same scenario.
 fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Result<SweepPlan> {
     let cfg_file = cosim::sumocfg::SumoCfg::read(&c.sumocfg)?;
-    let base = load_scenario(&c.scenario, Some(&cfg_file.companion_scenario()))?;
+    let mut base = load_scenario(&c.scenario, Some(&cfg_file.companion_scenario()))?;
     let end = c.end.unwrap_or(base.run.end);
+    if let Some(w) = c.warmup {
+        base.run.warmup = w;
+    }
+    if !(base.run.warmup >= 0.0 && base.run.warmup < end) {
+        bail!(
+            "--warmup must be at least 0 and shorter than the run ({end} s), not {}",
+            base.run.warmup
+        );
+    }
     if fleets.is_empty() || fleets.contains(&0) {
         bail!("--fleet needs one or more fleet sizes above zero");
     }

@@ -92,7 +92,7 @@ impl EventKind {
 /// predicted E\[T_alloc\] of a recommendation; `path` is space-separated edge ids.
 pub const EVENTS_HEADER: &str = "time,event,taxi,person,reservation,edge,dest,value,odometer,path";
 
-/// Writing `events.csv` failed.
+/// Writing or reading `events.csv` failed.
 #[derive(Debug, thiserror::Error)]
 pub enum EventsError {
     #[error("cannot write events to {path}")]
@@ -101,6 +101,140 @@ pub enum EventsError {
         #[source]
         source: std::io::Error,
     },
+    #[error("cannot read events from {path}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{origin}, line {line}: {message}")]
+    Parse {
+        origin: String,
+        line: usize,
+        message: String,
+    },
+}
+
+/// Splits one CSV line into fields, undoing `csv_field`'s quoting.
+fn split_csv(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            (c, _) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// Reads `events.csv` text back into events (the inverse of [`csv_row`]).
+/// `origin` names the source in errors.
+pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<Event>, EventsError> {
+    let mut lines = text.lines().enumerate();
+    let bad = |line: usize, message: String| EventsError::Parse {
+        origin: origin.to_string(),
+        line: line + 1,
+        message,
+    };
+    match lines.next() {
+        Some((_, h)) if h.trim_end() == EVENTS_HEADER => {}
+        Some((i, h)) => {
+            return Err(bad(
+                i,
+                format!("expected the header {EVENTS_HEADER:?}, found {h:?}"),
+            ))
+        }
+        None => return Err(bad(0, "empty file".into())),
+    }
+    let mut out = Vec::new();
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f = split_csv(line);
+        if f.len() != 10 {
+            return Err(bad(i, format!("{} fields, expected 10", f.len())));
+        }
+        let num = |k: usize, what: &str| -> Result<f64, EventsError> {
+            f[k].parse::<f64>()
+                .map_err(|_| bad(i, format!("{what} {:?} is not a number", f[k])))
+        };
+        let time = num(0, "time")?;
+        let (taxi, person, reservation, edge, dest) = (
+            f[2].clone(),
+            f[3].clone(),
+            f[4].clone(),
+            f[5].clone(),
+            f[6].clone(),
+        );
+        let kind = match f[1].as_str() {
+            "request" => EventKind::Request {
+                person,
+                edge,
+                dest,
+                patience: num(7, "patience")?,
+            },
+            "idle" => EventKind::TaxiIdle {
+                taxi,
+                edge,
+                odometer: num(8, "odometer")?,
+            },
+            "recommendation" => EventKind::Recommendation {
+                taxi,
+                path: f[9].split_whitespace().map(str::to_string).collect(),
+                expected_alloc: if f[7].is_empty() {
+                    None
+                } else {
+                    Some(num(7, "expected time to allocation")?)
+                },
+            },
+            "match" => EventKind::Match {
+                taxi,
+                reservation,
+                person,
+                edge,
+                odometer: num(8, "odometer")?,
+            },
+            "pickup" => EventKind::Pickup {
+                taxi,
+                person,
+                edge,
+                odometer: num(8, "odometer")?,
+            },
+            "dropoff" => EventKind::DropOff {
+                taxi,
+                person,
+                edge,
+                odometer: num(8, "odometer")?,
+            },
+            "abandon" => EventKind::Abandon { person, edge },
+            "end" => EventKind::TaxiEnd {
+                taxi,
+                odometer: num(8, "odometer")?,
+            },
+            other => return Err(bad(i, format!("unknown event {other:?}"))),
+        };
+        out.push(Event { time, kind });
+    }
+    Ok(out)
+}
+
+/// Reads a run's `events.csv`.
+pub fn read_csv(path: &Path) -> Result<Vec<Event>, EventsError> {
+    let text = std::fs::read_to_string(path).map_err(|source| EventsError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_csv(&text, &path.display().to_string())
 }
 
 /// Formats one event as a CSV row (without the line break).

@@ -6,6 +6,8 @@
 //! the cruising path with the least expected time to allocation.
 
 pub mod backend;
+pub mod bound;
+pub mod calibration;
 pub mod cosim;
 pub mod demand;
 pub mod events;

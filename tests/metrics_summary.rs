@@ -13,6 +13,7 @@ fn settings() -> Settings {
         fleet: 3,
         seed: 7,
         end: 100.0,
+        warmup: 0.0,
         network: "nets/grid10.net.xml".into(),
         sumo_dispatch: "traci".into(),
         sumo_dispatch_period: 60.0,
@@ -332,4 +333,48 @@ fn summary_csv_flattens_in_a_fixed_order() {
     assert_eq!(get("drivers.time_to_allocation.mean"), "27.5");
     assert_eq!(get("settings.strategy"), "random");
     assert_eq!(csv, summary_csv(&sum));
+}
+
+#[test]
+fn a_warmup_window_counts_what_starts_in_it_and_reports_the_run_without_it() {
+    let mut st = settings();
+    st.warmup = 30.0;
+    let sum = Summary::from_events(&story(), st).unwrap();
+    assert_eq!((sum.window.from, sum.window.to), (30.0, 100.0));
+    // In [30, 100]: only taxi0's spell from 60 starts there (open, 40 s), and only
+    // p3's request (still waiting).
+    assert_eq!(sum.drivers.time_to_allocation.count, 0);
+    assert_eq!(sum.drivers.censored.count, 1);
+    close(sum.drivers.censored.mean, 40.0);
+    let p = &sum.passengers;
+    assert_eq!((p.requests, p.waiting, p.served), (1, 1, 0));
+    p.accounting().check().unwrap();
+    // Without warm-up: [0, 70], what a 70 s run would report.
+    let nw = sum
+        .no_warmup
+        .as_ref()
+        .expect("a warm-up gives the other window");
+    assert_eq!((nw.window.from, nw.window.to), (0.0, 70.0));
+    assert_eq!(nw.drivers.time_to_allocation.count, 2);
+    close(nw.drivers.time_to_allocation.mean, 27.5);
+    // Open at 70: taxi0 since 60, taxi2 since 0.
+    assert_eq!(nw.drivers.censored.count, 2);
+    close(nw.drivers.censored.mean, 40.0);
+    let q = &nw.passengers;
+    assert_eq!(
+        (
+            q.requests,
+            q.served,
+            q.delivered,
+            q.in_vehicle,
+            q.abandoned,
+            q.waiting
+        ),
+        (4, 2, 1, 1, 1, 1)
+    );
+    // Without a warm-up there is no second window.
+    assert!(Summary::from_events(&story(), settings())
+        .unwrap()
+        .no_warmup
+        .is_none());
 }

@@ -34,6 +34,7 @@ fn metrics(mean: Option<f64>, worst: Option<f64>, censored: usize) -> RunMetrics
         served: 50,
         abandoned: 100,
         wait_mean: Some(20.0),
+        ..Default::default()
     }
 }
 
@@ -183,6 +184,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
         fleet: 5,
         seed: 1,
         end: 600.0,
+        warmup: 0.0,
         network: "n".into(),
         sumo_dispatch: "traci".into(),
         sumo_dispatch_period: 60.0,
@@ -191,6 +193,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
     };
     let s = Summary {
         settings,
+        window: wgc_sumo::metrics::Window::whole(600.0),
         drivers: DriverStats {
             time_to_allocation: spread(&[10.0, 20.0, 30.0]),
             censored: spread(&[100.0, 300.0]),
@@ -214,6 +217,9 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
             empty_km_per_served: Some(0.05),
         },
         recommendations: 0,
+        bound: None,
+        no_warmup: None,
+        calibration: None,
     };
     let m = RunMetrics::from_summary(&s);
     assert_eq!((m.alloc_count, m.censored), (3, 2));

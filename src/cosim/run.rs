@@ -103,6 +103,7 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
         fleet: s.fleet.size,
         seed: s.run.seed,
         end: s.run.end,
+        warmup: s.run.warmup,
         network: net_file.display().to_string(),
         sumo_dispatch: if sumo_mode {
             s.sumo.dispatch_algorithm.clone()
@@ -207,6 +208,8 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         files,
         settings,
         started,
+        plan: &plan,
+        net: &net,
     };
     match cfg.backend {
         Backend::Traci => finish(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
@@ -220,6 +223,8 @@ struct Parts<'a> {
     files: OutputFiles,
     settings: Settings,
     started: Instant,
+    plan: &'a Plan,
+    net: &'a Network,
 }
 
 /// Drives `sim` to the end and writes the outputs; the same for every backend.
@@ -233,6 +238,8 @@ fn finish<S: Simulation>(
         files,
         settings,
         started,
+        plan,
+        net,
     } = parts;
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
@@ -270,7 +277,22 @@ fn finish<S: Simulation>(
             format!("aborted at t = {reached}: {}", super::error_chain(e)),
         );
     }
-    let summary = Summary::from_events(ctl.log.events(), settings)?;
+    let mut summary = Summary::from_events(ctl.log.events(), settings)?;
+    let bound_in = |w| {
+        crate::bound::for_run(
+            net,
+            &plan.requests,
+            &plan.fleet,
+            s.fleet.pickup_duration,
+            s.fleet.dropoff_duration,
+            ctl.log.events(),
+            w,
+        )
+    };
+    summary.bound = Some(bound_in(summary.window));
+    if let Some(nw) = summary.no_warmup.as_mut() {
+        nw.bound = Some(bound_in(nw.window));
+    }
     write_summary_json(&files.summary, &summary)?;
     outcome?;
     ended?;

@@ -338,6 +338,10 @@ impl Default for SumoSettings {
 pub struct RunParams {
     /// Simulated seconds; requests arrive in `[0, end)`.
     pub end: f64,
+    /// Seconds at the start excluded from every metric (the transient: every taxi
+    /// starts idle at t = 0). The summary then also reports `[0, end - warmup)`, the
+    /// same length from t = 0.
+    pub warmup: f64,
     /// SUMO's step length in seconds.
     pub step_length: f64,
     /// The seed every random draw derives from.
@@ -348,6 +352,7 @@ impl Default for RunParams {
     fn default() -> Self {
         RunParams {
             end: 600.0,
+            warmup: 0.0,
             step_length: 1.0,
             seed: 1,
         }
@@ -550,6 +555,14 @@ impl Scenario {
         }
         positive("sumo.dispatch_period", self.sumo.dispatch_period)?;
         positive("run.end", self.run.end)?;
+        nonneg("run.warmup", self.run.warmup)?;
+        if self.run.warmup >= self.run.end {
+            return Err(E::invalid(
+                "run.warmup",
+                self.run.warmup,
+                "must be shorter than run.end",
+            ));
+        }
         positive("run.step_length", self.run.step_length)?;
         Ok(())
     }

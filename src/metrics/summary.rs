@@ -1,6 +1,6 @@
 //! [`Summary`]: the run's statistics, computed from its events alone.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 
 use serde::Serialize;
 
@@ -18,6 +18,9 @@ pub struct Settings {
     /// Simulated seconds.
     #[serde(serialize_with = "ser_f64")]
     pub end: f64,
+    /// Seconds at the start excluded from every metric (`--warmup`); 0 for none.
+    #[serde(serialize_with = "ser_f64")]
+    pub warmup: f64,
     /// The network file, as given.
     pub network: String,
     /// `--device.taxi.dispatch-algorithm` SUMO ran with (`traci` when the
@@ -77,16 +80,71 @@ pub struct DistanceStats {
     pub empty_km_per_served: Option<f64>,
 }
 
+/// The measured window `[from, to]` of simulated time: idle spells that start in it
+/// and requests made in it count, each as it stood at `to` (spells still open then
+/// are censored at `to`). It is closed at `to` because a run's last step is at its
+/// end time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Window {
+    #[serde(serialize_with = "ser_f64")]
+    pub from: f64,
+    #[serde(serialize_with = "ser_f64")]
+    pub to: f64,
+}
+
+impl Window {
+    /// `[0, end)`.
+    pub fn whole(end: f64) -> Window {
+        Window { from: 0.0, to: end }
+    }
+    pub fn contains(&self, t: f64) -> bool {
+        t >= self.from && t <= self.to
+    }
+    /// A run's measured window, `[warmup, end)`.
+    pub fn of(settings: &Settings) -> Window {
+        Window {
+            from: settings.warmup.clamp(0.0, settings.end),
+            to: settings.end,
+        }
+    }
+    /// The window of the same length from t = 0, `[0, end - warmup)`: what a run of
+    /// that length without warm-up measures (the same seed gives the same events up
+    /// to there). `None` without warm-up.
+    pub fn no_warmup(settings: &Settings) -> Option<Window> {
+        let w = Window::of(settings);
+        (w.from > 0.0).then(|| Window::whole(w.to - w.from))
+    }
+}
+
 /// The run's statistics; `summary.json` is this, serialised with fixed field order
 /// and every number rounded to thousandths.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
     pub settings: Settings,
+    /// What the drivers and passengers blocks cover: `[warmup, end)`.
+    pub window: Window,
     pub drivers: DriverStats,
     pub passengers: PassengerStats,
+    /// The whole run up to the window's end (odometers are read only at events).
     pub distance: DistanceStats,
-    /// Recommendations made by the strategy.
+    /// Recommendations made by the strategy (in the whole run).
     pub recommendations: usize,
+    /// The demand bound in the same window (`crate::bound`), when it was computed.
+    pub bound: Option<crate::bound::BoundStats>,
+    /// With a warm-up: the same statistics over `[0, end - warmup)`, as a run of that
+    /// length without warm-up reports them.
+    pub no_warmup: Option<WindowStats>,
+    /// WGC's predictions against what happened (`crate::calibration`).
+    pub calibration: Option<crate::calibration::RunCalibration>,
+}
+
+/// The drivers and passengers blocks of another window.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WindowStats {
+    pub window: Window,
+    pub drivers: DriverStats,
+    pub passengers: PassengerStats,
+    pub bound: Option<crate::bound::BoundStats>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -170,15 +228,47 @@ fn person<'a>(
 }
 
 impl Summary {
-    /// Computes the summary of a run that ended at `settings.end`. Events are taken
-    /// in time order (a stable sort, so same-time events keep their emitted order).
-    /// A pickup with no match before it counts as matched at the pickup (SUMO's own
-    /// dispatchers are only seen at pickup time). A second `TaxiIdle` for a taxi
-    /// that is already idle keeps the first time.
+    /// Computes the summary of a run that ended at `settings.end`, over its measured
+    /// window `[warmup, end)` ([`Window::of`]), with the `no_warmup` block when there
+    /// is a warm-up. Events are taken in time order (a stable sort, so same-time
+    /// events keep their emitted order). A pickup with no match before it counts as
+    /// matched at the pickup (SUMO's own dispatchers are only seen at pickup time).
+    /// A second `TaxiIdle` for a taxi that is already idle keeps the first time.
     pub fn from_events(events: &[Event], settings: Settings) -> Result<Summary, MetricsError> {
-        let mut order: Vec<&Event> = events.iter().collect();
+        let no_warmup = match Window::no_warmup(&settings) {
+            Some(w) => {
+                let s = Summary::from_events_in(events, settings.clone(), w)?;
+                Some(WindowStats {
+                    window: w,
+                    drivers: s.drivers,
+                    passengers: s.passengers,
+                    bound: None,
+                })
+            }
+            None => None,
+        };
+        let window = Window::of(&settings);
+        let mut s = Summary::from_events_in(events, settings, window)?;
+        s.no_warmup = no_warmup;
+        Ok(s)
+    }
+
+    /// The summary over `window` alone: events after `window.to` are ignored (but
+    /// for the taxis' final odometers), idle spells count when they start in the
+    /// window and requests when they are made in it (every event of an uncounted one
+    /// is still checked).
+    pub fn from_events_in(
+        events: &[Event],
+        settings: Settings,
+        window: Window,
+    ) -> Result<Summary, MetricsError> {
+        let mut order: Vec<&Event> = events
+            .iter()
+            .filter(|e| e.time <= window.to || matches!(e.kind, EventKind::TaxiEnd { .. }))
+            .collect();
         order.sort_by(|a, b| a.time.total_cmp(&b.time));
-        let end = settings.end;
+        let end = window.to;
+        let mut counted: HashSet<String> = HashSet::new();
         let mut people: HashMap<String, Person> = HashMap::new();
         let mut taxis: HashMap<String, Taxi> = HashMap::new();
         let (mut alloc, mut wait, mut wait_match) = (Vec::new(), Vec::new(), Vec::new());
@@ -188,6 +278,9 @@ impl Summary {
             let t = ev.time;
             match &ev.kind {
                 EventKind::Request { person: p, .. } => {
+                    if window.contains(t) {
+                        counted.insert(p.clone());
+                    }
                     if people
                         .insert(p.clone(), Person::Waiting { since: t })
                         .is_some()
@@ -213,7 +306,9 @@ impl Summary {
                     let st = person(&mut people, p, t, "match")?;
                     match *st {
                         Person::Waiting { since } => {
-                            wait_match.push(t - since);
+                            if counted.contains(p) {
+                                wait_match.push(t - since);
+                            }
                             *st = Person::Assigned { since };
                         }
                         other => {
@@ -227,7 +322,9 @@ impl Summary {
                     }
                     let x = taxis.entry(taxi.clone()).or_default();
                     if let Some(since) = x.idle_since.take() {
-                        alloc.push(t - since);
+                        if window.contains(since) {
+                            alloc.push(t - since);
+                        }
                     }
                     x.last_odometer = x.last_odometer.max(*odometer);
                 }
@@ -238,9 +335,12 @@ impl Summary {
                     ..
                 } => {
                     let st = person(&mut people, p, t, "pickup")?;
+                    let mine = counted.contains(p);
                     let since = match *st {
                         Person::Waiting { since } => {
-                            wait_match.push(t - since);
+                            if mine {
+                                wait_match.push(t - since);
+                            }
                             since
                         }
                         Person::Assigned { since } => since,
@@ -253,11 +353,15 @@ impl Summary {
                             })
                         }
                     };
-                    wait.push(t - since);
+                    if mine {
+                        wait.push(t - since);
+                    }
                     *st = Person::InVehicle;
                     let x = taxis.entry(taxi.clone()).or_default();
                     if let Some(s) = x.idle_since.take() {
-                        alloc.push(t - s);
+                        if window.contains(s) {
+                            alloc.push(t - s);
+                        }
                     }
                     x.pickup_odometer = Some(*odometer);
                     x.last_odometer = x.last_odometer.max(*odometer);
@@ -318,13 +422,13 @@ impl Summary {
                 .map_or(0.0, |p| (x.last_odometer - p).max(0.0));
             total_m += x.last_odometer;
             occupied_m += x.occupied_m + open;
-            if let Some(since) = x.idle_since {
+            if let Some(since) = x.idle_since.filter(|&s| window.contains(s)) {
                 censored.push((end - since).max(0.0));
             }
         }
 
         let mut counts = [0usize; 5];
-        for st in people.values() {
+        for (_, st) in people.iter().filter(|(p, _)| counted.contains(*p)) {
             counts[match st {
                 Person::Delivered => 0,
                 Person::InVehicle => 1,
@@ -338,12 +442,13 @@ impl Summary {
         let empty_km = (total_m - occupied_m).max(0.0) / 1000.0;
         Ok(Summary {
             settings,
+            window,
             drivers: DriverStats {
                 time_to_allocation: Spread::of(alloc),
                 censored: Spread::of(censored),
             },
             passengers: PassengerStats {
-                requests: people.len(),
+                requests: counted.len(),
                 served,
                 delivered,
                 in_vehicle,
@@ -361,6 +466,9 @@ impl Summary {
                 empty_km_per_served: (served > 0).then(|| empty_km / served as f64),
             },
             recommendations,
+            bound: None,
+            no_warmup: None,
+            calibration: None,
         })
     }
 

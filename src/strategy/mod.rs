@@ -15,7 +15,7 @@ mod wgc;
 pub use greedy::Greedy;
 pub use hotspot::HotspotGuided;
 pub use random::RandomWalk;
-pub use wgc::{trip_end_support, Wgc, TRIP_END_SUPPORT};
+pub use wgc::{paper_strategy, trip_end_support, Wgc, TRIP_END_SUPPORT};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -83,6 +83,15 @@ impl Rates for Shifted<'_> {
     }
 }
 
+/// The paper's WGC for a scenario (for now: the scenario's WGC parameters).
+pub fn paper_strategy(
+    scenario: &crate::demand::Scenario,
+    net: &Network,
+    demand: &Demand,
+) -> Result<Wgc, ForecastError> {
+    Wgc::new(&scenario.strategy.wgc, net, demand)
+}
+
 pub struct Wgc {
     params: WgcParams,
     path_params: PathParams,

@@ -148,7 +148,7 @@ impl RunSpec {
 /// said otherwise. Driver time to allocation is the paper's metric: idle (entering,
 /// or after a drop-off) to the next match. Spells still open at the end are
 /// censored: only a lower bound of their length is known.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct RunMetrics {
     /// Completed idle-to-match spells.
     pub alloc_count: usize,
@@ -167,14 +167,51 @@ pub struct RunMetrics {
     pub abandoned: usize,
     /// Request to pickup, served passengers.
     pub wait_mean: Option<f64>,
+    /// The demand bound's mean time to allocation, open spells included
+    /// (`crate::bound`), in the same window.
+    #[serde(default)]
+    pub bound_mean: Option<f64>,
+    /// WGC's calibration: correlation of predicted and realised time to match, and
+    /// realised over predicted mean (`crate::calibration`).
+    #[serde(default)]
+    pub calib_r: Option<f64>,
+    #[serde(default)]
+    pub calib_ratio: Option<f64>,
+    /// With a warm-up: the same metrics over `[0, end - warmup)`.
+    #[serde(default)]
+    pub no_warmup: Option<Box<RunMetrics>>,
 }
 
 impl RunMetrics {
     /// Numbers rounded to thousandths like `summary.json`, so a record read back
     /// gives the same table as one just made.
     pub fn from_summary(s: &Summary) -> RunMetrics {
-        let a = &s.drivers.time_to_allocation;
-        let c = &s.drivers.censored;
+        let mut m = RunMetrics::of_window(
+            &s.drivers,
+            &s.passengers,
+            s.bound.as_ref().and_then(|b| b.mean_incl_open),
+        );
+        if let Some(c) = &s.calibration {
+            m.calib_r = c.recommendations.correlation.map(round3);
+            m.calib_ratio = c.recommendations.mean_ratio.map(round3);
+        }
+        m.no_warmup = s.no_warmup.as_ref().map(|w| {
+            Box::new(RunMetrics::of_window(
+                &w.drivers,
+                &w.passengers,
+                w.bound.as_ref().and_then(|b| b.mean_incl_open),
+            ))
+        });
+        m
+    }
+
+    fn of_window(
+        d: &crate::metrics::DriverStats,
+        p: &crate::metrics::PassengerStats,
+        bound: Option<f64>,
+    ) -> RunMetrics {
+        let a = &d.time_to_allocation;
+        let c = &d.censored;
         let total = a.count + c.count;
         let sum = a.mean.unwrap_or(0.0) * a.count as f64 + c.mean.unwrap_or(0.0) * c.count as f64;
         let worst = match (a.worst, c.worst) {
@@ -189,10 +226,14 @@ impl RunMetrics {
             censored: c.count,
             alloc_mean_incl_censored: r((total > 0).then(|| sum / total as f64)),
             alloc_worst_incl_censored: r(worst),
-            requests: s.passengers.requests,
-            served: s.passengers.served,
-            abandoned: s.passengers.abandoned,
-            wait_mean: r(s.passengers.wait.mean),
+            requests: p.requests,
+            served: p.served,
+            abandoned: p.abandoned,
+            wait_mean: r(p.wait.mean),
+            bound_mean: r(bound),
+            calib_r: None,
+            calib_ratio: None,
+            no_warmup: None,
         }
     }
 

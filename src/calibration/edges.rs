@@ -1,0 +1,534 @@
+//! The forecast's edges against SUMO's: per forecast, edge and minute of its
+//! horizon, the forecast's mean waiting passengers Q_e, mean idle drivers D_e and
+//! allocations, against the mean waiting passengers (from the events), the mean idle
+//! taxis (the controller's book, sampled) and the matches (from the events) in the
+//! same minute of simulated time. Errors by minute of the horizon show how fast the
+//! forecast decays; errors summed over each forecast's horizon, per edge, show where
+//! it is wrong.
+
+use std::collections::HashMap;
+
+use serde::Serialize;
+
+use crate::events::{Event, EventKind};
+use crate::metrics::Window;
+use crate::net::{EdgeIdx, Network};
+
+/// What one forecast said, in bins of its horizon: `[b * ne + e]`, Q and D as means
+/// over the bin, A as the allocations (passengers matched) in it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForecastBins {
+    /// Simulated time of the forecast's t = 0.
+    pub t0: f64,
+    pub q: Vec<f32>,
+    pub d: Vec<f32>,
+    pub a: Vec<f32>,
+}
+
+/// Every forecast of a run, binned alike.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ForecastLog {
+    pub ne: usize,
+    /// Bin width, seconds.
+    pub bin: f64,
+    pub bins: usize,
+    pub forecasts: Vec<ForecastBins>,
+}
+
+impl ForecastLog {
+    pub fn new(ne: usize, bin: f64, bins: usize) -> ForecastLog {
+        ForecastLog {
+            ne,
+            bin,
+            bins,
+            forecasts: Vec::new(),
+        }
+    }
+}
+
+/// Idle taxis per edge at one moment (the controller's book).
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdleSample {
+    pub time: f64,
+    /// (edge, idle taxis), edges with at least one.
+    pub counts: Vec<(EdgeIdx, u32)>,
+}
+
+/// What SUMO did, per edge, in a form that answers any time window.
+#[derive(Debug, Clone)]
+pub struct ObservedEdges {
+    ne: usize,
+    /// Per edge, (time, waiting count from then on), ascending.
+    waiting: Vec<Vec<(f64, f64)>>,
+    matches: Vec<Vec<f64>>,
+    samples: Vec<IdleSample>,
+}
+
+impl ObservedEdges {
+    /// From a run's events and idle samples; edge ids are resolved on `net`.
+    pub fn new(net: &Network, events: &[Event], samples: Vec<IdleSample>) -> ObservedEdges {
+        let ne = net.num_edges();
+        let mut order: Vec<&Event> = events.iter().collect();
+        order.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let mut waiting: Vec<Vec<(f64, f64)>> = vec![Vec::new(); ne];
+        let mut matches: Vec<Vec<f64>> = vec![Vec::new(); ne];
+        let mut level = vec![0.0f64; ne];
+        // Waiting persons: their edge, until a match, a pickup or abandonment.
+        let mut at: HashMap<&str, usize> = HashMap::new();
+        let ids: HashMap<&str, usize> = net
+            .edges()
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (e.id.as_str(), i))
+            .collect();
+        let mut change = |e: usize, t: f64, by: f64, level: &mut Vec<f64>| {
+            level[e] += by;
+            let v = &mut waiting[e];
+            match v.last_mut() {
+                Some(last) if last.0 == t => last.1 = level[e],
+                _ => v.push((t, level[e])),
+            }
+        };
+        for ev in order {
+            let t = ev.time;
+            match &ev.kind {
+                EventKind::Request { person, edge, .. } => {
+                    if let Some(&e) = ids.get(edge.as_str()) {
+                        at.insert(person.as_str(), e);
+                        change(e, t, 1.0, &mut level);
+                    }
+                }
+                EventKind::Match { person, edge, .. } => {
+                    if let Some(e) = at.remove(person.as_str()) {
+                        change(e, t, -1.0, &mut level);
+                    }
+                    if let Some(&e) = ids.get(edge.as_str()) {
+                        matches[e].push(t);
+                    }
+                }
+                EventKind::Pickup { person, .. } | EventKind::Abandon { person, .. } => {
+                    if let Some(e) = at.remove(person.as_str()) {
+                        change(e, t, -1.0, &mut level);
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut samples = samples;
+        samples.sort_by(|a, b| a.time.total_cmp(&b.time));
+        ObservedEdges {
+            ne,
+            waiting,
+            matches,
+            samples,
+        }
+    }
+
+    /// Mean waiting passengers on each edge over `[a, b)`, into `out`.
+    fn waiting_mean(&self, a: f64, b: f64, out: &mut [f64]) {
+        for (e, v) in self.waiting.iter().enumerate() {
+            let mut area = 0.0;
+            let k = v.partition_point(|&(t, _)| t <= a);
+            let mut level = if k == 0 { 0.0 } else { v[k - 1].1 };
+            let mut t = a;
+            for &(ti, li) in &v[k..] {
+                if ti >= b {
+                    break;
+                }
+                area += level * (ti - t);
+                t = ti;
+                level = li;
+            }
+            area += level * (b - t);
+            out[e] = area / (b - a);
+        }
+    }
+
+    fn matches_in(&self, a: f64, b: f64, out: &mut [f64]) {
+        for (e, v) in self.matches.iter().enumerate() {
+            let lo = v.partition_point(|&t| t < a);
+            let hi = v.partition_point(|&t| t < b);
+            out[e] = (hi - lo) as f64;
+        }
+    }
+
+    /// Mean idle taxis over the samples in `[a, b)`; `false` when none falls in it.
+    fn idle_mean(&self, a: f64, b: f64, out: &mut [f64]) -> bool {
+        out.fill(0.0);
+        let lo = self.samples.partition_point(|s| s.time < a);
+        let hi = self.samples.partition_point(|s| s.time < b);
+        if hi == lo {
+            return false;
+        }
+        for s in &self.samples[lo..hi] {
+            for &(e, c) in &s.counts {
+                out[e.ix()] += c as f64;
+            }
+        }
+        let n = (hi - lo) as f64;
+        out.iter_mut().for_each(|x| *x /= n);
+        true
+    }
+
+    /// (mean idle taxis, mean waiting, matches) per edge in `[a, b)`; `None` without
+    /// an idle sample in it.
+    pub fn window(&self, a: f64, b: f64) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+        let mut d = vec![0.0; self.ne];
+        if !self.idle_mean(a, b, &mut d) {
+            return None;
+        }
+        let mut q = vec![0.0; self.ne];
+        let mut m = vec![0.0; self.ne];
+        self.waiting_mean(a, b, &mut q);
+        self.matches_in(a, b, &mut m);
+        Some((d, q, m))
+    }
+}
+
+/// Forecast against observation for one quantity, over a set of (edge, bin) cells.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Agreement {
+    pub cells: usize,
+    pub forecast_total: f64,
+    pub observed_total: f64,
+    /// Mean absolute error per cell.
+    pub mae: f64,
+    /// Mean of forecast minus observed per cell.
+    pub bias: f64,
+    /// Pearson's r over the cells.
+    pub correlation: Option<f64>,
+}
+
+#[derive(Debug, Default)]
+struct Acc {
+    n: usize,
+    sf: f64,
+    so: f64,
+    sff: f64,
+    soo: f64,
+    sfo: f64,
+    sabs: f64,
+}
+
+impl Acc {
+    fn add(&mut self, f: f64, o: f64) {
+        self.n += 1;
+        self.sf += f;
+        self.so += o;
+        self.sff += f * f;
+        self.soo += o * o;
+        self.sfo += f * o;
+        self.sabs += (f - o).abs();
+    }
+    fn result(&self) -> Agreement {
+        let n = self.n as f64;
+        if self.n == 0 {
+            return Agreement::default();
+        }
+        let cov = self.sfo - self.sf * self.so / n;
+        let vf = self.sff - self.sf * self.sf / n;
+        let vo = self.soo - self.so * self.so / n;
+        Agreement {
+            cells: self.n,
+            forecast_total: self.sf,
+            observed_total: self.so,
+            mae: self.sabs / n,
+            bias: (self.sf - self.so) / n,
+            correlation: (vf > 1e-12 && vo > 1e-12).then(|| cov / (vf * vo).sqrt()),
+        }
+    }
+}
+
+/// Q, D and A agreement over a set of cells.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Triple {
+    /// Waiting passengers (mean over the bin).
+    pub q: Agreement,
+    /// Idle drivers (mean over the bin).
+    pub d: Agreement,
+    /// Allocations against matches (count in the bin).
+    pub a: Agreement,
+}
+
+/// The edge-level calibration of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EdgeCalibration {
+    pub bin: f64,
+    pub forecasts: usize,
+    /// Per bin of the horizon (minute 0, 1, ...), over every forecast and edge.
+    pub by_horizon: Vec<Triple>,
+    /// Per forecast and edge, summed over the bins of its horizon inside the run.
+    pub horizon_sums: Triple,
+    /// Per edge, summed over every forecast and bin: forecast and observed
+    /// allocations, Q-seconds and D-seconds (bin means times the bin width).
+    #[serde(skip)]
+    pub per_edge: Vec<EdgeTotals>,
+}
+
+/// One edge's totals over every forecast and bin.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct EdgeTotals {
+    pub q_forecast: f64,
+    pub q_observed: f64,
+    pub d_forecast: f64,
+    pub d_observed: f64,
+    pub a_forecast: f64,
+    pub a_observed: f64,
+}
+
+/// Compares every forecast bin that lies inside `window` with what SUMO did.
+pub fn compare(log: &ForecastLog, obs: &ObservedEdges, window: Window) -> EdgeCalibration {
+    let ne = log.ne.min(obs.ne);
+    let mut by_h: Vec<[Acc; 3]> = (0..log.bins).map(|_| Default::default()).collect();
+    let mut sums: [Acc; 3] = Default::default();
+    let mut per_edge = vec![EdgeTotals::default(); ne];
+    let mut seen = 0;
+    for f in &log.forecasts {
+        let mut fsum = vec![[0.0f64; 3]; ne];
+        let mut osum = vec![[0.0f64; 3]; ne];
+        let mut any = false;
+        for b in 0..log.bins {
+            let (a, z) = (f.t0 + b as f64 * log.bin, f.t0 + (b + 1) as f64 * log.bin);
+            if a < window.from || z > window.to {
+                continue;
+            }
+            let Some((od, oq, om)) = obs.window(a, z) else {
+                continue;
+            };
+            any = true;
+            let row = b * log.ne;
+            for e in 0..ne {
+                let fq = f.q[row + e] as f64;
+                let fd = f.d[row + e] as f64;
+                let fa = f.a[row + e] as f64;
+                by_h[b][0].add(fq, oq[e]);
+                by_h[b][1].add(fd, od[e]);
+                by_h[b][2].add(fa, om[e]);
+                for (k, (x, y)) in [(fq, oq[e]), (fd, od[e]), (fa, om[e])]
+                    .into_iter()
+                    .enumerate()
+                {
+                    fsum[e][k] += x;
+                    osum[e][k] += y;
+                }
+                let t = &mut per_edge[e];
+                t.q_forecast += fq * log.bin;
+                t.q_observed += oq[e] * log.bin;
+                t.d_forecast += fd * log.bin;
+                t.d_observed += od[e] * log.bin;
+                t.a_forecast += fa;
+                t.a_observed += om[e];
+            }
+        }
+        if any {
+            seen += 1;
+            for e in 0..ne {
+                for k in 0..3 {
+                    sums[k].add(fsum[e][k], osum[e][k]);
+                }
+            }
+        }
+    }
+    let triple = |a: &[Acc; 3]| Triple {
+        q: a[0].result(),
+        d: a[1].result(),
+        a: a[2].result(),
+    };
+    let mut by_horizon: Vec<Triple> = by_h.iter().map(triple).collect();
+    while by_horizon.last().is_some_and(|t| t.q.cells == 0) {
+        by_horizon.pop();
+    }
+    EdgeCalibration {
+        bin: log.bin,
+        forecasts: seen,
+        by_horizon,
+        horizon_sums: triple(&sums),
+        per_edge,
+    }
+}
+
+/// A matching kernel fitted to what SUMO did: matches in an (edge, bin) cell
+/// against the observed mean idle taxis D and waiting passengers Q there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct KernelFit {
+    /// `k` for `matches = k * bin * x` (least squares through the origin).
+    pub rate: f64,
+    /// Share of the variance of the matches it explains (1 - SSE / SST).
+    pub r2: f64,
+    pub cells: usize,
+}
+
+/// The kernels fitted, each `matches per second = rate * x(D, Q, tau)`:
+/// `min`: x = min(D, Q) (the paper's, with a rate); `pass`: x = (D / tau)(1 - exp(-Q)),
+/// one match per pass of an edge holding at least one passenger (Poisson).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct KernelFits {
+    pub min: KernelFit,
+    pub pass: KernelFit,
+}
+
+/// Fits the kernels on the run's minutes inside `window`, with `tau` the edges'
+/// traversal times (seconds).
+pub fn fit_kernels(obs: &ObservedEdges, tau: &[f64], bin: f64, window: Window) -> KernelFits {
+    let mut cells: Vec<(f64, f64, f64, f64)> = Vec::new();
+    let mut a = window.from;
+    while a + bin <= window.to {
+        if let Some((d, q, m)) = obs.window(a, a + bin) {
+            for e in 0..obs.ne.min(tau.len()) {
+                if d[e] > 0.0 || q[e] > 0.0 || m[e] > 0.0 {
+                    cells.push((d[e], q[e], tau[e], m[e]));
+                }
+            }
+        }
+        a += bin;
+    }
+    let fit = |x: &dyn Fn(f64, f64, f64) -> f64| {
+        let (mut sxy, mut sxx, mut sy, mut syy) = (0.0, 0.0, 0.0, 0.0);
+        for &(d, q, t, m) in &cells {
+            let xi = x(d, q, t) * bin;
+            sxy += xi * m;
+            sxx += xi * xi;
+            sy += m;
+            syy += m * m;
+        }
+        let k = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        let n = cells.len() as f64;
+        let sse = syy - 2.0 * k * sxy + k * k * sxx;
+        let sst = syy - sy * sy / n.max(1.0);
+        KernelFit {
+            rate: k,
+            r2: if sst > 0.0 { 1.0 - sse / sst } else { 0.0 },
+            cells: cells.len(),
+        }
+    };
+    KernelFits {
+        min: fit(&|d, q, _| d.min(q)),
+        pass: fit(&|d, q, t| d / t * (1.0 - (-q).exp())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ev(t: f64, kind: EventKind) -> Event {
+        Event { time: t, kind }
+    }
+    fn request(p: &str, e: &str) -> EventKind {
+        EventKind::Request {
+            person: p.into(),
+            edge: e.into(),
+            dest: e.into(),
+            patience: 100.0,
+        }
+    }
+    fn matched(p: &str, e: &str) -> EventKind {
+        EventKind::Match {
+            taxi: "t".into(),
+            reservation: String::new(),
+            person: p.into(),
+            edge: e.into(),
+            odometer: 0.0,
+        }
+    }
+
+    #[test]
+    fn observed_windows_integrate_waiting_and_count_matches() {
+        let net = Network::grid(2, 100.0, 10.0, false).unwrap();
+        let e0 = net.edges()[0].id.clone();
+        let events = vec![
+            ev(10.0, request("p0", &e0)),
+            ev(20.0, request("p1", &e0)),
+            ev(40.0, matched("p0", &e0)),
+            ev(
+                70.0,
+                EventKind::Abandon {
+                    person: "p1".into(),
+                    edge: e0.clone(),
+                },
+            ),
+        ];
+        let samples = vec![
+            IdleSample {
+                time: 0.0,
+                counts: vec![(EdgeIdx(0), 2)],
+            },
+            IdleSample {
+                time: 30.0,
+                counts: vec![(EdgeIdx(0), 1)],
+            },
+        ];
+        let obs = ObservedEdges::new(&net, &events, samples);
+        let (d, q, m) = obs.window(0.0, 60.0).unwrap();
+        // Waiting: 1 on [10, 20), 2 on [20, 40), 1 on [40, 60): 10 + 40 + 20 = 70 / 60.
+        assert!((q[0] - 70.0 / 60.0).abs() < 1e-12);
+        assert_eq!(m[0], 1.0);
+        assert!((d[0] - 1.5).abs() < 1e-12);
+        assert_eq!(q[1], 0.0);
+        // [60, 120): no idle sample, no window.
+        assert!(obs.window(60.0, 120.0).is_none());
+    }
+
+    #[test]
+    fn a_forecast_that_matches_observation_has_no_error() {
+        let net = Network::grid(2, 100.0, 10.0, false).unwrap();
+        let ne = net.num_edges();
+        let e0 = net.edges()[0].id.clone();
+        // One passenger waits on edge 0 all minute and is matched at its end; one
+        // taxi idle on edge 0.
+        let events = vec![ev(0.0, request("p0", &e0)), ev(59.5, matched("p0", &e0))];
+        let samples = vec![IdleSample {
+            time: 0.0,
+            counts: vec![(EdgeIdx(0), 1)],
+        }];
+        let obs = ObservedEdges::new(&net, &events, samples);
+        let mut log = ForecastLog::new(ne, 60.0, 2);
+        let mut q = vec![0.0f32; 2 * ne];
+        let mut d = vec![0.0f32; 2 * ne];
+        let mut a = vec![0.0f32; 2 * ne];
+        q[0] = (59.5 / 60.0) as f32;
+        d[0] = 1.0;
+        a[0] = 1.0;
+        log.forecasts.push(ForecastBins { t0: 0.0, q, d, a });
+        // The second bin lies past the run's end: not compared.
+        let c = compare(&log, &obs, Window::whole(60.0));
+        assert_eq!(c.by_horizon.len(), 1);
+        let t = c.by_horizon[0];
+        assert_eq!(t.q.cells, ne);
+        assert!(t.q.mae < 1e-6 && t.d.mae < 1e-12 && t.a.mae < 1e-12);
+        assert!((t.a.forecast_total - 1.0).abs() < 1e-12);
+        assert_eq!(c.forecasts, 1);
+        assert!((c.per_edge[0].a_observed - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn kernel_fit_recovers_a_known_rate() {
+        // Matches = 0.5 * min(D, Q) * 60 exactly on three edge-minutes.
+        let net = Network::grid(2, 100.0, 10.0, false).unwrap();
+        let e0 = net.edges()[0].id.clone();
+        let mut events = Vec::new();
+        // Q = 1 all the time on edge 0 (a new request each time one is matched).
+        events.push(ev(0.0, request("q0", &e0)));
+        let mut k = 0;
+        for minute in 0..3 {
+            for j in 0..30 {
+                let t = minute as f64 * 60.0 + 2.0 * j as f64 + 1.0;
+                events.push(ev(t, matched(&format!("q{k}"), &e0)));
+                k += 1;
+                events.push(ev(t, request(&format!("q{k}"), &e0)));
+            }
+        }
+        let samples: Vec<IdleSample> = (0..3)
+            .map(|m| IdleSample {
+                time: m as f64 * 60.0,
+                counts: vec![(EdgeIdx(0), 2)],
+            })
+            .collect();
+        let obs = ObservedEdges::new(&net, &events, samples);
+        let tau: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+        let fits = fit_kernels(&obs, &tau, 60.0, Window::whole(180.0));
+        assert_eq!(fits.min.cells, 3);
+        // min(D = 2, Q = 1) = 1: 30 matches a minute is 0.5 per second.
+        assert!((fits.min.rate - 0.5).abs() < 1e-9, "rate {}", fits.min.rate);
+    }
+}

@@ -1,0 +1,520 @@
+//! The instrument: WGC's forecast held against what SUMO did.
+//!
+//! - [`recommendations`]: each recommendation's predicted time to match against
+//!   the realised one, censored spells treated by Kaplan-Meier ([`survival`]),
+//!   by decile of the prediction (a reliability diagram), with correlation and
+//!   mean ratio.
+//! - [`edges`]: the forecast's Q_e, D_e and allocations per edge and minute of its
+//!   horizon against SUMO's waiting passengers, idle taxis and matches; errors by
+//!   minute of the horizon and per edge; a matching kernel fitted to SUMO.
+//!
+//! A WGC run logs what it needs ([`CalibrationLog`]: every prediction, every
+//! forecast binned per edge and minute) and the run samples idle taxis per edge;
+//! [`RunCalibration::compute`] is a pure function of those and the events. The files
+//! (`predictions.csv`, `idle.csv`, `forecast-bins.csv`) let `wgc-sumo calibrate`
+//! redo it on a finished run; [`write_report`] writes the tables and pictures.
+
+pub mod edges;
+pub mod recommendations;
+pub mod survival;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+pub use edges::{
+    compare, fit_kernels, EdgeCalibration, ForecastBins, ForecastLog, IdleSample, KernelFits,
+    ObservedEdges,
+};
+pub use recommendations::{calibrate, outcomes, Outcome, Prediction, RecCalibration};
+
+use crate::events::Event;
+use crate::metrics::Window;
+use crate::net::{EdgeIdx, Network};
+use crate::plot::{EdgeMap, LineChart, MapLayer, Series};
+
+/// The calibration horizon H by default: predictions are of E[min(T, H)].
+pub const DEFAULT_HORIZON: f64 = 300.0;
+/// Width of the edge-level bins, seconds.
+pub const BIN: f64 = 60.0;
+/// Seconds between samples of the idle taxis per edge.
+pub const SAMPLE_EVERY: f64 = 10.0;
+
+pub const PREDICTIONS_FILE: &str = "predictions.csv";
+pub const IDLE_FILE: &str = "idle.csv";
+pub const FORECAST_BINS_FILE: &str = "forecast-bins.csv";
+pub const REPORT_DIR: &str = "calibration";
+
+/// One prediction as WGC logs it; the taxi is the controller's index.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoggedPrediction {
+    pub at: f64,
+    pub start: f64,
+    pub taxi: usize,
+    /// E[min(T, horizon)] from `start` as the model predicts it.
+    pub predicted: f64,
+    /// The quantity the path search minimised (may differ: the paper's E[T | path]).
+    pub optimised: f64,
+}
+
+/// What a WGC run logs for the instrument.
+#[derive(Debug, Clone, Default)]
+pub struct CalibrationLog {
+    /// The horizon H of the predictions.
+    pub horizon: f64,
+    pub predictions: Vec<LoggedPrediction>,
+    pub forecasts: ForecastLog,
+}
+
+/// The `calibration` block of a WGC run's `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunCalibration {
+    pub recommendations: RecCalibration,
+    /// The forecast per edge and minute against SUMO (when forecasts were logged).
+    pub edges: Option<EdgeCalibration>,
+    /// Matching kernels fitted to SUMO's matches, idle taxis and queues.
+    pub kernel: Option<KernelFits>,
+}
+
+impl RunCalibration {
+    /// The calibration over `window` (the run ended at `window.to`).
+    pub fn compute(
+        net: &Network,
+        events: &[Event],
+        predictions: &[Prediction],
+        horizon: f64,
+        forecasts: Option<&ForecastLog>,
+        samples: Vec<IdleSample>,
+        window: Window,
+    ) -> (RunCalibration, Vec<Outcome>, Option<ObservedEdges>) {
+        let outs = outcomes(predictions, events, window, horizon);
+        let recs = calibrate(&outs, horizon);
+        let obs = (!samples.is_empty()).then(|| ObservedEdges::new(net, events, samples));
+        let edges = match (forecasts, &obs) {
+            (Some(f), Some(o)) if !f.forecasts.is_empty() => Some(compare(f, o, window)),
+            _ => None,
+        };
+        let kernel = obs.as_ref().map(|o| {
+            let tau: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+            fit_kernels(o, &tau, BIN, window)
+        });
+        (
+            RunCalibration {
+                recommendations: recs,
+                edges,
+                kernel,
+            },
+            outs,
+            obs,
+        )
+    }
+}
+
+/// Reading or writing the instrument's files failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationError {
+    #[error("cannot read {path}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot write {path}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}, line {line}: {message}")]
+    Parse {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+}
+
+fn read(path: &Path) -> Result<String, CalibrationError> {
+    std::fs::read_to_string(path).map_err(|source| CalibrationError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn write(path: &Path, text: &str) -> Result<(), CalibrationError> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| CalibrationError::Write {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+    }
+    std::fs::write(path, text).map_err(|source| CalibrationError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Rows of a headed CSV file as fields; checks the header.
+fn rows(path: &Path, header: &str) -> Result<Vec<(usize, Vec<String>)>, CalibrationError> {
+    let text = read(path)?;
+    let mut lines = text.lines().enumerate();
+    match lines.next() {
+        Some((_, h)) if h.trim_end() == header => {}
+        _ => {
+            return Err(CalibrationError::Parse {
+                path: path.to_path_buf(),
+                line: 1,
+                message: format!("expected the header {header:?}"),
+            })
+        }
+    }
+    Ok(lines
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| (i + 1, l.split(',').map(str::to_string).collect()))
+        .collect())
+}
+
+fn field<T: std::str::FromStr>(
+    path: &Path,
+    line: usize,
+    f: &[String],
+    k: usize,
+    what: &str,
+) -> Result<T, CalibrationError> {
+    f.get(k)
+        .and_then(|x| x.parse().ok())
+        .ok_or_else(|| CalibrationError::Parse {
+            path: path.to_path_buf(),
+            line,
+            message: format!("{what} missing or not a number"),
+        })
+}
+
+const PREDICTIONS_HEADER: &str = "at,start,taxi,predicted,optimised,horizon";
+
+/// `predictions.csv`: one row per recommendation (taxi ids from `taxi_ids`).
+pub fn predictions_csv(log: &CalibrationLog, taxi_ids: &[String]) -> String {
+    let mut s = format!("{PREDICTIONS_HEADER}\n");
+    for p in &log.predictions {
+        let id = taxi_ids.get(p.taxi).map_or("", String::as_str);
+        let _ = writeln!(
+            s,
+            "{:.2},{:.2},{},{:.3},{:.3},{}",
+            p.at, p.start, id, p.predicted, p.optimised, log.horizon
+        );
+    }
+    s
+}
+
+/// Reads `predictions.csv`: the predictions and their horizon.
+pub fn read_predictions(path: &Path) -> Result<(Vec<Prediction>, f64), CalibrationError> {
+    let mut horizon = DEFAULT_HORIZON;
+    let mut out = Vec::new();
+    for (line, f) in rows(path, PREDICTIONS_HEADER)? {
+        horizon = field(path, line, &f, 5, "horizon")?;
+        out.push(Prediction {
+            at: field(path, line, &f, 0, "at")?,
+            start: field(path, line, &f, 1, "start")?,
+            taxi: f.get(2).cloned().unwrap_or_default(),
+            predicted: field(path, line, &f, 3, "predicted")?,
+        });
+    }
+    Ok((out, horizon))
+}
+
+/// Predictions from the events alone (a run without `predictions.csv`): each
+/// recommendation's logged E[T_alloc], its path taken to start when it was made.
+pub fn predictions_from_events(events: &[Event]) -> Vec<Prediction> {
+    events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            crate::events::EventKind::Recommendation {
+                taxi,
+                expected_alloc: Some(x),
+                ..
+            } => Some(Prediction {
+                at: e.time,
+                start: e.time,
+                taxi: taxi.clone(),
+                predicted: *x,
+            }),
+            _ => None,
+        })
+        .collect()
+}
+
+const IDLE_HEADER: &str = "time,edge,idle";
+
+/// `idle.csv`: idle taxis per edge at each sample (edges with none left out).
+pub fn idle_csv(net: &Network, samples: &[IdleSample]) -> String {
+    let mut s = format!("{IDLE_HEADER}\n");
+    for x in samples {
+        // A sample with no idle taxi still marks the time as sampled.
+        if x.counts.is_empty() {
+            let _ = writeln!(s, "{},,0", x.time);
+        }
+        for &(e, c) in &x.counts {
+            let _ = writeln!(s, "{},{},{c}", x.time, net.edge(e).id);
+        }
+    }
+    s
+}
+
+pub fn read_idle(path: &Path, net: &Network) -> Result<Vec<IdleSample>, CalibrationError> {
+    let mut out: Vec<IdleSample> = Vec::new();
+    for (line, f) in rows(path, IDLE_HEADER)? {
+        let time: f64 = field(path, line, &f, 0, "time")?;
+        if out.last().is_none_or(|s| s.time != time) {
+            out.push(IdleSample {
+                time,
+                counts: Vec::new(),
+            });
+        }
+        let id = f.get(1).map_or("", String::as_str);
+        if id.is_empty() {
+            continue;
+        }
+        let e = net.edge_by_id(id).map_err(|_| CalibrationError::Parse {
+            path: path.to_path_buf(),
+            line,
+            message: format!("edge {id:?} is not in the network"),
+        })?;
+        let c: u32 = field(path, line, &f, 2, "idle")?;
+        if let Some(s) = out.last_mut() {
+            s.counts.push((e, c));
+        }
+    }
+    Ok(out)
+}
+
+const BINS_HEADER: &str = "t0,bin_seconds,bin,edge,q,d,a";
+
+/// `forecast-bins.csv`: every forecast's per-edge bins, cells with anything in them.
+pub fn forecast_bins_csv(net: &Network, log: &ForecastLog) -> String {
+    let mut s = format!("{BINS_HEADER}\n");
+    for f in &log.forecasts {
+        for b in 0..log.bins {
+            for e in 0..log.ne {
+                let k = b * log.ne + e;
+                let (q, d, a) = (f.q[k], f.d[k], f.a[k]);
+                if q > 1e-4 || d > 1e-4 || a > 1e-4 {
+                    let _ = writeln!(
+                        s,
+                        "{},{},{b},{},{q:.4},{d:.4},{a:.4}",
+                        f.t0,
+                        log.bin,
+                        net.edges()[e].id
+                    );
+                }
+            }
+        }
+    }
+    s
+}
+
+pub fn read_forecast_bins(path: &Path, net: &Network) -> Result<ForecastLog, CalibrationError> {
+    let ne = net.num_edges();
+    let mut log = ForecastLog::new(ne, BIN, 0);
+    let mut cells: Vec<(f64, usize, usize, [f32; 3])> = Vec::new();
+    for (line, f) in rows(path, BINS_HEADER)? {
+        log.bin = field(path, line, &f, 1, "bin_seconds")?;
+        let b: usize = field(path, line, &f, 2, "bin")?;
+        let id = f.get(3).map_or("", String::as_str);
+        let e = net.edge_by_id(id).map_err(|_| CalibrationError::Parse {
+            path: path.to_path_buf(),
+            line,
+            message: format!("edge {id:?} is not in the network"),
+        })?;
+        cells.push((
+            field(path, line, &f, 0, "t0")?,
+            b,
+            e.ix(),
+            [
+                field(path, line, &f, 4, "q")?,
+                field(path, line, &f, 5, "d")?,
+                field(path, line, &f, 6, "a")?,
+            ],
+        ));
+        log.bins = log.bins.max(b + 1);
+    }
+    let size = log.bins * ne;
+    for (t0, b, e, [q, d, a]) in cells {
+        if log.forecasts.last().is_none_or(|f| f.t0 != t0) {
+            log.forecasts.push(ForecastBins {
+                t0,
+                q: vec![0.0; size],
+                d: vec![0.0; size],
+                a: vec![0.0; size],
+            });
+        }
+        if let Some(f) = log.forecasts.last_mut() {
+            let k = b * ne + e;
+            (f.q[k], f.d[k], f.a[k]) = (q, d, a);
+        }
+    }
+    Ok(log)
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or(String::new(), |v| format!("{v:.4}"))
+}
+
+/// Writes the report into `dir`: `recommendations.csv`, `reliability.csv` and
+/// `.svg`, and with edge data `horizon.csv` and `.svg`, `edges.csv`, `map.svg`,
+/// and `calibration.json`. Returns the files written.
+pub fn write_report(
+    dir: &Path,
+    net: &Network,
+    cal: &RunCalibration,
+    outs: &[Outcome],
+    title: &str,
+) -> Result<Vec<PathBuf>, CalibrationError> {
+    let mut files = Vec::new();
+    let mut put = |name: &str, text: String| -> Result<(), CalibrationError> {
+        let p = dir.join(name);
+        write(&p, &text)?;
+        files.push(p);
+        Ok(())
+    };
+    let mut s = String::from("at,start,predicted,realised,matched,known,full,early\n");
+    for o in outs {
+        let _ = writeln!(
+            s,
+            "{:.2},{:.2},{:.3},{:.3},{},{},{},{}",
+            o.at, o.start, o.predicted, o.realised, o.matched, o.known, o.full, o.early
+        );
+    }
+    put("recommendations.csv", s)?;
+    let r = &cal.recommendations;
+    let mut s = String::from("decile,lo,hi,n,censored,mean_predicted,mean_realised_km,ratio\n");
+    for (i, d) in r.deciles.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{},{:.3},{:.3},{},{},{:.3},{:.3},{}",
+            i + 1,
+            d.lo,
+            d.hi,
+            d.n,
+            d.censored,
+            d.mean_predicted,
+            d.mean_realised,
+            opt(d.ratio)
+        );
+    }
+    put("reliability.csv", s)?;
+    let mut chart = LineChart::new(
+        &format!(
+            "Reliability: {title} (H = {} s, r = {}, realised/predicted = {})",
+            r.horizon,
+            r.correlation.map_or("-".into(), |x| format!("{x:.2}")),
+            r.mean_ratio.map_or("-".into(), |x| format!("{x:.2}"))
+        ),
+        "predicted E[min(T, H)] (s), decile mean",
+        "realised, Kaplan-Meier mean (s)",
+    );
+    chart.markers = true;
+    let pts: Vec<(f64, f64)> = r
+        .deciles
+        .iter()
+        .map(|d| (d.mean_predicted, d.mean_realised))
+        .collect();
+    let top = pts.iter().map(|p| p.0.max(p.1)).fold(1.0f64, f64::max);
+    chart.series.push(Series::new("deciles", pts));
+    let mut diag = Series::new("realised = predicted", vec![(0.0, 0.0), (top, top)]);
+    diag.dashed = true;
+    chart.series.push(diag);
+    put("reliability.svg", chart.to_svg())?;
+    if let Some(e) = &cal.edges {
+        let mut s = String::from(
+            "minute,cells,q_mae,q_bias,q_r,d_mae,d_bias,d_r,a_mae,a_bias,a_r,a_forecast,a_observed\n",
+        );
+        for (m, t) in e.by_horizon.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "{m},{},{:.4},{:.4},{},{:.4},{:.4},{},{:.4},{:.4},{},{:.2},{:.2}",
+                t.q.cells,
+                t.q.mae,
+                t.q.bias,
+                opt(t.q.correlation),
+                t.d.mae,
+                t.d.bias,
+                opt(t.d.correlation),
+                t.a.mae,
+                t.a.bias,
+                opt(t.a.correlation),
+                t.a.forecast_total,
+                t.a.observed_total
+            );
+        }
+        put("horizon.csv", s)?;
+        let mut chart = LineChart::new(
+            &format!("Forecast against SUMO by minute of the horizon: {title}"),
+            "minute of the forecast's horizon",
+            "correlation over edges",
+        );
+        chart.markers = true;
+        for (name, get) in [
+            ("waiting passengers Q", 0usize),
+            ("idle drivers D", 1),
+            ("allocations A", 2),
+        ] {
+            let pts = e
+                .by_horizon
+                .iter()
+                .enumerate()
+                .filter_map(|(m, t)| {
+                    let a = [t.q, t.d, t.a][get];
+                    a.correlation.map(|r| (m as f64, r))
+                })
+                .collect();
+            chart.series.push(Series::new(name, pts));
+        }
+        put("horizon.svg", chart.to_svg())?;
+        let mut s = String::from(
+            "edge,q_forecast_s,q_observed_s,d_forecast_s,d_observed_s,a_forecast,a_observed\n",
+        );
+        for (i, t) in e.per_edge.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "{},{:.2},{:.2},{:.2},{:.2},{:.3},{:.0}",
+                net.edge(EdgeIdx(i as u32)).id,
+                t.q_forecast,
+                t.q_observed,
+                t.d_forecast,
+                t.d_observed,
+                t.a_forecast,
+                t.a_observed
+            );
+        }
+        put("edges.csv", s)?;
+        let n = e.forecasts.max(1) as f64;
+        let mut map = EdgeMap::new(
+            net,
+            &format!(
+                "Where the forecast is wrong ({title}; per forecast, summed over its horizon)"
+            ),
+        );
+        for (name, f) in [
+            (
+                "|allocations forecast - matches|",
+                (|t: &edges::EdgeTotals| (t.a_forecast - t.a_observed).abs())
+                    as fn(&edges::EdgeTotals) -> f64,
+            ),
+            ("|Q forecast - observed| (passenger-s)", |t| {
+                (t.q_forecast - t.q_observed).abs()
+            }),
+            ("|D forecast - observed| (taxi-s)", |t| {
+                (t.d_forecast - t.d_observed).abs()
+            }),
+        ] {
+            map.layers.push(MapLayer {
+                title: name.into(),
+                values: e.per_edge.iter().map(|t| f(t) / n).collect(),
+            });
+        }
+        put("map.svg", map.to_svg())?;
+    }
+    let json = serde_json::to_string_pretty(cal).unwrap_or_default();
+    put("calibration.json", json + "\n")?;
+    Ok(files)
+}
