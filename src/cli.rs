@@ -42,6 +42,25 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Run one run spec (JSON, as a sweep writes them) and write its result.json.
     RunSpec(RunSpecArgs),
+    /// WGC's predictions held against what SUMO did in a finished run directory.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    /// A run's output directory (with events.csv, summary.json, replay.sumocfg).
+    pub run_dir: PathBuf,
+    /// Where the report goes (default: RUN_DIR/calibrate; the run's own report,
+    /// written when it ran, is in RUN_DIR/calibration).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The horizon H of the predictions when the run has no predictions.csv (the
+    /// events' E[T_alloc] are then taken as predictions of E[min(T, H)]).
+    #[arg(long, default_value_t = wgc_sumo::calibration::DEFAULT_HORIZON)]
+    pub horizon: f64,
+    /// Print the figures as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -175,6 +194,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Compare(a) => compare_cmd(a),
         Command::Sweep(a) => sweep_cmd(a),
         Command::RunSpec(a) => run_spec_cmd(a),
+        Command::Calibrate(a) => calibrate_cmd(a),
     }
 }
 
@@ -929,4 +949,153 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     )?;
     println!("{table}");
     finish_sweep(&outcome, &dir, &["table.md", "compare.svg"])
+}
+
+// ---- calibrate -------------------------------------------------------------------
+
+fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
+    use wgc_sumo::calibration as cal;
+    let dir = &a.run_dir;
+    let summary_path = dir.join(cosim::run::SUMMARY_FILE);
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(&summary_path)
+            .with_context(|| format!("cannot read {}", summary_path.display()))?,
+    )
+    .with_context(|| format!("{} is not JSON", summary_path.display()))?;
+    let st = &summary["settings"];
+    let end = st["end"]
+        .as_f64()
+        .with_context(|| format!("{} has no settings.end", summary_path.display()))?;
+    let warmup = st["warmup"].as_f64().unwrap_or(0.0);
+    let strategy = st["strategy"].as_str().unwrap_or("?").to_string();
+    let replay = dir.join(wgc_sumo::demand::REPLAY_FILE);
+    let net_file = cosim::sumocfg::SumoCfg::read(&replay)
+        .with_context(|| format!("the run's network comes from {}", replay.display()))?
+        .net_file;
+    let net = Network::load_for_taxis(&net_file)?;
+    let events = wgc_sumo::events::read_csv(&dir.join(cosim::run::EVENTS_FILE))?;
+    let pred_file = dir.join(cal::PREDICTIONS_FILE);
+    let (preds, horizon, source) = if pred_file.exists() {
+        let (p, h) = cal::read_predictions(&pred_file)?;
+        (p, h, "predictions.csv")
+    } else {
+        (
+            cal::predictions_from_events(&events),
+            a.horizon,
+            "events.csv (E[T_alloc] of each recommendation)",
+        )
+    };
+    if preds.is_empty() {
+        bail!(
+            "{} has no predictions: calibrate needs a run of a strategy that predicts (wgc, wgc-paper)",
+            dir.display()
+        );
+    }
+    let idle_file = dir.join(cal::IDLE_FILE);
+    let samples = if idle_file.exists() {
+        cal::read_idle(&idle_file, &net)?
+    } else {
+        Vec::new()
+    };
+    let bins_file = dir.join(cal::FORECAST_BINS_FILE);
+    let bins = if bins_file.exists() {
+        Some(cal::read_forecast_bins(&bins_file, &net)?)
+    } else {
+        None
+    };
+    let window = wgc_sumo::metrics::Window {
+        from: warmup,
+        to: end,
+    };
+    let (c, outs, _) = cal::RunCalibration::compute(
+        &net,
+        &events,
+        &preds,
+        horizon,
+        bins.as_ref(),
+        samples,
+        window,
+    );
+    let out = a.out.clone().unwrap_or_else(|| dir.join("calibrate"));
+    let files = cal::write_report(&out, &net, &c, &outs, &strategy)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&c)?);
+        return Ok(());
+    }
+    let r = &c.recommendations;
+    let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
+    println!(
+        "calibration of {} ({strategy}), window [{warmup}, {end}] s, predictions from {source}",
+        dir.display()
+    );
+    println!(
+        "  recommendations: {} ({} matched before their path began, left out; {} censored before H = {} s)",
+        r.n, r.early, r.censored, r.horizon
+    );
+    println!(
+        "  correlation predicted/realised {} (n = {}, made at least H before the end); mean predicted {} s, realised (Kaplan-Meier) {} s, ratio {}",
+        f(r.correlation),
+        r.correlation_n,
+        f(r.mean_predicted),
+        f(r.mean_realised),
+        f(r.mean_ratio)
+    );
+    println!(
+        "  decile   predicted range (s)       n  censored  mean predicted  realised (KM)  ratio"
+    );
+    for (i, d) in r.deciles.iter().enumerate() {
+        println!(
+            "  {:>6}   {:>8.1} .. {:<8.1}  {:>6}  {:>8}  {:>14.1}  {:>13.1}  {:>5}",
+            i + 1,
+            d.lo,
+            d.hi,
+            d.n,
+            d.censored,
+            d.mean_predicted,
+            d.mean_realised,
+            f(d.ratio)
+        );
+    }
+    println!(
+        "  deciles with >= {} recommendations within 25% of the prediction: {} of {}",
+        cal::recommendations::DECILE_MIN,
+        r.deciles_within_25pct,
+        r.deciles_counted
+    );
+    match &c.edges {
+        Some(e) => {
+            println!(
+                "  edges, {} forecasts: r over edges by minute of the horizon (Q waiting, D idle, A allocations vs matches)",
+                e.forecasts
+            );
+            for (m, t) in e.by_horizon.iter().enumerate() {
+                println!(
+                    "    minute {m}: Q r {} bias {:+.3}; D r {} bias {:+.3}; A r {} total {:.0} vs {:.0}",
+                    f(t.q.correlation),
+                    t.q.bias,
+                    f(t.d.correlation),
+                    t.d.bias,
+                    f(t.a.correlation),
+                    t.a.forecast_total,
+                    t.a.observed_total
+                );
+            }
+        }
+        None => println!(
+            "  edges: not compared (the run has no {} and {}: run with [run] log_forecast = true)",
+            cal::IDLE_FILE,
+            cal::FORECAST_BINS_FILE
+        ),
+    }
+    if let Some(k) = &c.kernel {
+        println!(
+            "  kernel fitted to SUMO ({} edge-minutes): min(D, Q) rate {:.3}/s (R² {:.3}); (D/tau)(1 - exp(-Q)) rate {:.3} (R² {:.3})",
+            k.min.cells, k.min.rate, k.min.r2, k.pass.rate, k.pass.r2
+        );
+    }
+    println!("  report in {}:", out.display());
+    for p in files {
+        println!("    {}", p.display());
+    }
+    Ok(())
 }

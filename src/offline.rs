@@ -93,6 +93,7 @@ pub fn recommend(
         } else {
             Candidates::FullLength
         },
+        horizon: None,
     };
     let q = Query {
         start: from,

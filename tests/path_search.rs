@@ -168,9 +168,13 @@ impl Brute<'_> {
     fn eval(&self, path: &[EdgeIdx]) -> (f64, bool) {
         let dt = self.table.dt();
         let (mut t, mut s, mut k) = (0.0f64, 1.0f64, self.step0);
+        let limit = match self.params.horizon {
+            Some(h) => self.step0 + (h / dt).round() as usize,
+            None => usize::MAX,
+        };
         for &e in path {
             for _ in 0..self.table.edge_steps(e) {
-                if s < self.params.epsilon {
+                if s < self.params.epsilon || k >= limit {
                     break;
                 }
                 t += s * dt;
@@ -186,8 +190,9 @@ impl Brute<'_> {
                 let h = self.table.hazard(last, k);
                 t + s * if h > 0.0 { (1.0 / h).min(cap) } else { cap }
             }
+            Tail::MeanHazard => t + s * self.table.mean_tail(k, limit),
         };
-        (v, s < self.params.epsilon)
+        (v, s < self.params.epsilon || k >= limit)
     }
 
     fn offer(&mut self, v: f64, path: &[EdgeIdx]) {
@@ -237,15 +242,22 @@ impl Brute<'_> {
 fn params_from(choice: u8, eps_exp: i32) -> PathParams {
     PathParams {
         epsilon: 10f64.powi(-eps_exp),
-        tail: match choice % 3 {
+        tail: match choice % 4 {
             0 => Tail::None,
             1 => Tail::Constant(40.0),
-            _ => Tail::LastHazard { cap: 60.0 },
+            2 => Tail::LastHazard { cap: 60.0 },
+            _ => Tail::MeanHazard,
         },
-        candidates: if choice / 3 % 2 == 0 {
+        candidates: if choice / 4 % 2 == 0 {
             Candidates::AllPrefixes
         } else {
             Candidates::FullLength
+        },
+        // A common horizon for the mean-hazard tail, and sometimes without it.
+        horizon: match choice % 4 {
+            3 => Some(25.0),
+            1 if choice >= 4 => Some(30.0),
+            _ => None,
         },
     }
 }
@@ -260,7 +272,7 @@ proptest! {
         start_pick in 0usize..1000,
         from_edge in any::<bool>(),
         depth in 1usize..6,
-        choice in 0u8..6,
+        choice in 0u8..8,
         eps_exp in 2i32..9,
         one_more in any::<bool>(),
         start_time in 0.0f64..40.0,
@@ -339,6 +351,60 @@ proptest! {
         prop_assert_eq!(
             search.beam_guided(&net, &table, &guide, &other, &query, 4),
             Err(PathError::GuideMismatch)
+        );
+    }
+}
+
+/// The mean-hazard tail: with no demand it is the time left; otherwise the sum of
+/// the survival at the fleet's mean hazard, inside and past the horizon.
+#[test]
+fn mean_tail_is_the_survival_integral_at_the_mean_hazard() {
+    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
+    let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(0)], vec![1.0], |_, _| 5.0).unwrap();
+    let model = Model::new(&net, 0.1, trip_ends);
+    let mut init = InitialState::empty(&net);
+    init.p.iter_mut().for_each(|p| *p = 2.0);
+    let params = Params {
+        dt: 0.5,
+        horizon: 20.0,
+    };
+    let mut fc = Forecaster::new();
+    let quiet = fc
+        .run(
+            &net,
+            &model,
+            &init,
+            &ConstantRates(vec![0.0; net.num_edges()]),
+            params,
+        )
+        .unwrap();
+    let table = HazardTable::new(quiet, TaggedHazard::OneMore);
+    assert_eq!(table.mean_tail(3, 3), 0.0);
+    assert!((table.mean_tail(3, 30) - 27.0 * 0.5).abs() < 1e-12);
+    // 40 steps of the 20 s horizon, and 60 past it.
+    assert!((table.mean_tail(10, 100) - 90.0 * 0.5).abs() < 1e-12);
+
+    let busy = fc
+        .run(
+            &net,
+            &model,
+            &init,
+            &ConstantRates(vec![0.05; net.num_edges()]),
+            params,
+        )
+        .unwrap();
+    let table = HazardTable::new(busy, TaggedHazard::OneMore);
+    assert!(table.mean_hazard_at(20) > 0.0);
+    for (a, b) in [(0usize, 40usize), (5, 41), (13, 70), (45, 90)] {
+        let (mut s, mut want) = (1.0f64, 0.0f64);
+        for k in a..b {
+            want += s * 0.5;
+            s *= (-table.mean_hazard_at(k) * 0.5).exp();
+        }
+        let got = table.mean_tail(a, b);
+        assert!(
+            (got - want).abs() < 1e-9 * want,
+            "[{a}, {b}): {got} vs {want}"
         );
     }
 }

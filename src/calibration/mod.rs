@@ -88,8 +88,8 @@ impl RunCalibration {
         samples: Vec<IdleSample>,
         window: Window,
     ) -> (RunCalibration, Vec<Outcome>, Option<ObservedEdges>) {
-        let outs = outcomes(predictions, events, window, horizon);
-        let recs = calibrate(&outs, horizon);
+        let (outs, early) = outcomes(predictions, events, window, horizon);
+        let recs = calibrate(&outs, early, horizon);
         let obs = (!samples.is_empty()).then(|| ObservedEdges::new(net, events, samples));
         let edges = match (forecasts, &obs) {
             (Some(f), Some(o)) if !f.forecasts.is_empty() => Some(compare(f, o, window)),
@@ -376,12 +376,12 @@ pub fn write_report(
         files.push(p);
         Ok(())
     };
-    let mut s = String::from("at,start,predicted,realised,matched,known,full,early\n");
+    let mut s = String::from("at,start,predicted,realised,matched,known,full\n");
     for o in outs {
         let _ = writeln!(
             s,
-            "{:.2},{:.2},{:.3},{:.3},{},{},{},{}",
-            o.at, o.start, o.predicted, o.realised, o.matched, o.known, o.full, o.early
+            "{:.2},{:.2},{:.3},{:.3},{},{},{}",
+            o.at, o.start, o.predicted, o.realised, o.matched, o.known, o.full
         );
     }
     put("recommendations.csv", s)?;

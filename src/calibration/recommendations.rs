@@ -1,11 +1,12 @@
 //! Each recommendation's predicted time to match against the time it then took.
 //!
 //! A prediction is WGC's E[min(T, H)] for the taxi from the moment its recommended
-//! path starts, T the time to its next match and H the calibration horizon (a
-//! prediction of plain E[T] is taken as is, clamped to H). What happened is
-//! min(R, H) with R from the path's start to the taxi's next match (0 when it was
-//! matched before the path began, on the edges it had already committed to), and
-//! R is right-censored when the run ended first.
+//! path starts, given that it is still idle then; T is the time to its next match
+//! and H the calibration horizon (a prediction of plain E[T] is taken as is,
+//! clamped to H). What happened is min(R, H) with R from the path's start to the
+//! taxi's next match, right-censored when the run ended first. A taxi matched
+//! before its path began (on the edges it had already committed to) never tested
+//! the prediction: it is counted (`early`) and left out.
 //!
 //! The censored treatment: per decile of the prediction, the Kaplan-Meier estimate
 //! of the realised survival and its restricted mean to H, against the mean
@@ -49,8 +50,6 @@ pub struct Outcome {
     pub known: bool,
     /// Made at least H before the end (used for the correlation).
     pub full: bool,
-    /// Matched before the path started.
-    pub early: bool,
 }
 
 /// One decile of the predictions.
@@ -76,7 +75,7 @@ pub struct RecCalibration {
     pub n: usize,
     /// Spells censored before H.
     pub censored: usize,
-    /// Matched before their path started.
+    /// Recommendations left out: matched before their path started.
     pub early: usize,
     /// Pearson's r of predicted and realised over the `full` ones, and how many.
     pub correlation: Option<f64>,
@@ -96,13 +95,14 @@ pub struct RecCalibration {
 pub const DECILE_MIN: usize = 50;
 
 /// Matches each prediction to its taxi's next match after it was made. Predictions
-/// whose path starts outside `window` are left out; the run ended at `window.to`.
+/// whose path starts outside `window` are left out, and so are those matched before
+/// their path started (their count is returned too); the run ended at `window.to`.
 pub fn outcomes(
     predictions: &[Prediction],
     events: &[Event],
     window: Window,
     horizon: f64,
-) -> Vec<Outcome> {
+) -> (Vec<Outcome>, usize) {
     let mut matches: HashMap<&str, Vec<f64>> = HashMap::new();
     for ev in events {
         if let EventKind::Match { taxi, .. } = &ev.kind {
@@ -115,32 +115,37 @@ pub fn outcomes(
         v.sort_by(f64::total_cmp);
     }
     let end = window.to;
-    predictions
+    let mut early = 0;
+    let mut out = Vec::new();
+    for p in predictions
         .iter()
         .filter(|p| window.contains(p.start) && p.predicted.is_finite())
-        .map(|p| {
-            let next = matches.get(p.taxi.as_str()).and_then(|ts| {
-                let k = ts.partition_point(|&t| t < p.at);
-                ts.get(k).copied()
-            });
-            let watched = end - p.start;
-            let (realised, matched, early) = match next {
-                Some(t) if t - p.start <= horizon => ((t - p.start).max(0.0), true, t < p.start),
-                Some(_) => (horizon, false, false),
-                None => (watched.min(horizon), false, false),
-            };
-            Outcome {
-                at: p.at,
-                start: p.start,
-                predicted: p.predicted.clamp(0.0, horizon),
-                realised,
-                matched,
-                known: matched || watched >= horizon,
-                full: p.start + horizon <= end,
-                early,
+    {
+        let next = matches.get(p.taxi.as_str()).and_then(|ts| {
+            let k = ts.partition_point(|&t| t < p.at);
+            ts.get(k).copied()
+        });
+        let watched = end - p.start;
+        let (realised, matched) = match next {
+            Some(t) if t < p.start => {
+                early += 1;
+                continue;
             }
-        })
-        .collect()
+            Some(t) if t - p.start <= horizon => (t - p.start, true),
+            Some(_) => (horizon, false),
+            None => (watched.min(horizon), false),
+        };
+        out.push(Outcome {
+            at: p.at,
+            start: p.start,
+            predicted: p.predicted.clamp(0.0, horizon),
+            realised,
+            matched,
+            known: matched || watched >= horizon,
+            full: p.start + horizon <= end,
+        });
+    }
+    (out, early)
 }
 
 fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
@@ -170,8 +175,9 @@ fn km_mean(outs: &[&Outcome], horizon: f64) -> f64 {
     KaplanMeier::estimate(&spells).restricted_mean(horizon)
 }
 
-/// The calibration figures of a set of outcomes.
-pub fn calibrate(outs: &[Outcome], horizon: f64) -> RecCalibration {
+/// The calibration figures of a set of outcomes (`early`: how many were left out
+/// as matched before their path started).
+pub fn calibrate(outs: &[Outcome], early: usize, horizon: f64) -> RecCalibration {
     let mut sorted: Vec<&Outcome> = outs.iter().collect();
     sorted.sort_by(|a, b| a.predicted.total_cmp(&b.predicted));
     let n = sorted.len();
@@ -206,7 +212,7 @@ pub fn calibrate(outs: &[Outcome], horizon: f64) -> RecCalibration {
         horizon,
         n,
         censored: outs.iter().filter(|o| !o.known).count(),
-        early: outs.iter().filter(|o| o.early).count(),
+        early,
         correlation: pearson(&full),
         correlation_n: full.len(),
         mean_ratio: match (mean_predicted, mean_realised) {
@@ -255,11 +261,11 @@ mod tests {
         let preds = [
             p(10.0, 12.0, "a", 30.0),   // matched at 50: 38 s
             p(60.0, 62.0, "a", 30.0),   // matched at 120: 58 s
-            p(0.0, 8.0, "b", 30.0),     // matched at 5, before its path: early, 0
+            p(0.0, 8.0, "b", 30.0),     // matched at 5, before its path: left out
             p(100.0, 100.0, "c", 30.0), // matched at 400 > 100 + H: censored at H
             p(250.0, 250.0, "d", 30.0), // never: watched 50 s, run ends at 300
         ];
-        let out = outcomes(&preds, &events, Window::whole(300.0), 200.0);
+        let (out, early) = outcomes(&preds, &events, Window::whole(300.0), 200.0);
         let r: Vec<(f64, bool, bool)> = out
             .iter()
             .map(|o| (o.realised, o.matched, o.known))
@@ -269,13 +275,12 @@ mod tests {
             vec![
                 (38.0, true, true),
                 (58.0, true, true),
-                (0.0, true, true),
                 (200.0, false, true),
                 (50.0, false, false)
             ]
         );
-        assert!(out[2].early);
-        assert!(!out[4].full && out[0].full);
+        assert_eq!(early, 1);
+        assert!(!out[3].full && out[0].full);
     }
 
     #[test]
@@ -289,8 +294,8 @@ mod tests {
             preds.push(p(0.0, 0.0, &taxi, pred));
             events.push(m(pred, &taxi));
         }
-        let out = outcomes(&preds, &events, Window::whole(1000.0), 300.0);
-        let c = calibrate(&out, 300.0);
+        let (out, early) = outcomes(&preds, &events, Window::whole(1000.0), 300.0);
+        let c = calibrate(&out, early, 300.0);
         assert_eq!(c.n, 100);
         assert!((c.correlation.unwrap() - 1.0).abs() < 1e-12);
         assert!((c.mean_ratio.unwrap() - 1.0).abs() < 1e-12);
@@ -316,8 +321,8 @@ mod tests {
                 events.push(m(10.0, &taxi));
             }
         }
-        let out = outcomes(&preds, &events, Window::whole(100.0), 300.0);
-        let c = calibrate(&out, 300.0);
+        let (out, early) = outcomes(&preds, &events, Window::whole(100.0), 300.0);
+        let c = calibrate(&out, early, 300.0);
         assert_eq!(c.censored, 30);
         assert!((c.mean_realised.unwrap() - 155.0).abs() < 1e-9);
         assert!((c.mean_ratio.unwrap() - 155.0 / 20.0).abs() < 1e-9);

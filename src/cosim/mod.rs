@@ -57,4 +57,6 @@ pub enum RunError {
     Metrics(#[from] crate::metrics::MetricsError),
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
+    #[error("calibration")]
+    Calibration(#[source] Box<crate::calibration::CalibrationError>),
 }

@@ -12,11 +12,12 @@ use super::fleet::Book;
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, Simulation};
+use crate::calibration;
 use crate::demand::{write_all, Demand, Plan, RouteFiles, Scenario};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
-use crate::net::Network;
+use crate::net::{EdgeIdx, Network};
 use crate::output::tripinfo::TripInfos;
 use crate::output::write_summary_json;
 use crate::plot::{LineChart, Series};
@@ -244,6 +245,7 @@ fn finish<S: Simulation>(
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
     let mut timeline = Timeline::default();
+    timeline.warmup = s.run.warmup;
     let outcome = drive(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
     bar.finish_and_clear();
     let timeline_written = timeline.write(&files.timeline, &files.timeline_svg, &cfg.strategy);
@@ -293,6 +295,24 @@ fn finish<S: Simulation>(
     if let Some(nw) = summary.no_warmup.as_mut() {
         nw.bound = Some(bound_in(nw.window));
     }
+    let calibration = match &ctl.mode {
+        Mode::Cruise(st) => st.calibration_log(),
+        Mode::SumoDispatch => None,
+    };
+    if let Some(log) = calibration {
+        let written = write_calibration(
+            &files.dir,
+            net,
+            &ctl,
+            log,
+            &timeline.idle,
+            s.run.log_forecast,
+            &mut summary,
+        );
+        if let Err(e) = written {
+            settings_note(&mut summary, &e);
+        }
+    }
     write_summary_json(&files.summary, &summary)?;
     outcome?;
     ended?;
@@ -308,6 +328,92 @@ fn finish<S: Simulation>(
         wall_seconds: started.elapsed().as_secs_f64(),
         strategy_cost,
     })
+}
+
+/// Computes the calibration block and writes the instrument's files:
+/// `predictions.csv`, the `calibration/` report, and with `log_forecast` the inputs
+/// `wgc-sumo calibrate` needs to redo it (`idle.csv`, `forecast-bins.csv`).
+fn write_calibration(
+    dir: &Path,
+    net: &Network,
+    ctl: &Controller,
+    log: &calibration::CalibrationLog,
+    idle: &[calibration::IdleSample],
+    log_forecast: bool,
+    summary: &mut Summary,
+) -> Result<(), RunError> {
+    let ids: Vec<String> = ctl.book.taxis.iter().map(|t| t.id.clone()).collect();
+    let io = |e: calibration::CalibrationError| RunError::Calibration(Box::new(e));
+    let text = calibration::predictions_csv(log, &ids);
+    let path = dir.join(calibration::PREDICTIONS_FILE);
+    std::fs::write(&path, &text).map_err(|source| RunError::Write {
+        path: path.clone(),
+        source,
+    })?;
+    let (preds, horizon) = calibration::read_predictions(&path).map_err(io)?;
+    let (cal, outs, _) = calibration::RunCalibration::compute(
+        net,
+        ctl.log.events(),
+        &preds,
+        horizon,
+        Some(&log.forecasts),
+        idle.to_vec(),
+        summary.window,
+    );
+    calibration::write_report(
+        &dir.join(calibration::REPORT_DIR),
+        net,
+        &cal,
+        &outs,
+        &summary.settings.strategy,
+    )
+    .map_err(io)?;
+    summary.calibration = Some(cal);
+    if log_forecast {
+        for (name, text) in [
+            (calibration::IDLE_FILE, calibration::idle_csv(net, idle)),
+            (
+                calibration::FORECAST_BINS_FILE,
+                calibration::forecast_bins_csv(net, &log.forecasts),
+            ),
+        ] {
+            let path = dir.join(name);
+            std::fs::write(&path, text).map_err(|source| RunError::Write { path, source })?;
+        }
+    }
+    Ok(())
+}
+
+/// A failure to write the instrument's files does not lose the run: it is noted in
+/// the summary.
+fn settings_note(summary: &mut Summary, e: &RunError) {
+    summary.settings.extra.insert(
+        "calibration".into(),
+        format!("not written: {}", super::error_chain(e)),
+    );
+}
+
+/// Idle taxis per edge now, from the controller's book (on a junction, the edge it
+/// is turning into).
+fn idle_sample(ctl: &Controller, now: f64) -> calibration::IdleSample {
+    let mut counts: std::collections::BTreeMap<EdgeIdx, u32> = Default::default();
+    for t in &ctl.book.taxis {
+        if !t.is_idle() {
+            continue;
+        }
+        let at = t.road.or_else(|| {
+            t.route
+                .as_ref()
+                .and_then(|r| r.get(t.route_index + 1).copied())
+        });
+        if let Some(e) = at {
+            *counts.entry(e).or_default() += 1;
+        }
+    }
+    calibration::IdleSample {
+        time: now,
+        counts: counts.into_iter().collect(),
+    }
 }
 
 fn progress_bar(show: bool, end: f64) -> ProgressBar {
@@ -327,10 +433,14 @@ fn progress_bar(show: bool, end: f64) -> ProgressBar {
 }
 
 /// Per step: taxis idle, picking up, occupied; passengers waiting, matched,
-/// delivered, abandoned.
+/// delivered, abandoned. Also idle taxis per edge every few seconds (for the
+/// calibration instrument).
 #[derive(Debug, Default)]
 struct Timeline {
     rows: Vec<(f64, [usize; 7])>,
+    idle: Vec<calibration::IdleSample>,
+    /// The warm-up, marked on the chart.
+    warmup: f64,
 }
 
 impl Timeline {
@@ -367,6 +477,21 @@ impl Timeline {
             let pts = self.rows.iter().map(|(t, c)| (*t, c[k] as f64)).collect();
             chart.series.push(Series::new(*name, pts));
         }
+        if self.warmup > 0.0 {
+            // The end of the warm-up as a dashed vertical line.
+            let top = self
+                .rows
+                .iter()
+                .flat_map(|(_, c)| c[..4].iter().copied())
+                .max()
+                .unwrap_or(0) as f64;
+            let mut mark = Series::new(
+                format!("end of warm-up ({} s)", self.warmup),
+                vec![(self.warmup, 0.0), (self.warmup, top)],
+            );
+            mark.dashed = true;
+            chart.series.push(mark);
+        }
         std::fs::write(svg, chart.to_svg()).map_err(io(svg))
     }
 }
@@ -387,6 +512,13 @@ fn drive<S: Simulation>(
             now,
             [idle, pickup, occ, waiting, matched, delivered, abandoned],
         ));
+        let due = timeline
+            .idle
+            .last()
+            .is_none_or(|s| now + 1e-9 >= s.time + calibration::SAMPLE_EVERY);
+        if due {
+            timeline.idle.push(idle_sample(ctl, now));
+        }
         if !bar.is_hidden() {
             bar.set_position(now as u64);
             bar.set_message(format!(

@@ -342,6 +342,10 @@ pub struct RunParams {
     /// starts idle at t = 0). The summary then also reports `[0, end - warmup)`, the
     /// same length from t = 0.
     pub warmup: f64,
+    /// WGC runs: also write `idle.csv` (idle taxis per edge, sampled) and
+    /// `forecast-bins.csv` (each forecast per edge and minute), so that `wgc-sumo
+    /// calibrate` can redo the edge-level comparison (a few MB per run on grid10).
+    pub log_forecast: bool,
     /// SUMO's step length in seconds.
     pub step_length: f64,
     /// The seed every random draw derives from.
@@ -353,6 +357,7 @@ impl Default for RunParams {
         RunParams {
             end: 600.0,
             warmup: 0.0,
+            log_forecast: false,
             step_length: 1.0,
             seed: 1,
         }

@@ -11,6 +11,10 @@ pub enum PathError {
     StartTime(f64),
     #[error("epsilon {0} must be finite and in (0, 1)")]
     Epsilon(f64),
+    #[error("the objective's horizon {0} s must be finite and positive")]
+    Horizon(f64),
+    #[error("the mean-hazard tail needs an objective horizon")]
+    TailWithoutHorizon,
     #[error("the forecast table has {table} edges, the network {net}")]
     TableMismatch { table: usize, net: usize },
     #[error("the cost-to-go guide was built for other path parameters")]

@@ -20,6 +20,10 @@ pub enum Tail {
     /// Add `S(T_pi) * min(1 / h, cap)` with h the hazard of the last edge at the
     /// path's end: the expected residual if that hazard held (capped, since h may be 0).
     LastHazard { cap: f64 },
+    /// With [`PathParams::horizon`] H: after the path's end, survival decays at the
+    /// forecast's mean hazard (allocations per idle driver, fleet-wide) until H, so
+    /// that every path is scored by E[min(T, H)] from the same start.
+    MeanHazard,
 }
 
 /// Which paths compete.
@@ -42,6 +46,10 @@ pub struct PathParams {
     pub epsilon: f64,
     pub tail: Tail,
     pub candidates: Candidates,
+    /// A common horizon H (seconds after the query's start): nothing after it
+    /// counts, so the objective is E[min(T, H)] (the rest of a path longer than H
+    /// changes nothing). `None`: integrate to each path's end.
+    pub horizon: Option<f64>,
 }
 
 impl Default for PathParams {
@@ -50,6 +58,7 @@ impl Default for PathParams {
             epsilon: 1e-3,
             tail: Tail::None,
             candidates: Candidates::AllPrefixes,
+            horizon: None,
         }
     }
 }
@@ -59,32 +68,58 @@ impl PathParams {
         if !(self.epsilon > 0.0 && self.epsilon < 1.0) {
             return Err(PathError::Epsilon(self.epsilon));
         }
+        if let Some(h) = self.horizon {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(PathError::Horizon(h));
+            }
+        }
+        if self.tail == Tail::MeanHazard && self.horizon.is_none() {
+            return Err(PathError::TailWithoutHorizon);
+        }
         Ok(())
+    }
+
+    /// The step at which integration stops for a query starting at `step`.
+    pub fn limit(&self, table: &HazardTable, step: usize) -> usize {
+        match self.horizon {
+            Some(h) => step + (h / table.dt()).round() as usize,
+            None => usize::MAX,
+        }
     }
 }
 
-/// The integration state after a prefix: accumulated T, survival S and the step.
+/// The integration state after a prefix: accumulated T, survival S and the step;
+/// integration never goes past `limit` (the common horizon).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
     pub t_alloc: f64,
     pub survival: f64,
     pub step: usize,
+    pub limit: usize,
 }
 
 impl Progress {
     pub fn start(step: usize) -> Self {
+        Progress::until(step, usize::MAX)
+    }
+
+    /// Starts at `step`, integrating up to step `limit` at most.
+    pub fn until(step: usize, limit: usize) -> Self {
         Progress {
             t_alloc: 0.0,
             survival: 1.0,
             step,
+            limit,
         }
     }
 
-    /// Drives edge `e`: tau_e steps, or fewer if S drops below epsilon. Returns true
-    /// when the integration has stopped.
+    /// Drives edge `e`: tau_e steps, or fewer if S drops below epsilon or the limit
+    /// is reached. Returns true when the integration has stopped.
     #[inline]
     pub fn advance(&mut self, table: &HazardTable, e: EdgeIdx, epsilon: f64) -> bool {
-        let m = table.edge_steps(e);
+        let m = table
+            .edge_steps(e)
+            .min(self.limit.saturating_sub(self.step));
         let dt = table.dt;
         let (mut t, mut s) = (self.t_alloc, self.survival);
         let f = table.factors_from(e, self.step);
@@ -110,7 +145,7 @@ impl Progress {
         self.t_alloc = t;
         self.survival = s;
         self.step += done;
-        s < epsilon
+        s < epsilon || self.step >= self.limit
     }
 
     /// The objective of a path ending here on edge `last`: T plus the tail term.
@@ -124,6 +159,9 @@ impl Progress {
                 let r = if h > 0.0 { (1.0 / h).min(cap) } else { cap };
                 self.t_alloc + self.survival * r
             }
+            Tail::MeanHazard => {
+                self.t_alloc + self.survival * table.mean_tail(self.step, self.limit)
+            }
         }
     }
 }
@@ -136,7 +174,7 @@ pub fn evaluate_path(
     start_step: usize,
     edges: &[EdgeIdx],
 ) -> (Progress, f64) {
-    let mut p = Progress::start(start_step);
+    let mut p = Progress::until(start_step, params.limit(table, start_step));
     let mut last = None;
     for &e in edges {
         last = Some(e);

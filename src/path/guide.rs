@@ -91,7 +91,7 @@ impl CostToGo {
         self.j.resize(depth * ne * stride, 0.0);
         for e in 0..ne {
             for k in 0..stride {
-                self.j[e * stride + k] = residual(table, params.tail, EdgeIdx(e as u32), k);
+                self.j[e * stride + k] = residual(table, params, EdgeIdx(e as u32), k);
             }
         }
         let layer = ne * stride;
@@ -102,7 +102,7 @@ impl CostToGo {
                 let stop_allowed = succ.is_empty() || params.candidates == Candidates::AllPrefixes;
                 for k in 0..stride {
                     let mut best = if stop_allowed {
-                        prev[e.ix() * stride + k].min(residual(table, params.tail, e, k))
+                        prev[e.ix() * stride + k].min(residual(table, params, e, k))
                     } else {
                         f64::INFINITY
                     };
@@ -127,9 +127,12 @@ impl CostToGo {
 }
 
 /// The tail residual per unit of survival at the end of a path on `e` at step `k`.
+/// For the mean-hazard tail the guide cannot know the query's start, so it takes a
+/// whole horizon from `k` (it only ranks partial paths).
 #[inline]
-pub(crate) fn residual(table: &HazardTable, tail: Tail, e: EdgeIdx, k: usize) -> f64 {
-    match tail {
+pub(crate) fn residual(table: &HazardTable, params: &PathParams, e: EdgeIdx, k: usize) -> f64 {
+    match params.tail {
+        Tail::MeanHazard => table.mean_tail(k, params.limit(table, k)),
         Tail::None => 0.0,
         Tail::Constant(c) => c,
         Tail::LastHazard { cap } => {

@@ -7,7 +7,7 @@
 
 use std::cmp::Ordering;
 
-use super::eval::{Candidates, PathParams, Progress, Start};
+use super::eval::{Candidates, PathParams, Progress, Start, Tail};
 use super::guide::CostToGo;
 use super::table::HazardTable;
 use super::PathError;
@@ -161,7 +161,7 @@ impl PathSearch {
             params,
             q.depth,
             q.start.first_edges(net),
-            Progress::start(step),
+            Progress::until(step, params.limit(table, step)),
         );
         self.result(q.depth)
     }
@@ -272,7 +272,10 @@ impl PathSearch {
                 // Depth 0 has one pseudo-parent: the start itself.
                 let parent = parents.get(pi).copied();
                 let (next, at) = match parent {
-                    None => (q.start.first_edges(net), Progress::start(step)),
+                    None => (
+                        q.start.first_edges(net),
+                        Progress::until(step, params.limit(table, step)),
+                    ),
                     Some(p) if p.stopped => continue,
                     Some(p) => (net.successors(p.edge), p.progress),
                 };
@@ -303,6 +306,10 @@ impl PathSearch {
                             p.t_alloc + p.survival * g.get(r, e, p.step)
                         }
                         (None, Candidates::AllPrefixes) => value,
+                        (None, Candidates::FullLength) if params.tail == Tail::MeanHazard => {
+                            // The tail already scores what follows, to the horizon.
+                            value
+                        }
                         (None, Candidates::FullLength) => {
                             let left = (q.depth - depth - 1) as f64 * table.mean_tau;
                             let h = table.mean_hazard;

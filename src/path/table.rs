@@ -56,6 +56,13 @@ pub struct HazardTable {
     pub(crate) tau_steps: Vec<u32>,
     pub(crate) mean_tau: f64,
     pub(crate) mean_hazard: f64,
+    /// The fleet's mean hazard per state, sum A_e / (sum D_e + sum P_u), as the
+    /// running survival C(k) = prod_{j<k} exp(-h_j dt) and its running integral
+    /// M(k) = sum_{j<k} C(j) dt, k = 0..=steps + 1 (for [`Self::mean_tail`]).
+    mean_c: Vec<f64>,
+    mean_m: Vec<f64>,
+    /// exp(-h dt) of the fleet's mean hazard per state.
+    mean_x: Vec<f64>,
     rule: TaggedHazard,
     /// The forecast's D_e(t_k) and Q_e(t_k), same layout, to recompute claimed cells.
     d: Vec<f64>,
@@ -123,6 +130,22 @@ impl HazardTable {
         }
         let n = self.h.len().max(1) as f64;
         self.mean_hazard = self.h.iter().sum::<f64>() / n;
+        self.mean_x.clear();
+        self.mean_c.clear();
+        self.mean_m.clear();
+        self.mean_c.push(1.0);
+        self.mean_m.push(0.0);
+        for k in 0..stride {
+            let (q, d) = (f.q(k), f.d(k));
+            let allocated: f64 = (0..ne).map(|e| allocation(d[e], q[e])).sum();
+            let idle = f.idle_on_edges()[k] + f.idle_at_nodes()[k];
+            let h = if idle > 0.0 { allocated / idle } else { 0.0 };
+            let x = (-h * f.dt()).exp();
+            self.mean_x.push(x);
+            let c = self.mean_c[k];
+            self.mean_m.push(self.mean_m[k] + c * f.dt());
+            self.mean_c.push(c * x);
+        }
         self.tau_steps.clear();
         self.tau_steps
             .extend((0..ne).map(|e| f.edge_steps(EdgeIdx(e as u32)) as u32));
@@ -258,6 +281,53 @@ impl HazardTable {
         let h = self.rule.hazard(d, q);
         self.h[cell] = h;
         self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
+    }
+
+    /// The expected time still idle from step `a` to step `b`, per unit of survival
+    /// at `a`, at the fleet's mean hazard: `sum_{j=a}^{b-1} prod_{i=a}^{j-1} x_i dt`
+    /// with x = exp(-h dt) (past the horizon, the last state's). O(1) from the
+    /// running products, unless they underflowed.
+    pub fn mean_tail(&self, a: usize, b: usize) -> f64 {
+        if b <= a || self.mean_c.is_empty() {
+            return 0.0;
+        }
+        let last = self.steps + 1; // arrays hold k = 0..=last
+        let dt = self.dt;
+        let mut total = 0.0;
+        // Survival at the start of the part past the horizon, relative to a.
+        let mut rel = 1.0;
+        if a < last {
+            let to = b.min(last);
+            let ca = self.mean_c[a];
+            if ca > 1e-280 {
+                total += (self.mean_m[to] - self.mean_m[a]) / ca;
+                rel = self.mean_c[to] / ca;
+            } else {
+                let mut s = 1.0;
+                for &x in &self.mean_x[a..to] {
+                    total += s * dt;
+                    s *= x;
+                }
+                rel = s;
+            }
+        }
+        let r = b.saturating_sub(a.max(last));
+        if r > 0 {
+            let x = self.mean_x[self.steps];
+            total += rel
+                * if x < 1.0 {
+                    dt * (1.0 - x.powi(r.min(i32::MAX as usize) as i32)) / (1.0 - x)
+                } else {
+                    dt * r as f64
+                };
+        }
+        total
+    }
+
+    /// The fleet's mean hazard at state `k` (clamped to the horizon).
+    pub fn mean_hazard_at(&self, k: usize) -> f64 {
+        let x = self.mean_x[k.min(self.steps)];
+        -x.ln() / self.dt
     }
 
     /// Claims since the last rebuild.

@@ -103,6 +103,11 @@ pub trait Strategy {
         None
     }
 
+    /// Its predictions and forecasts, for the calibration instrument (WGC only).
+    fn calibration_log(&self) -> Option<&crate::calibration::CalibrationLog> {
+        None
+    }
+
     /// The next edges for idle `taxi` (the controller's dense taxi index) on
     /// `at_edge` at time `now`.
     fn recommend(

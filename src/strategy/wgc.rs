@@ -18,13 +18,16 @@
 //! search stays on the unclaimed forecast (it only ranks partial paths; their values
 //! are read from the claimed table). Measurements: docs/wgc-cosim.md.
 
+use crate::calibration::{CalibrationLog, ForecastBins, ForecastLog, LoggedPrediction};
 use crate::demand::scenario::{Search, WgcParams};
 use crate::demand::Demand;
 use crate::forecast::{
     EdgeExit, ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
 };
 use crate::net::{EdgeIdx, Network, NodeIdx};
-use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail};
+use crate::path::{
+    evaluate_path, Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail,
+};
 
 use super::{IdleAt, Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
 
@@ -114,6 +117,13 @@ pub struct Wgc {
     /// Routed taxis of the current forecast: (taxi, the edge it is on, steps until
     /// it leaves it, index of the rest of its plan), claimed once the table is built.
     carried: Vec<(usize, EdgeIdx, usize, usize)>,
+    /// Every prediction and forecast, for the calibration instrument.
+    log: CalibrationLog,
+    /// How a prediction of E[min(T, H)] is evaluated (the mean-hazard tail to H).
+    predict: PathParams,
+    /// The latest simulated time the controller showed (`wants_observation`), so
+    /// that a prediction knows when it was made.
+    clock: std::cell::Cell<f64>,
 }
 
 /// A path WGC recommended: the taxi leaves `from` onto `edges`.
@@ -144,6 +154,7 @@ impl Wgc {
                 } else {
                     Candidates::FullLength
                 },
+                horizon: None,
             },
             params: params.clone(),
             model,
@@ -157,7 +168,63 @@ impl Wgc {
             cost: StrategyCost::default(),
             plans: Vec::new(),
             carried: Vec::new(),
+            log: CalibrationLog {
+                horizon: crate::calibration::DEFAULT_HORIZON,
+                predictions: Vec::new(),
+                forecasts: ForecastLog::new(
+                    net.num_edges(),
+                    crate::calibration::BIN,
+                    (params.horizon / crate::calibration::BIN).ceil() as usize,
+                ),
+            },
+            predict: PathParams {
+                epsilon: 1e-6,
+                tail: Tail::MeanHazard,
+                candidates: Candidates::FullLength,
+                horizon: Some(crate::calibration::DEFAULT_HORIZON),
+            },
+            clock: std::cell::Cell::new(0.0),
         })
+    }
+
+    /// The forecast as the instrument compares it with SUMO: per edge and bin of
+    /// the horizon, the mean waiting passengers and idle drivers the table holds
+    /// (claims included) and the allocations they make.
+    fn log_forecast(&mut self, t0: f64) {
+        let log = &mut self.log.forecasts;
+        let (ne, bins, bin) = (log.ne, log.bins, log.bin);
+        let t = &self.table;
+        let dt = t.dt();
+        let mut f = ForecastBins {
+            t0,
+            q: vec![0.0; bins * ne],
+            d: vec![0.0; bins * ne],
+            a: vec![0.0; bins * ne],
+        };
+        let mut count = vec![0u32; bins];
+        for k in 0..=t.steps() {
+            let b = (k as f64 * dt / bin).floor() as usize;
+            if b >= bins {
+                break;
+            }
+            count[b] += 1;
+            let row = b * ne;
+            for e in 0..ne {
+                let edge = EdgeIdx(e as u32);
+                let (q, d) = (t.passengers(edge, k), t.drivers(edge, k));
+                f.q[row + e] += q as f32;
+                f.d[row + e] += d as f32;
+                f.a[row + e] += (crate::forecast::allocation(d, q) * dt) as f32;
+            }
+        }
+        for (b, &c) in count.iter().enumerate() {
+            let c = c.max(1) as f32;
+            for e in 0..ne {
+                f.q[b * ne + e] /= c;
+                f.d[b * ne + e] /= c;
+            }
+        }
+        log.forecasts.push(f);
     }
 
     /// Where idle taxi `x` is in the plan WGC gave it, if it is still following it:
@@ -293,6 +360,7 @@ impl Wgc {
             self.guide
                 .rebuild(net, &self.table, &self.path_params, self.params.depth);
         }
+        self.log_forecast(obs.time);
         self.t0 = Some(obs.time);
         self.cost.forecasts += 1;
         self.cost.forecast_seconds += started.elapsed().as_secs_f64();
@@ -310,7 +378,12 @@ impl Strategy for Wgc {
     }
 
     fn wants_observation(&self, now: f64) -> bool {
+        self.clock.set(now);
         self.t0.is_none() || now >= self.next_forecast
+    }
+
+    fn calibration_log(&self) -> Option<&CalibrationLog> {
+        Some(&self.log)
     }
 
     fn observe(&mut self, ctx: &StrategyCtx, obs: &Observed) {
@@ -358,6 +431,16 @@ impl Strategy for Wgc {
         };
         if let Ok(r) = &found {
             self.remember(taxi, at_edge, &r.edges);
+            // Before this driver's own claim: the table as the search saw it.
+            let step = (start_time / self.table.dt()).floor() as usize;
+            let (_, predicted) = evaluate_path(&self.table, &self.predict, step, &r.edges);
+            self.log.predictions.push(LoggedPrediction {
+                at: self.clock.get().min(now),
+                start: now,
+                taxi,
+                predicted,
+                optimised: r.expected_time,
+            });
         }
         if let (Ok(r), true) = (&found, self.params.claims) {
             // The same start step as the search's (floor of t / dt).
