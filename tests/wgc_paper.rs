@@ -71,14 +71,12 @@ fn observed(net: &Network, demand: &Demand, seed: u64, fleet: usize, time: f64) 
     obs
 }
 
+/// The fixture was made with `[strategy.wgc]` set to the paper's choices
+/// (hazard = "limit", claims, claim_passengers and carry_claims off); `wgc-paper`
+/// has them built in, and only `all_prefixes` is asked for here.
 fn paper_scenario(all_prefixes: bool) -> Scenario {
     let mut s = Scenario::default();
-    let w = &mut s.strategy.wgc;
-    w.hazard = wgc_sumo::path::TaggedHazard::Limit;
-    w.all_prefixes = all_prefixes;
-    w.claims = false;
-    w.claim_passengers = false;
-    w.carry_claims = false;
+    s.strategy.wgc_paper.all_prefixes = all_prefixes;
     s
 }
 
@@ -95,6 +93,7 @@ fn answers() -> Vec<Answer> {
                 demand: &demand,
             };
             let mut wgc = wgc_sumo::strategy::paper_strategy(&s, &net, &demand).unwrap();
+            assert_eq!(wgc.name(), "wgc-paper");
             let obs = observed(&net, &demand, seed, fleet, time);
             assert!(wgc.wants_observation(time));
             wgc.observe(&ctx, &obs);

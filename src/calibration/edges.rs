@@ -287,7 +287,7 @@ pub fn compare(log: &ForecastLog, obs: &ObservedEdges, window: Window) -> EdgeCa
         let mut fsum = vec![[0.0f64; 3]; ne];
         let mut osum = vec![[0.0f64; 3]; ne];
         let mut any = false;
-        for b in 0..log.bins {
+        for (b, acc) in by_h.iter_mut().enumerate() {
             let (a, z) = (f.t0 + b as f64 * log.bin, f.t0 + (b + 1) as f64 * log.bin);
             if a < window.from || z > window.to {
                 continue;
@@ -301,9 +301,9 @@ pub fn compare(log: &ForecastLog, obs: &ObservedEdges, window: Window) -> EdgeCa
                 let fq = f.q[row + e] as f64;
                 let fd = f.d[row + e] as f64;
                 let fa = f.a[row + e] as f64;
-                by_h[b][0].add(fq, oq[e]);
-                by_h[b][1].add(fd, od[e]);
-                by_h[b][2].add(fa, om[e]);
+                acc[0].add(fq, oq[e]);
+                acc[1].add(fd, od[e]);
+                acc[2].add(fa, om[e]);
                 for (k, (x, y)) in [(fq, oq[e]), (fd, od[e]), (fa, om[e])]
                     .into_iter()
                     .enumerate()

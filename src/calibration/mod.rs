@@ -264,7 +264,7 @@ pub fn read_idle(path: &Path, net: &Network) -> Result<Vec<IdleSample>, Calibrat
     let mut out: Vec<IdleSample> = Vec::new();
     for (line, f) in rows(path, IDLE_HEADER)? {
         let time: f64 = field(path, line, &f, 0, "time")?;
-        if out.last().is_none_or(|s| s.time != time) {
+        if out.last().map_or(true, |s| s.time != time) {
             out.push(IdleSample {
                 time,
                 counts: Vec::new(),
@@ -339,7 +339,7 @@ pub fn read_forecast_bins(path: &Path, net: &Network) -> Result<ForecastLog, Cal
     }
     let size = log.bins * ne;
     for (t0, b, e, [q, d, a]) in cells {
-        if log.forecasts.last().is_none_or(|f| f.t0 != t0) {
+        if log.forecasts.last().map_or(true, |f| f.t0 != t0) {
             log.forecasts.push(ForecastBins {
                 t0,
                 q: vec![0.0; size],

@@ -21,7 +21,7 @@ use crate::net::{EdgeIdx, Network};
 use crate::output::tripinfo::TripInfos;
 use crate::output::write_summary_json;
 use crate::plot::{LineChart, Series};
-use crate::strategy::{baseline, Strategy, StrategyCost, Wgc};
+use crate::strategy::{baseline, Strategy, StrategyCost};
 use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
 
 /// Everything one run needs; flags have already been applied to `scenario`.
@@ -73,30 +73,8 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
     let sumo_mode = cfg.strategy == "sumo";
     let s = &cfg.scenario;
     let mut extra = BTreeMap::new();
-    if cfg.strategy == "wgc" {
-        let w = &s.strategy.wgc;
-        extra.insert("wgc.horizon".into(), w.horizon.to_string());
-        extra.insert("wgc.dt".into(), w.dt.to_string());
-        extra.insert("wgc.depth".into(), w.depth.to_string());
-        extra.insert(
-            "wgc.search".into(),
-            format!("{:?}", w.search).to_lowercase(),
-        );
-        extra.insert("wgc.forecast_period".into(), w.forecast_period.to_string());
-        extra.insert(
-            "wgc.hazard".into(),
-            format!("{:?}", w.hazard).to_lowercase(),
-        );
-        for (k, v) in [
-            ("wgc.tail", w.tail),
-            ("wgc.all_prefixes", w.all_prefixes),
-            ("wgc.claims", w.claims),
-            ("wgc.claim_passengers", w.claim_passengers),
-            ("wgc.carry_claims", w.carry_claims),
-            ("wgc.known_exits", w.known_exits),
-        ] {
-            extra.insert(k.into(), v.to_string());
-        }
+    if let Some(v) = crate::strategy::Variant::from_name(&cfg.strategy) {
+        extra.extend(crate::strategy::describe_wgc(v, s));
     }
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
     Settings {
@@ -125,10 +103,10 @@ fn strategy_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode,
     let s = &cfg.scenario;
     Ok(match cfg.strategy.as_str() {
         "sumo" => Mode::SumoDispatch,
-        "wgc" => {
-            Mode::Cruise(Box::new(Wgc::new(&s.strategy.wgc, net, demand)?) as Box<dyn Strategy>)
-        }
-        name => Mode::Cruise(baseline(name, s, net, demand)?),
+        name => match crate::strategy::build_wgc(name, s, net, demand) {
+            Some(w) => Mode::Cruise(Box::new(w?) as Box<dyn Strategy>),
+            None => Mode::Cruise(baseline(name, s, net, demand)?),
+        },
     })
 }
 
@@ -244,8 +222,10 @@ fn finish<S: Simulation>(
     } = parts;
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
-    let mut timeline = Timeline::default();
-    timeline.warmup = s.run.warmup;
+    let mut timeline = Timeline {
+        warmup: s.run.warmup,
+        ..Timeline::default()
+    };
     let outcome = drive(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
     bar.finish_and_clear();
     let timeline_written = timeline.write(&files.timeline, &files.timeline_svg, &cfg.strategy);
@@ -515,7 +495,7 @@ fn drive<S: Simulation>(
         let due = timeline
             .idle
             .last()
-            .is_none_or(|s| now + 1e-9 >= s.time + calibration::SAMPLE_EVERY);
+            .map_or(true, |s| now + 1e-9 >= s.time + calibration::SAMPLE_EVERY);
         if due {
             timeline.idle.push(idle_sample(ctl, now));
         }

@@ -243,6 +243,34 @@ pub struct WgcParams {
     /// Idle taxis enter the forecast with their known exit times from their edges
     /// (from SUMO's lane positions) instead of spread uniformly along them.
     pub known_exits: bool,
+    /// The matching kernel: `pass` (one chance per pass of an edge, fitted to SUMO;
+    /// docs/validity.md) or `paper` (A = min(D, Q) per second).
+    pub kernel: KernelChoice,
+    /// The pass kernel's rate constant c: a passing driver meets each waiting
+    /// passenger at rate c * servable_e / tau_e.
+    pub pass_rate: f64,
+    /// With the pass kernel: only the part of an edge a passing taxi can still stop
+    /// on counts (a taxi must be 30 m short of the passenger; short edges have
+    /// little or none).
+    pub servable: bool,
+    /// Trip ends and occupied taxis' returns include the pick-up and drop-off stops
+    /// (`fleet.pickup_duration`, `fleet.dropoff_duration`).
+    pub stops: bool,
+    /// The common horizon H of the objective, seconds: paths are compared by
+    /// E[min(T, H)], survival carried past each path's end at the forecast's mean
+    /// hazard. 0: the paper's E[T | path] to the path's end (with `tail`).
+    pub objective_horizon: f64,
+    /// With `carry_claims`: a carried taxi returns at its plan's end weighted by its
+    /// survival along the plan; the rest return after a trip from there.
+    pub carry_survival: bool,
+}
+
+/// The matching kernel of the forecast.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KernelChoice {
+    Paper,
+    Pass,
 }
 
 impl Default for WgcParams {
@@ -256,11 +284,76 @@ impl Default for WgcParams {
             epsilon: 1e-3,
             tail: false,
             all_prefixes: false,
-            hazard: TaggedHazard::OneMore,
+            hazard: TaggedHazard::Pass,
             claims: true,
             claim_passengers: true,
             carry_claims: true,
             known_exits: false,
+            kernel: KernelChoice::Pass,
+            pass_rate: 1.0,
+            servable: true,
+            stops: true,
+            objective_horizon: 300.0,
+            carry_survival: true,
+        }
+    }
+}
+
+/// `wgc-paper`: the paper's model and Algorithm 1 with the documented minimal
+/// fixes (dt below the Euler bound; by default only full-length paths compete, since
+/// with every prefix the paper's objective always picks one edge). Its kernel
+/// (A = min(D, Q)), hazard (A / D), objective (E[T | path] to the path's end) and
+/// trip ends (no stops) are the paper's and cannot be changed; it makes no claims.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WgcPaperParams {
+    pub horizon: f64,
+    pub dt: f64,
+    pub depth: usize,
+    pub search: Search,
+    pub forecast_period: f64,
+    pub epsilon: f64,
+    /// Every prefix competes, as Algorithm 1 literally (picks one-edge paths).
+    pub all_prefixes: bool,
+}
+
+impl Default for WgcPaperParams {
+    fn default() -> Self {
+        WgcPaperParams {
+            horizon: 600.0,
+            dt: 0.9,
+            depth: 8,
+            search: Search::Exhaustive,
+            forecast_period: 30.0,
+            epsilon: 1e-3,
+            all_prefixes: false,
+        }
+    }
+}
+
+impl WgcPaperParams {
+    /// The same as a full parameter set (the paper's fixed choices filled in).
+    pub fn to_wgc(&self) -> WgcParams {
+        WgcParams {
+            horizon: self.horizon,
+            dt: self.dt,
+            depth: self.depth,
+            search: self.search,
+            forecast_period: self.forecast_period,
+            epsilon: self.epsilon,
+            tail: false,
+            all_prefixes: self.all_prefixes,
+            hazard: TaggedHazard::Limit,
+            claims: false,
+            claim_passengers: false,
+            carry_claims: false,
+            known_exits: false,
+            kernel: KernelChoice::Paper,
+            pass_rate: 1.0,
+            servable: false,
+            stops: false,
+            objective_horizon: 0.0,
+            carry_survival: false,
         }
     }
 }
@@ -286,7 +379,7 @@ impl Default for CruiseParams {
 }
 
 /// Strategy names the controller knows.
-pub const STRATEGIES: [&str; 5] = ["wgc", "random", "greedy", "hotspot", "sumo"];
+pub const STRATEGIES: [&str; 6] = ["wgc", "wgc-paper", "random", "greedy", "hotspot", "sumo"];
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -294,6 +387,7 @@ pub struct StrategyParams {
     /// The strategy a run uses unless `--strategy` says otherwise.
     pub name: String,
     pub wgc: WgcParams,
+    pub wgc_paper: WgcPaperParams,
     pub random: CruiseParams,
     pub greedy: CruiseParams,
     pub hotspot: CruiseParams,
@@ -304,6 +398,7 @@ impl Default for StrategyParams {
         StrategyParams {
             name: "wgc".into(),
             wgc: WgcParams::default(),
+            wgc_paper: WgcPaperParams::default(),
             random: CruiseParams::default(),
             greedy: CruiseParams::default(),
             hotspot: CruiseParams::default(),
@@ -511,6 +606,30 @@ impl Scenario {
             }
         }
         let w = &self.strategy.wgc;
+        positive("strategy.wgc.pass_rate", w.pass_rate)?;
+        nonneg("strategy.wgc.objective_horizon", w.objective_horizon)?;
+        let p = &self.strategy.wgc_paper;
+        for (field, v) in [
+            ("strategy.wgc_paper.horizon", p.horizon),
+            ("strategy.wgc_paper.dt", p.dt),
+            ("strategy.wgc_paper.forecast_period", p.forecast_period),
+        ] {
+            positive(field, v)?;
+        }
+        if p.depth == 0 {
+            return Err(E::invalid(
+                "strategy.wgc_paper.depth",
+                0,
+                "a path needs at least one edge",
+            ));
+        }
+        if !(p.epsilon.is_finite() && (0.0..1.0).contains(&p.epsilon)) {
+            return Err(E::invalid(
+                "strategy.wgc_paper.epsilon",
+                p.epsilon,
+                "must lie in [0, 1)",
+            ));
+        }
         positive("strategy.wgc.horizon", w.horizon)?;
         positive("strategy.wgc.dt", w.dt)?;
         positive("strategy.wgc.forecast_period", w.forecast_period)?;
@@ -555,7 +674,7 @@ impl Scenario {
             return Err(E::invalid(
                 "strategy.name",
                 &self.strategy.name,
-                "must be one of wgc, random, greedy, hotspot, sumo",
+                "must be one of wgc, wgc-paper, random, greedy, hotspot, sumo",
             ));
         }
         positive("sumo.dispatch_period", self.sumo.dispatch_period)?;

@@ -17,7 +17,8 @@ pub enum ForecastError {
     Parameter { what: &'static str, value: f64 },
     #[error(
         "time step {dt} s is unstable: forward Euler stays non-negative only when \
-         dt * max(mu + 1, node_rate) <= 1 (mu = {mu}, node_rate = {node_rate}); use dt <= {max_dt}"
+         dt * max(mu + 1, node_rate) <= 1 with the paper's kernel, dt * node_rate <= 1 with \
+         the pass kernel (mu = {mu}, node_rate = {node_rate}); use dt <= {max_dt}"
     )]
     Unstable {
         dt: f64,

@@ -19,6 +19,8 @@
 //!   proportion to the SUMO connections into it.
 //! - **Drivers already on an edge** (`InitialState::d`) leave it uniformly over
 //!   their first tau_e, unless allocated; [`EdgeExit`] gives known exit times.
+//! - **Kernel** ([`Kernel`]): the paper's `A = min(D, Q)`, or the pass kernel fitted
+//!   to SUMO (each pass of an edge is one chance to meet a waiting passenger).
 //! - **Trip ends** ([`TripEnds`]): a destination-popularity distribution with a trip
 //!   time per (edge, destination). Drop-offs after the horizon stay occupied, so
 //!   `sum D + sum P + occupied = N` holds at every step. Returns cost
@@ -31,8 +33,8 @@ mod stepper;
 
 pub use error::ForecastError;
 pub use model::{
-    default_turning, ConstantRates, EdgeExit, InitialState, KnownReturn, Model, Params,
-    PerEdgeRates, Rates, TripEnds,
+    default_turning, pass_step, ConstantRates, EdgeExit, InitialState, Kernel, KnownReturn, Model,
+    Params, PerEdgeRates, Rates, TripEnds,
 };
 pub use output::{allocation, Forecast};
 pub use stepper::Forecaster;

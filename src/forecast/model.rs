@@ -147,6 +147,17 @@ impl TripEnds {
         TripEnds::new(net, dests, probs, tau)
     }
 
+    /// The same trip ends with `seconds` more on every reachable one (the stops:
+    /// a taxi is idle again only after its drop-off).
+    pub fn with_stops(mut self, seconds: f64) -> Self {
+        if seconds > 0.0 && seconds.is_finite() {
+            for t in self.tau.iter_mut().filter(|t| t.is_finite()) {
+                *t += seconds;
+            }
+        }
+        self
+    }
+
     pub fn dests(&self) -> &[NodeIdx] {
         &self.dests
     }
@@ -157,6 +168,46 @@ impl TripEnds {
     pub fn tau(&self, e: EdgeIdx, j: usize) -> f64 {
         self.tau[e.ix() * self.dests.len() + j]
     }
+}
+
+/// How waiting passengers and idle drivers on an edge meet: the allocation A_e.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Kernel {
+    /// The paper's `A_e = min(D_e, Q_e)` per second, by forward Euler.
+    #[default]
+    Paper,
+    /// One pass, one chance: a waiting passenger is taken by the next idle driver
+    /// that passes them, and SUMO's drivers pass an edge once per tau_e. So each
+    /// waiting passenger is matched at rate `r_e D_e` and each idle driver at rate
+    /// `r_e Q_e`, with `r_e = rate * servable_e / tau_e` (`servable_e`: the share
+    /// of the edge's passengers a passing driver can still stop for). In one step
+    /// the passengers leave by matching or abandonment as competing exponentials,
+    /// and at most `D (1 - exp(-r Q dt))` are matched (no driver takes two), so the
+    /// allocation never exceeds D or Q for any dt.
+    Pass { rate: f64 },
+}
+
+/// The allocation of one step of length `dt` on an edge with `d` idle drivers,
+/// `q` waiting passengers and pass rate `r` (per driver and passenger, 1/s), and
+/// the passengers who abandon in it, under the [`Kernel::Pass`] rule.
+#[inline]
+pub fn pass_step(d: f64, q: f64, r: f64, mu: f64, dt: f64) -> (f64, f64) {
+    if q <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let match_rate = if d > 0.0 { r * d } else { 0.0 };
+    let leave = mu + match_rate;
+    if leave <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let gone = q * -(-leave * dt).exp_m1();
+    let matched = gone * (match_rate / leave);
+    let cap = if d > 0.0 {
+        d * -(-r * q * dt).exp_m1()
+    } else {
+        0.0
+    };
+    (matched.min(cap), gone * (mu / leave))
 }
 
 /// The slowly changing part of the model, built once per network and reused.
@@ -174,6 +225,11 @@ pub struct Model {
     /// `from(e)` who take `e` (the paper's Q_uv). Sums to 1 over each node's out-edges.
     pub turning: Vec<f64>,
     pub trip_ends: TripEnds,
+    /// The matching kernel.
+    pub kernel: Kernel,
+    /// Per edge, the share of its waiting passengers a passing idle driver can stop
+    /// for ([`Kernel::Pass`] only; 1 by default).
+    pub servable: Vec<f64>,
 }
 
 impl Model {
@@ -185,6 +241,22 @@ impl Model {
             tau: net.edges().iter().map(|e| e.free_flow_time()).collect(),
             turning: default_turning(net),
             trip_ends,
+            kernel: Kernel::Paper,
+            servable: vec![1.0; net.num_edges()],
+        }
+    }
+
+    /// The pass rate r_e of [`Kernel::Pass`] per edge (0 for the paper's kernel).
+    pub fn pass_rates(&self, out: &mut Vec<f64>) {
+        out.clear();
+        match self.kernel {
+            Kernel::Paper => out.resize(self.tau.len(), 0.0),
+            Kernel::Pass { rate } => out.extend(
+                self.tau
+                    .iter()
+                    .zip(&self.servable)
+                    .map(|(t, s)| rate * s / t),
+            ),
         }
     }
 
@@ -204,6 +276,16 @@ impl Model {
         check_len("edge travel times", &self.tau, net.num_edges())?;
         check_positive_all("edge travel times", &self.tau)?;
         check_len("turning probabilities", &self.turning, net.num_edges())?;
+        check_len("servable shares", &self.servable, net.num_edges())?;
+        check_non_negative("servable shares", &self.servable)?;
+        if let Kernel::Pass { rate } = self.kernel {
+            if !(rate.is_finite() && rate > 0.0) {
+                return Err(ForecastError::Parameter {
+                    what: "pass kernel rate",
+                    value: rate,
+                });
+            }
+        }
         check_non_negative("turning probabilities", &self.turning)?;
         for u in net.node_indices() {
             let out = net.out_edges(u);
@@ -381,9 +463,14 @@ impl Params {
                 value: self.horizon,
             });
         }
-        // Q: Q (1 - (mu + 1) dt) since A <= Q; D: h dt <= 1 since h <= 1;
-        // P: P (1 - node_rate dt). Each factor must be non-negative.
-        let rate = (model.mu + 1.0).max(model.node_rate);
+        // Paper kernel, Q: Q (1 - (mu + 1) dt) since A <= Q; D: h dt <= 1 since
+        // h <= 1; P: P (1 - node_rate dt). Each factor must be non-negative. The
+        // pass kernel keeps Q and D non-negative for any dt (exact per step), so
+        // only the node outflow bounds it.
+        let rate = match model.kernel {
+            super::Kernel::Paper => (model.mu + 1.0).max(model.node_rate),
+            super::Kernel::Pass { .. } => model.node_rate,
+        };
         if self.dt * rate > 1.0 + 1e-12 {
             return Err(ForecastError::Unstable {
                 dt: self.dt,

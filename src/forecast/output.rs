@@ -29,6 +29,11 @@ pub struct Forecast {
     pub(crate) idle_edges: Vec<f64>,
     pub(crate) idle_nodes: Vec<f64>,
     pub(crate) tau_steps: Vec<u32>,
+    /// Drivers allocated in each step (k to k + 1), fleet-wide.
+    pub(crate) allocated: Vec<f64>,
+    pub(crate) kernel: super::Kernel,
+    /// r_e of the pass kernel per edge (0 under the paper's).
+    pub(crate) pass_rate: Vec<f64>,
 }
 
 impl Forecast {
@@ -86,9 +91,14 @@ impl Forecast {
     pub fn p_at(&self, step: usize, u: NodeIdx) -> f64 {
         self.p[step * self.nv + u.ix()]
     }
-    /// A_e at state `step`.
+    /// A_e at state `step` (per second; for the pass kernel the first-order rate
+    /// `r_e D_e Q_e`).
     pub fn a_at(&self, step: usize, e: EdgeIdx) -> f64 {
-        allocation(self.d_at(step, e), self.q_at(step, e))
+        let (d, q) = (self.d_at(step, e), self.q_at(step, e));
+        match self.kernel {
+            super::Kernel::Paper => allocation(d, q),
+            super::Kernel::Pass { .. } => self.pass_rate(e) * d.max(0.0) * q.max(0.0),
+        }
     }
     /// Occupied drivers (in trips), one value per state.
     pub fn occupied(&self) -> &[f64] {
@@ -101,6 +111,19 @@ impl Forecast {
     /// Sum of P_u, one value per state.
     pub fn idle_at_nodes(&self) -> &[f64] {
         &self.idle_nodes
+    }
+    /// Drivers allocated fleet-wide in the step from state `step` to the next (the
+    /// last state has none).
+    pub fn allocated(&self, step: usize) -> f64 {
+        self.allocated.get(step).copied().unwrap_or(0.0)
+    }
+    /// The kernel the forecast ran with.
+    pub fn kernel(&self) -> super::Kernel {
+        self.kernel
+    }
+    /// r_e of the pass kernel per edge (0 under the paper's).
+    pub fn pass_rate(&self, e: EdgeIdx) -> f64 {
+        self.pass_rate.get(e.ix()).copied().unwrap_or(0.0)
     }
     /// Idle plus occupied drivers at state `step`: N up to round-off.
     pub fn total(&self, step: usize) -> f64 {

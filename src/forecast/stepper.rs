@@ -55,6 +55,8 @@ pub struct Forecaster {
     enter: Vec<f64>,
     /// Known returns as (step, node, count), latest first (popped from the back).
     known: Vec<(usize, usize, f64)>,
+    /// The pass rate r_e per edge ([`super::Kernel::Pass`]).
+    pass_rate: Vec<f64>,
 }
 
 impl Forecaster {
@@ -101,6 +103,9 @@ impl Forecaster {
         init.validate(net)?;
         let steps = params.validate(model)?;
         self.prepare(net, model, init, params.dt, steps);
+        model.pass_rates(&mut self.pass_rate);
+        self.out.kernel = model.kernel;
+        self.out.pass_rate.clone_from(&self.pass_rate);
         for k in 0..steps {
             self.step(model, rates, params.dt, k)?;
         }
@@ -128,7 +133,12 @@ impl Forecaster {
         }
         out.p.clear();
         out.p.resize((steps + 1) * nv, 0.0);
-        for v in [&mut out.occupied, &mut out.idle_edges, &mut out.idle_nodes] {
+        for v in [
+            &mut out.occupied,
+            &mut out.idle_edges,
+            &mut out.idle_nodes,
+            &mut out.allocated,
+        ] {
             v.clear();
             v.resize(steps + 1, 0.0);
         }
@@ -308,6 +318,10 @@ impl Forecaster {
         let (survival, inverse) = (&mut self.survival[..ne], &mut self.inverse[..ne]);
         let (last_zero, ring_pos) = (&mut self.last_zero[..ne], &mut self.ring_pos[..ne]);
         let alloc = &mut self.alloc[..ne];
+        let pass = match model.kernel {
+            super::Kernel::Paper => None,
+            super::Kernel::Pass { .. } => Some(&self.pass_rate[..ne]),
+        };
         let ring_at = &self.ring_at[..ne + 1];
         let cohorts = &mut self.cohort[..];
         for e in 0..ne {
@@ -320,21 +334,38 @@ impl Forecaster {
                 });
             }
             let (q, d) = (q_cur[e], d_cur[e]);
-            let a = allocation(d, q);
-            q_next[e] = q + dt * (lambda - a - mu * q);
-
-            // Survival factor f = 1 - h dt of this step, h = A/D only where D > 0,
-            // and 1/f, with at most one division: for A = Q < D, with g = D - Q dt,
-            // f = g / D = g^2 / (D g) and 1/f = D^2 / (D g).
-            let (f, inv_f) = if a <= 0.0 {
-                (1.0, 1.0)
-            } else if a == d {
-                (full, inv_full)
-            } else {
-                let g = d - q * dt;
-                let inv = 1.0 / (d * g);
-                (g * g * inv, d * d * inv)
+            // Drivers allocated in this step, and the survival factor f = 1 - h dt of
+            // the drivers on the edge with its inverse.
+            let (a_step, f, inv_f) = match pass {
+                None => {
+                    let a = allocation(d, q);
+                    q_next[e] = q + dt * (lambda - a - mu * q);
+                    // h = A/D only where D > 0, with at most one division: for
+                    // A = Q < D, with g = D - Q dt, f = g / D = g^2 / (D g) and
+                    // 1/f = D^2 / (D g).
+                    let (f, inv_f) = if a <= 0.0 {
+                        (1.0, 1.0)
+                    } else if a == d {
+                        (full, inv_full)
+                    } else {
+                        let g = d - q * dt;
+                        let inv = 1.0 / (d * g);
+                        (g * g * inv, d * d * inv)
+                    };
+                    (a * dt, f, inv_f)
+                }
+                Some(rates) => {
+                    let (matched, abandoned) = super::model::pass_step(d, q, rates[e], mu, dt);
+                    q_next[e] = (q - matched - abandoned).max(0.0) + dt * lambda;
+                    if matched > 0.0 {
+                        let f = 1.0 - matched / d;
+                        (matched, f, if f > 0.0 { 1.0 / f } else { 1.0 })
+                    } else {
+                        (0.0, 1.0, 1.0)
+                    }
+                }
             };
+            let a = a_step;
             let (lo, hi) = (ring_at[e], ring_at[e + 1]);
             if f < TINY {
                 // A zero factor (h dt = 1) cannot enter a ratio of products: note
@@ -368,7 +399,7 @@ impl Forecaster {
             };
             let (u, v) = (from[e] as usize, to[e] as usize);
             let inflow = p_cur[u] * enter[e];
-            d_next[e] = d - a * dt + inflow - exit;
+            d_next[e] = d - a_step + inflow - exit;
             cohorts[r] = inflow * inverse[e];
             ring_pos[e] = if ring_pos[e] + 1 == m {
                 0
@@ -378,8 +409,8 @@ impl Forecaster {
             p_next[u] -= inflow;
             p_next[v] += exit;
 
-            alloc[e] = a * dt;
-            allocated += a * dt;
+            alloc[e] = a_step;
+            allocated += a_step;
         }
         // Allocated drivers start trips; schedule their drop-offs, destination by
         // destination so each ring stays in cache.
@@ -413,6 +444,7 @@ impl Forecaster {
             }
         }
         out.occupied[k + 1] = out.occupied[k] + allocated - returned;
+        out.allocated[k] = allocated;
         out.idle_edges[k + 1] = d_next.iter().sum();
         out.idle_nodes[k + 1] = p_next.iter().sum();
         Ok(())

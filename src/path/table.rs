@@ -25,12 +25,29 @@ pub enum TaggedHazard {
     /// The tagged driver counts as one more competitor:
     /// `h = min(D_e + 1, Q_e) / (D_e + 1)` everywhere.
     OneMore,
+    /// The pass kernel's (`forecast::Kernel::Pass`): a driver passing the edge
+    /// meets each waiting passenger at rate r_e, `h = r_e Q_e`; the other drivers
+    /// compete through the queue they deplete.
+    Pass,
 }
 
 impl TaggedHazard {
+    /// The hazard on an edge with `d` drivers, `q` passengers and pass rate `r`
+    /// (used by [`TaggedHazard::Pass`] only).
+    #[inline]
+    pub fn hazard_with(self, d: f64, q: f64, r: f64) -> f64 {
+        match self {
+            TaggedHazard::Pass => r * q.max(0.0),
+            other => other.hazard(d, q),
+        }
+    }
+
+    /// The hazard of the paper's rules (0 for [`TaggedHazard::Pass`], which needs
+    /// the edge's rate: [`Self::hazard_with`]).
     #[inline]
     pub fn hazard(self, d: f64, q: f64) -> f64 {
         match self {
+            TaggedHazard::Pass => 0.0,
             TaggedHazard::Limit if d > 0.0 => allocation(d, q) / d,
             TaggedHazard::Limit => {
                 if q > 0.0 {
@@ -64,6 +81,9 @@ pub struct HazardTable {
     /// exp(-h dt) of the fleet's mean hazard per state.
     mean_x: Vec<f64>,
     rule: TaggedHazard,
+    /// The pass kernel's r_e per edge (0 under the paper's kernel).
+    rate: Vec<f64>,
+    pass: bool,
     /// The forecast's D_e(t_k) and Q_e(t_k), same layout, to recompute claimed cells.
     d: Vec<f64>,
     q: Vec<f64>,
@@ -115,13 +135,17 @@ impl HazardTable {
             v.resize(ne * stride, 0.0);
         }
         self.claims = 0;
+        self.rate.clear();
+        self.rate
+            .extend((0..ne).map(|e| f.pass_rate(EdgeIdx(e as u32))));
+        self.pass = matches!(f.kernel(), crate::forecast::Kernel::Pass { .. });
         for k in 0..stride {
             let (q, d) = (f.q(k), f.d(k));
             for e in 0..ne {
                 let cell = e * stride + k;
                 self.d[cell] = d[e];
                 self.q[cell] = q[e];
-                let h = rule.hazard(d[e], q[e]);
+                let h = rule.hazard_with(d[e], q[e], self.rate[e]);
                 self.h[cell] = h;
                 if h > 0.0 {
                     self.factor[cell] = (-h * f.dt()).exp();
@@ -136,8 +160,7 @@ impl HazardTable {
         self.mean_c.push(1.0);
         self.mean_m.push(0.0);
         for k in 0..stride {
-            let (q, d) = (f.q(k), f.d(k));
-            let allocated: f64 = (0..ne).map(|e| allocation(d[e], q[e])).sum();
+            let allocated: f64 = (0..ne).map(|e| f.a_at(k, EdgeIdx(e as u32))).sum();
             let idle = f.idle_on_edges()[k] + f.idle_at_nodes()[k];
             let h = if idle > 0.0 { allocated / idle } else { 0.0 };
             let x = (-h * f.dt()).exp();
@@ -235,8 +258,8 @@ impl HazardTable {
                 self.claim_q[cell] += taken;
                 let d = self.d[cell] + self.claim_d[cell];
                 let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
-                if consume.is_some() {
-                    taken += (allocation(d + s, q) - allocation(d, q)) * self.dt;
+                if let Some(mu) = consume {
+                    taken += self.extra_allocation(e, d, q, s, mu);
                 }
                 self.claim_d[cell] += s;
                 self.refresh(cell);
@@ -257,9 +280,25 @@ impl HazardTable {
         out
     }
 
+    /// Passengers that `s` more drivers take in one step on edge `e` with `d`
+    /// drivers and `q` passengers, by the forecast's kernel.
+    #[inline]
+    fn extra_allocation(&self, e: EdgeIdx, d: f64, q: f64, s: f64, mu: f64) -> f64 {
+        if self.pass {
+            let r = self.rate[e.ix()];
+            let with = crate::forecast::pass_step(d + s, q, r, mu, self.dt).0;
+            let without = crate::forecast::pass_step(d, q, r, mu, self.dt).0;
+            (with - without).max(0.0)
+        } else {
+            (allocation(d + s, q) - allocation(d, q)) * self.dt
+        }
+    }
+
     /// The passengers a claim took on the edge of `row`, still missing from its
     /// queue from step `k` on (see [`Self::claim`]).
     fn carry_taken(&mut self, row: usize, mut k: usize, mut missing: f64, mu: f64) {
+        let stride = self.steps + 1;
+        let rate = self.rate[row / stride.max(1)];
         while missing >= CLAIM_RESIDUE && k <= self.steps {
             let cell = row + k;
             let q = self.q[cell] - self.claim_q[cell];
@@ -267,7 +306,14 @@ impl HazardTable {
             self.claim_q[cell] += gone;
             self.refresh(cell);
             let d = self.d[cell] + self.claim_d[cell];
-            let served = if d > q { 1.0 } else { 0.0 };
+            // dA/dQ: who would have taken the missing passengers.
+            let served = if self.pass {
+                rate * d
+            } else if d > q {
+                1.0
+            } else {
+                0.0
+            };
             missing = gone * (-(mu + served) * self.dt).exp();
             k += 1;
         }
@@ -278,7 +324,8 @@ impl HazardTable {
     fn refresh(&mut self, cell: usize) {
         let d = self.d[cell] + self.claim_d[cell];
         let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
-        let h = self.rule.hazard(d, q);
+        let r = self.rate[cell / (self.steps + 1)];
+        let h = self.rule.hazard_with(d, q, r);
         self.h[cell] = h;
         self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
     }

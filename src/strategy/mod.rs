@@ -15,7 +15,10 @@ mod wgc;
 pub use greedy::Greedy;
 pub use hotspot::HotspotGuided;
 pub use random::RandomWalk;
-pub use wgc::{paper_strategy, trip_end_support, Wgc, TRIP_END_SUPPORT};
+pub use wgc::{
+    build as build_wgc, describe as describe_wgc, paper_strategy, servable_share, trip_end_support,
+    Stops, Variant, Wgc, STOP_MARGIN, TRIP_END_SUPPORT,
+};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

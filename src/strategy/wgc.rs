@@ -19,10 +19,11 @@
 //! are read from the claimed table). Measurements: docs/wgc-cosim.md.
 
 use crate::calibration::{CalibrationLog, ForecastBins, ForecastLog, LoggedPrediction};
-use crate::demand::scenario::{Search, WgcParams};
-use crate::demand::Demand;
+use crate::demand::scenario::{KernelChoice, Search, WgcParams};
+use crate::demand::{Demand, Scenario};
 use crate::forecast::{
-    EdgeExit, ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
+    EdgeExit, ForecastError, Forecaster, InitialState, Kernel, KnownReturn, Model, Params, Rates,
+    TripEnds,
 };
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{
@@ -86,17 +87,136 @@ impl Rates for Shifted<'_> {
     }
 }
 
-/// The paper's WGC for a scenario (for now: the scenario's WGC parameters).
+/// Which WGC: the improved model (`wgc`) or the paper's (`wgc-paper`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    Improved,
+    Paper,
+}
+
+impl Variant {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Improved => "wgc",
+            Variant::Paper => "wgc-paper",
+        }
+    }
+    pub fn from_name(name: &str) -> Option<Variant> {
+        match name {
+            "wgc" => Some(Variant::Improved),
+            "wgc-paper" => Some(Variant::Paper),
+            _ => None,
+        }
+    }
+    /// The effective parameters of this variant in `scenario`.
+    pub fn params(self, scenario: &Scenario) -> WgcParams {
+        match self {
+            Variant::Improved => scenario.strategy.wgc.clone(),
+            Variant::Paper => scenario.strategy.wgc_paper.to_wgc(),
+        }
+    }
+}
+
+/// The taxis' stops, seconds: a trip ends this long after the drop-off point is
+/// reached (SUMO's `dropOffDuration`), plus the pick-up stop.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stops {
+    pub pickup: f64,
+    pub dropoff: f64,
+}
+
+/// The WGC variant named `name` (`wgc` or `wgc-paper`) for a scenario; `None` for
+/// another name.
+pub fn build(
+    name: &str,
+    scenario: &Scenario,
+    net: &Network,
+    demand: &Demand,
+) -> Option<Result<Wgc, ForecastError>> {
+    let v = Variant::from_name(name)?;
+    let stops = Stops {
+        pickup: scenario.fleet.pickup_duration,
+        dropoff: scenario.fleet.dropoff_duration,
+    };
+    Some(Wgc::new(v, &v.params(scenario), net, demand, stops))
+}
+
+/// `wgc-paper` for a scenario.
 pub fn paper_strategy(
-    scenario: &crate::demand::Scenario,
+    scenario: &Scenario,
     net: &Network,
     demand: &Demand,
 ) -> Result<Wgc, ForecastError> {
-    Wgc::new(&scenario.strategy.wgc, net, demand)
+    build("wgc-paper", scenario, net, demand).unwrap_or_else(|| unreachable!("a known name"))
+}
+
+/// Every effective setting of the variant, as `(key, value)` for a run's summary.
+pub fn describe(variant: Variant, scenario: &Scenario) -> Vec<(String, String)> {
+    let w = variant.params(scenario);
+    let pre = variant.name();
+    let mut out = vec![
+        ("horizon", w.horizon.to_string()),
+        ("dt", w.dt.to_string()),
+        ("depth", w.depth.to_string()),
+        ("search", format!("{:?}", w.search).to_lowercase()),
+        ("forecast_period", w.forecast_period.to_string()),
+        ("epsilon", w.epsilon.to_string()),
+        ("hazard", format!("{:?}", w.hazard).to_lowercase()),
+        ("kernel", format!("{:?}", w.kernel).to_lowercase()),
+        ("objective_horizon", w.objective_horizon.to_string()),
+    ];
+    if w.kernel == KernelChoice::Pass {
+        out.push(("pass_rate", w.pass_rate.to_string()));
+    }
+    for (k, v) in [
+        ("tail", w.tail),
+        ("all_prefixes", w.all_prefixes),
+        ("claims", w.claims),
+        ("claim_passengers", w.claim_passengers),
+        ("carry_claims", w.carry_claims),
+        ("known_exits", w.known_exits),
+        ("servable", w.servable),
+        ("stops", w.stops),
+        ("carry_survival", w.carry_survival),
+    ] {
+        out.push((k, v.to_string()));
+    }
+    out.into_iter()
+        .map(|(k, v)| (format!("{pre}.{k}"), v))
+        .collect()
+}
+
+/// Metres a cruising taxi must be short of a passenger on its edge to stop for
+/// them (the controller's matching margin; docs/sumo.md).
+pub const STOP_MARGIN: f64 = 30.0;
+
+/// The share of an edge's passengers that a taxi passing it can stop for: a
+/// passenger stands uniformly in `[m, L - m]` (`m` the demand's position margin for
+/// the edge), and the taxi is first seen on the edge somewhere in its first second
+/// of driving, `[0, v]`; it can stop if at least [`STOP_MARGIN`] short of them.
+pub fn servable_share(length: f64, margin: f64, speed: f64) -> f64 {
+    let (lo, hi) = (margin.max(0.0), (length - margin).max(margin.max(0.0)));
+    if hi <= lo {
+        // Every passenger at one point.
+        let need = STOP_MARGIN;
+        return if lo >= need + 0.5 * speed { 1.0 } else { 0.0 };
+    }
+    // Average over the taxi's first position y of P(x >= y + margin).
+    const N: usize = 32;
+    let mut sum = 0.0;
+    for i in 0..N {
+        let y = speed.max(0.0) * (i as f64 + 0.5) / N as f64;
+        let need = y + STOP_MARGIN;
+        sum += ((hi - need.max(lo)) / (hi - lo)).clamp(0.0, 1.0);
+    }
+    sum / N as f64
 }
 
 pub struct Wgc {
+    variant: Variant,
     params: WgcParams,
+    /// Seconds added to every trip end and occupied return (0 without `stops`).
+    stops: f64,
     path_params: PathParams,
     model: Model,
     forecaster: Forecaster,
@@ -126,23 +246,54 @@ pub struct Wgc {
     clock: std::cell::Cell<f64>,
 }
 
-/// A path WGC recommended: the taxi leaves `from` onto `edges`.
+/// A path WGC recommended: the taxi leaves `from` onto `edges`; `survive[i]` is
+/// the predicted chance it crosses `edges[i]` unmatched, having reached it.
 #[derive(Debug, Clone, Default)]
 struct Plan {
     from: Option<EdgeIdx>,
     edges: Vec<EdgeIdx>,
+    survive: Vec<f64>,
 }
 
 impl Wgc {
-    pub fn new(params: &WgcParams, net: &Network, demand: &Demand) -> Result<Wgc, ForecastError> {
+    pub fn new(
+        variant: Variant,
+        params: &WgcParams,
+        net: &Network,
+        demand: &Demand,
+        stops: Stops,
+    ) -> Result<Wgc, ForecastError> {
         let (nodes, p) = trip_end_support(demand.destination_probs(), TRIP_END_SUPPORT);
         let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
-        let trip_ends = TripEnds::shortest_paths(net, &free, nodes.clone(), p.clone())?;
-        let model = Model::new(net, demand.mu(), trip_ends);
+        let extra = if params.stops {
+            stops.pickup + stops.dropoff
+        } else {
+            0.0
+        };
+        let trip_ends =
+            TripEnds::shortest_paths(net, &free, nodes.clone(), p.clone())?.with_stops(extra);
+        let mut model = Model::new(net, demand.mu(), trip_ends);
+        if params.kernel == KernelChoice::Pass {
+            model.kernel = Kernel::Pass {
+                rate: params.pass_rate,
+            };
+            if params.servable {
+                model.servable = net
+                    .edges()
+                    .iter()
+                    .map(|e| servable_share(e.length, demand.margin(e.length), e.speed))
+                    .collect();
+            }
+        }
+        let horizon = (params.objective_horizon > 0.0).then_some(params.objective_horizon);
         Ok(Wgc {
+            variant,
+            stops: extra,
             path_params: PathParams {
                 epsilon: params.epsilon,
-                tail: if params.tail {
+                tail: if horizon.is_some() {
+                    Tail::MeanHazard
+                } else if params.tail {
                     Tail::LastHazard {
                         cap: params.horizon,
                     }
@@ -154,7 +305,7 @@ impl Wgc {
                 } else {
                     Candidates::FullLength
                 },
-                horizon: None,
+                horizon,
             },
             params: params.clone(),
             model,
@@ -246,8 +397,9 @@ impl Wgc {
     }
 
     /// Remembers the path recommended to `taxi` from `at_edge`: a new plan, or the
-    /// extension of its current one when it starts where that one ends.
-    fn remember(&mut self, taxi: usize, at_edge: EdgeIdx, path: &[EdgeIdx]) {
+    /// extension of its current one when it starts where that one ends; `survive`
+    /// per edge, as for [`Plan`].
+    fn remember(&mut self, taxi: usize, at_edge: EdgeIdx, path: &[EdgeIdx], survive: &[f64]) {
         if self.plans.len() <= taxi {
             self.plans.resize_with(taxi + 1, Plan::default);
         }
@@ -255,14 +407,17 @@ impl Wgc {
         if plan.edges.last() != Some(&at_edge) {
             plan.from = Some(at_edge);
             plan.edges.clear();
+            plan.survive.clear();
         }
         plan.edges.extend_from_slice(path);
+        plan.survive.extend_from_slice(survive);
         // A taxi cruising long extends its plan again and again: keep its end.
         let cap = 4 * self.params.depth.max(1);
         if plan.edges.len() > cap {
             let cut = plan.edges.len() - cap / 2;
             plan.from = Some(plan.edges[cut - 1]);
             plan.edges.drain(..cut);
+            plan.survive.drain(..cut);
         }
     }
 
@@ -289,12 +444,14 @@ impl Wgc {
         for (e, &n) in obs.waiting_on_edge.iter().enumerate() {
             init.q[e] = n as f64;
         }
+        // SUMO's taxi is idle again only after its drop-off stop.
+        let stop = if self.params.stops { self.stops } else { 0.0 };
         init.returns = obs
             .occupied
             .iter()
             .map(|o| KnownReturn {
                 node: o.dropoff,
-                time: (o.eta - obs.time).max(0.0),
+                time: (o.eta - obs.time).max(0.0) + stop,
                 count: 1.0,
             })
             .collect();
@@ -308,18 +465,39 @@ impl Wgc {
             if let Some(rest) = self.plan_rest(x) {
                 // Routed: claimed along the rest of its plan (below), and a random
                 // walker again only from the plan's end.
-                let plan = &self.plans[x.taxi].edges;
+                let plan = &self.plans[x.taxi];
                 let ends = x.exit_after
-                    + plan[rest..]
+                    + plan.edges[rest..]
                         .iter()
                         .map(|e| self.model.tau[e.ix()])
                         .sum::<f64>();
-                if let Some(&last) = plan.last() {
+                if let Some(&last) = plan.edges.last() {
+                    // Still idle at the plan's end with its survival along the plan;
+                    // the rest were matched on the way and come back after a trip
+                    // (taken from the plan's last edge).
+                    let alive = if self.params.carry_survival {
+                        plan.survive[rest..].iter().product::<f64>().clamp(0.0, 1.0)
+                    } else {
+                        1.0
+                    };
                     init.returns.push(KnownReturn {
                         node: net.edge(last).to,
                         time: ends,
-                        count: 1.0,
+                        count: alive,
                     });
+                    if alive < 1.0 {
+                        let te = &self.model.trip_ends;
+                        for (j, (&u, &pj)) in te.dests().iter().zip(te.probs()).enumerate() {
+                            let tau = te.tau(last, j);
+                            if tau.is_finite() {
+                                init.returns.push(KnownReturn {
+                                    node: u,
+                                    time: ends + tau,
+                                    count: (1.0 - alive) * pj,
+                                });
+                            }
+                        }
+                    }
                     let left = (x.exit_after / self.params.dt).round() as usize;
                     self.carried.push((x.taxi, x.edge, left, rest));
                     continue;
@@ -370,7 +548,7 @@ impl Wgc {
 
 impl Strategy for Wgc {
     fn name(&self) -> &str {
-        "wgc"
+        self.variant.name()
     }
 
     fn cost(&self) -> Option<StrategyCost> {
@@ -430,9 +608,20 @@ impl Strategy for Wgc {
             }
         };
         if let Ok(r) = &found {
-            self.remember(taxi, at_edge, &r.edges);
             // Before this driver's own claim: the table as the search saw it.
             let step = (start_time / self.table.dt()).floor() as usize;
+            let mut survive = Vec::with_capacity(r.edges.len());
+            let mut walk = crate::path::Progress::start(step);
+            for &e in &r.edges {
+                let before = walk.survival;
+                walk.advance(&self.table, e, 1e-12);
+                survive.push(if before > 0.0 {
+                    walk.survival / before
+                } else {
+                    0.0
+                });
+            }
+            self.remember(taxi, at_edge, &r.edges, &survive);
             let (_, predicted) = evaluate_path(&self.table, &self.predict, step, &r.edges);
             self.log.predictions.push(LoggedPrediction {
                 at: self.clock.get().min(now),
