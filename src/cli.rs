@@ -1022,29 +1022,41 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&c)?);
         return Ok(());
     }
+    let mut text = String::new();
+    macro_rules! wl {
+        ($($t:tt)*) => {{
+            use std::fmt::Write as _;
+            let _ = writeln!(text, $($t)*);
+        }};
+    }
     let r = &c.recommendations;
     let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
-    println!(
+    wl!(
         "calibration of {} ({strategy}), window [{warmup}, {end}] s, predictions from {source}",
         dir.display()
     );
-    println!(
+    wl!(
         "  recommendations: {} ({} matched before their path began, left out; {} censored before H = {} s)",
         r.n, r.early, r.censored, r.horizon
     );
-    println!(
-        "  correlation predicted/realised {} (n = {}, made at least H before the end); mean predicted {} s, realised (Kaplan-Meier) {} s, ratio {}",
+    wl!(
+        "  correlation predicted/realised {} (n = {}, made at least H before the end; a perfectly calibrated prediction with this spread: {}); of the decile means {}",
         f(r.correlation),
         r.correlation_n,
+        f(r.correlation_ceiling),
+        f(r.decile_correlation)
+    );
+    wl!(
+        "  mean predicted {} s, realised (Kaplan-Meier) {} s, ratio {}",
         f(r.mean_predicted),
         f(r.mean_realised),
         f(r.mean_ratio)
     );
-    println!(
+    wl!(
         "  decile   predicted range (s)       n  censored  mean predicted  realised (KM)  ratio"
     );
     for (i, d) in r.deciles.iter().enumerate() {
-        println!(
+        wl!(
             "  {:>6}   {:>8.1} .. {:<8.1}  {:>6}  {:>8}  {:>14.1}  {:>13.1}  {:>5}",
             i + 1,
             d.lo,
@@ -1056,7 +1068,7 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
             f(d.ratio)
         );
     }
-    println!(
+    wl!(
         "  deciles with >= {} recommendations within 25% of the prediction: {} of {}",
         cal::recommendations::DECILE_MIN,
         r.deciles_within_25pct,
@@ -1064,12 +1076,12 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     );
     match &c.edges {
         Some(e) => {
-            println!(
+            wl!(
                 "  edges, {} forecasts: r over edges by minute of the horizon (Q waiting, D idle, A allocations vs matches)",
                 e.forecasts
             );
             for (m, t) in e.by_horizon.iter().enumerate() {
-                println!(
+                wl!(
                     "    minute {m}: Q r {} bias {:+.3}; D r {} bias {:+.3}; A r {} total {:.0} vs {:.0}",
                     f(t.q.correlation),
                     t.q.bias,
@@ -1081,21 +1093,24 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
                 );
             }
         }
-        None => println!(
+        None => wl!(
             "  edges: not compared (the run has no {} and {}: run with [run] log_forecast = true)",
             cal::IDLE_FILE,
             cal::FORECAST_BINS_FILE
         ),
     }
     if let Some(k) = &c.kernel {
-        println!(
+        wl!(
             "  kernel fitted to SUMO ({} edge-minutes): min(D, Q) rate {:.3}/s (R² {:.3}); (D/tau)(1 - exp(-Q)) rate {:.3} (R² {:.3})",
             k.min.cells, k.min.rate, k.min.r2, k.pass.rate, k.pass.r2
         );
     }
-    println!("  report in {}:", out.display());
+    wl!("  report in {}:", out.display());
     for p in files {
-        println!("    {}", p.display());
+        wl!("    {}", p.display());
     }
+    // One write: a closed pipe (`| head`) is not an error worth a panic.
+    use std::io::Write as _;
+    let _ = std::io::stdout().write_all(text.as_bytes());
     Ok(())
 }

@@ -80,6 +80,13 @@ pub struct RecCalibration {
     /// Pearson's r of predicted and realised over the `full` ones, and how many.
     pub correlation: Option<f64>,
     pub correlation_n: usize,
+    /// The r a perfectly calibrated prediction with the same spread would reach on
+    /// the same spells, `sd(predicted) / sd(realised)` (if E[realised | predicted] =
+    /// predicted, the covariance is the prediction's variance): times to match are
+    /// so random (near exponential) that r stays well below 1 even then.
+    pub correlation_ceiling: Option<f64>,
+    /// Pearson's r of the deciles' mean prediction and Kaplan-Meier mean.
+    pub decile_correlation: Option<f64>,
     pub mean_predicted: Option<f64>,
     /// Kaplan-Meier restricted mean of min(R, H) over all.
     pub mean_realised: Option<f64>,
@@ -208,6 +215,19 @@ pub fn calibrate(outs: &[Outcome], early: usize, horizon: f64) -> RecCalibration
     let mean_predicted = (n > 0).then(|| outs.iter().map(|o| o.predicted).sum::<f64>() / n as f64);
     let mean_realised = (n > 0).then(|| km_mean(&sorted, horizon));
     let counted: Vec<&Decile> = deciles.iter().filter(|d| d.n >= DECILE_MIN).collect();
+    let sd = |xs: &mut dyn Iterator<Item = f64>| {
+        let v: Vec<f64> = xs.collect();
+        let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
+    };
+    let (sp, sr) = (
+        sd(&mut full.iter().map(|p| p.0)),
+        sd(&mut full.iter().map(|p| p.1)),
+    );
+    let dec: Vec<(f64, f64)> = deciles
+        .iter()
+        .map(|d| (d.mean_predicted, d.mean_realised))
+        .collect();
     RecCalibration {
         horizon,
         n,
@@ -215,6 +235,8 @@ pub fn calibrate(outs: &[Outcome], early: usize, horizon: f64) -> RecCalibration
         early,
         correlation: pearson(&full),
         correlation_n: full.len(),
+        correlation_ceiling: (full.len() >= 3 && sr > 0.0).then(|| sp / sr),
+        decile_correlation: pearson(&dec),
         mean_ratio: match (mean_predicted, mean_realised) {
             (Some(p), Some(r)) if p > 0.0 => Some(r / p),
             _ => None,
@@ -298,6 +320,8 @@ mod tests {
         let c = calibrate(&out, early, 300.0);
         assert_eq!(c.n, 100);
         assert!((c.correlation.unwrap() - 1.0).abs() < 1e-12);
+        assert!((c.correlation_ceiling.unwrap() - 1.0).abs() < 1e-12);
+        assert!((c.decile_correlation.unwrap() - 1.0).abs() < 1e-12);
         assert!((c.mean_ratio.unwrap() - 1.0).abs() < 1e-12);
         assert_eq!(c.deciles.len(), 10);
         for d in &c.deciles {

@@ -607,6 +607,13 @@ impl Scenario {
         }
         let w = &self.strategy.wgc;
         positive("strategy.wgc.pass_rate", w.pass_rate)?;
+        if w.hazard == TaggedHazard::Pass && w.kernel == KernelChoice::Paper {
+            return Err(E::invalid(
+                "strategy.wgc.hazard",
+                "pass",
+                "needs kernel = \"pass\" (its rate comes from the pass kernel)",
+            ));
+        }
         nonneg("strategy.wgc.objective_horizon", w.objective_horizon)?;
         let p = &self.strategy.wgc_paper;
         for (field, v) in [

@@ -377,6 +377,16 @@ impl HazardTable {
         -x.ln() / self.dt
     }
 
+    /// Passengers `d` drivers and `q` waiting passengers on `e` meet in one step by
+    /// the forecast's kernel (`mu` for the pass kernel's abandonment).
+    pub fn step_allocation(&self, e: EdgeIdx, d: f64, q: f64, mu: f64) -> f64 {
+        if self.pass {
+            crate::forecast::pass_step(d, q, self.rate[e.ix()], mu, self.dt).0
+        } else {
+            allocation(d, q) * self.dt
+        }
+    }
+
     /// Claims since the last rebuild.
     pub fn claims(&self) -> usize {
         self.claims

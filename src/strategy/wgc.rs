@@ -346,6 +346,7 @@ impl Wgc {
         let (ne, bins, bin) = (log.ne, log.bins, log.bin);
         let t = &self.table;
         let dt = t.dt();
+        let mu = self.model.mu;
         let mut f = ForecastBins {
             t0,
             q: vec![0.0; bins * ne],
@@ -365,7 +366,7 @@ impl Wgc {
                 let (q, d) = (t.passengers(edge, k), t.drivers(edge, k));
                 f.q[row + e] += q as f32;
                 f.d[row + e] += d as f32;
-                f.a[row + e] += (crate::forecast::allocation(d, q) * dt) as f32;
+                f.a[row + e] += t.step_allocation(edge, d, q, mu) as f32;
             }
         }
         for (b, &c) in count.iter().enumerate() {
