@@ -8,13 +8,14 @@ use clap::{Args, Parser, Subcommand};
 
 use wgc_sumo::backend::Backend;
 use wgc_sumo::cosim::{self, RunConfig, RunReport};
-use wgc_sumo::demand::scenario::{Search, STRATEGIES};
-use wgc_sumo::demand::{Demand, Scenario};
+use wgc_sumo::demand::Demand;
 use wgc_sumo::metrics::Spread;
 use wgc_sumo::net::Network;
 use wgc_sumo::offline::{self, Offline, SearchSpec};
 use wgc_sumo::path::Start;
 use wgc_sumo::plot::{EdgeMap, LineChart, MapLayer, Series};
+use wgc_sumo::scenario::{Scenario, Search};
+use wgc_sumo::strategy::StrategyKind;
 use wgc_sumo::sweep;
 
 #[derive(Parser, Debug)]
@@ -69,7 +70,7 @@ pub struct RunArgs {
     pub fleet: Option<usize>,
     /// wgc, random, greedy, hotspot, or sumo (SUMO's own dispatch).
     #[arg(long)]
-    pub strategy: Option<String>,
+    pub strategy: Option<StrategyKind>,
     /// Simulated seconds.
     #[arg(long)]
     pub end: Option<f64>,
@@ -209,13 +210,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     if let Some(i) = a.sumo_idle {
         s.sumo.idle_algorithm = i;
     }
-    let strategy = a.strategy.unwrap_or_else(|| s.strategy.name.clone());
-    if !STRATEGIES.contains(&strategy.as_str()) {
-        bail!(
-            "unknown strategy {strategy:?}; choose one of {}",
-            STRATEGIES.join(", ")
-        );
-    }
+    let strategy = a.strategy.unwrap_or(s.strategy.name);
     s.validate()?;
     let stem = a
         .sumocfg
@@ -229,9 +224,11 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             s.fleet.size, s.run.seed
         ))
     });
-    let timeout = a
-        .timeout
-        .unwrap_or(if strategy == "sumo" { 3600.0 } else { 60.0 });
+    let timeout = a.timeout.unwrap_or(if strategy.is_sumo_dispatch() {
+        3600.0
+    } else {
+        60.0
+    });
     if !(timeout.is_finite() && timeout > 0.0) {
         bail!("--timeout must be a positive number of seconds, not {timeout}");
     }
@@ -285,7 +282,7 @@ fn print_report(r: &RunReport) {
         "wgc-sumo run: strategy {}, {} taxis, seed {}, {} s simulated in {:.1} s",
         st.strategy, st.fleet, st.seed, st.end, r.wall_seconds
     );
-    if st.strategy == "sumo" {
+    if st.strategy.is_sumo_dispatch() {
         println!(
             "  SUMO dispatch: {} every {} s, idle taxis: {}",
             st.sumo_dispatch, st.sumo_dispatch_period, st.sumo_idle
@@ -547,7 +544,7 @@ pub struct SweepCommon {
         value_delimiter = ',',
         default_value = "wgc,greedy,random,hotspot,sumo"
     )]
-    pub strategies: Vec<String>,
+    pub strategies: Vec<StrategyKind>,
     /// Runs at the same time (each one controller process and one SUMO).
     #[arg(short = 'j', long, default_value_t = 2)]
     pub jobs: usize,
@@ -662,14 +659,6 @@ fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Resu
     if seeds == 0 || c.jobs == 0 {
         bail!("--seeds and -j must be at least 1");
     }
-    for st in &c.strategies {
-        if !STRATEGIES.contains(&st.as_str()) {
-            bail!(
-                "unknown strategy {st:?}; choose from {}",
-                STRATEGIES.join(", ")
-            );
-        }
-    }
     if c.backend == Backend::Libsumo && !wgc_sumo::libsumo::AVAILABLE {
         return Err(wgc_sumo::libsumo::LibsumoError::NotBuilt.into());
     }
@@ -679,21 +668,21 @@ fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Resu
     let mut specs = Vec::new();
     for &fleet in fleets {
         for k in 0..seeds {
-            for st in &c.strategies {
-                if st == "sumo" && fleet >= c.sumo_large_fleet && k >= c.sumo_large_seeds {
+            for &st in &c.strategies {
+                if st.is_sumo_dispatch() && fleet >= c.sumo_large_fleet && k >= c.sumo_large_seeds {
                     continue;
                 }
                 let mut s = base.clone();
-                s.strategy.name = st.clone();
+                s.strategy.name = st;
                 let mut spec = sweep::RunSpec {
                     sumocfg: sumocfg.clone(),
-                    strategy: st.clone(),
+                    strategy: st,
                     fleet,
                     seed: first + k,
                     end,
                     backend: c.backend,
                     out_dir: PathBuf::new(),
-                    timeout: if st == "sumo" {
+                    timeout: if st.is_sumo_dispatch() {
                         c.sumo_timeout
                     } else {
                         c.timeout
@@ -804,7 +793,7 @@ fn finish_sweep(outcome: &sweep::SweepOutcome, dir: &Path, files: &[&str]) -> Re
 }
 
 fn sumo_cap_note(c: &SweepCommon, seeds: u64, fleets: &[usize]) -> String {
-    let capped = c.strategies.iter().any(|s| s == "sumo")
+    let capped = c.strategies.iter().any(|s| s.is_sumo_dispatch())
         && c.sumo_large_seeds < seeds
         && fleets.iter().any(|&f| f >= c.sumo_large_fleet);
     if capped {

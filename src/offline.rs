@@ -4,14 +4,15 @@
 
 use std::time::Instant;
 
-use crate::demand::scenario::Search;
-use crate::demand::{place_fleet, Demand, Scenario};
+use crate::demand::{place_fleet, Demand};
 use crate::forecast::{Forecast, ForecastError, Forecaster, InitialState, Model, Params, TripEnds};
 use crate::net::Network;
 use crate::path::{
     Candidates, CostToGo, HazardTable, PathError, PathParams, PathSearch, Query, Recommendation,
     Start, TaggedHazard, Tail,
 };
+use crate::scenario::Scenario;
+use crate::scenario::Search;
 use crate::strategy::{trip_end_support, TRIP_END_SUPPORT};
 
 /// A forecast from the paper's initial condition: every driver idle at a node.

@@ -5,9 +5,10 @@ mod demand_support;
 
 use std::f64::consts::PI;
 
-use wgc_sumo::demand::scenario::{EdgePick, NodePick};
-use wgc_sumo::demand::{Demand, DemandError, Scenario};
+use wgc_sumo::demand::{Demand, DemandError};
 use wgc_sumo::net::Network;
+use wgc_sumo::scenario::Scenario;
+use wgc_sumo::scenario::{EdgePick, NodePick};
 
 fn resolve(s: &Scenario, net: &Network) -> Demand {
     Demand::resolve(s, net, "grid10.net.xml").unwrap()

@@ -5,7 +5,8 @@ mod demand_support;
 
 use std::path::Path;
 
-use wgc_sumo::demand::{write_all, Demand, Plan, Scenario};
+use wgc_sumo::demand::{write_all, Demand, Plan};
+use wgc_sumo::scenario::Scenario;
 
 fn plan(fleet: usize, scale: f64, end: f64) -> (Scenario, Plan, wgc_sumo::net::Network) {
     let net = demand_support::grid10();

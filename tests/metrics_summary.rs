@@ -9,7 +9,7 @@ use wgc_sumo::output::summary_csv;
 
 fn settings() -> Settings {
     Settings {
-        strategy: "random".into(),
+        strategy: wgc_sumo::strategy::StrategyKind::Random,
         fleet: 3,
         seed: 7,
         end: 100.0,

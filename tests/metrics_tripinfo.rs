@@ -8,8 +8,9 @@ mod demand_support;
 
 use std::path::{Path, PathBuf};
 
-use wgc_sumo::demand::{write_all, Demand, Plan, Scenario};
+use wgc_sumo::demand::{write_all, Demand, Plan};
 use wgc_sumo::output::tripinfo::{TripInfos, TripinfoError};
+use wgc_sumo::scenario::Scenario;
 
 fn fixture() -> PathBuf {
     demand_support::root().join("tests/fixtures/grid10-tripinfo.xml")

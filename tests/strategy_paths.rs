@@ -3,12 +3,25 @@
 
 mod demand_support;
 
-use wgc_sumo::demand::scenario::{CruiseParams, EdgePick};
-use wgc_sumo::demand::{Demand, Scenario};
+use wgc_sumo::demand::Demand;
 use wgc_sumo::net::{EdgeIdx, Network};
+use wgc_sumo::scenario::{CruiseParams, EdgePick, Scenario};
 use wgc_sumo::strategy::{
-    baseline, is_u_turn, is_valid_path, Greedy, HotspotGuided, RandomWalk, Strategy, StrategyCtx,
+    build, is_u_turn, is_valid_path, Greedy, HotspotGuided, RandomWalk, Strategy, StrategyCtx,
+    StrategyKind,
 };
+
+const BASELINES: [StrategyKind; 3] = [
+    StrategyKind::Random,
+    StrategyKind::Greedy,
+    StrategyKind::Hotspot,
+];
+
+fn baseline(kind: StrategyKind, s: &Scenario, net: &Network, d: &Demand) -> Box<dyn Strategy> {
+    build(kind, s, net, d)
+        .unwrap()
+        .expect("a cruising strategy")
+}
 
 fn setup(hotspots: EdgePick) -> (Network, Demand, Scenario) {
     let net = demand_support::grid10();
@@ -29,9 +42,9 @@ fn every_path_is_drivable_and_avoids_u_turns() {
         net: &net,
         demand: &d,
     };
-    for name in ["random", "greedy", "hotspot"] {
-        let mut st = baseline(name, &s, &net, &d).unwrap();
-        assert_eq!(st.name(), name);
+    for name in BASELINES {
+        let mut st = baseline(name, &s, &net, &d);
+        assert_eq!(st.name(), name.name());
         assert!(!st.wants_observation(0.0));
         for at in net.edge_indices() {
             let r = st.recommend(&ctx, 0, at, 100.0);
@@ -55,10 +68,10 @@ fn every_path_is_drivable_and_avoids_u_turns() {
             }
         }
     }
-    let err = baseline("wgc", &s, &net, &d)
-        .err()
-        .expect("wgc is not a baseline");
-    assert!(err.to_string().contains("wgc"), "{err}");
+    assert!(
+        build(StrategyKind::Sumo, &s, &net, &d).unwrap().is_none(),
+        "under SUMO's dispatch nobody cruises"
+    );
 }
 
 #[test]
@@ -68,18 +81,18 @@ fn same_seed_same_paths() {
         net: &net,
         demand: &d,
     };
-    let run = |name: &str, seed: u64| {
+    let run = |name: StrategyKind, seed: u64| {
         let mut sc = s.clone();
         sc.run.seed = seed;
-        let mut st = baseline(name, &sc, &net, &d).unwrap();
+        let mut st = baseline(name, &sc, &net, &d);
         net.edge_indices()
             .map(|at| st.recommend(&ctx, at.ix(), at, at.ix() as f64).path)
             .collect::<Vec<_>>()
     };
-    for name in ["random", "greedy", "hotspot"] {
+    for name in BASELINES {
         assert_eq!(run(name, 1), run(name, 1), "{name}");
     }
-    assert_ne!(run("random", 1), run("random", 2));
+    assert_ne!(run(StrategyKind::Random, 1), run(StrategyKind::Random, 2));
 }
 
 #[test]

@@ -3,15 +3,16 @@
 
 use std::path::PathBuf;
 
-use wgc_sumo::demand::Scenario;
 use wgc_sumo::metrics::{DistanceStats, DriverStats, PassengerStats, Settings, Spread, Summary};
+use wgc_sumo::scenario::Scenario;
+use wgc_sumo::strategy::StrategyKind;
 use wgc_sumo::sweep::table::{compare_markdown, csv, table_i_markdown};
 use wgc_sumo::sweep::{aggregate, t975, Backend, Estimate, Metric, RunMetrics, RunRecord, RunSpec};
 
 fn spec(strategy: &str, fleet: usize, seed: u64) -> RunSpec {
     RunSpec {
         sumocfg: PathBuf::from("nets/grid10.sumocfg"),
-        strategy: strategy.into(),
+        strategy: strategy.parse().unwrap(),
         fleet,
         seed,
         end: 600.0,
@@ -99,11 +100,11 @@ fn runs_group_by_strategy_and_fleet() {
         record("random", 100, 2, metrics(None, None, 10)),
         record("wgc", 500, 1, metrics(Some(5.0), Some(9.0), 1)),
     ];
-    let order = vec!["wgc".to_string(), "random".to_string()];
+    let order = vec![StrategyKind::Wgc, StrategyKind::Random];
     let rows = aggregate(&records, &order);
     let keys: Vec<(usize, &str, usize)> = rows
         .iter()
-        .map(|r| (r.fleet, r.strategy.as_str(), r.seeds))
+        .map(|r| (r.fleet, r.strategy.name(), r.seeds))
         .collect();
     assert_eq!(keys, [(100, "wgc", 3), (100, "random", 2), (500, "wgc", 1)]);
 
@@ -179,7 +180,7 @@ fn spread(sample: &[f64]) -> Spread {
 #[test]
 fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
     let settings = Settings {
-        strategy: "wgc".into(),
+        strategy: StrategyKind::Wgc,
         fleet: 5,
         seed: 1,
         end: 600.0,

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use wgc_sumo::demand::Scenario;
+use wgc_sumo::scenario::Scenario;
 use wgc_sumo::sweep::{Backend, RunMetrics, RunRecord, RunSpec};
 
 fn spec(dir: &std::path::Path) -> RunSpec {
@@ -11,7 +11,7 @@ fn spec(dir: &std::path::Path) -> RunSpec {
     scenario.demand.sinusoid.phase = 0.1 + 0.2; // not exactly representable
     RunSpec {
         sumocfg: PathBuf::from("nets/grid10.sumocfg"),
-        strategy: "wgc".into(),
+        strategy: wgc_sumo::strategy::StrategyKind::Wgc,
         fleet: 300,
         seed: 7,
         end: 120.0,
@@ -34,7 +34,7 @@ fn a_spec_round_trips_and_applies_its_fleet_seed_and_end() {
     let sc = s.scenario();
     assert_eq!((sc.fleet.size, sc.run.seed, sc.run.end), (300, 7, 120.0));
     let cfg = s.run_config(None, false);
-    assert_eq!(cfg.strategy, "wgc");
+    assert_eq!(cfg.strategy, wgc_sumo::strategy::StrategyKind::Wgc);
     assert_eq!(cfg.out_dir, s.out_dir);
     assert_eq!(cfg.read_timeout.as_secs(), 60);
 }

@@ -220,7 +220,8 @@ fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
 
 mod demand_support;
 
-use wgc_sumo::demand::{Demand, Scenario};
+use wgc_sumo::demand::Demand;
+use wgc_sumo::scenario::Scenario;
 use wgc_sumo::strategy::{is_valid_path, IdleAt, Observed, Strategy, StrategyCtx, Wgc};
 
 /// WGC as a strategy on grid10: ten taxis on one edge asking in one forecast period.

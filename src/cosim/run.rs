@@ -12,7 +12,7 @@ use super::fleet::Book;
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, Simulation};
-use crate::demand::{write_all, Demand, Plan, RouteFiles, Scenario};
+use crate::demand::{write_all, Demand, Plan, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
@@ -20,7 +20,8 @@ use crate::net::Network;
 use crate::output::tripinfo::TripInfos;
 use crate::output::write_summary_json;
 use crate::plot::{LineChart, Series};
-use crate::strategy::{baseline, Strategy, StrategyCost, Wgc};
+use crate::scenario::Scenario;
+use crate::strategy::{StrategyCost, StrategyKind};
 use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
 
 /// Everything one run needs; flags have already been applied to `scenario`.
@@ -28,8 +29,7 @@ use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulatio
 pub struct RunConfig {
     pub sumocfg: PathBuf,
     pub scenario: Scenario,
-    /// `wgc`, `random`, `greedy`, `hotspot` or `sumo`.
-    pub strategy: String,
+    pub strategy: StrategyKind,
     pub out_dir: PathBuf,
     pub sumo_bin: Option<PathBuf>,
     /// Draw a progress bar on stderr.
@@ -69,37 +69,13 @@ pub const SUMMARY_FILE: &str = "summary.json";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
 
 fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
-    let sumo_mode = cfg.strategy == "sumo";
+    let sumo_mode = cfg.strategy.is_sumo_dispatch();
     let s = &cfg.scenario;
-    let mut extra = BTreeMap::new();
-    if cfg.strategy == "wgc" {
-        let w = &s.strategy.wgc;
-        extra.insert("wgc.horizon".into(), w.horizon.to_string());
-        extra.insert("wgc.dt".into(), w.dt.to_string());
-        extra.insert("wgc.depth".into(), w.depth.to_string());
-        extra.insert(
-            "wgc.search".into(),
-            format!("{:?}", w.search).to_lowercase(),
-        );
-        extra.insert("wgc.forecast_period".into(), w.forecast_period.to_string());
-        extra.insert(
-            "wgc.hazard".into(),
-            format!("{:?}", w.hazard).to_lowercase(),
-        );
-        for (k, v) in [
-            ("wgc.tail", w.tail),
-            ("wgc.all_prefixes", w.all_prefixes),
-            ("wgc.claims", w.claims),
-            ("wgc.claim_passengers", w.claim_passengers),
-            ("wgc.carry_claims", w.carry_claims),
-            ("wgc.known_exits", w.known_exits),
-        ] {
-            extra.insert(k.into(), v.to_string());
-        }
-    }
+    let mut extra: BTreeMap<String, String> =
+        s.strategy.settings(cfg.strategy).into_iter().collect();
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
     Settings {
-        strategy: cfg.strategy.clone(),
+        strategy: cfg.strategy,
         fleet: s.fleet.size,
         seed: s.run.seed,
         end: s.run.end,
@@ -119,15 +95,13 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
     }
 }
 
-fn strategy_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
-    let s = &cfg.scenario;
-    Ok(match cfg.strategy.as_str() {
-        "sumo" => Mode::SumoDispatch,
-        "wgc" => {
-            Mode::Cruise(Box::new(Wgc::new(&s.strategy.wgc, net, demand)?) as Box<dyn Strategy>)
-        }
-        name => Mode::Cruise(baseline(name, s, net, demand)?),
-    })
+fn mode_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
+    Ok(
+        match crate::strategy::build(cfg.strategy, &cfg.scenario, net, demand)? {
+            Some(strategy) => Mode::Cruise(strategy),
+            None => Mode::SumoDispatch,
+        },
+    )
 }
 
 /// Runs one co-simulation to the scenario's end time.
@@ -155,7 +129,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         timeline_svg: cfg.out_dir.join("timeline.svg"),
         routes,
     };
-    let mode = strategy_for(cfg, &net, &demand)?;
+    let mode = mode_for(cfg, &net, &demand)?;
     let settings = settings(cfg, &sumocfg.net_file);
 
     let sumo_mode = matches!(mode, Mode::SumoDispatch);
@@ -209,8 +183,8 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         started,
     };
     match cfg.backend {
-        Backend::Traci => finish(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
-        Backend::Libsumo => finish(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Traci => simulate(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Libsumo => simulate(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
     }
 }
 
@@ -222,8 +196,8 @@ struct Parts<'a> {
     started: Instant,
 }
 
-/// Drives `sim` to the end and writes the outputs; the same for every backend.
-fn finish<S: Simulation>(
+/// Steps `sim` to the end time and writes the outputs; the same for every backend.
+fn simulate<S: Simulation>(
     cfg: &RunConfig,
     parts: Parts<'_>,
     mut sim: S,
@@ -237,9 +211,10 @@ fn finish<S: Simulation>(
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
     let mut timeline = Timeline::default();
-    let outcome = drive(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
+    let outcome = step_to_end(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
     bar.finish_and_clear();
-    let timeline_written = timeline.write(&files.timeline, &files.timeline_svg, &cfg.strategy);
+    let timeline_written =
+        timeline.write(&files.timeline, &files.timeline_svg, cfg.strategy.name());
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
@@ -350,7 +325,7 @@ impl Timeline {
 }
 
 /// Steps until the end time; the first error ends the run.
-fn drive<S: Simulation>(
+fn step_to_end<S: Simulation>(
     ctl: &mut Controller,
     sim: &mut S,
     end: f64,

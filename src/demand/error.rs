@@ -1,24 +1,17 @@
 use std::path::PathBuf;
 
-/// Everything that can be wrong with a scenario, its binding to a network, or the
+/// Everything that can be wrong with binding a scenario to a network, or with the
 /// files written from it.
 #[derive(Debug, thiserror::Error)]
 pub enum DemandError {
-    #[error("cannot read scenario file {path}")]
+    #[error("cannot read {path}")]
     Read {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    #[error("invalid scenario {origin}")]
-    Parse {
-        /// The file, or `<string>` / `<preset NAME>`.
-        origin: String,
-        #[source]
-        source: Box<toml::de::Error>,
-    },
-    #[error("unknown scenario preset {name:?} (known: {known})")]
-    UnknownPreset { name: String, known: String },
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
     #[error("scenario field {field} names edge {id:?}, which network {network} does not have")]
     UnknownEdge {
         field: &'static str,
@@ -54,14 +47,4 @@ pub enum DemandError {
         #[source]
         source: std::io::Error,
     },
-}
-
-impl DemandError {
-    pub(crate) fn invalid(field: &'static str, value: impl ToString, reason: &'static str) -> Self {
-        DemandError::Invalid {
-            field,
-            value: value.to_string(),
-            reason,
-        }
-    }
 }

@@ -1,6 +1,6 @@
-//! Demand: the scenario file, its binding to a network (arrival rates lambda_e(t),
-//! hotspots, destinations), and the seeded requests and fleet written as SUMO route
-//! files.
+//! Demand: the scenario ([`crate::scenario`]) bound to a network (arrival rates
+//! lambda_e(t), hotspots, destinations), and the seeded requests and fleet written
+//! as SUMO route files.
 //!
 //! Data flow: [`Scenario`] (TOML) -> [`Demand::resolve`] on a `Network` ->
 //! [`Plan::generate`] (requests and taxi starts, from the seed) -> [`write_all`]
@@ -10,7 +10,6 @@ mod error;
 mod rates;
 mod requests;
 mod routes;
-pub mod scenario;
 
 pub use error::DemandError;
 pub use rates::Demand;
@@ -20,9 +19,9 @@ pub use routes::{
     persons_xml, replay_sumocfg, requests_csv, taxis_xml, write_all, RouteFiles, PERSONS_FILE,
     REPLAY_FILE, REQUESTS_FILE, TAXIS_FILE,
 };
-pub use scenario::Scenario;
 
 use crate::net::Network;
+use crate::scenario::Scenario;
 
 /// Everything a run draws from its seed before SUMO starts: the fleet's starting
 /// places and the requests. It depends only on (scenario, network, seed), never on

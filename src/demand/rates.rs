@@ -9,9 +9,9 @@ use rand::seq::index::sample;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::scenario::{EdgePick, NodePick, Scenario, Sinusoid};
 use super::DemandError;
 use crate::net::{EdgeIdx, Network, NodeIdx};
+use crate::scenario::{EdgePick, NodePick, Scenario, Sinusoid};
 
 /// Independent random streams derived from one seed, so that changing one part of a
 /// scenario (say, the destinations) leaves the draws of the others unchanged.

@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 use quick_xml::escape::escape;
 
 use super::requests::{Request, TaxiStart};
-use super::scenario::Scenario;
 use super::DemandError;
 use crate::net::Network;
+use crate::scenario::Scenario;
 
 pub const TAXIS_FILE: &str = "taxis.rou.xml";
 pub const PERSONS_FILE: &str = "persons.rou.xml";

@@ -12,7 +12,7 @@ use crate::events::{Event, EventKind};
 /// every summary names the settings it came from.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Settings {
-    pub strategy: String,
+    pub strategy: crate::strategy::StrategyKind,
     pub fleet: usize,
     pub seed: u64,
     /// Simulated seconds.

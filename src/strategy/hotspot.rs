@@ -10,9 +10,9 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{strategy_rng, turns, Recommendation, Strategy, StrategyCtx};
-use crate::demand::scenario::CruiseParams;
 use crate::demand::Demand;
 use crate::net::{EdgeIdx, Network};
+use crate::scenario::CruiseParams;
 
 pub struct HotspotGuided {
     params: CruiseParams,

@@ -9,20 +9,23 @@
 
 mod greedy;
 mod hotspot;
+mod kind;
 mod random;
 mod wgc;
 
 pub use greedy::Greedy;
 pub use hotspot::HotspotGuided;
+pub use kind::{StrategyKind, UnknownStrategy};
 pub use random::RandomWalk;
 pub use wgc::{trip_end_support, Wgc, TRIP_END_SUPPORT};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::demand::scenario::CruiseParams;
-use crate::demand::{Demand, Scenario};
+use crate::demand::Demand;
+use crate::forecast::ForecastError;
 use crate::net::{EdgeIdx, Network, NodeIdx};
+use crate::scenario::{CruiseParams, Scenario};
 
 /// What every strategy may read: the network and the demand model.
 #[derive(Debug, Clone, Copy)]
@@ -116,8 +119,9 @@ pub trait Strategy {
 
 #[derive(Debug, thiserror::Error)]
 pub enum StrategyError {
-    #[error("unknown strategy {name:?} (known here: {known})")]
-    Unknown { name: String, known: &'static str },
+    /// WGC's forecast model could not be built from the network and the demand.
+    #[error("WGC forecast model")]
+    Model(#[from] ForecastError),
 }
 
 /// Random stream of the strategies' own draws (demand uses streams 1 to 4).
@@ -130,26 +134,23 @@ pub fn strategy_rng(seed: u64) -> ChaCha8Rng {
     r
 }
 
-/// Builds a baseline strategy by name with the scenario's parameters and seed.
-pub fn baseline(
-    name: &str,
+/// Builds the cruising strategy `kind` with the scenario's parameters and seed;
+/// `None` for [`StrategyKind::Sumo`], where SUMO dispatches and nobody cruises.
+pub fn build(
+    kind: StrategyKind,
     scenario: &Scenario,
     net: &Network,
     demand: &Demand,
-) -> Result<Box<dyn Strategy>, StrategyError> {
+) -> Result<Option<Box<dyn Strategy>>, StrategyError> {
     let seed = scenario.run.seed;
     let p = &scenario.strategy;
-    Ok(match name {
-        "random" => Box::new(RandomWalk::new(&p.random, seed)),
-        "greedy" => Box::new(Greedy::new(&p.greedy, seed)),
-        "hotspot" => Box::new(HotspotGuided::new(&p.hotspot, net, demand, seed)),
-        _ => {
-            return Err(StrategyError::Unknown {
-                name: name.to_string(),
-                known: "random, greedy, hotspot",
-            })
-        }
-    })
+    Ok(Some(match kind {
+        StrategyKind::Wgc => Box::new(Wgc::new(&p.wgc, net, demand)?),
+        StrategyKind::Random => Box::new(RandomWalk::new(&p.random, seed)),
+        StrategyKind::Greedy => Box::new(Greedy::new(&p.greedy, seed)),
+        StrategyKind::Hotspot => Box::new(HotspotGuided::new(&p.hotspot, net, demand, seed)),
+        StrategyKind::Sumo => return Ok(None),
+    }))
 }
 
 /// Whether turning from `from` into `to` goes straight back where it came from.

@@ -5,8 +5,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{strategy_rng, turns, Recommendation, Strategy, StrategyCtx};
-use crate::demand::scenario::CruiseParams;
 use crate::net::EdgeIdx;
+use crate::scenario::CruiseParams;
 
 pub struct RandomWalk {
     params: CruiseParams,

@@ -18,13 +18,13 @@
 //! search stays on the unclaimed forecast (it only ranks partial paths; their values
 //! are read from the claimed table). Measurements: docs/wgc-cosim.md.
 
-use crate::demand::scenario::{Search, WgcParams};
 use crate::demand::Demand;
 use crate::forecast::{
     EdgeExit, ForecastError, Forecaster, InitialState, KnownReturn, Model, Params, Rates, TripEnds,
 };
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail};
+use crate::scenario::{Search, WgcParams};
 
 use super::{IdleAt, Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
 

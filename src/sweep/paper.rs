@@ -6,10 +6,17 @@
 /// The fleet sizes of Table I.
 pub const FLEETS: [usize; 6] = [100, 500, 1000, 2000, 4000, 5000];
 
-/// Table I's strategy columns, by our names.
-pub const STRATEGIES: [&str; 4] = ["wgc", "greedy", "random", "hotspot"];
+use crate::strategy::StrategyKind;
 
-/// (fleet, [mean; 4], [worst; 4]) with the columns in [`STRATEGIES`] order.
+/// Table I's strategy columns, in the paper's order.
+pub const COLUMNS: [StrategyKind; 4] = [
+    StrategyKind::Wgc,
+    StrategyKind::Greedy,
+    StrategyKind::Random,
+    StrategyKind::Hotspot,
+];
+
+/// (fleet, [mean; 4], [worst; 4]) with the columns in [`COLUMNS`] order.
 const TABLE_I: [(usize, [f64; 4], [f64; 4]); 6] = [
     (
         100,
@@ -44,8 +51,8 @@ const TABLE_I: [(usize, [f64; 4], [f64; 4]); 6] = [
 ];
 
 /// The paper's (mean, worst) for a strategy at a fleet size, if Table I has it.
-pub fn table_i(strategy: &str, fleet: usize) -> Option<(f64, f64)> {
-    let col = STRATEGIES.iter().position(|s| *s == strategy)?;
+pub fn table_i(strategy: StrategyKind, fleet: usize) -> Option<(f64, f64)> {
+    let col = COLUMNS.iter().position(|s| *s == strategy)?;
     let (_, mean, worst) = TABLE_I.iter().find(|(f, _, _)| *f == fleet)?;
     Some((mean[col], worst[col]))
 }
@@ -56,11 +63,11 @@ mod tests {
 
     #[test]
     fn table_i_cells() {
-        assert_eq!(table_i("wgc", 100), Some((15.91, 47.84)));
-        assert_eq!(table_i("hotspot", 5000), Some((231.18, 311.08)));
-        assert_eq!(table_i("random", 2000), Some((145.91, 223.28)));
-        assert_eq!(table_i("sumo", 1000), None);
-        assert_eq!(table_i("wgc", 300), None);
+        assert_eq!(table_i(StrategyKind::Wgc, 100), Some((15.91, 47.84)));
+        assert_eq!(table_i(StrategyKind::Hotspot, 5000), Some((231.18, 311.08)));
+        assert_eq!(table_i(StrategyKind::Random, 2000), Some((145.91, 223.28)));
+        assert_eq!(table_i(StrategyKind::Sumo, 1000), None);
+        assert_eq!(table_i(StrategyKind::Wgc, 300), None);
         assert_eq!(FLEETS.len(), TABLE_I.len());
     }
 }

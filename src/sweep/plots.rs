@@ -3,9 +3,10 @@
 
 use super::table::{Metric, Row};
 use crate::plot::{BarChart, LineChart, Series};
+use crate::strategy::StrategyKind;
 
 /// The line charts over fleet size: (file name, SVG).
-pub fn fleet_charts(rows: &[Row], strategies: &[String]) -> Vec<(String, String)> {
+pub fn fleet_charts(rows: &[Row], strategies: &[StrategyKind]) -> Vec<(String, String)> {
     [
         (
             Metric::AllocMean,
@@ -28,7 +29,7 @@ pub fn fleet_charts(rows: &[Row], strategies: &[String]) -> Vec<(String, String)
         let mut chart = LineChart::new(title, "fleet size (taxis)", "seconds");
         chart.markers = true;
         for st in strategies {
-            let mine: Vec<&Row> = rows.iter().filter(|r| &r.strategy == st).collect();
+            let mine: Vec<&Row> = rows.iter().filter(|r| r.strategy == *st).collect();
             let est: Vec<(f64, f64, f64)> = mine
                 .iter()
                 .filter_map(|r| {
@@ -39,7 +40,7 @@ pub fn fleet_charts(rows: &[Row], strategies: &[String]) -> Vec<(String, String)
             if est.is_empty() {
                 continue;
             }
-            let mut s = Series::new(st.clone(), est.iter().map(|p| (p.0, p.1)).collect());
+            let mut s = Series::new(st.name(), est.iter().map(|p| (p.0, p.1)).collect());
             s.errors = Some(est.iter().map(|p| p.2).collect());
             chart.series.push(s);
         }
@@ -49,7 +50,7 @@ pub fn fleet_charts(rows: &[Row], strategies: &[String]) -> Vec<(String, String)
 }
 
 /// Grouped bars at one fleet size: the time metrics (seconds) per strategy.
-pub fn compare_chart(rows: &[Row], strategies: &[String], fleet: usize) -> String {
+pub fn compare_chart(rows: &[Row], strategies: &[StrategyKind], fleet: usize) -> String {
     let metrics = [
         (Metric::AllocMean, "mean T_alloc"),
         (Metric::AllocWorst, "worst T_alloc"),
@@ -62,14 +63,14 @@ pub fn compare_chart(rows: &[Row], strategies: &[String], fleet: usize) -> Strin
         metrics.iter().map(|(_, l)| l.to_string()).collect(),
     );
     for st in strategies {
-        let Some(r) = rows.iter().find(|r| r.fleet == fleet && &r.strategy == st) else {
+        let Some(r) = rows.iter().find(|r| r.fleet == fleet && r.strategy == *st) else {
             continue;
         };
         let vals = metrics
             .iter()
             .map(|(m, _)| r.get(*m).map(|e| (e.mean, e.half_width)))
             .collect();
-        chart.series.push((st.clone(), vals));
+        chart.series.push((st.to_string(), vals));
     }
     chart.to_svg()
 }

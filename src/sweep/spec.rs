@@ -11,8 +11,9 @@ use serde::{Deserialize, Serialize};
 
 use super::SweepError;
 use crate::cosim::{RunConfig, RunReport};
-use crate::demand::Scenario;
 use crate::metrics::{round3, Summary};
+use crate::scenario::Scenario;
+use crate::strategy::StrategyKind;
 
 /// The file in a run's directory that marks it finished.
 pub const RESULT_FILE: &str = "result.json";
@@ -26,8 +27,7 @@ pub use crate::backend::Backend;
 pub struct RunSpec {
     /// The SUMO configuration naming the network (relative to the working directory).
     pub sumocfg: PathBuf,
-    /// `wgc`, `random`, `greedy`, `hotspot` or `sumo`.
-    pub strategy: String,
+    pub strategy: StrategyKind,
     pub fleet: usize,
     pub seed: u64,
     /// Simulated seconds (the horizon of the run).
@@ -66,7 +66,7 @@ impl RunSpec {
         RunConfig {
             sumocfg: self.sumocfg.clone(),
             scenario: self.scenario(),
-            strategy: self.strategy.clone(),
+            strategy: self.strategy,
             out_dir: self.out_dir.clone(),
             sumo_bin,
             progress,
@@ -75,20 +75,12 @@ impl RunSpec {
         }
     }
 
-    /// Checks what serde cannot: a known strategy, a sane end and timeout, a valid
-    /// scenario.
+    /// Checks what serde cannot: a sane end and timeout, a valid scenario.
     pub fn validate(&self) -> Result<(), SweepError> {
         let bad = |message: String| SweepError::BadSpec {
             id: self.id(),
             message,
         };
-        if !crate::demand::scenario::STRATEGIES.contains(&self.strategy.as_str()) {
-            return Err(bad(format!(
-                "unknown strategy {:?}; choose one of {}",
-                self.strategy,
-                crate::demand::scenario::STRATEGIES.join(", ")
-            )));
-        }
         if !(self.end.is_finite() && self.end > 0.0) {
             return Err(bad(format!(
                 "end must be positive seconds, not {}",

@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::paper;
 use super::spec::{RunMetrics, RunRecord};
 use super::stats::Estimate;
+use crate::strategy::StrategyKind;
 
 /// A per-run number aggregated over seeds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -97,7 +98,7 @@ impl Metric {
 /// One (strategy, fleet) cell group: how many seeds, and each metric's estimate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
-    pub strategy: String,
+    pub strategy: StrategyKind,
     pub fleet: usize,
     pub seeds: usize,
     pub estimates: Vec<(Metric, Option<Estimate>)>,
@@ -125,13 +126,13 @@ impl Row {
 
 /// Groups records by (strategy, fleet): fleets ascending, strategies in `order`
 /// (any others after, by name).
-pub fn aggregate(records: &[RunRecord], order: &[String]) -> Vec<Row> {
-    let mut groups: BTreeMap<(usize, usize, String), Vec<&RunMetrics>> = BTreeMap::new();
+pub fn aggregate(records: &[RunRecord], order: &[StrategyKind]) -> Vec<Row> {
+    let mut groups: BTreeMap<(usize, usize, StrategyKind), Vec<&RunMetrics>> = BTreeMap::new();
     for r in records {
-        let s = &r.spec.strategy;
-        let rank = order.iter().position(|o| o == s).unwrap_or(order.len());
+        let s = r.spec.strategy;
+        let rank = order.iter().position(|&o| o == s).unwrap_or(order.len());
         groups
-            .entry((r.spec.fleet, rank, s.clone()))
+            .entry((r.spec.fleet, rank, s))
             .or_default()
             .push(&r.metrics);
     }
@@ -235,12 +236,12 @@ const TABLE_I_METRICS: [Metric; 4] = [
 /// Table I's shape: a block per fleet, a row per metric, our strategies as columns
 /// (the lowest mean of each time row in bold), then the paper's four columns when
 /// the paper has any of the fleet sizes.
-pub fn table_i_markdown(rows: &[Row], strategies: &[String]) -> String {
+pub fn table_i_markdown(rows: &[Row], strategies: &[StrategyKind]) -> String {
     let seeds = max_seeds(rows);
     let mut fleets: Vec<usize> = rows.iter().map(|r| r.fleet).collect();
     fleets.dedup();
-    let paper_cols: &[&str] = if fleets.iter().any(|f| paper::FLEETS.contains(f)) {
-        &paper::STRATEGIES
+    let paper_cols: &[StrategyKind] = if fleets.iter().any(|f| paper::FLEETS.contains(f)) {
+        &paper::COLUMNS
     } else {
         &[]
     };
@@ -258,7 +259,7 @@ pub fn table_i_markdown(rows: &[Row], strategies: &[String]) -> String {
         for (k, &m) in TABLE_I_METRICS.iter().enumerate() {
             let cells: Vec<Option<&Row>> = strategies
                 .iter()
-                .map(|st| rows.iter().find(|r| r.fleet == fleet && &r.strategy == st))
+                .map(|st| rows.iter().find(|r| r.fleet == fleet && r.strategy == *st))
                 .collect();
             let best = (m != Metric::Censored)
                 .then(|| {
@@ -286,7 +287,7 @@ pub fn table_i_markdown(rows: &[Row], strategies: &[String]) -> String {
                 }
             }
             for st in paper_cols {
-                let v = paper::table_i(st, fleet).and_then(|(mean, worst)| match m {
+                let v = paper::table_i(*st, fleet).and_then(|(mean, worst)| match m {
                     Metric::AllocMean => Some(mean),
                     Metric::AllocWorst => Some(worst),
                     _ => None,
@@ -300,7 +301,7 @@ pub fn table_i_markdown(rows: &[Row], strategies: &[String]) -> String {
 }
 
 /// The passengers' side at every fleet: wait, abandoned and served per strategy.
-pub fn passengers_markdown(rows: &[Row], strategies: &[String]) -> String {
+pub fn passengers_markdown(rows: &[Row], strategies: &[StrategyKind]) -> String {
     let seeds = max_seeds(rows);
     let metrics = [Metric::WaitMean, Metric::AbandonedPct, Metric::ServedPct];
     let mut s = String::from("| Fleet | Metric |");
@@ -323,7 +324,7 @@ pub fn passengers_markdown(rows: &[Row], strategies: &[String]) -> String {
             for st in strategies {
                 let cell = rows
                     .iter()
-                    .find(|r| r.fleet == fleet && &r.strategy == st)
+                    .find(|r| r.fleet == fleet && r.strategy == *st)
                     .map_or("–".into(), |r| r.cell(*m, seeds));
                 let _ = write!(s, " {cell} |");
             }

@@ -1,8 +1,7 @@
 //! The scenario file: defaults, presets, the committed grid10 scenario, and errors
 //! that name the field at fault.
 
-use wgc_sumo::demand::scenario::{EdgePick, NodePick, Search};
-use wgc_sumo::demand::{DemandError, Scenario};
+use wgc_sumo::scenario::{EdgePick, NodePick, Scenario, ScenarioError, Search};
 
 #[test]
 fn empty_file_is_the_default() {
@@ -83,7 +82,7 @@ fn toml_round_trips() {
 fn unknown_field_is_an_error_naming_it() {
     let err = Scenario::from_toml_str("[demand]\nhotspot_rat = 0.1\n", "x.toml").unwrap_err();
     let msg = err.to_string();
-    assert!(matches!(err, DemandError::Parse { .. }));
+    assert!(matches!(err, ScenarioError::Parse { .. }));
     assert!(msg.contains("x.toml"), "{msg}");
     let source = std::error::Error::source(&err).unwrap().to_string();
     assert!(source.contains("hotspot_rat"), "{source}");
@@ -109,7 +108,6 @@ fn invalid_values_name_the_field() {
         ("[demand]\ncold = { fraction = 1.5 }", "demand.cold"),
         ("[patience]\nmean = 0.0", "patience.mean"),
         ("[fleet]\nsize = 0", "fleet.size"),
-        ("[strategy]\nname = \"teleport\"", "strategy.name"),
         (
             "[strategy.wgc]\nsearch = { beam = 0 }",
             "strategy.wgc.search.beam",
@@ -123,7 +121,7 @@ fn invalid_values_name_the_field() {
     for (text, field) in cases {
         let err = Scenario::from_toml_str(text, "<test>").unwrap_err();
         assert!(
-            matches!(&err, DemandError::Invalid { field: f, .. } if *f == field),
+            matches!(&err, ScenarioError::Invalid { field: f, .. } if *f == field),
             "{text:?} gave {err}"
         );
         assert!(err.to_string().contains(field), "{err}");
@@ -131,8 +129,19 @@ fn invalid_values_name_the_field() {
 }
 
 #[test]
+fn an_unknown_strategy_name_is_a_parse_error_listing_the_names() {
+    let err = Scenario::from_toml_str("[strategy]\nname = \"teleport\"\n", "x.toml").unwrap_err();
+    assert!(matches!(err, ScenarioError::Parse { .. }), "{err}");
+    let source = std::error::Error::source(&err).unwrap().to_string();
+    assert!(
+        source.contains("unknown strategy \"teleport\"; choose one of wgc, random"),
+        "{source}"
+    );
+}
+
+#[test]
 fn missing_file_is_a_read_error() {
     let err = Scenario::load(std::path::Path::new("/nonexistent/x.wgc.toml")).unwrap_err();
-    assert!(matches!(err, DemandError::Read { .. }));
+    assert!(matches!(err, ScenarioError::Read { .. }));
     assert!(err.to_string().contains("/nonexistent/x.wgc.toml"));
 }

@@ -1,0 +1,241 @@
+//! The scenario file (`*.wgc.toml`): fleet, demand, patience, destinations, strategy
+//! parameters and run settings. Every field has a default, so a file names only what
+//! it changes; unknown fields are errors, so a typo never passes silently.
+//!
+//! - [`demand`]: the fleet and the demand model (bound to a network by
+//!   [`crate::demand::Demand`]);
+//! - [`strategy`]: each strategy's parameters;
+//! - [`run`]: SUMO's dispatch settings, simulated time, the seed;
+//! - [`select`]: which scenario a command uses (`--preset`, `--scenario`, the
+//!   companion file beside the network, or the default).
+
+pub mod demand;
+mod error;
+pub mod run;
+pub mod select;
+pub mod strategy;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+pub use demand::{DemandSpec, Destinations, EdgePick, Fleet, NodePick, Patience, Range, Sinusoid};
+pub use error::ScenarioError;
+pub use run::{RunParams, SumoSettings};
+pub use select::{companion, ScenarioChoice};
+pub use strategy::{CruiseParams, Search, StrategyParams, WgcParams};
+
+/// A whole scenario. `Scenario::default()` is the grid10 setup of
+/// `nets/grid10.wgc.toml`; [`Scenario::paper`] is the paper's.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// The taxis and how they enter SUMO.
+    pub fleet: Fleet,
+    /// Where and when passengers ask for rides.
+    pub demand: DemandSpec,
+    /// How long a passenger waits for a match before abandoning.
+    pub patience: Patience,
+    /// Where rides go (the paper's R_{e->u}).
+    pub destinations: Destinations,
+    /// Parameters of each cruising strategy.
+    pub strategy: StrategyParams,
+    /// SUMO's own taxi dispatch, used by the `sumo` strategy and by replays.
+    pub sumo: SumoSettings,
+    /// Simulated time and the seed.
+    pub run: RunParams,
+}
+
+/// Preset names for [`Scenario::preset`].
+pub const PRESETS: [&str; 2] = ["default", "paper"];
+
+impl Scenario {
+    /// The paper's synthetic setup: 600 s, hotspot edges with raised rates, cold
+    /// edges with zero, uniform base rates, a sinusoid on all, mu = 0.1 (mean
+    /// patience 10 s), drivers placed by multinomial sampling over nodes and trips to
+    /// a global popularity distribution. The paper gives no rate values; these are
+    /// ours, at the same level as the default so fleets of 100 to 5000 span the
+    /// shortage and the surplus.
+    pub fn paper() -> Scenario {
+        Scenario {
+            demand: DemandSpec {
+                hotspots: EdgePick::Count(10),
+                hotspot_rate: 0.1,
+                cold: EdgePick::Fraction(0.1),
+                base_rate: Range { lo: 0.0, hi: 0.02 },
+                sinusoid: Sinusoid {
+                    amplitude: 0.5,
+                    period: 300.0,
+                    phase: 0.0,
+                },
+                ..DemandSpec::default()
+            },
+            patience: Patience { mean: 10.0 },
+            destinations: Destinations {
+                popular: NodePick::Count(5),
+                weight: 3.0,
+            },
+            ..Scenario::default()
+        }
+    }
+
+    /// A named preset: `default` or `paper`.
+    pub fn preset(name: &str) -> Result<Scenario, ScenarioError> {
+        match name {
+            "default" => Ok(Scenario::default()),
+            "paper" => Ok(Scenario::paper()),
+            _ => Err(ScenarioError::UnknownPreset {
+                name: name.to_string(),
+                known: PRESETS.join(", "),
+            }),
+        }
+    }
+
+    /// Parses and validates TOML; `origin` names the source in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            origin: origin.to_string(),
+            source: Box::new(e),
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Scenario::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The TOML text of this scenario (every field, defaults included).
+    pub fn to_toml(&self) -> String {
+        // Serialising plain structs of numbers, strings and maps cannot fail.
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// The paper's abandonment rate mu = 1 / mean patience.
+    pub fn mu(&self) -> f64 {
+        1.0 / self.patience.mean
+    }
+
+    /// The seed of the spatial layout.
+    pub fn layout_seed(&self) -> u64 {
+        self.demand.layout_seed.unwrap_or(self.run.seed)
+    }
+
+    /// Checks what can be checked without a network.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        use ScenarioError as E;
+        let d = &self.demand;
+        let nonneg = |field: &'static str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(E::invalid(field, v, "must be a finite number >= 0"))
+            }
+        };
+        let positive = |field: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(E::invalid(field, v, "must be a finite number > 0"))
+            }
+        };
+        if self.fleet.size == 0 {
+            return Err(E::invalid("fleet.size", 0, "a run needs at least one taxi"));
+        }
+        nonneg("fleet.depart_spread", self.fleet.depart_spread)?;
+        nonneg("fleet.pickup_duration", self.fleet.pickup_duration)?;
+        nonneg("fleet.dropoff_duration", self.fleet.dropoff_duration)?;
+        nonneg("demand.hotspot_rate", d.hotspot_rate)?;
+        nonneg("demand.base_rate.lo", d.base_rate.lo)?;
+        nonneg("demand.base_rate.hi", d.base_rate.hi)?;
+        if d.base_rate.lo > d.base_rate.hi {
+            return Err(E::invalid(
+                "demand.base_rate",
+                format!("[{}, {}]", d.base_rate.lo, d.base_rate.hi),
+                "lo must not exceed hi",
+            ));
+        }
+        nonneg("demand.scale", d.scale)?;
+        nonneg("demand.position_margin", d.position_margin)?;
+        let a = d.sinusoid.amplitude;
+        if !(0.0..=1.0).contains(&a) {
+            return Err(E::invalid(
+                "demand.sinusoid.amplitude",
+                a,
+                "must lie in [0, 1] so that rates stay non-negative",
+            ));
+        }
+        positive("demand.sinusoid.period", d.sinusoid.period)?;
+        if !d.sinusoid.phase.is_finite() {
+            return Err(E::invalid(
+                "demand.sinusoid.phase",
+                d.sinusoid.phase,
+                "must be finite",
+            ));
+        }
+        for (field, pick) in [("demand.hotspots", &d.hotspots), ("demand.cold", &d.cold)] {
+            if let EdgePick::Fraction(f) = pick {
+                if !(0.0..=1.0).contains(f) {
+                    return Err(E::invalid(field, f, "a fraction must lie in [0, 1]"));
+                }
+            }
+        }
+        positive("patience.mean", self.patience.mean)?;
+        positive("destinations.weight", self.destinations.weight)?;
+        if let NodePick::Weighted(w) = &self.destinations.popular {
+            for v in w.values() {
+                positive("destinations.popular.weighted", *v)?;
+            }
+        }
+        let w = &self.strategy.wgc;
+        positive("strategy.wgc.horizon", w.horizon)?;
+        positive("strategy.wgc.dt", w.dt)?;
+        positive("strategy.wgc.forecast_period", w.forecast_period)?;
+        if w.dt > w.horizon {
+            return Err(E::invalid(
+                "strategy.wgc.dt",
+                w.dt,
+                "must not exceed the horizon",
+            ));
+        }
+        if w.depth == 0 {
+            return Err(E::invalid(
+                "strategy.wgc.depth",
+                0,
+                "a path needs at least one edge",
+            ));
+        }
+        if w.search == Search::Beam(0) {
+            return Err(E::invalid(
+                "strategy.wgc.search.beam",
+                0,
+                "the beam needs width >= 1",
+            ));
+        }
+        if !(w.epsilon.is_finite() && (0.0..1.0).contains(&w.epsilon)) {
+            return Err(E::invalid(
+                "strategy.wgc.epsilon",
+                w.epsilon,
+                "must lie in [0, 1)",
+            ));
+        }
+        for (field, c) in [
+            ("strategy.random.path_len", &self.strategy.random),
+            ("strategy.greedy.path_len", &self.strategy.greedy),
+            ("strategy.hotspot.path_len", &self.strategy.hotspot),
+        ] {
+            if c.path_len == 0 {
+                return Err(E::invalid(field, 0, "a path needs at least one edge"));
+            }
+        }
+        positive("sumo.dispatch_period", self.sumo.dispatch_period)?;
+        positive("run.end", self.run.end)?;
+        positive("run.step_length", self.run.step_length)?;
+        Ok(())
+    }
+}
