@@ -9,8 +9,9 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use wgc_sumo::backend::Simulation;
+use wgc_sumo::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use wgc_sumo::traci::scenario::GridScenario;
-use wgc_sumo::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
+use wgc_sumo::traci::TraciSimulation;
 
 #[derive(Parser)]
 struct Cli {

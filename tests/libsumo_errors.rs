@@ -9,8 +9,9 @@
 use std::path::{Path, PathBuf};
 
 use wgc_sumo::backend::{Action, SimError, Simulation, TaxiState};
+use wgc_sumo::backend::{ObserveOptions, SumoConfig};
 use wgc_sumo::libsumo::LibsumoSimulation;
-use wgc_sumo::traci::{ObserveOptions, SumoConfig, TraciSimulation};
+use wgc_sumo::traci::TraciSimulation;
 
 const ROUTES: &str = r#"<routes>
 <vType id="taxi" vClass="taxi"><param key="has.taxi.device" value="true"/></vType>
@@ -177,7 +178,10 @@ fn sumo_refusing_to_start_is_a_fatal_error_and_libsumo_stays_usable() {
         ..SumoConfig::default()
     };
     match LibsumoSimulation::launch(&bad, opts()) {
-        Err(SimError::Libsumo(e)) => {
+        Err(e @ SimError::Failed(_)) => {
+            let e = e
+                .backend_error::<wgc_sumo::libsumo::LibsumoError>()
+                .expect("libsumo's own error");
             assert!(e.to_string().contains("could not start SUMO"), "{e}")
         }
         other => panic!("expected a start error, got {other:?}"),

@@ -6,12 +6,10 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use wgc_sumo::backend::{Action, Simulation, TaxiState};
+use wgc_sumo::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use wgc_sumo::traci::constants::*;
 use wgc_sumo::traci::scenario::{junction, GridScenario};
-use wgc_sumo::traci::{
-    Batch, Client, ObserveOptions, ReservationFilter, SubscriptionBody, SumoConfig, TraciError,
-    TraciSimulation,
-};
+use wgc_sumo::traci::{Batch, Client, SubscriptionBody, TraciError, TraciSimulation};
 
 fn net() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/grid10.net.xml")

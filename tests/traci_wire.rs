@@ -2,9 +2,10 @@
 //! `scripts/record-traci-fixtures`), and against arbitrary bytes.
 
 use proptest::prelude::*;
+use wgc_sumo::backend::ReservationFilter;
 use wgc_sumo::traci::constants::*;
 use wgc_sumo::traci::wire::{self, Reader, SubscriptionBody, Value, VarRequest};
-use wgc_sumo::traci::{Batch, ReservationFilter, StatusKind, TraciError};
+use wgc_sumo::traci::{Batch, StatusKind, TraciError};
 
 fn fixture(name: &str) -> Vec<u8> {
     let path = format!(

@@ -12,6 +12,7 @@ use super::fleet::Book;
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, Simulation};
+use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use crate::demand::{write_all, Demand, Plan, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
@@ -22,7 +23,7 @@ use crate::output::write_summary_json;
 use crate::plot::{LineChart, Series};
 use crate::scenario::Scenario;
 use crate::strategy::{StrategyCost, StrategyKind};
-use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
+use crate::traci::TraciSimulation;
 
 /// Everything one run needs; flags have already been applied to `scenario`.
 #[derive(Debug, Clone)]

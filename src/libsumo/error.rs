@@ -43,3 +43,9 @@ pub enum LibsumoError {
     #[error("libsumo {call} failed: {message}")]
     Fatal { call: String, message: String },
 }
+
+impl From<LibsumoError> for crate::backend::SimError {
+    fn from(e: LibsumoError) -> Self {
+        crate::backend::SimError::failed(e)
+    }
+}

@@ -18,28 +18,12 @@ use pyo3::types::{PyDict, PyString};
 use super::error::LibsumoError;
 use super::python::import_libsumo;
 use super::slot::Slot;
+use crate::backend::ids::*;
+use crate::backend::observe::{self, Reading, ValueKind, Var, PERSON_VARS, SIM_VARS};
 use crate::backend::{
-    Action, EdgeStats, Observation, PersonObs, Reservation, SimError, Simulation, TaxiObs,
-    TaxiState,
+    Action, EdgeStats, Observation, ObserveOptions, PersonObs, Reservation, SimError, Simulation,
+    SumoConfig, TaxiObs, TaxiState,
 };
-use crate::traci::constants::*;
-use crate::traci::{ObserveOptions, SumoConfig};
-
-const SIM_VARS: [u8; 5] = [
-    VAR_TIME,
-    VAR_DEPARTED_VEHICLES_IDS,
-    VAR_ARRIVED_VEHICLES_IDS,
-    VAR_DEPARTED_PERSONS_IDS,
-    VAR_ARRIVED_PERSONS_IDS,
-];
-
-const PERSON_VARS: [u8; 3] = [VAR_ROAD_ID, VAR_LANEPOSITION, VAR_WAITING_TIME];
-
-/// A command's name as the TraCI backend gives it in [`SimError::Refused`]
-/// (`vehicle set 0x57`), so both backends refuse alike.
-fn traci_name(domain: &str, kind: &str, var: u8) -> String {
-    format!("{domain} {kind} 0x{var:02x}")
-}
 
 /// SUMO driven through libsumo in this process.
 #[derive(Debug)]
@@ -56,7 +40,7 @@ pub struct LibsumoSimulation {
     persons: Vec<String>,
     pending_taxis: Vec<String>,
     pending_persons: Vec<String>,
-    taxi_vars: Vec<i32>,
+    taxi_vars: Vec<Var>,
     /// Until `close`; `Drop` closes SUMO otherwise.
     open: bool,
     /// Declared last: released after `Drop` has closed SUMO.
@@ -64,17 +48,14 @@ pub struct LibsumoSimulation {
 }
 
 fn fatal(py: Python<'_>, call: &str, e: PyErr) -> SimError {
-    SimError::Libsumo(LibsumoError::Fatal {
+    SimError::failed(LibsumoError::Fatal {
         call: call.into(),
         message: e.value(py).to_string(),
     })
 }
 
 fn garbled(call: &str, detail: impl std::fmt::Display) -> SimError {
-    SimError::Libsumo(LibsumoError::Fatal {
-        call: call.into(),
-        message: format!("unexpected value: {detail}"),
-    })
+    SimError::garbled(call, detail)
 }
 
 impl LibsumoSimulation {
@@ -83,18 +64,18 @@ impl LibsumoSimulation {
     /// `cfg.read_timeout` does not apply: there is no socket to wait on.
     pub fn launch(cfg: &SumoConfig, opts: ObserveOptions) -> Result<Self, SimError> {
         // libsumo takes SUMO's command line; its first word only names the program.
-        let located = crate::locate::locate("sumo", cfg.sumo_bin.as_deref())
-            .map_err(|e| SimError::Libsumo(e.into()))?;
+        let located =
+            crate::locate::locate("sumo", cfg.sumo_bin.as_deref()).map_err(LibsumoError::from)?;
         let mut argv = vec![located.binary.into_os_string()];
         argv.extend(cfg.args());
         let slot = Slot::acquire();
         Python::with_gil(|py| {
-            let libsumo = import_libsumo(py).map_err(SimError::Libsumo)?;
+            let libsumo = import_libsumo(py)?;
             let refused = libsumo
                 .getattr("TraCIException")
                 .map_err(|e| fatal(py, "libsumo.TraCIException", e))?;
             libsumo.call_method1("start", (argv,)).map_err(|e| {
-                SimError::Libsumo(LibsumoError::Start {
+                SimError::failed(LibsumoError::Start {
                     message: e.value(py).to_string(),
                 })
             })?;
@@ -108,16 +89,12 @@ impl LibsumoSimulation {
                 persons: Vec::new(),
                 pending_taxis: Vec::new(),
                 pending_persons: Vec::new(),
-                taxi_vars: vec![i32::from(VAR_ROAD_ID), i32::from(VAR_LANEPOSITION)],
+                taxi_vars: observe::taxi_vars(&opts),
                 open: true,
                 _slot: slot,
             };
-            if opts.route_and_speed {
-                sim.taxi_vars
-                    .extend([VAR_ROUTE_INDEX, VAR_SPEED, VAR_DISTANCE].map(i32::from));
-            }
             let m = sim.libsumo.bind(py);
-            let sim_vars = SIM_VARS.map(i32::from);
+            let sim_vars = SIM_VARS.map(|v| i32::from(v.id));
             call(m, "simulation", "subscribe", (sim_vars,))
                 .map_err(|e| fatal(py, "simulation.subscribe", e))?;
             sim.pending_taxis = call(m, "vehicle", "getTaxiFleet", (-1,))
@@ -149,8 +126,9 @@ impl LibsumoSimulation {
 
     fn step_in(&mut self, py: Python<'_>) -> Result<(), SimError> {
         let m = self.libsumo.bind(py).clone();
+        let taxi_vars: Vec<i32> = self.taxi_vars.iter().map(|v| i32::from(v.id)).collect();
         for t in std::mem::take(&mut self.pending_taxis) {
-            match call(&m, "vehicle", "subscribe", (&t, &self.taxi_vars)) {
+            match call(&m, "vehicle", "subscribe", (&t, &taxi_vars)) {
                 Ok(_) => {
                     self.taxis.insert(t.clone());
                     let key = PyString::new(py, &t).unbind();
@@ -161,7 +139,7 @@ impl LibsumoSimulation {
                 Err(e) => return Err(fatal(py, "vehicle.subscribe", e)),
             }
         }
-        let person_vars = PERSON_VARS.map(i32::from);
+        let person_vars = PERSON_VARS.map(|v| i32::from(v.id));
         for p in std::mem::take(&mut self.pending_persons) {
             match call(&m, "person", "subscribe", (&p, &person_vars)) {
                 Ok(_) => self.persons.push(p),
@@ -188,20 +166,7 @@ impl LibsumoSimulation {
         let res = res
             .downcast_into::<PyDict>()
             .map_err(|e| garbled(what, e))?;
-        let obs = &mut self.obs;
-        for (k, v) in res.iter() {
-            let var: u8 = k.extract().map_err(|e| garbled(what, e))?;
-            let list = || v.extract::<Vec<String>>().map_err(|e| garbled(what, e));
-            match var {
-                VAR_TIME => obs.time = v.extract().map_err(|e| garbled(what, e))?,
-                VAR_DEPARTED_VEHICLES_IDS => obs.departed_vehicles = list()?,
-                VAR_ARRIVED_VEHICLES_IDS => obs.arrived_vehicles = list()?,
-                VAR_DEPARTED_PERSONS_IDS => obs.departed_persons = list()?,
-                VAR_ARRIVED_PERSONS_IDS => obs.arrived_persons = list()?,
-                other => return Err(garbled(what, format!("variable 0x{other:02x}"))),
-            }
-        }
-        Ok(())
+        read_vars(&mut self.obs, &res, &SIM_VARS, what, observe::set_sim_var)
     }
 
     /// Every subscribed taxi, in subscription order; arrived ones drop out.
@@ -222,7 +187,9 @@ impl LibsumoSimulation {
             let vars = vars
                 .downcast_into::<PyDict>()
                 .map_err(|e| garbled(what, e))?;
-            self.obs.taxis.push(taxi_from(id.clone(), &vars)?);
+            self.obs
+                .taxis
+                .push(taxi_from(id.clone(), &vars, &self.taxi_vars)?);
             kept.push((id, key));
         }
         self.order = kept;
@@ -281,23 +248,15 @@ impl LibsumoSimulation {
         };
         let pickup = fleet(TaxiState::Pickup.bits())?;
         let occupied = fleet(TaxiState::Occupied.bits())?;
-        // The fleet grows only by departures: without any, there is no new taxi
-        // (and the whole fleet's ids need not cross into Rust every step).
-        if !self.obs.departed_vehicles.is_empty() {
-            let known = &self.taxis;
-            self.pending_taxis
-                .extend(fleet(-1)?.into_iter().filter(|t| !known.contains(t)));
-        }
-        if pickup.is_empty() && occupied.is_empty() {
-            return Ok(());
-        }
-        crate::backend::set_fleet_states(&mut self.obs.taxis, &pickup, &occupied);
+        self.pending_taxis
+            .extend(observe::new_taxis(fleet(-1)?, &self.taxis));
+        observe::set_fleet_states(&mut self.obs.taxis, &pickup, &occupied);
         Ok(())
     }
 
     /// One action; SUMO's refusal is the inner error.
     fn act(&self, m: &Bound<'_, PyModule>, a: &Action) -> Result<Result<(), SimError>, SimError> {
-        let set = |var: u8| traci_name("vehicle", "set", var);
+        let set = |var: u8| command_name("vehicle", "set", var);
         let (what, r) = match a {
             Action::SetRoute { veh, edges } => {
                 (set(VAR_ROUTE), call(m, "vehicle", "setRoute", (veh, edges)))
@@ -321,7 +280,7 @@ impl LibsumoSimulation {
                 call(m, "vehicle", "dispatchTaxi", (veh, reservations)),
             ),
             Action::RemovePerson { person } => (
-                traci_name("person", "set", REMOVE),
+                command_name("person", "set", REMOVE),
                 call(m, "person", "remove", (person, REMOVE_VAPORIZED)),
             ),
         };
@@ -342,7 +301,7 @@ impl LibsumoSimulation {
         function: &str,
         args: impl IntoPyObject<'py, Target = pyo3::types::PyTuple>,
     ) -> Result<T, SimError> {
-        let what = || traci_name(domain, "get", var);
+        let what = || command_name(domain, "get", var);
         call(m, domain, function, args)
             .map_err(|e| self.classify(m.py(), what(), e))?
             .extract()
@@ -360,50 +319,62 @@ fn call<'py>(
     m.getattr(domain)?.call_method1(function, args)
 }
 
-fn taxi_from(id: String, vars: &Bound<'_, PyDict>) -> Result<TaxiObs, SimError> {
-    let what = "taxi subscription values";
-    let mut t = TaxiObs {
-        id,
-        state: TaxiState::Empty,
-        road: String::new(),
-        lane_pos: 0.0,
-        route_index: -1,
-        speed: 0.0,
-        distance: 0.0,
+/// A Python value as the reading `spec` says it is.
+fn reading(v: &Bound<'_, PyAny>, spec: &Var, what: &str) -> Result<Reading, SimError> {
+    let bad = |e: PyErr| {
+        garbled(
+            what,
+            format!("variable 0x{:02x} ({}): {e}", spec.id, spec.name),
+        )
     };
+    Ok(match spec.kind {
+        ValueKind::Str => Reading::Str(v.extract().map_err(bad)?),
+        ValueKind::Double => Reading::Double(v.extract().map_err(bad)?),
+        ValueKind::Int => Reading::Int(v.extract().map_err(bad)?),
+        ValueKind::StrList => Reading::StrList(v.extract().map_err(bad)?),
+    })
+}
+
+/// One dict of subscription results into `set`, each value read as `specs` say.
+fn read_vars<T>(
+    target: &mut T,
+    vars: &Bound<'_, PyDict>,
+    specs: &[Var],
+    what: &str,
+    set: fn(&mut T, u8, Reading) -> Result<(), SimError>,
+) -> Result<(), SimError> {
     for (k, v) in vars.iter() {
         let var: u8 = k.extract().map_err(|e| garbled(what, e))?;
-        let bad = |e: PyErr| garbled(what, format!("variable 0x{var:02x}: {e}"));
-        match var {
-            VAR_ROAD_ID => t.road = v.extract().map_err(bad)?,
-            VAR_LANEPOSITION => t.lane_pos = v.extract().map_err(bad)?,
-            VAR_ROUTE_INDEX => t.route_index = v.extract().map_err(bad)?,
-            VAR_SPEED => t.speed = v.extract().map_err(bad)?,
-            VAR_DISTANCE => t.distance = v.extract().map_err(bad)?,
-            other => return Err(garbled(what, format!("variable 0x{other:02x}"))),
-        }
+        let spec = specs
+            .iter()
+            .find(|s| s.id == var)
+            .ok_or_else(|| garbled(what, format!("variable 0x{var:02x}")))?;
+        set(target, var, reading(&v, spec, what)?)?;
     }
+    Ok(())
+}
+
+fn taxi_from(id: String, vars: &Bound<'_, PyDict>, specs: &[Var]) -> Result<TaxiObs, SimError> {
+    let mut t = observe::unread_taxi(id);
+    read_vars(
+        &mut t,
+        vars,
+        specs,
+        "taxi subscription values",
+        observe::set_taxi_var,
+    )?;
     Ok(t)
 }
 
 fn person_from(id: String, vars: &Bound<'_, PyDict>) -> Result<PersonObs, SimError> {
-    let what = "person subscription values";
-    let mut p = PersonObs {
-        id,
-        road: String::new(),
-        lane_pos: 0.0,
-        waiting_time: 0.0,
-    };
-    for (k, v) in vars.iter() {
-        let var: u8 = k.extract().map_err(|e| garbled(what, e))?;
-        let bad = |e: PyErr| garbled(what, format!("variable 0x{var:02x}: {e}"));
-        match var {
-            VAR_ROAD_ID => p.road = v.extract().map_err(bad)?,
-            VAR_LANEPOSITION => p.lane_pos = v.extract().map_err(bad)?,
-            VAR_WAITING_TIME => p.waiting_time = v.extract().map_err(bad)?,
-            other => return Err(garbled(what, format!("variable 0x{other:02x}"))),
-        }
-    }
+    let mut p = observe::unread_person(id);
+    read_vars(
+        &mut p,
+        vars,
+        &PERSON_VARS,
+        "person subscription values",
+        observe::set_person_var,
+    )?;
     Ok(p)
 }
 

@@ -4,8 +4,9 @@
 use std::convert::Infallible;
 
 use super::error::LibsumoError;
-use crate::backend::{Action, EdgeStats, Observation, SimError, Simulation};
-use crate::traci::{ObserveOptions, SumoConfig};
+use crate::backend::{
+    Action, EdgeStats, Observation, ObserveOptions, SimError, Simulation, SumoConfig,
+};
 
 /// Stands in for the libsumo simulation; it cannot be made.
 #[derive(Debug)]
@@ -16,7 +17,7 @@ pub struct LibsumoSimulation {
 impl LibsumoSimulation {
     /// Always [`LibsumoError::NotBuilt`].
     pub fn launch(_cfg: &SumoConfig, _opts: ObserveOptions) -> Result<Self, SimError> {
-        Err(SimError::Libsumo(LibsumoError::NotBuilt))
+        Err(LibsumoError::NotBuilt.into())
     }
 }
 

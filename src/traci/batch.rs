@@ -65,12 +65,10 @@ impl Expect {
             _ => "domain",
         };
         match self {
-            Expect::Status { cmd, var } if cmd >= 0xc0 => {
-                format!("{} set 0x{var:02x}", domain(cmd))
-            }
+            Expect::Status { cmd, var } if cmd >= 0xc0 => command_name(domain(cmd), "set", var),
             Expect::Status { cmd, .. } => format!("command 0x{cmd:02x}"),
             Expect::Get { cmd, var } | Expect::GetStops { cmd, var } => {
-                format!("{} get 0x{var:02x}", domain(cmd))
+                command_name(domain(cmd), "get", var)
             }
             Expect::Step => "simulation step".into(),
             Expect::Version => "getVersion".into(),

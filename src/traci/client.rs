@@ -8,8 +8,9 @@ use std::time::{Duration, Instant};
 use super::batch::{Batch, FromReply, Handle, Replies};
 use super::constants::TRACI_VERSION;
 use super::error::TraciError;
-use super::process::{SumoConfig, SumoProcess};
+use super::process::SumoProcess;
 use super::wire::{self, Version, WireError};
+use crate::backend::SumoConfig;
 
 /// A TraCI client.
 #[derive(Debug)]

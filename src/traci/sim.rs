@@ -24,44 +24,19 @@ use super::client::Client;
 use super::commands::StopRequest;
 use super::constants::*;
 use super::error::TraciError;
-use super::process::SumoConfig;
-use super::types::{FleetFilter, ReservationFilter, TaxiState};
-use super::wire::{SubscriptionBody, SubscriptionResult, Value, VarRequest};
+use super::types::{FleetFilter, TaxiState};
+use super::wire::{SubscriptionBody, SubscriptionResult, Value, VarRequest, VarResult};
+use crate::backend::observe::{self, Reading, PERSON_VARS, SIM_VARS};
 use crate::backend::{
-    Action, EdgeStats, Observation, PersonObs, Reservation, SimError, Simulation, TaxiObs,
+    Action, EdgeStats, Observation, ObserveOptions, PersonObs, Reservation, SimError, Simulation,
+    SumoConfig, TaxiObs,
 };
 
-/// What each step observes.
-#[derive(Debug, Clone, Copy)]
-pub struct ObserveOptions {
-    /// Which reservations [`Observation::reservations`] holds; `None` reads none
-    /// (SUMO hands them to a client only under its `traci` dispatcher).
-    pub reservations: Option<ReservationFilter>,
-    /// Also subscribe every person (road, lane position, waiting time).
-    pub persons: bool,
-    /// Subscribe taxis' route index, speed and odometer too (else -1, 0 and 0).
-    pub route_and_speed: bool,
-}
-
-impl Default for ObserveOptions {
-    fn default() -> Self {
-        ObserveOptions {
-            reservations: Some(ReservationFilter::WAITING),
-            persons: false,
-            route_and_speed: true,
-        }
+impl From<TraciError> for SimError {
+    fn from(e: TraciError) -> SimError {
+        SimError::failed(e)
     }
 }
-
-const SIM_VARS: [u8; 5] = [
-    VAR_TIME,
-    VAR_DEPARTED_VEHICLES_IDS,
-    VAR_ARRIVED_VEHICLES_IDS,
-    VAR_DEPARTED_PERSONS_IDS,
-    VAR_ARRIVED_PERSONS_IDS,
-];
-
-const PERSON_VARS: [u8; 3] = [VAR_ROAD_ID, VAR_LANEPOSITION, VAR_WAITING_TIME];
 
 /// SUMO driven over TraCI.
 #[derive(Debug)]
@@ -89,7 +64,7 @@ impl TraciSimulation {
     /// Uses an open connection (before the first step, or at any time: taxis and
     /// persons already there are subscribed in the next step).
     pub fn new(mut client: Client, opts: ObserveOptions) -> Result<Self, SimError> {
-        let sim_vars: Vec<VarRequest> = SIM_VARS.iter().map(|&v| v.into()).collect();
+        let sim_vars: Vec<VarRequest> = SIM_VARS.iter().map(|v| v.id.into()).collect();
         let mut b = Batch::new();
         let sub = b.subscribe(
             CMD_SUBSCRIBE_SIM_VARIABLE,
@@ -113,14 +88,10 @@ impl TraciSimulation {
             time: r.take(time)?,
             ..Observation::default()
         };
-        let mut taxi_vars: Vec<VarRequest> = vec![VAR_ROAD_ID.into(), VAR_LANEPOSITION.into()];
-        if opts.route_and_speed {
-            taxi_vars.extend([
-                VAR_ROUTE_INDEX.into(),
-                VAR_SPEED.into(),
-                VAR_DISTANCE.into(),
-            ]);
-        }
+        let taxi_vars = observe::taxi_vars(&opts)
+            .iter()
+            .map(|v| v.id.into())
+            .collect();
         Ok(TraciSimulation {
             client,
             opts,
@@ -131,7 +102,7 @@ impl TraciSimulation {
             batch: Batch::new(),
             after: Batch::new(),
             taxi_vars,
-            person_vars: PERSON_VARS.iter().map(|&v| v.into()).collect(),
+            person_vars: PERSON_VARS.iter().map(|v| v.id.into()).collect(),
         })
     }
 
@@ -153,25 +124,7 @@ impl TraciSimulation {
                 r if r == CMD_SUBSCRIBE_SIM_VARIABLE + RESPONSE_OFFSET => {
                     for v in vars {
                         let Ok(value) = v.value else { continue };
-                        match (v.var, value) {
-                            (VAR_TIME, Value::Double(t)) => obs.time = t,
-                            (VAR_DEPARTED_VEHICLES_IDS, Value::StrList(l)) => {
-                                obs.departed_vehicles = l
-                            }
-                            (VAR_ARRIVED_VEHICLES_IDS, Value::StrList(l)) => {
-                                obs.arrived_vehicles = l
-                            }
-                            (VAR_DEPARTED_PERSONS_IDS, Value::StrList(l)) => {
-                                obs.departed_persons = l
-                            }
-                            (VAR_ARRIVED_PERSONS_IDS, Value::StrList(l)) => obs.arrived_persons = l,
-                            (var, value) => {
-                                return Err(garbled(
-                                    "simulation subscription values",
-                                    format!("variable 0x{var:02x} = {}", value.kind()),
-                                ))
-                            }
-                        }
+                        observe::set_sim_var(obs, v.var, reading(value, "simulation")?)?;
                     }
                 }
                 r if r == CMD_SUBSCRIBE_VEHICLE_VARIABLE + RESPONSE_OFFSET => {
@@ -201,13 +154,9 @@ impl TraciSimulation {
         };
         let pickup = r.take(h.pickup)?;
         let occupied = r.take(h.occupied)?;
-        let known = &self.taxis;
         self.pending_taxis
-            .extend(r.take(h.fleet)?.into_iter().filter(|t| !known.contains(t)));
-        if pickup.is_empty() && occupied.is_empty() {
-            return Ok(());
-        }
-        crate::backend::set_fleet_states(&mut self.obs.taxis, &pickup, &occupied);
+            .extend(observe::new_taxis(r.take(h.fleet)?, &self.taxis));
+        observe::set_fleet_states(&mut self.obs.taxis, &pickup, &occupied);
         Ok(())
     }
 }
@@ -220,60 +169,37 @@ struct AfterStep {
     fleet: Handle<Vec<String>>,
 }
 
-fn garbled(what: &str, detail: impl std::fmt::Display) -> SimError {
-    SimError::Traci(TraciError::protocol(what, detail))
+/// A wire value as a backend-neutral reading; other types are garbled.
+fn reading(v: Value, what: &str) -> Result<Reading, SimError> {
+    Ok(match v {
+        Value::Str(s) => Reading::Str(s),
+        Value::Double(x) => Reading::Double(x),
+        Value::Int(i) => Reading::Int(i),
+        Value::StrList(l) => Reading::StrList(l),
+        other => {
+            return Err(SimError::garbled(
+                format!("{what} subscription values"),
+                format!("a {}", other.kind()),
+            ))
+        }
+    })
 }
 
-fn taxi_from(id: String, vars: Vec<super::wire::VarResult>) -> Result<TaxiObs, SimError> {
-    let mut t = TaxiObs {
-        id,
-        state: TaxiState::Empty,
-        road: String::new(),
-        lane_pos: 0.0,
-        route_index: -1,
-        speed: 0.0,
-        distance: 0.0,
-    };
+fn taxi_from(id: String, vars: Vec<VarResult>) -> Result<TaxiObs, SimError> {
+    let mut t = observe::unread_taxi(id);
     for v in vars {
         // A variable SUMO could not evaluate this step keeps its default.
         let Ok(value) = v.value else { continue };
-        match (v.var, value) {
-            (VAR_ROAD_ID, Value::Str(s)) => t.road = s,
-            (VAR_LANEPOSITION, Value::Double(x)) => t.lane_pos = x,
-            (VAR_ROUTE_INDEX, Value::Int(i)) => t.route_index = i,
-            (VAR_SPEED, Value::Double(x)) => t.speed = x,
-            (VAR_DISTANCE, Value::Double(x)) => t.distance = x,
-            (var, value) => {
-                return Err(garbled(
-                    "taxi subscription values",
-                    format!("variable 0x{var:02x} = {}", value.kind()),
-                ))
-            }
-        }
+        observe::set_taxi_var(&mut t, v.var, reading(value, "taxi")?)?;
     }
     Ok(t)
 }
 
-fn person_from(id: String, vars: Vec<super::wire::VarResult>) -> Result<PersonObs, SimError> {
-    let mut p = PersonObs {
-        id,
-        road: String::new(),
-        lane_pos: 0.0,
-        waiting_time: 0.0,
-    };
+fn person_from(id: String, vars: Vec<VarResult>) -> Result<PersonObs, SimError> {
+    let mut p = observe::unread_person(id);
     for v in vars {
         let Ok(value) = v.value else { continue };
-        match (v.var, value) {
-            (VAR_ROAD_ID, Value::Str(s)) => p.road = s,
-            (VAR_LANEPOSITION, Value::Double(x)) => p.lane_pos = x,
-            (VAR_WAITING_TIME, Value::Double(x)) => p.waiting_time = x,
-            (var, value) => {
-                return Err(garbled(
-                    "person subscription values",
-                    format!("variable 0x{var:02x} = {}", value.kind()),
-                ))
-            }
-        }
+        observe::set_person_var(&mut p, v.var, reading(value, "person")?)?;
     }
     Ok(p)
 }
@@ -336,7 +262,7 @@ impl TraciSimulation {
         };
         let mut replies = self.client.execute_pipelined(&mut [b, after])?;
         let (Some(mut r2), Some(mut r)) = (replies.pop(), replies.pop()) else {
-            return Err(garbled("two replies", "fewer"));
+            return Err(SimError::garbled("two replies", "fewer"));
         };
         for (t, h) in taxis.into_iter().zip(handles) {
             match r.take(h) {

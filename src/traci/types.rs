@@ -2,7 +2,7 @@
 //! records SUMO's taxi API returns.
 
 use super::wire::Value;
-pub use crate::backend::{Reservation, TaxiState};
+pub use crate::backend::{Reservation, ReservationFilter, TaxiState};
 
 /// Converts a decoded reply value into a Rust type; `Err` says what was expected.
 pub trait FromValue: Sized {
@@ -70,20 +70,6 @@ impl FleetFilter {
             FleetFilter::State(s) => s.bits(),
         }
     }
-}
-
-/// Which reservations getTaxiReservations returns: a bitmask, 0 for all.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ReservationFilter(pub i32);
-
-impl ReservationFilter {
-    pub const ALL: Self = ReservationFilter(0);
-    pub const NEW: Self = ReservationFilter(1);
-    pub const RETRIEVED: Self = ReservationFilter(2);
-    pub const ASSIGNED: Self = ReservationFilter(4);
-    pub const ON_BOARD: Self = ReservationFilter(8);
-    /// New or retrieved and not yet dispatched: the waiting ones (docs/sumo.md).
-    pub const WAITING: Self = ReservationFilter(3);
 }
 
 fn field<T: FromValue>(it: &mut impl Iterator<Item = Value>, name: &str) -> Result<T, String> {

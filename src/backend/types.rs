@@ -1,8 +1,5 @@
-//! What the co-simulation needs from a traffic simulator, independent of how it is
-//! reached: TraCI over a socket ([`crate::traci::TraciSimulation`]) or libsumo
-//! in-process ([`crate::libsumo::LibsumoSimulation`]). Both answer a whole step (the step and everything observed
-//! after it) in one call, and take all of a step's actions in one call, so a
-//! socket backend pays one round trip for each.
+//! What a backend observes and what it is told to do, in SUMO's terms but with no
+//! backend's types.
 
 /// A taxi's device state (the bits of SUMO's `MSDevice_Taxi` state).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -55,20 +52,6 @@ pub struct Reservation {
     pub reservation_time: f64,
     /// SUMO's state bits (1 new, 2 retrieved, 4 assigned, 8 on board).
     pub state: i32,
-}
-
-/// Sets each taxi's state from SUMO's fleet lists (`getTaxiFleet(1)` and `(2)`): a
-/// taxi in both is picking up while occupied. Both backends read states this way,
-/// since one list per state is far cheaper than a parameter per taxi.
-pub fn set_fleet_states(taxis: &mut [TaxiObs], pickup: &[String], occupied: &[String]) {
-    use std::collections::HashSet;
-    let pickup: HashSet<&str> = pickup.iter().map(String::as_str).collect();
-    let occupied: HashSet<&str> = occupied.iter().map(String::as_str).collect();
-    for t in taxis {
-        let bits = i32::from(pickup.contains(t.id.as_str()))
-            | (i32::from(occupied.contains(t.id.as_str())) << 1);
-        t.state = TaxiState::from_bits(bits).unwrap_or(TaxiState::Empty);
-    }
 }
 
 /// One taxi as seen after a step.
@@ -167,88 +150,4 @@ pub struct EdgeStats {
     pub mean_speed: f64,
     /// Current travel time, seconds.
     pub travel_time: f64,
-}
-
-/// What can go wrong in a backend.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    /// The connection to SUMO failed: the run cannot go on.
-    #[error(transparent)]
-    Traci(#[from] crate::traci::TraciError),
-    /// libsumo could not be loaded, or SUMO failed inside it: the run cannot go on.
-    #[error(transparent)]
-    Libsumo(#[from] crate::libsumo::LibsumoError),
-    /// The simulator refused one action or query; the run can go on.
-    #[error("{what} refused: {message}")]
-    Refused { what: String, message: String },
-}
-
-/// Which simulator implementation a run drives (`--backend`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Backend {
-    /// SUMO as a child process over a TraCI socket: any SUMO build, and `sumo-gui`.
-    #[default]
-    Traci,
-    /// SUMO inside this process through libsumo: no socket round trips; one
-    /// simulation per process, no GUI; needs the `libsumo` cargo feature.
-    Libsumo,
-}
-
-impl Backend {
-    pub fn name(self) -> &'static str {
-        match self {
-            Backend::Traci => "traci",
-            Backend::Libsumo => "libsumo",
-        }
-    }
-}
-
-impl std::fmt::Display for Backend {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Backend {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "traci" => Ok(Backend::Traci),
-            "libsumo" => Ok(Backend::Libsumo),
-            other => Err(format!(
-                "unknown backend {other:?}; choose traci or libsumo"
-            )),
-        }
-    }
-}
-
-/// A traffic simulator the co-simulation drives.
-pub trait Simulation {
-    /// Advances one step and returns what is seen after it.
-    fn step(&mut self) -> Result<&Observation, SimError>;
-
-    /// The observation of the last step.
-    fn observation(&self) -> &Observation;
-
-    /// Applies all of a step's actions together. The outer error is fatal; each
-    /// inner one says why that action was refused.
-    fn apply(&mut self, actions: &[Action]) -> Result<Vec<Result<(), SimError>>, SimError>;
-
-    /// A vehicle's generic parameter, e.g. `device.taxi.currentCustomers`.
-    fn vehicle_parameter(&mut self, veh: &str, key: &str) -> Result<String, SimError>;
-
-    /// A vehicle's current route (edge ids); [`TaxiObs::route_index`] points in it.
-    fn vehicle_route(&mut self, veh: &str) -> Result<Vec<String>, SimError>;
-
-    /// Congestion on `edges`, in that order (one batch).
-    fn edge_stats(&mut self, edges: &[String]) -> Result<Vec<EdgeStats>, SimError>;
-
-    /// Simulated seconds now.
-    fn time(&self) -> f64;
-
-    /// Ends the run and lets the simulator write its outputs.
-    fn close(self) -> Result<(), SimError>
-    where
-        Self: Sized;
 }

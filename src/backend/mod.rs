@@ -1,0 +1,96 @@
+//! The backend-neutral vocabulary of the co-simulation: what it needs from a
+//! traffic simulator, independent of how SUMO is reached, TraCI over a socket
+//! ([`crate::traci::TraciSimulation`]) or libsumo in-process
+//! ([`crate::libsumo::LibsumoSimulation`]). Both backends share everything here:
+//!
+//! - [`types`]: observations ([`Observation`], [`TaxiObs`], ...) and [`Action`]s;
+//! - [`config`]: SUMO's command line ([`SumoConfig`]);
+//! - [`observe`]: what each step observes ([`ObserveOptions`]), the variables read
+//!   and how each lands in an observation's field, the fleet-state rule;
+//! - [`ids`]: SUMO's variable and command numbers, the same for both;
+//! - [`SimError`]: fatal failures, garbled answers and refusals, naming no backend.
+//!
+//! Both answer a whole step (the step and everything observed after it) in one
+//! call, and take all of a step's actions in one call, so a socket backend pays one
+//! round trip for each.
+
+pub mod config;
+mod error;
+pub mod ids;
+pub mod observe;
+pub mod types;
+
+pub use config::SumoConfig;
+pub use error::SimError;
+pub use observe::{ObserveOptions, Reading, ReservationFilter};
+pub use types::{Action, EdgeStats, Observation, PersonObs, Reservation, Stop, TaxiObs, TaxiState};
+
+/// Which simulator implementation a run drives (`--backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// SUMO as a child process over a TraCI socket: any SUMO build, and `sumo-gui`.
+    #[default]
+    Traci,
+    /// SUMO inside this process through libsumo: no socket round trips; one
+    /// simulation per process, no GUI; needs the `libsumo` cargo feature.
+    Libsumo,
+}
+
+impl Backend {
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Traci => "traci",
+            Backend::Libsumo => "libsumo",
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "traci" => Ok(Backend::Traci),
+            "libsumo" => Ok(Backend::Libsumo),
+            other => Err(format!(
+                "unknown backend {other:?}; choose traci or libsumo"
+            )),
+        }
+    }
+}
+
+/// A traffic simulator the co-simulation drives.
+pub trait Simulation {
+    /// Advances one step and returns what is seen after it.
+    fn step(&mut self) -> Result<&Observation, SimError>;
+
+    /// The observation of the last step.
+    fn observation(&self) -> &Observation;
+
+    /// Applies all of a step's actions together. The outer error is fatal; each
+    /// inner one says why that action was refused.
+    fn apply(&mut self, actions: &[Action]) -> Result<Vec<Result<(), SimError>>, SimError>;
+
+    /// A vehicle's generic parameter, e.g. `device.taxi.currentCustomers`.
+    fn vehicle_parameter(&mut self, veh: &str, key: &str) -> Result<String, SimError>;
+
+    /// A vehicle's current route (edge ids); [`TaxiObs::route_index`] points in it.
+    fn vehicle_route(&mut self, veh: &str) -> Result<Vec<String>, SimError>;
+
+    /// Congestion on `edges`, in that order (one batch).
+    fn edge_stats(&mut self, edges: &[String]) -> Result<Vec<EdgeStats>, SimError>;
+
+    /// Simulated seconds now.
+    fn time(&self) -> f64;
+
+    /// Ends the run and lets the simulator write its outputs.
+    fn close(self) -> Result<(), SimError>
+    where
+        Self: Sized;
+}
