@@ -1,20 +1,21 @@
-//! Arguments -> configuration -> the library. `anyhow` lives here and in `main`.
+//! Arguments -> the library's requests -> output. Only parsing, calling and
+//! printing live here; `anyhow` lives here and in `main`. Everything printed goes
+//! through [`out`], so a closed stdout ends the program quietly (see `main`).
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
 use wgc_sumo::backend::Backend;
-use wgc_sumo::cosim::{self, RunConfig, RunReport};
+use wgc_sumo::cosim::{self, sumocfg, RunRequest};
 use wgc_sumo::demand::Demand;
-use wgc_sumo::metrics::Spread;
 use wgc_sumo::net::Network;
 use wgc_sumo::offline::{self, Offline, SearchSpec};
+use wgc_sumo::output::offline::{ForecastOutput, RecommendReport};
 use wgc_sumo::path::Start;
-use wgc_sumo::plot::{EdgeMap, LineChart, MapLayer, Series};
-use wgc_sumo::scenario::{Scenario, Search};
+use wgc_sumo::scenario::{Scenario, ScenarioChoice, Search};
 use wgc_sumo::strategy::StrategyKind;
 use wgc_sumo::sweep;
 
@@ -164,6 +165,24 @@ pub struct ForecastArgs {
     pub map_time: Option<f64>,
 }
 
+/// Stdout was closed by its reader (`| head`): not a failure of the program.
+#[derive(Debug, thiserror::Error)]
+#[error("stdout closed")]
+pub struct StdoutClosed;
+
+/// Writes `text` to stdout. A closed pipe becomes [`StdoutClosed`], which `main`
+/// turns into a quiet exit; any other error is reported.
+fn out(text: &str) -> Result<()> {
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        r => Ok(r.context("cannot write to stdout")?),
+    }
+}
+
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run(a) => run_cmd(a),
@@ -175,203 +194,58 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// The scenario: `--preset`, `--scenario`, the companion file, or the default.
-fn load_scenario(args: &ScenarioArgs, companion: Option<&Path>) -> Result<Scenario> {
-    let mut s = if let Some(p) = &args.preset {
-        Scenario::preset(p)?
-    } else if let Some(path) = &args.scenario {
-        Scenario::load(path)?
-    } else if let Some(c) = companion.filter(|c| c.exists()) {
-        Scenario::load(c)?
-    } else {
-        Scenario::default()
-    };
-    if let Some(seed) = args.seed {
-        s.run.seed = seed;
+impl ScenarioArgs {
+    /// The scenario for `input` (a network or SUMO configuration), seed applied.
+    fn load(&self, input: &Path) -> Result<Scenario> {
+        let choice =
+            ScenarioChoice::for_input(self.preset.as_deref(), self.scenario.as_deref(), input);
+        let mut s = choice.load()?;
+        if let Some(seed) = self.seed {
+            s.run.seed = seed;
+        }
+        Ok(s)
     }
-    Ok(s)
 }
 
 fn run_cmd(a: RunArgs) -> Result<()> {
-    let cfg_file = cosim::sumocfg::SumoCfg::read(&a.sumocfg)?;
-    let mut s = load_scenario(&a.scenario, Some(&cfg_file.companion_scenario()))?;
-    if let Some(f) = a.fleet {
-        s.fleet.size = f;
-    }
-    if let Some(e) = a.end {
-        s.run.end = e;
-    }
-    if let Some(d) = a.sumo_dispatch {
-        s.sumo.dispatch_algorithm = d;
-    }
-    if let Some(p) = a.sumo_dispatch_period {
-        s.sumo.dispatch_period = p;
-    }
-    if let Some(i) = a.sumo_idle {
-        s.sumo.idle_algorithm = i;
-    }
-    let strategy = a.strategy.unwrap_or(s.strategy.name);
-    s.validate()?;
-    let stem = a
-        .sumocfg
-        .file_stem()
-        .and_then(|x| x.to_str())
-        .unwrap_or("run")
-        .to_string();
-    let out = a.out.unwrap_or_else(|| {
-        PathBuf::from("out").join(format!(
-            "{stem}-{strategy}-n{}-s{}",
-            s.fleet.size, s.run.seed
-        ))
-    });
-    let timeout = a.timeout.unwrap_or(if strategy.is_sumo_dispatch() {
-        3600.0
-    } else {
-        60.0
-    });
-    if !(timeout.is_finite() && timeout > 0.0) {
-        bail!("--timeout must be a positive number of seconds, not {timeout}");
-    }
-    if a.backend == Backend::Libsumo && !wgc_sumo::libsumo::AVAILABLE {
-        return Err(wgc_sumo::libsumo::LibsumoError::NotBuilt.into());
-    }
-    let cfg = RunConfig {
-        sumocfg: a.sumocfg.clone(),
-        scenario: s,
-        strategy,
-        out_dir: out.clone(),
+    // The configuration is read first, so that a wrong path is the error reported.
+    sumocfg::SumoCfg::read(&a.sumocfg)?;
+    let s = &a.scenario;
+    let req = RunRequest {
+        scenario: ScenarioChoice::for_input(s.preset.as_deref(), s.scenario.as_deref(), &a.sumocfg),
+        seed: s.seed,
+        fleet: a.fleet,
+        end: a.end,
+        strategy: a.strategy,
+        sumo_dispatch: a.sumo_dispatch,
+        sumo_dispatch_period: a.sumo_dispatch_period,
+        sumo_idle: a.sumo_idle,
+        out: a.out,
         sumo_bin: a.sumo_bin,
-        progress: !a.quiet,
-        read_timeout: Duration::from_secs_f64(timeout),
+        timeout: a.timeout,
         backend: a.backend,
+        progress: !a.quiet,
+        ..RunRequest::new(a.sumocfg.clone())
     };
+    let cfg = req.resolve()?;
     let report = cosim::run(&cfg).with_context(|| {
         format!(
             "run of {} failed; what was measured so far is in {}",
             a.sumocfg.display(),
-            out.display()
+            cfg.out_dir.display()
         )
     })?;
     if a.json {
-        println!("{}", report.summary.to_json());
+        out(&report.summary.to_json())
     } else {
-        print_report(&report);
+        out(&report.to_text())
     }
-    Ok(())
-}
-
-fn secs(x: Option<f64>) -> String {
-    x.map_or("-".into(), |v| format!("{v:.1}"))
-}
-
-fn spread_row(name: &str, s: &Spread) -> String {
-    format!(
-        "  {name:<28} {:>8} {:>8} {:>8} {:>8}   (n = {})",
-        secs(s.mean),
-        secs(s.p50),
-        secs(s.p95),
-        secs(s.worst),
-        s.count
-    )
-}
-
-fn print_report(r: &RunReport) {
-    let s = &r.summary;
-    let st = &s.settings;
-    println!(
-        "wgc-sumo run: strategy {}, {} taxis, seed {}, {} s simulated in {:.1} s",
-        st.strategy, st.fleet, st.seed, st.end, r.wall_seconds
-    );
-    if st.strategy.is_sumo_dispatch() {
-        println!(
-            "  SUMO dispatch: {} every {} s, idle taxis: {}",
-            st.sumo_dispatch, st.sumo_dispatch_period, st.sumo_idle
-        );
-    }
-    println!(
-        "  {:<28} {:>8} {:>8} {:>8} {:>8}",
-        "seconds", "mean", "p50", "p95", "worst"
-    );
-    println!(
-        "{}",
-        spread_row("driver time to allocation", &s.drivers.time_to_allocation)
-    );
-    println!(
-        "{}",
-        spread_row("  still idle at the end", &s.drivers.censored)
-    );
-    println!(
-        "{}",
-        spread_row("passenger wait (to pickup)", &s.passengers.wait)
-    );
-    let p = &s.passengers;
-    println!(
-        "  requests {}: served {} ({} delivered), abandoned {}, still waiting {}",
-        p.requests, p.served, p.delivered, p.abandoned, p.still_waiting
-    );
-    println!(
-        "  empty km per served trip: {}   (empty {:.1} km of {:.1} km driven)",
-        s.distance
-            .empty_km_per_served
-            .map_or("-".into(), |v| format!("{v:.2}")),
-        s.distance.empty_km,
-        s.distance.total_km
-    );
-    if let Some(c) = &r.strategy_cost {
-        println!(
-            "  WGC: {} forecasts ({:.1} ms each), {} path queries ({:.2} ms each)",
-            c.forecasts,
-            1e3 * c.forecast_seconds / c.forecasts.max(1) as f64,
-            c.queries,
-            1e3 * c.query_seconds / c.queries.max(1) as f64
-        );
-    }
-    if let Some(c) = &r.crosscheck {
-        // SUMO's ride `depart` is when the taxi pulls away with the passenger, which
-        // in traffic can be a minute after boarding: only who and how many must agree.
-        let ok = if c.agrees(f64::INFINITY) {
-            "agrees"
-        } else {
-            "DISAGREES"
-        };
-        println!(
-            "  tripinfo cross-check: {ok} (served: events {}, tripinfo {}; rides depart up to {} s after pickup)",
-            c.served_events,
-            c.served_tripinfo,
-            c.max_pickup_time_diff.map_or("-".into(), |d| format!("{d:.0}"))
-        );
-    }
-    let f = &r.files;
-    println!("  outputs in {}:", f.dir.display());
-    for p in [
-        &f.events,
-        &f.summary,
-        &f.tripinfo,
-        &f.timeline_svg,
-        &f.routes.replay,
-    ] {
-        println!("    {}", p.display());
-    }
-}
-
-/// A network, from a .net.xml(.gz) or from the net-file of a .sumocfg.
-fn load_net(path: &Path) -> Result<(Network, PathBuf)> {
-    let net_file = if path.extension().is_some_and(|e| e == "sumocfg") {
-        cosim::sumocfg::SumoCfg::read(path)?.net_file
-    } else {
-        path.to_path_buf()
-    };
-    let net = Network::load_for_taxis(&net_file)?;
-    Ok((net, net_file))
 }
 
 fn offline_forecast(i: &ForecastInputs) -> Result<(Network, Scenario, Offline)> {
-    let (net, net_file) = load_net(&i.net)?;
-    let companion = net_file
-        .to_str()
-        .and_then(|s| s.strip_suffix(".net.xml"))
-        .map(|s| PathBuf::from(format!("{s}.wgc.toml")));
-    let s = load_scenario(&i.scenario, companion.as_deref())?;
+    let net_file = sumocfg::network_file(&i.net)?;
+    let net = Network::load_for_taxis(&net_file)?;
+    let s = i.scenario.load(&i.net)?;
     let demand = Demand::resolve(&s, &net, &net_file.display().to_string())?;
     let off = Offline::run(&net, &s, &demand, i.drivers, i.horizon, i.dt)?;
     Ok((net, s, off))
@@ -400,130 +274,44 @@ fn recommend_cmd(a: RecommendArgs) -> Result<()> {
         &spec,
         a.inputs.horizon,
     )?;
-    let ids: Vec<&str> = rec.edges.iter().map(|e| net.edge(*e).id.as_str()).collect();
-    let search = match spec.search {
-        Search::Exhaustive => "exhaustive".to_string(),
-        Search::Beam(k) => format!("beam {k}"),
+    let report = RecommendReport {
+        net: &net,
+        from: &a.from,
+        rec: &rec,
+        search: spec.search,
+        depth: a.depth,
+        query_seconds: secs,
+        forecast_seconds: off.seconds,
     };
     if a.json {
-        let v = serde_json::json!({
-            "from": a.from, "path": ids, "expected_time_to_allocation": rec.expected_time,
-            "survival_at_end": rec.survival, "search": search, "depth": a.depth,
-            "paths_compared": rec.candidates, "prefixes_evaluated": rec.evaluated,
-            "query_ms": secs * 1e3, "forecast_ms": off.seconds * 1e3,
-        });
-        println!("{v}");
+        out(&report.to_json())
     } else {
-        println!(
-            "path from {} ({} edges): {}",
-            a.from,
-            ids.len(),
-            ids.join(" ")
-        );
-        println!(
-            "E[T_alloc] = {:.2} s, survival at the path's end {:.3}",
-            rec.expected_time, rec.survival
-        );
-        println!(
-            "{search}, L = {}: {} paths compared, query {:.3} ms (forecast {:.2} ms)",
-            a.depth,
-            rec.candidates,
-            secs * 1e3,
-            off.seconds * 1e3
-        );
+        out(&report.to_text())
     }
-    Ok(())
 }
 
 fn forecast_cmd(a: ForecastArgs) -> Result<()> {
     let (net, _s, off) = offline_forecast(&a.inputs)?;
-    let f = off.forecast();
-    let write = |p: &Path, text: String| -> Result<()> {
-        if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
-        }
-        std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))
-    };
-    let mut csv =
-        String::from("time,occupied,idle_on_edges,idle_at_nodes,total,waiting_passengers\n");
-    for k in 0..=f.steps() {
-        let waiting: f64 = f.q(k).iter().sum();
-        csv.push_str(&format!(
-            "{},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
-            f.time(k),
-            f.occupied()[k],
-            f.idle_on_edges()[k],
-            f.idle_at_nodes()[k],
-            f.total(k),
-            waiting
-        ));
+    let files = ForecastOutput {
+        net: &net,
+        forecast: off.forecast(),
+        drivers: off.drivers,
+        horizon: a.inputs.horizon,
+        every: a.every,
+        map_time: a.map_time.unwrap_or(a.inputs.horizon / 2.0),
     }
-    write(&a.out, csv)?;
-    let stem = a.out.with_extension("");
-    let side = |suffix: &str| PathBuf::from(format!("{}{suffix}", stem.display()));
-    let every = ((a.every / f.dt()).round() as usize).max(1);
-    let mut edges = String::from("time,edge,waiting_passengers,idle_drivers,allocation_rate\n");
-    for k in (0..=f.steps()).step_by(every) {
-        for e in net.edge_indices() {
-            edges.push_str(&format!(
-                "{},{},{:.6},{:.6},{:.6}\n",
-                f.time(k),
-                net.edge(e).id,
-                f.q_at(k, e),
-                f.d_at(k, e),
-                f.a_at(k, e)
-            ));
-        }
-    }
-    write(&side("-edges.csv"), edges)?;
-    let series = |name: &str, ys: &[f64]| {
-        Series::new(name, (0..=f.steps()).map(|k| (f.time(k), ys[k])).collect())
-    };
-    let mut chart = LineChart::new(
-        &format!(
-            "WGC forecast: {} drivers over {} s",
-            off.drivers, a.inputs.horizon
-        ),
-        "time (s)",
-        "drivers",
-    );
-    chart.series.push(series("occupied", f.occupied()));
-    chart
-        .series
-        .push(series("idle on edges", f.idle_on_edges()));
-    chart
-        .series
-        .push(series("idle at nodes", f.idle_at_nodes()));
-    let total: Vec<f64> = (0..=f.steps()).map(|k| f.total(k)).collect();
-    let mut t = series("total", &total);
-    t.dashed = true;
-    chart.series.push(t);
-    write(&side(".svg"), chart.to_svg())?;
-    let when = a.map_time.unwrap_or(a.inputs.horizon / 2.0);
-    let k = ((when / f.dt()).round() as usize).min(f.steps());
-    let mut map = EdgeMap::new(&net, &format!("Forecast at t = {} s", f.time(k)));
-    map.layers.push(MapLayer {
-        title: "waiting passengers Q_e".into(),
-        values: f.q(k).to_vec(),
-    });
-    map.layers.push(MapLayer {
-        title: "idle drivers D_e".into(),
-        values: f.d(k).to_vec(),
-    });
-    write(&side("-map.svg"), map.to_svg())?;
-    println!(
-        "forecast of {} drivers over {} s (dt {} s) in {:.2} ms: {}, {}, {}, {}",
+    .write(&a.out)?;
+    out(&format!(
+        "forecast of {} drivers over {} s (dt {} s) in {:.2} ms: {}, {}, {}, {}\n",
         off.drivers,
         a.inputs.horizon,
         a.inputs.dt,
         off.seconds * 1e3,
-        a.out.display(),
-        side("-edges.csv").display(),
-        side(".svg").display(),
-        side("-map.svg").display()
-    );
-    Ok(())
+        files.csv.display(),
+        files.edges_csv.display(),
+        files.chart.display(),
+        files.map.display()
+    ))
 }
 
 // ---- compare, sweep and run-spec -------------------------------------------------
@@ -643,147 +431,70 @@ fn run_spec_cmd(a: RunSpecArgs) -> Result<()> {
         )
     })?;
     let path = sweep::RunRecord::new(&spec, &report).save()?;
-    print_report(&report);
-    println!("    {}", path.display());
-    Ok(())
+    out(&format!("{}    {}\n", report.to_text(), path.display()))
 }
 
-/// One spec per (fleet, seed, strategy), all on the same scenario.
-fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Result<SweepPlan> {
-    let cfg_file = cosim::sumocfg::SumoCfg::read(&c.sumocfg)?;
-    let base = load_scenario(&c.scenario, Some(&cfg_file.companion_scenario()))?;
-    let end = c.end.unwrap_or(base.run.end);
-    if fleets.is_empty() || fleets.contains(&0) {
-        bail!("--fleet needs one or more fleet sizes above zero");
+impl SweepCommon {
+    fn request(
+        &self,
+        fleets: Vec<usize>,
+        seeds: u64,
+        default_dir: String,
+    ) -> Result<sweep::SweepRequest> {
+        sumocfg::SumoCfg::read(&self.sumocfg)?;
+        let dir = self
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(default_dir));
+        let dir =
+            std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
+        Ok(sweep::SweepRequest {
+            sumocfg: self.sumocfg.clone(),
+            backend: self.backend,
+            scenario: self.scenario.load(&self.sumocfg)?,
+            strategies: self.strategies.clone(),
+            fleets,
+            seeds,
+            jobs: self.jobs,
+            resume: self.resume,
+            table_only: self.table_only,
+            end: self.end,
+            dir,
+            sumo_large_fleet: self.sumo_large_fleet,
+            sumo_large_seeds: self.sumo_large_seeds,
+            sumo_bin: self.sumo_bin.clone(),
+            timeout: self.timeout,
+            sumo_timeout: self.sumo_timeout,
+            progress: !self.quiet,
+        })
     }
-    if seeds == 0 || c.jobs == 0 {
-        bail!("--seeds and -j must be at least 1");
+
+    fn stem(&self) -> String {
+        self.sumocfg
+            .file_stem()
+            .and_then(|x| x.to_str())
+            .unwrap_or("run")
+            .to_string()
     }
-    if c.backend == Backend::Libsumo && !wgc_sumo::libsumo::AVAILABLE {
-        return Err(wgc_sumo::libsumo::LibsumoError::NotBuilt.into());
-    }
-    let sumocfg = std::path::absolute(&c.sumocfg)
-        .with_context(|| format!("cannot resolve {}", c.sumocfg.display()))?;
-    let first = base.run.seed;
-    let mut specs = Vec::new();
-    for &fleet in fleets {
-        for k in 0..seeds {
-            for &st in &c.strategies {
-                if st.is_sumo_dispatch() && fleet >= c.sumo_large_fleet && k >= c.sumo_large_seeds {
-                    continue;
-                }
-                let mut s = base.clone();
-                s.strategy.name = st;
-                let mut spec = sweep::RunSpec {
-                    sumocfg: sumocfg.clone(),
-                    strategy: st,
-                    fleet,
-                    seed: first + k,
-                    end,
-                    backend: c.backend,
-                    out_dir: PathBuf::new(),
-                    timeout: if st.is_sumo_dispatch() {
-                        c.sumo_timeout
-                    } else {
-                        c.timeout
-                    },
-                    scenario: s,
-                };
-                spec.scenario = spec.scenario();
-                spec.out_dir = dir.join("runs").join(spec.id());
-                specs.push(spec);
-            }
-        }
-    }
-    Ok(SweepPlan { specs, end, seeds })
 }
 
-struct SweepPlan {
-    specs: Vec<sweep::RunSpec>,
-    end: f64,
-    seeds: u64,
-}
-
-/// Runs the planned specs; returns the aggregated rows (and the outcome).
-fn execute_sweep(
-    c: &SweepCommon,
-    plan: &SweepPlan,
-    dir: &Path,
-) -> Result<(Vec<sweep::Row>, sweep::SweepOutcome)> {
-    let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
-    let mut child_args = Vec::new();
-    if let Some(b) = &c.sumo_bin {
-        child_args.push("--sumo-bin".into());
-        child_args.push(b.clone().into_os_string());
-    }
-    let cfg = sweep::SweepConfig {
-        dir: dir.to_path_buf(),
-        specs: plan.specs.clone(),
-        jobs: c.jobs,
-        resume: c.resume,
-        collect_only: c.table_only,
-        exe,
-        child_args,
-        progress: !c.quiet,
-    };
+/// Plans and runs a sweep or comparison, writes its tables with `tables`, prints
+/// them and what ran; fails when a run failed.
+fn sweep_and_tabulate(req: &sweep::SweepRequest, tables: sweep::Tables) -> Result<()> {
+    let plan = req.plan()?;
     eprintln!(
         "wgc-sumo: {} runs, {} at a time, in {}",
         plan.specs.len(),
-        c.jobs,
-        dir.display()
+        req.jobs,
+        req.dir.display()
     );
-    let outcome = sweep::run_sweep(&cfg)?;
-    let rows = sweep::aggregate(&outcome.records, &c.strategies);
-    let mut times = String::from("id,strategy,fleet,seed,wall_seconds\n");
-    for r in &outcome.records {
-        times.push_str(&format!(
-            "{},{},{},{},{:.3}\n",
-            r.id, r.spec.strategy, r.spec.fleet, r.spec.seed, r.wall_seconds
-        ));
-    }
-    write_file(&dir.join("times.csv"), &times)?;
-    write_file(&dir.join("table.csv"), &sweep::table::csv(&rows))?;
-    Ok((rows, outcome))
-}
-
-fn write_file(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
-}
-
-/// Says what ran, what was skipped and what failed; fails when a run failed.
-fn finish_sweep(outcome: &sweep::SweepOutcome, dir: &Path, files: &[&str]) -> Result<()> {
-    let busy: f64 = outcome.records.iter().map(|r| r.wall_seconds).sum();
-    println!(
-        "{} runs now, {} already finished (skipped), {} failed; {:.0} s wall ({:.0} s of run time)",
-        outcome.ran.len(),
-        outcome.skipped.len(),
-        outcome.failed.len(),
-        outcome.wall_seconds,
-        busy
-    );
-    if !outcome.pending.is_empty() {
-        println!(
-            "{} runs not finished yet (--table-only): {}",
-            outcome.pending.len(),
-            outcome.pending.join(", ")
-        );
-    }
-    println!("outputs in {}:", dir.display());
-    for f in files
-        .iter()
-        .chain(["table.csv", "times.csv", sweep::INDEX_FILE].iter())
-    {
-        println!("    {}", dir.join(f).display());
-    }
+    let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
+    let (rows, outcome) = req.execute(&plan, exe)?;
+    let (files, shown) = req.write_tables(tables, &plan, &rows)?;
+    out(&format!("{shown}\n"))?;
+    out(&outcome.report(&req.dir, &files))?;
     if !outcome.failed.is_empty() {
-        for f in &outcome.failed {
-            eprintln!(
-                "  {} failed: {} (log: {})",
-                f.id,
-                f.message,
-                f.log.display()
-            );
-        }
+        eprint!("{}", outcome.failures());
         bail!(
             "{} of the runs failed; the table has the others; rerun with --resume to retry them",
             outcome.failed.len()
@@ -792,84 +503,18 @@ fn finish_sweep(outcome: &sweep::SweepOutcome, dir: &Path, files: &[&str]) -> Re
     Ok(())
 }
 
-fn sumo_cap_note(c: &SweepCommon, seeds: u64, fleets: &[usize]) -> String {
-    let capped = c.strategies.iter().any(|s| s.is_sumo_dispatch())
-        && c.sumo_large_seeds < seeds
-        && fleets.iter().any(|&f| f >= c.sumo_large_fleet);
-    if capped {
-        format!(
-            "SUMO's own dispatch (`sumo`) is slow with many taxis, so at fleets of {} \
-and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
-`--sumo-large-seeds`).\n",
-            c.sumo_large_fleet, c.sumo_large_seeds
-        )
-    } else {
-        String::new()
-    }
-}
-
-fn stem(p: &Path) -> String {
-    p.file_stem()
-        .and_then(|x| x.to_str())
-        .unwrap_or("run")
-        .to_string()
-}
-
 fn sweep_cmd(a: SweepArgs) -> Result<()> {
     let c = &a.common;
-    let dir = c
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", stem(&c.sumocfg))));
-    let dir = std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
-    let plan = plan_sweep(c, &a.fleet, a.seeds, &dir)?;
-    let (rows, outcome) = execute_sweep(c, &plan, &dir)?;
-    let t1 = sweep::table::table_i_markdown(&rows, &c.strategies);
-    let pass = sweep::table::passengers_markdown(&rows, &c.strategies);
-    let md = format!(
-        "# Sweep: {}, {} s per run, {} seeds\n\n\
-## Driver time to allocation (seconds), shaped like the paper's Table I\n\n{t1}\n\
-## Passengers\n\n{pass}\n## Notes\n\n{}{}",
-        stem(&c.sumocfg),
-        plan.end,
-        plan.seeds,
-        sweep::table::notes(plan.end, plan.seeds as usize),
-        sumo_cap_note(c, plan.seeds, &a.fleet)
-    );
-    write_file(&dir.join("table.md"), &md)?;
-    let mut files = vec!["table.md".to_string()];
-    for (name, svg) in sweep::plots::fleet_charts(&rows, &c.strategies) {
-        write_file(&dir.join(&name), &svg)?;
-        files.push(name);
-    }
-    println!("{t1}\n{pass}");
-    let names: Vec<&str> = files.iter().map(String::as_str).collect();
-    finish_sweep(&outcome, &dir, &names)
+    let req = c.request(a.fleet.clone(), a.seeds, format!("sweep-{}", c.stem()))?;
+    sweep_and_tabulate(&req, sweep::Tables::TableI)
 }
 
 fn compare_cmd(a: CompareArgs) -> Result<()> {
     let c = &a.common;
-    let dir = c.out.clone().unwrap_or_else(|| {
-        PathBuf::from("out").join(format!("compare-{}-n{}", stem(&c.sumocfg), a.fleet))
-    });
-    let dir = std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
-    let plan = plan_sweep(c, &[a.fleet], a.seeds, &dir)?;
-    let (rows, outcome) = execute_sweep(c, &plan, &dir)?;
-    let table = sweep::table::compare_markdown(&rows);
-    let md = format!(
-        "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Notes\n\n{}{}",
-        stem(&c.sumocfg),
-        a.fleet,
-        plan.end,
-        plan.seeds,
-        sweep::table::notes(plan.end, plan.seeds as usize),
-        sumo_cap_note(c, plan.seeds, &[a.fleet])
-    );
-    write_file(&dir.join("table.md"), &md)?;
-    write_file(
-        &dir.join("compare.svg"),
-        &sweep::plots::compare_chart(&rows, &c.strategies, a.fleet),
+    let req = c.request(
+        vec![a.fleet],
+        a.seeds,
+        format!("compare-{}-n{}", c.stem(), a.fleet),
     )?;
-    println!("{table}");
-    finish_sweep(&outcome, &dir, &["table.md", "compare.svg"])
+    sweep_and_tabulate(&req, sweep::Tables::Compare)
 }

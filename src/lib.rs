@@ -22,3 +22,4 @@ pub mod scenario;
 pub mod strategy;
 pub mod sweep;
 pub mod traci;
+pub mod tripinfo;

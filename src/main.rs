@@ -1,4 +1,6 @@
-//! The `wgc-sumo` binary: parse arguments, run, turn errors into exit code 2.
+//! The `wgc-sumo` binary: parse arguments, run, turn errors into exit code 2. A
+//! closed stdout (`wgc-sumo ... | head`) ends it quietly with exit code 0, as
+//! ripgrep does: the reader wanted no more.
 
 mod cli;
 
@@ -7,6 +9,9 @@ use clap::Parser;
 fn main() {
     let cli = cli::Cli::parse();
     if let Err(e) = cli::run(cli) {
+        if e.chain().any(|c| c.is::<cli::StdoutClosed>()) {
+            std::process::exit(0);
+        }
         eprintln!("wgc-sumo: error: {e:#}");
         std::process::exit(2);
     }

@@ -4,7 +4,7 @@ mod demand_support;
 
 use std::collections::HashMap;
 
-use wgc_sumo::demand::{generate_requests, place_fleet, Demand, Plan};
+use wgc_sumo::demand::{generate_requests, place_fleet, Demand, Population};
 use wgc_sumo::net::Network;
 use wgc_sumo::scenario::EdgePick;
 use wgc_sumo::scenario::Scenario;
@@ -14,15 +14,15 @@ fn same_seed_same_plan_and_fleet_size_leaves_requests_alone() {
     let net = demand_support::grid10();
     let mut s = Scenario::default();
     let d = Demand::resolve(&s, &net, "g").unwrap();
-    let a = Plan::generate(&s, &d, &net);
-    let b = Plan::generate(&s, &d, &net);
+    let a = Population::draw(&s, &d, &net);
+    let b = Population::draw(&s, &d, &net);
     assert_eq!(a, b);
     s.fleet.size = 37;
-    let c = Plan::generate(&s, &d, &net);
+    let c = Population::draw(&s, &d, &net);
     assert_eq!(a.requests, c.requests);
     assert_eq!(c.fleet.len(), 37);
     s.run.seed = 2;
-    let e = Plan::generate(&s, &d, &net);
+    let e = Population::draw(&s, &d, &net);
     assert_ne!(a.requests, e.requests);
 }
 

@@ -5,17 +5,17 @@ mod demand_support;
 
 use std::path::Path;
 
-use wgc_sumo::demand::{write_all, Demand, Plan};
+use wgc_sumo::demand::{write_all, Demand, Population};
 use wgc_sumo::scenario::Scenario;
 
-fn plan(fleet: usize, scale: f64, end: f64) -> (Scenario, Plan, wgc_sumo::net::Network) {
+fn plan(fleet: usize, scale: f64, end: f64) -> (Scenario, Population, wgc_sumo::net::Network) {
     let net = demand_support::grid10();
     let mut s = Scenario::default();
     s.fleet.size = fleet;
     s.demand.scale = scale;
     s.run.end = end;
     let d = Demand::resolve(&s, &net, "grid10.net.xml").unwrap();
-    let p = Plan::generate(&s, &d, &net);
+    let p = Population::draw(&s, &d, &net);
     (s, p, net)
 }
 

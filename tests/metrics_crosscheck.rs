@@ -5,7 +5,7 @@ use std::path::Path;
 
 use wgc_sumo::events::{Event, EventKind};
 use wgc_sumo::metrics::crosscheck;
-use wgc_sumo::output::tripinfo::TripInfos;
+use wgc_sumo::tripinfo::TripInfos;
 
 fn fixture() -> TripInfos {
     TripInfos::load(

@@ -8,9 +8,9 @@ mod demand_support;
 
 use std::path::{Path, PathBuf};
 
-use wgc_sumo::demand::{write_all, Demand, Plan};
-use wgc_sumo::output::tripinfo::{TripInfos, TripinfoError};
+use wgc_sumo::demand::{write_all, Demand, Population};
 use wgc_sumo::scenario::Scenario;
+use wgc_sumo::tripinfo::{TripInfos, TripinfoError};
 
 fn fixture() -> PathBuf {
     demand_support::root().join("tests/fixtures/grid10-tripinfo.xml")
@@ -18,14 +18,14 @@ fn fixture() -> PathBuf {
 
 /// Eight taxis and a light demand for 900 s under SUMO's defaults (greedy
 /// dispatch, idle taxis stop): some rides done, some under way, some never served.
-fn run_grid10(dir: &Path) -> (Plan, PathBuf) {
+fn run_grid10(dir: &Path) -> (Population, PathBuf) {
     let net = demand_support::grid10();
     let mut s = Scenario::default();
     s.fleet.size = 8;
     s.demand.scale = 0.015;
     s.run.end = 900.0;
     let d = Demand::resolve(&s, &net, "grid10").unwrap();
-    let p = Plan::generate(&s, &d, &net);
+    let p = Population::draw(&s, &d, &net);
     write_all(
         dir,
         &demand_support::grid10_path(),

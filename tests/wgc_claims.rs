@@ -222,7 +222,7 @@ mod demand_support;
 
 use wgc_sumo::demand::Demand;
 use wgc_sumo::scenario::Scenario;
-use wgc_sumo::strategy::{is_valid_path, IdleAt, Observed, Strategy, StrategyCtx, Wgc};
+use wgc_sumo::strategy::{is_valid_path, IdleAt, Snapshot, Strategy, StrategyCtx, Wgc};
 
 /// WGC as a strategy on grid10: ten taxis on one edge asking in one forecast period.
 /// Without claims they all get the same path; with claims they spread out, and each
@@ -239,7 +239,7 @@ fn taxis_asking_together_spread_out_only_with_claims() {
     let ne = net.num_edges();
     let at = net.edge_by_id("E4E5").unwrap();
     // 1000 idle taxis, spread evenly; the ten that ask are the first ones on `at`.
-    let mut obs = Observed {
+    let mut obs = Snapshot {
         time: 60.0,
         idle_on_edge: vec![0; ne],
         waiting_on_edge: vec![0; ne],

@@ -12,7 +12,7 @@ use crate::demand::Demand;
 use crate::events::{EventKind, EventLog};
 use crate::net::paths::Dijkstra;
 use crate::net::{EdgeIdx, Network, NodeIdx};
-use crate::strategy::{IdleAt, Observed, OccupiedTaxi, Strategy, StrategyCtx};
+use crate::strategy::{IdleAt, OccupiedTaxi, Snapshot, Strategy, StrategyCtx};
 
 /// A cruising taxi keeps at least this many edges ahead of it, so SUMO's
 /// randomCircling never steps in (docs/sumo.md: it acts below 2 edges or 200 m).
@@ -95,7 +95,7 @@ impl<'a> Controller<'a> {
         self.abandon(now)?;
         if let Mode::Cruise(_) = self.mode {
             self.match_waiting(now)?;
-            self.estimate_and_forecast(sim, now)?;
+            self.estimate(sim, now)?;
             self.recommend(sim, now)?;
         }
         self.act(sim)?;
@@ -395,11 +395,7 @@ impl<'a> Controller<'a> {
 
     /// Estimate and forecast: when the strategy wants it, the observed state with
     /// SUMO's current edge travel times (so tau_e follows congestion).
-    fn estimate_and_forecast<S: Simulation>(
-        &mut self,
-        sim: &mut S,
-        now: f64,
-    ) -> Result<(), RunError> {
+    fn estimate<S: Simulation>(&mut self, sim: &mut S, now: f64) -> Result<(), RunError> {
         let Mode::Cruise(strategy) = &mut self.mode else {
             return Ok(());
         };
@@ -420,7 +416,7 @@ impl<'a> Controller<'a> {
             };
         }
         let ne = self.net.num_edges();
-        let mut obs = Observed {
+        let mut obs = Snapshot {
             time: now,
             idle_on_edge: vec![0; ne],
             waiting_on_edge: vec![0; ne],

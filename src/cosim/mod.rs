@@ -4,11 +4,14 @@
 pub mod controller;
 pub mod fleet;
 pub mod matching;
+mod report;
+mod request;
 pub mod run;
 pub mod sumocfg;
 
 use std::path::PathBuf;
 
+pub use request::{RunRequest, DEFAULT_SUMO_DISPATCH_TIMEOUT, DEFAULT_TIMEOUT};
 pub use run::{run, OutputFiles, RunConfig, RunReport};
 
 /// An error and its causes on one line, as `anyhow`'s `{:#}` prints them.
@@ -41,6 +44,10 @@ pub enum RunError {
     },
     #[error("SUMO configuration {path}: {message}")]
     Config { path: PathBuf, message: String },
+    #[error("{flag} {message}")]
+    Flag { flag: &'static str, message: String },
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
     #[error(transparent)]
     Net(#[from] crate::net::NetError),
     #[error(transparent)]

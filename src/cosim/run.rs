@@ -13,17 +13,17 @@ use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, Simulation};
 use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
-use crate::demand::{write_all, Demand, Plan, RouteFiles};
+use crate::demand::{write_all, Demand, Population, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
 use crate::net::Network;
-use crate::output::tripinfo::TripInfos;
 use crate::output::write_summary_json;
 use crate::plot::{LineChart, Series};
 use crate::scenario::Scenario;
 use crate::strategy::{StrategyCost, StrategyKind};
 use crate::traci::TraciSimulation;
+use crate::tripinfo::TripInfos;
 
 /// Everything one run needs; flags have already been applied to `scenario`.
 #[derive(Debug, Clone)]
@@ -112,7 +112,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
     let net_name = sumocfg.net_file.display().to_string();
     let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
-    let plan = Plan::generate(&cfg.scenario, &demand, &net);
+    let plan = Population::draw(&cfg.scenario, &demand, &net);
     let routes = write_all(
         &cfg.out_dir,
         &sumocfg.net_file,

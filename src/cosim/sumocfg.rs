@@ -78,15 +78,15 @@ impl SumoCfg {
             route_files: routes,
         })
     }
+}
 
-    /// The scenario beside the config: `grid10.sumocfg` -> `grid10.wgc.toml`.
-    pub fn companion_scenario(&self) -> PathBuf {
-        let stem = self
-            .path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("scenario");
-        self.path.with_file_name(format!("{stem}.wgc.toml"))
+/// The network an input names: a `.sumocfg`'s net-file, or the input itself (a
+/// `.net.xml` or `.net.xml.gz`).
+pub fn network_file(input: &Path) -> Result<PathBuf, RunError> {
+    if input.extension().is_some_and(|e| e == "sumocfg") {
+        Ok(SumoCfg::read(input)?.net_file)
+    } else {
+        Ok(input.to_path_buf())
     }
 }
 
@@ -107,7 +107,9 @@ mod tests {
         let c = SumoCfg::read(&cfg).unwrap();
         assert_eq!(c.net_file, dir.path().join("n.net.xml"));
         assert_eq!(c.route_files.len(), 2);
-        assert_eq!(c.companion_scenario(), dir.path().join("a.wgc.toml"));
+        assert_eq!(network_file(&cfg).unwrap(), dir.path().join("n.net.xml"));
+        let net = dir.path().join("x.net.xml.gz");
+        assert_eq!(network_file(&net).unwrap(), net);
     }
 
     #[test]

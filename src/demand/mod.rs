@@ -3,7 +3,7 @@
 //! as SUMO route files.
 //!
 //! Data flow: [`Scenario`] (TOML) -> [`Demand::resolve`] on a `Network` ->
-//! [`Plan::generate`] (requests and taxi starts, from the seed) -> [`write_all`]
+//! [`Population::draw`] (requests and taxi starts, from the seed) -> [`write_all`]
 //! (route files, `requests.csv`, `replay.sumocfg`).
 
 mod error;
@@ -23,19 +23,19 @@ pub use routes::{
 use crate::net::Network;
 use crate::scenario::Scenario;
 
-/// Everything a run draws from its seed before SUMO starts: the fleet's starting
+/// The run's population, drawn from its seed before SUMO starts: the fleet's starting
 /// places and the requests. It depends only on (scenario, network, seed), never on
 /// the strategy, and changing the fleet size leaves the requests unchanged.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Plan {
+pub struct Population {
     pub fleet: Vec<TaxiStart>,
     pub requests: Vec<Request>,
 }
 
-impl Plan {
-    pub fn generate(scenario: &Scenario, demand: &Demand, net: &Network) -> Plan {
+impl Population {
+    pub fn draw(scenario: &Scenario, demand: &Demand, net: &Network) -> Population {
         let seed = scenario.run.seed;
-        Plan {
+        Population {
             fleet: place_fleet(
                 demand,
                 net,

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::stats::ser_opt_f64;
 use crate::events::{Event, EventKind};
-use crate::output::tripinfo::TripInfos;
+use crate::tripinfo::TripInfos;
 
 /// How events and tripinfo agree.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -1,6 +1,7 @@
 //! Files a run leaves behind: `events.csv` (streamed by [`crate::events::EventLog`],
 //! or written at once by [`write_events_csv`]), `summary.json` and a one-row
-//! `summary.csv` for sweeps, and SUMO's tripinfo read back by [`tripinfo`].
+//! `summary.csv` for sweeps, and the offline commands' files ([`offline`]). SUMO's
+//! tripinfo is read back by [`crate::tripinfo`].
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -8,7 +9,7 @@ use std::path::{Path, PathBuf};
 use crate::events::{csv_row, Event, EVENTS_HEADER};
 use crate::metrics::Summary;
 
-pub mod tripinfo;
+pub mod offline;
 
 pub const EVENTS_FILE: &str = "events.csv";
 pub const SUMMARY_JSON: &str = "summary.json";

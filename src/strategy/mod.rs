@@ -42,10 +42,12 @@ pub struct OccupiedTaxi {
     pub eta: f64,
 }
 
-/// The observed SUMO state a strategy may use (the paper's initial condition:
-/// D_e, Q_e, and the known returns of occupied drivers).
+/// The controller's estimate of the market at one time, from SUMO's observations:
+/// what a strategy forecasts from (the paper's initial condition: D_e, Q_e, and
+/// the known returns of occupied drivers). Not SUMO's raw
+/// [`crate::backend::Observation`].
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Observed {
+pub struct Snapshot {
     pub time: f64,
     /// Idle taxis per edge (indexed by `EdgeIdx`).
     pub idle_on_edge: Vec<u32>,
@@ -93,13 +95,13 @@ pub trait Strategy {
     fn name(&self) -> &str;
 
     /// Whether the strategy wants [`Strategy::observe`] called at `now`; the loop
-    /// builds an [`Observed`] only then. The baselines never do.
+    /// builds a [`Snapshot`] only then. The baselines never do.
     fn wants_observation(&self, _now: f64) -> bool {
         false
     }
 
     /// The observed state, at the times the strategy asked for.
-    fn observe(&mut self, _ctx: &StrategyCtx, _obs: &Observed) {}
+    fn observe(&mut self, _ctx: &StrategyCtx, _obs: &Snapshot) {}
 
     /// What the strategy's own computation cost so far, if it tracks it.
     fn cost(&self) -> Option<StrategyCost> {

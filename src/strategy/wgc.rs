@@ -26,7 +26,7 @@ use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail};
 use crate::scenario::{Search, WgcParams};
 
-use super::{IdleAt, Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
+use super::{IdleAt, Recommendation, Snapshot, Strategy, StrategyCost, StrategyCtx};
 
 /// Destinations the forecast's trip returns keep. Returns cost E per destination per
 /// step, and a city has hundreds of junctions (Ingolstadt: 610, a 5 s forecast
@@ -195,7 +195,7 @@ impl Wgc {
         &mut self,
         net: &Network,
         demand: &Demand,
-        obs: &Observed,
+        obs: &Snapshot,
     ) -> Result<(), ForecastError> {
         let started = std::time::Instant::now();
         if obs.travel_time.len() == net.num_edges()
@@ -304,7 +304,7 @@ impl Strategy for Wgc {
         self.t0.is_none() || now >= self.next_forecast
     }
 
-    fn observe(&mut self, ctx: &StrategyCtx, obs: &Observed) {
+    fn observe(&mut self, ctx: &StrategyCtx, obs: &Snapshot) {
         self.next_forecast = obs.time + self.params.forecast_period;
         // A forecast that fails keeps the previous one; its inputs come from SUMO and
         // the scenario, both validated, so this is a broken invariant worth a report.

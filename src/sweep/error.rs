@@ -30,4 +30,6 @@ pub enum SweepError {
     },
     #[error("a sweep needs at least one run")]
     Empty,
+    #[error("{flag} {message}")]
+    BadRequest { flag: &'static str, message: String },
 }

@@ -1,6 +1,8 @@
 //! Many runs at once: the paper's protocol (Table I: strategies x fleet sizes x
 //! seeds, 600 s each) in SUMO.
 //!
+//! - [`SweepRequest`]: a sweep or comparison as asked for, planned into specs,
+//!   executed, and its tables written.
 //! - [`spec`]: one run as a JSON file ([`RunSpec`]) and what it produced
 //!   ([`RunRecord`], `result.json`).
 //! - [`runner`]: runs the specs in parallel, each in its own `wgc-sumo run-spec`
@@ -12,6 +14,7 @@
 
 mod error;
 pub mod paper;
+mod plan;
 pub mod plots;
 pub mod runner;
 pub mod spec;
@@ -19,6 +22,7 @@ pub mod stats;
 pub mod table;
 
 pub use error::SweepError;
+pub use plan::{times_csv, SweepPlan, SweepRequest, Tables};
 pub use runner::{run_sweep, SweepConfig, SweepOutcome, INDEX_FILE};
 pub use spec::{Backend, RunMetrics, RunRecord, RunSpec, RESULT_FILE};
 pub use stats::{t975, Estimate};

@@ -1,4 +1,5 @@
-//! SUMO's `--tripinfo-output`, read back with a streaming parser: one `<tripinfo>`
+//! A reader of SUMO's `--tripinfo-output` (a file SUMO writes, we only read): a
+//! streaming parser: one `<tripinfo>`
 //! per vehicle (with a `<taxi>` child for taxis) and one `<personinfo>` per person
 //! (with a `<ride>` child per ride). With `--tripinfo-output.write-unfinished`,
 //! vehicles and persons still under way at the end appear with `arrival="-1"`; a

@@ -1,0 +1,106 @@
+//! The text a finished run prints: the summary's headline numbers, the strategy's
+//! cost, the tripinfo cross-check and where the outputs are.
+
+use std::fmt::Write as _;
+
+use super::RunReport;
+use crate::metrics::Spread;
+
+fn secs(x: Option<f64>) -> String {
+    x.map_or("-".into(), |v| format!("{v:.1}"))
+}
+
+fn spread_row(name: &str, s: &Spread) -> String {
+    format!(
+        "  {name:<28} {:>8} {:>8} {:>8} {:>8}   (n = {})",
+        secs(s.mean),
+        secs(s.p50),
+        secs(s.p95),
+        secs(s.worst),
+        s.count
+    )
+}
+
+impl RunReport {
+    /// The report as `wgc-sumo run` prints it, one line per item, ending in a
+    /// line break.
+    pub fn to_text(&self) -> String {
+        let mut out = String::new();
+        let s = &self.summary;
+        let st = &s.settings;
+        let mut line = |l: String| {
+            out.push_str(&l);
+            out.push('\n');
+        };
+        line(format!(
+            "wgc-sumo run: strategy {}, {} taxis, seed {}, {} s simulated in {:.1} s",
+            st.strategy, st.fleet, st.seed, st.end, self.wall_seconds
+        ));
+        if st.strategy.is_sumo_dispatch() {
+            line(format!(
+                "  SUMO dispatch: {} every {} s, idle taxis: {}",
+                st.sumo_dispatch, st.sumo_dispatch_period, st.sumo_idle
+            ));
+        }
+        line(format!(
+            "  {:<28} {:>8} {:>8} {:>8} {:>8}",
+            "seconds", "mean", "p50", "p95", "worst"
+        ));
+        line(spread_row(
+            "driver time to allocation",
+            &s.drivers.time_to_allocation,
+        ));
+        line(spread_row("  still idle at the end", &s.drivers.censored));
+        line(spread_row("passenger wait (to pickup)", &s.passengers.wait));
+        let p = &s.passengers;
+        line(format!(
+            "  requests {}: served {} ({} delivered), abandoned {}, still waiting {}",
+            p.requests, p.served, p.delivered, p.abandoned, p.still_waiting
+        ));
+        line(format!(
+            "  empty km per served trip: {}   (empty {:.1} km of {:.1} km driven)",
+            s.distance
+                .empty_km_per_served
+                .map_or("-".into(), |v| format!("{v:.2}")),
+            s.distance.empty_km,
+            s.distance.total_km
+        ));
+        if let Some(c) = &self.strategy_cost {
+            line(format!(
+                "  WGC: {} forecasts ({:.1} ms each), {} path queries ({:.2} ms each)",
+                c.forecasts,
+                1e3 * c.forecast_seconds / c.forecasts.max(1) as f64,
+                c.queries,
+                1e3 * c.query_seconds / c.queries.max(1) as f64
+            ));
+        }
+        if let Some(c) = &self.crosscheck {
+            // SUMO's ride `depart` is when the taxi pulls away with the passenger,
+            // which in traffic can be a minute after boarding: only who and how many
+            // must agree.
+            let ok = if c.agrees(f64::INFINITY) {
+                "agrees"
+            } else {
+                "DISAGREES"
+            };
+            line(format!(
+                "  tripinfo cross-check: {ok} (served: events {}, tripinfo {}; rides depart up to {} s after pickup)",
+                c.served_events,
+                c.served_tripinfo,
+                c.max_pickup_time_diff.map_or("-".into(), |d| format!("{d:.0}"))
+            ));
+        }
+        let f = &self.files;
+        line(format!("  outputs in {}:", f.dir.display()));
+        for p in [
+            &f.events,
+            &f.summary,
+            &f.tripinfo,
+            &f.timeline_svg,
+            &f.routes.replay,
+        ] {
+            let _ = writeln!(out, "    {}", p.display());
+        }
+        out
+    }
+}

@@ -1,0 +1,152 @@
+//! What `wgc-sumo run` is asked for, with the defaults filled in: the scenario
+//! chosen and overridden by flags, the output folder, SUMO's answer timeout.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use super::{RunConfig, RunError};
+use crate::backend::Backend;
+use crate::scenario::ScenarioChoice;
+use crate::strategy::StrategyKind;
+
+/// Seconds SUMO may take to answer one step: a minute, or an hour under SUMO's own
+/// dispatcher, which can spend minutes in one dispatch step with thousands of taxis.
+pub const DEFAULT_TIMEOUT: f64 = 60.0;
+pub const DEFAULT_SUMO_DISPATCH_TIMEOUT: f64 = 3600.0;
+
+/// A run as the command line describes it; `None` keeps the scenario's value.
+#[derive(Debug, Clone)]
+pub struct RunRequest {
+    pub sumocfg: PathBuf,
+    pub scenario: ScenarioChoice,
+    pub seed: Option<u64>,
+    pub fleet: Option<usize>,
+    pub end: Option<f64>,
+    pub strategy: Option<StrategyKind>,
+    pub sumo_dispatch: Option<String>,
+    pub sumo_dispatch_period: Option<f64>,
+    pub sumo_idle: Option<String>,
+    /// Default: `out/<sumocfg stem>-<strategy>-n<fleet>-s<seed>`.
+    pub out: Option<PathBuf>,
+    pub sumo_bin: Option<PathBuf>,
+    /// Seconds; default [`DEFAULT_TIMEOUT`], or [`DEFAULT_SUMO_DISPATCH_TIMEOUT`]
+    /// with `--strategy sumo`.
+    pub timeout: Option<f64>,
+    pub backend: Backend,
+    pub progress: bool,
+}
+
+impl RunRequest {
+    /// A request for `sumocfg` with every setting left to the scenario.
+    pub fn new(sumocfg: PathBuf) -> RunRequest {
+        RunRequest {
+            scenario: ScenarioChoice::for_input(None, None, &sumocfg),
+            sumocfg,
+            seed: None,
+            fleet: None,
+            end: None,
+            strategy: None,
+            sumo_dispatch: None,
+            sumo_dispatch_period: None,
+            sumo_idle: None,
+            out: None,
+            sumo_bin: None,
+            timeout: None,
+            backend: Backend::Traci,
+            progress: false,
+        }
+    }
+
+    /// The run's configuration: the scenario loaded, flags applied, validated.
+    pub fn resolve(self) -> Result<RunConfig, RunError> {
+        let mut s = self.scenario.load()?;
+        if let Some(seed) = self.seed {
+            s.run.seed = seed;
+        }
+        if let Some(f) = self.fleet {
+            s.fleet.size = f;
+        }
+        if let Some(e) = self.end {
+            s.run.end = e;
+        }
+        if let Some(d) = self.sumo_dispatch {
+            s.sumo.dispatch_algorithm = d;
+        }
+        if let Some(p) = self.sumo_dispatch_period {
+            s.sumo.dispatch_period = p;
+        }
+        if let Some(i) = self.sumo_idle {
+            s.sumo.idle_algorithm = i;
+        }
+        let strategy = self.strategy.unwrap_or(s.strategy.name);
+        s.validate()?;
+        let stem = self
+            .sumocfg
+            .file_stem()
+            .and_then(|x| x.to_str())
+            .unwrap_or("run");
+        let out_dir = self.out.unwrap_or_else(|| {
+            PathBuf::from("out").join(format!(
+                "{stem}-{strategy}-n{}-s{}",
+                s.fleet.size, s.run.seed
+            ))
+        });
+        let timeout = self.timeout.unwrap_or(if strategy.is_sumo_dispatch() {
+            DEFAULT_SUMO_DISPATCH_TIMEOUT
+        } else {
+            DEFAULT_TIMEOUT
+        });
+        if !(timeout.is_finite() && timeout > 0.0) {
+            return Err(RunError::Flag {
+                flag: "--timeout",
+                message: format!("must be a positive number of seconds, not {timeout}"),
+            });
+        }
+        if self.backend == Backend::Libsumo && !crate::libsumo::AVAILABLE {
+            return Err(
+                crate::backend::SimError::from(crate::libsumo::LibsumoError::NotBuilt).into(),
+            );
+        }
+        Ok(RunConfig {
+            sumocfg: self.sumocfg,
+            scenario: s,
+            strategy,
+            out_dir,
+            sumo_bin: self.sumo_bin,
+            progress: self.progress,
+            read_timeout: Duration::from_secs_f64(timeout),
+            backend: self.backend,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_override_the_scenario_and_defaults_follow_the_strategy() {
+        let mut r = RunRequest::new(PathBuf::from("nets/grid10.sumocfg"));
+        r.scenario = ScenarioChoice::Default;
+        r.fleet = Some(12);
+        r.seed = Some(3);
+        r.strategy = Some(StrategyKind::Sumo);
+        let cfg = r.clone().resolve().unwrap();
+        assert_eq!(cfg.scenario.fleet.size, 12);
+        assert_eq!(cfg.scenario.run.seed, 3);
+        assert_eq!(cfg.out_dir, PathBuf::from("out/grid10-sumo-n12-s3"));
+        assert_eq!(cfg.read_timeout, Duration::from_secs(3600));
+        r.strategy = Some(StrategyKind::Random);
+        assert_eq!(
+            r.clone().resolve().unwrap().read_timeout,
+            Duration::from_secs(60)
+        );
+        r.timeout = Some(0.0);
+        let e = r.clone().resolve().unwrap_err().to_string();
+        assert!(e.contains("--timeout"), "{e}");
+        r.timeout = None;
+        r.fleet = Some(0);
+        let e = r.resolve().unwrap_err().to_string();
+        assert!(e.contains("fleet.size"), "{e}");
+    }
+}

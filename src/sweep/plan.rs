@@ -1,0 +1,325 @@
+//! A sweep or comparison as the command line asks for it: the run specs (one per
+//! fleet x seed x strategy, all on one scenario), their execution, and the files
+//! written beside the runs (`times.csv`, `table.csv`, `table.md`, the charts).
+
+use std::ffi::OsString;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::runner::{run_sweep, SweepConfig, SweepOutcome, INDEX_FILE};
+use super::spec::{write_atomic, RunSpec};
+use super::table::{self, aggregate, Row};
+use super::{plots, Backend, SweepError};
+use crate::scenario::Scenario;
+use crate::strategy::StrategyKind;
+
+/// What a sweep (or a comparison, one fleet) was asked for.
+#[derive(Debug, Clone)]
+pub struct SweepRequest {
+    pub sumocfg: PathBuf,
+    pub backend: Backend,
+    /// The scenario every run starts from; its seed is the first seed.
+    pub scenario: Scenario,
+    /// In the order of the tables' columns.
+    pub strategies: Vec<StrategyKind>,
+    pub fleets: Vec<usize>,
+    /// Seeds per strategy and fleet, consecutive from the scenario's.
+    pub seeds: u64,
+    /// Runs at the same time.
+    pub jobs: usize,
+    pub resume: bool,
+    /// Run nothing, tabulate what finished.
+    pub table_only: bool,
+    /// Simulated seconds per run; the scenario's when `None`.
+    pub end: Option<f64>,
+    /// The sweep's folder (absolute).
+    pub dir: PathBuf,
+    /// At fleets of at least this size `sumo` runs only `sumo_large_seeds` seeds.
+    pub sumo_large_fleet: usize,
+    pub sumo_large_seeds: u64,
+    pub sumo_bin: Option<PathBuf>,
+    /// Seconds SUMO may take per step; `sumo_timeout` for the `sumo` strategy.
+    pub timeout: f64,
+    pub sumo_timeout: f64,
+    pub progress: bool,
+}
+
+/// Which tables a sweep writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tables {
+    /// Table I's shape over fleet sizes, and charts against fleet size.
+    TableI,
+    /// Every strategy at one fleet size, and a bar chart.
+    Compare,
+}
+
+/// The runs of a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepPlan {
+    pub specs: Vec<RunSpec>,
+    pub end: f64,
+    pub seeds: u64,
+}
+
+fn bad(flag: &'static str, message: impl Into<String>) -> SweepError {
+    SweepError::BadRequest {
+        flag,
+        message: message.into(),
+    }
+}
+
+impl SweepRequest {
+    /// One spec per (fleet, seed, strategy), fleets outermost.
+    pub fn plan(&self) -> Result<SweepPlan, SweepError> {
+        if self.fleets.is_empty() || self.fleets.contains(&0) {
+            return Err(bad("--fleet", "needs one or more fleet sizes above zero"));
+        }
+        if self.seeds == 0 {
+            return Err(bad("--seeds", "must be at least 1"));
+        }
+        if self.jobs == 0 {
+            return Err(bad("-j", "must be at least 1"));
+        }
+        if self.strategies.is_empty() {
+            return Err(bad("--strategies", "needs at least one strategy"));
+        }
+        if self.backend == Backend::Libsumo && !crate::libsumo::AVAILABLE {
+            return Err(bad(
+                "--backend",
+                crate::libsumo::LibsumoError::NotBuilt.to_string(),
+            ));
+        }
+        let sumocfg = std::path::absolute(&self.sumocfg).map_err(|source| SweepError::Read {
+            path: self.sumocfg.clone(),
+            source,
+        })?;
+        let end = self.end.unwrap_or(self.scenario.run.end);
+        let first = self.scenario.run.seed;
+        let mut specs = Vec::new();
+        for &fleet in &self.fleets {
+            for k in 0..self.seeds {
+                for &st in &self.strategies {
+                    if st.is_sumo_dispatch()
+                        && fleet >= self.sumo_large_fleet
+                        && k >= self.sumo_large_seeds
+                    {
+                        continue;
+                    }
+                    let mut s = self.scenario.clone();
+                    s.strategy.name = st;
+                    let mut spec = RunSpec {
+                        sumocfg: sumocfg.clone(),
+                        strategy: st,
+                        fleet,
+                        seed: first + k,
+                        end,
+                        backend: self.backend,
+                        out_dir: PathBuf::new(),
+                        timeout: if st.is_sumo_dispatch() {
+                            self.sumo_timeout
+                        } else {
+                            self.timeout
+                        },
+                        scenario: s,
+                    };
+                    spec.scenario = spec.scenario();
+                    spec.out_dir = self.dir.join("runs").join(spec.id());
+                    specs.push(spec);
+                }
+            }
+        }
+        Ok(SweepPlan {
+            specs,
+            end,
+            seeds: self.seeds,
+        })
+    }
+
+    /// Runs the plan (each run a `exe run-spec FILE` child), then writes
+    /// `times.csv` and `table.csv`; the aggregated rows and what happened.
+    pub fn execute(
+        &self,
+        plan: &SweepPlan,
+        exe: PathBuf,
+    ) -> Result<(Vec<Row>, SweepOutcome), SweepError> {
+        let mut child_args: Vec<OsString> = Vec::new();
+        if let Some(b) = &self.sumo_bin {
+            child_args.push("--sumo-bin".into());
+            child_args.push(b.clone().into_os_string());
+        }
+        let cfg = SweepConfig {
+            dir: self.dir.clone(),
+            specs: plan.specs.clone(),
+            jobs: self.jobs,
+            resume: self.resume,
+            collect_only: self.table_only,
+            exe,
+            child_args,
+            progress: self.progress,
+        };
+        let outcome = run_sweep(&cfg)?;
+        let rows = aggregate(&outcome.records, &self.strategies);
+        write_atomic(&self.dir.join("times.csv"), &times_csv(&outcome))?;
+        write_atomic(&self.dir.join("table.csv"), &table::csv(&rows))?;
+        Ok((rows, outcome))
+    }
+
+    /// The note on `sumo`'s capped seeds, when the cap applied.
+    fn sumo_cap_note(&self, seeds: u64) -> String {
+        let capped = self.strategies.iter().any(|s| s.is_sumo_dispatch())
+            && self.sumo_large_seeds < seeds
+            && self.fleets.iter().any(|&f| f >= self.sumo_large_fleet);
+        if capped {
+            format!(
+                "SUMO's own dispatch (`sumo`) is slow with many taxis, so at fleets of {} \
+and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
+`--sumo-large-seeds`).\n",
+                self.sumo_large_fleet, self.sumo_large_seeds
+            )
+        } else {
+            String::new()
+        }
+    }
+
+    fn name(&self) -> String {
+        self.sumocfg
+            .file_stem()
+            .and_then(|x| x.to_str())
+            .unwrap_or("run")
+            .to_string()
+    }
+
+    /// `table.md` of a sweep: Table I's shape and the passengers' side; the tables
+    /// as printed are returned too.
+    pub fn sweep_markdown(&self, plan: &SweepPlan, rows: &[Row]) -> (String, String) {
+        let t1 = table::table_i_markdown(rows, &self.strategies);
+        let pass = table::passengers_markdown(rows, &self.strategies);
+        let md = format!(
+            "# Sweep: {}, {} s per run, {} seeds\n\n\
+## Driver time to allocation (seconds), shaped like the paper's Table I\n\n{t1}\n\
+## Passengers\n\n{pass}\n## Notes\n\n{}{}",
+            self.name(),
+            plan.end,
+            plan.seeds,
+            table::notes(plan.end, plan.seeds as usize),
+            self.sumo_cap_note(plan.seeds)
+        );
+        (md, format!("{t1}\n{pass}"))
+    }
+
+    /// `table.md` of a comparison at one fleet; the table as printed too.
+    pub fn compare_markdown(&self, plan: &SweepPlan, rows: &[Row]) -> (String, String) {
+        let table = table::compare_markdown(rows);
+        let md = format!(
+            "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Notes\n\n{}{}",
+            self.name(),
+            self.fleets.first().copied().unwrap_or(0),
+            plan.end,
+            plan.seeds,
+            table::notes(plan.end, plan.seeds as usize),
+            self.sumo_cap_note(plan.seeds)
+        );
+        (md, table)
+    }
+
+    /// Writes `table.md` and the charts; the file names written and the tables to
+    /// print.
+    pub fn write_tables(
+        &self,
+        kind: Tables,
+        plan: &SweepPlan,
+        rows: &[Row],
+    ) -> Result<(Vec<String>, String), SweepError> {
+        match kind {
+            Tables::TableI => self.write_sweep_tables(plan, rows),
+            Tables::Compare => self.write_compare_tables(plan, rows),
+        }
+    }
+
+    fn write_sweep_tables(
+        &self,
+        plan: &SweepPlan,
+        rows: &[Row],
+    ) -> Result<(Vec<String>, String), SweepError> {
+        let (md, shown) = self.sweep_markdown(plan, rows);
+        write_atomic(&self.dir.join("table.md"), &md)?;
+        let mut files = vec!["table.md".to_string()];
+        for (name, svg) in plots::fleet_charts(rows, &self.strategies) {
+            write_atomic(&self.dir.join(&name), &svg)?;
+            files.push(name);
+        }
+        Ok((files, shown))
+    }
+
+    fn write_compare_tables(
+        &self,
+        plan: &SweepPlan,
+        rows: &[Row],
+    ) -> Result<(Vec<String>, String), SweepError> {
+        let (md, shown) = self.compare_markdown(plan, rows);
+        write_atomic(&self.dir.join("table.md"), &md)?;
+        let fleet = self.fleets.first().copied().unwrap_or(0);
+        write_atomic(
+            &self.dir.join("compare.svg"),
+            &plots::compare_chart(rows, &self.strategies, fleet),
+        )?;
+        Ok((vec!["table.md".into(), "compare.svg".into()], shown))
+    }
+}
+
+/// `times.csv`: each finished run's wall time.
+pub fn times_csv(outcome: &SweepOutcome) -> String {
+    let mut times = String::from("id,strategy,fleet,seed,wall_seconds\n");
+    for r in &outcome.records {
+        let _ = writeln!(
+            times,
+            "{},{},{},{},{:.3}",
+            r.id, r.spec.strategy, r.spec.fleet, r.spec.seed, r.wall_seconds
+        );
+    }
+    times
+}
+
+impl SweepOutcome {
+    /// What ran, what was skipped, what failed, and the files in `dir`.
+    pub fn report(&self, dir: &Path, files: &[String]) -> String {
+        let busy: f64 = self.records.iter().map(|r| r.wall_seconds).sum();
+        let mut s = format!(
+            "{} runs now, {} already finished (skipped), {} failed; {:.0} s wall ({:.0} s of run time)\n",
+            self.ran.len(),
+            self.skipped.len(),
+            self.failed.len(),
+            self.wall_seconds,
+            busy
+        );
+        if !self.pending.is_empty() {
+            let _ = writeln!(
+                s,
+                "{} runs not finished yet (--table-only): {}",
+                self.pending.len(),
+                self.pending.join(", ")
+            );
+        }
+        let _ = writeln!(s, "outputs in {}:", dir.display());
+        let fixed = ["table.csv", "times.csv", INDEX_FILE];
+        for f in files.iter().map(String::as_str).chain(fixed) {
+            let _ = writeln!(s, "    {}", dir.join(f).display());
+        }
+        s
+    }
+
+    /// One line per failed run, with its log.
+    pub fn failures(&self) -> String {
+        let mut s = String::new();
+        for f in &self.failed {
+            let _ = writeln!(
+                s,
+                "  {} failed: {} (log: {})",
+                f.id,
+                f.message,
+                f.log.display()
+            );
+        }
+        s
+    }
+}
