@@ -69,7 +69,7 @@ impl<'a> Controller<'a> {
             mode,
             book,
             log,
-            margin: 30.0,
+            margin: crate::demand::PICKUP_MARGIN,
             edge_ids: net.edges().iter().map(|e| e.id.clone()).collect(),
             actions: Vec::new(),
             intents: Vec::new(),

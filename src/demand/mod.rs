@@ -13,7 +13,7 @@ mod routes;
 pub mod scenario;
 
 pub use error::DemandError;
-pub use rates::Demand;
+pub use rates::{kerb, Demand, PICKUP_MARGIN};
 pub use requests::{generate_requests, place_fleet, Request, TaxiStart};
 pub(crate) use routes::csv_field;
 pub use routes::{

@@ -9,7 +9,7 @@ use rand::seq::index::sample;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::scenario::{EdgePick, NodePick, Scenario, Sinusoid};
+use super::scenario::{EdgePick, NodePick, Placement, Scenario, Sinusoid};
 use super::DemandError;
 use crate::net::{EdgeIdx, Network, NodeIdx};
 
@@ -28,6 +28,22 @@ pub(crate) fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     r
 }
 
+/// Metres a cruising taxi must be short of a passenger on the same edge to stop for
+/// them on this pass (docs/sumo.md: closer, SUMO sends it round the block). The
+/// controller's en-route matching uses it, and the kerb of an edge starts after it.
+pub const PICKUP_MARGIN: f64 = 30.0;
+
+/// The kerb of an edge of `length` metres and speed limit `speed` m/s: the stretch
+/// `[start, end]` where a passenger can be met by a taxi that enters the edge. The
+/// controller sees a taxi once a step, so a taxi entering the edge is first seen up
+/// to `speed * step` metres in, and must then still be [`PICKUP_MARGIN`] short of
+/// the passenger; the far end keeps `end_margin` clear of the junction. Empty
+/// (`start >= end`) on edges too short for any pass to match.
+pub fn kerb(length: f64, speed: f64, step: f64, end_margin: f64) -> (f64, f64) {
+    let start = PICKUP_MARGIN + speed * step;
+    (start, length - end_margin.min(length / 4.0))
+}
+
 /// Arrival rates, hotspots and destinations on one network.
 #[derive(Debug, Clone)]
 pub struct Demand {
@@ -38,6 +54,10 @@ pub struct Demand {
     hotspots: Vec<EdgeIdx>,
     cold: Vec<EdgeIdx>,
     usable: Vec<bool>,
+    /// Per edge, the stretch where passengers stand: the kerb under
+    /// `placement = "kerb"`, else the edge less `position_margin` at each end.
+    pickup_span: Vec<(f64, f64)>,
+    placement: Placement,
     /// Per node, the probability that a ride ends there (sums to 1).
     dest_prob: Vec<f64>,
     /// Per node, the usable edges into it: a ride to node u ends on one of them.
@@ -86,7 +106,8 @@ fn pick_edges(
                     return Err(DemandError::Invalid {
                         field,
                         value: id.clone(),
-                        reason: "this edge is not strongly connected to the rest of the network",
+                        reason: "this edge is not strongly connected to the rest of the network, \
+                                 or (with placement = \"kerb\") has less kerb than demand.min_kerb",
                     });
                 }
                 v.push(e);
@@ -123,6 +144,38 @@ impl Demand {
                 network: network.to_string(),
             });
         }
+        // Where passengers may stand, and which edges can carry requests: every
+        // usable edge, or under kerb placement those with enough kerb.
+        let step = scenario.run.step_length;
+        let pickup_span: Vec<(f64, f64)> = net
+            .edges()
+            .iter()
+            .map(|e| match spec.placement {
+                Placement::Edge => {
+                    let m = spec.position_margin.min(e.length / 4.0);
+                    (m, e.length - m)
+                }
+                Placement::Kerb => kerb(e.length, e.speed, step, spec.position_margin),
+            })
+            .collect();
+        let weight: Vec<f64> = pickup_span
+            .iter()
+            .enumerate()
+            .map(|(k, &(a, b))| match spec.placement {
+                _ if !usable[k] => 0.0,
+                Placement::Edge => 1.0,
+                Placement::Kerb if b - a >= spec.min_kerb.max(1e-9) => (b - a) / 100.0,
+                Placement::Kerb => 0.0,
+            })
+            .collect();
+        let eligible: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
+        let eligible_edges: Vec<EdgeIdx> =
+            net.edge_indices().filter(|e| eligible[e.ix()]).collect();
+        if eligible_edges.is_empty() {
+            return Err(DemandError::NoUsableEdges {
+                network: network.to_string(),
+            });
+        }
         // One layout stream, drawn in a fixed order: hotspots, cold edges, base
         // rates, popular destinations.
         let mut rng = rng(scenario.layout_seed(), stream::LAYOUT);
@@ -130,14 +183,14 @@ impl Demand {
         let hotspots = pick_edges(
             &spec.hotspots,
             "demand.hotspots",
-            &usable_edges,
-            &usable,
+            &eligible_edges,
+            &eligible,
             net,
             network,
             &mut rng,
         )?;
         let hot: HashSet<EdgeIdx> = hotspots.iter().copied().collect();
-        let not_hot: Vec<EdgeIdx> = usable_edges
+        let not_hot: Vec<EdgeIdx> = eligible_edges
             .iter()
             .copied()
             .filter(|e| !hot.contains(e))
@@ -146,7 +199,7 @@ impl Demand {
             &spec.cold,
             "demand.cold",
             &not_hot,
-            &usable,
+            &eligible,
             net,
             network,
             &mut rng,
@@ -159,16 +212,18 @@ impl Demand {
             });
         }
 
-        // Base rates are drawn for every usable edge in index order, hot and cold
+        // Base rates are drawn for every eligible edge in index order, hot and cold
         // ones included, so the draw of one edge never depends on the others' roles.
+        // Under kerb placement a rate is per 100 m of kerb (`weight`); per edge, the
+        // weight is 1.
         let mut base = vec![0.0; net.num_edges()];
         let (lo, hi) = (spec.base_rate.lo, spec.base_rate.hi);
-        for &e in &usable_edges {
+        for &e in &eligible_edges {
             let u: f64 = rng.random();
-            base[e.ix()] = spec.scale * (lo + (hi - lo) * u);
+            base[e.ix()] = spec.scale * (lo + (hi - lo) * u) * weight[e.ix()];
         }
         for &e in &hotspots {
-            base[e.ix()] = spec.scale * spec.hotspot_rate;
+            base[e.ix()] = spec.scale * spec.hotspot_rate * weight[e.ix()];
         }
         for &e in &cold {
             base[e.ix()] = 0.0;
@@ -238,6 +293,8 @@ impl Demand {
             hotspots,
             cold,
             usable,
+            pickup_span,
+            placement: spec.placement,
             dest_prob,
             dest_edges,
             mean_patience: scenario.patience.mean,
@@ -331,6 +388,17 @@ impl Demand {
     /// The paper's abandonment rate mu = 1 / mean patience.
     pub fn mu(&self) -> f64 {
         1.0 / self.mean_patience
+    }
+
+    /// Where on edge `e` passengers stand: `[start, end]` in metres from its start
+    /// (the kerb under `placement = "kerb"`).
+    pub fn pickup_span(&self, e: EdgeIdx) -> (f64, f64) {
+        self.pickup_span[e.ix()]
+    }
+
+    /// How requests are spread over edges.
+    pub fn placement(&self) -> Placement {
+        self.placement
     }
 
     /// Metres kept clear at the ends of an edge of `length` metres when placing a

@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Exp};
 
 use super::rates::{rng, stream, Demand};
+use super::scenario::Placement;
 use crate::net::{EdgeIdx, Network, NodeIdx};
 
 /// One passenger: asks for a ride at `depart` on `edge` at `pos` metres, to `dest`
@@ -111,7 +112,13 @@ pub fn generate_requests(demand: &Demand, net: &Network, seed: u64, end: f64) ->
             break;
         }
         let origin = net.edge(e);
-        let pos = position(&mut attrs, origin.length, demand.margin(origin.length));
+        let pos = match demand.placement() {
+            Placement::Edge => position(&mut attrs, origin.length, demand.margin(origin.length)),
+            Placement::Kerb => {
+                let (a, b) = demand.pickup_span(e);
+                centi(a + (b - a) * attrs.random::<f64>())
+            }
+        };
         let dest = destination(demand, net, &dest_nodes, e, &mut attrs);
         let dl = net.edge(dest).length;
         let dest_pos = position(&mut attrs, dl, demand.margin(dl));

@@ -140,6 +140,27 @@ pub struct DemandSpec {
     /// Seed for the spatial layout (hotspots, cold edges, base rates, popular
     /// destinations); when absent, `run.seed` is used, so each seed is a new city.
     pub layout_seed: Option<u64>,
+    /// Where requests fall: `edge` (every rate is per edge) or `kerb` (every rate is
+    /// per 100 m of kerb, the stretch of an edge where a cruising taxi can still stop
+    /// for a passenger; see `Demand::kerb`).
+    pub placement: Placement,
+    /// With `placement = "kerb"`: edges with less kerb than this (metres) get no
+    /// requests, and cannot be hotspots.
+    pub min_kerb: f64,
+}
+
+/// How requests are spread over edges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Placement {
+    /// Each usable edge draws its own rate; passengers stand anywhere
+    /// `position_margin` clear of the edge's ends.
+    #[default]
+    Edge,
+    /// Rates per 100 m of kerb; passengers stand only on the kerb. On a city
+    /// network most edges are too short for a taxi to stop for a passenger it
+    /// meets on them, and this keeps the demand off them.
+    Kerb,
 }
 
 impl Default for DemandSpec {
@@ -153,6 +174,8 @@ impl Default for DemandSpec {
             scale: 1.0,
             position_margin: 30.0,
             layout_seed: None,
+            placement: Placement::Edge,
+            min_kerb: 10.0,
         }
     }
 }
@@ -470,6 +493,7 @@ impl Scenario {
         }
         nonneg("demand.scale", d.scale)?;
         nonneg("demand.position_margin", d.position_margin)?;
+        nonneg("demand.min_kerb", d.min_kerb)?;
         let a = d.sinusoid.amplitude;
         if !(0.0..=1.0).contains(&a) {
             return Err(E::invalid(
