@@ -12,7 +12,7 @@ mod requests;
 mod routes;
 
 pub use error::DemandError;
-pub use rates::Demand;
+pub use rates::{kerb, Demand, PICKUP_MARGIN};
 pub use requests::{generate_requests, place_fleet, Request, TaxiStart};
 pub(crate) use routes::csv_field;
 pub use routes::{

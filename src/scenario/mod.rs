@@ -19,7 +19,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-pub use demand::{DemandSpec, Destinations, EdgePick, Fleet, NodePick, Patience, Range, Sinusoid};
+pub use demand::{
+    DemandSpec, Destinations, EdgePick, Fleet, NodePick, Patience, Placement, Range, Sinusoid,
+};
 pub use error::ScenarioError;
 pub use run::{RunParams, SumoSettings};
 pub use select::{companion, ScenarioChoice};
@@ -162,6 +164,7 @@ impl Scenario {
         }
         nonneg("demand.scale", d.scale)?;
         nonneg("demand.position_margin", d.position_margin)?;
+        nonneg("demand.min_kerb", d.min_kerb)?;
         let a = d.sinusoid.amplitude;
         if !(0.0..=1.0).contains(&a) {
             return Err(E::invalid(
