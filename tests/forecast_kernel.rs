@@ -5,12 +5,13 @@ mod forecast_common;
 
 use forecast_common::{random_network, random_scenario};
 use proptest::prelude::*;
+use wgc_sumo::demand::PICKUP_MARGIN;
 use wgc_sumo::forecast::{
     pass_step, ConstantRates, Forecaster, InitialState, Kernel, Model, Params, TripEnds,
 };
 use wgc_sumo::net::{Network, NodeIdx};
 use wgc_sumo::path::{evaluate_path, HazardTable, PathParams, TaggedHazard};
-use wgc_sumo::strategy::{servable_share, STOP_MARGIN};
+use wgc_sumo::strategy::servable_share;
 
 #[test]
 fn a_step_takes_passengers_as_competing_exponentials() {
@@ -153,19 +154,21 @@ fn stops_delay_every_trip_end() {
 
 #[test]
 fn servable_share_follows_the_stopping_margin() {
+    assert_eq!(PICKUP_MARGIN, 30.0);
     // 400 m edge, passengers in [30, 370]: only a taxi too far in misses some.
-    let long = servable_share(400.0, 30.0, 13.89);
+    let long = servable_share(30.0, 370.0, 13.89);
     assert!((long - (1.0 - 0.5 * 13.89 / 340.0)).abs() < 1e-9, "{long}");
     // 100 m edge (margin clamped to 25 m): passengers in [25, 75], a taxi at y
     // stops for those beyond y + 30.
-    let mid = servable_share(100.0, 25.0, 13.89);
+    let mid = servable_share(25.0, 75.0, 13.89);
     assert!(
         (mid - (75.0 - 30.0 - 0.5 * 13.89) / 50.0).abs() < 1e-9,
         "{mid}"
     );
-    // Shorter than twice the margin: nobody.
-    assert_eq!(servable_share(40.0, 10.0, 13.89), 0.0);
-    assert!(STOP_MARGIN == 30.0);
+    // A 40 m edge, passengers in [10, 30]: nobody.
+    assert_eq!(servable_share(10.0, 30.0, 13.89), 0.0);
+    // Kerb placement starts the span beyond the margin and a second's drive: all.
+    assert_eq!(servable_share(30.0 + 13.89, 80.0, 13.89), 1.0);
 }
 
 proptest! {

@@ -220,8 +220,11 @@ fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
 
 mod demand_support;
 
-use wgc_sumo::demand::{Demand, Scenario};
-use wgc_sumo::strategy::{is_valid_path, IdleAt, Observed, Strategy, StrategyCtx, Wgc};
+use wgc_sumo::demand::Demand;
+use wgc_sumo::scenario::Scenario;
+use wgc_sumo::strategy::{
+    is_valid_path, IdleAt, Snapshot, Stops, Strategy, StrategyCtx, Variant, Wgc,
+};
 
 /// WGC as a strategy on grid10: ten taxis on one edge asking in one forecast period.
 /// Without claims they all get the same path; with claims they spread out, and each
@@ -238,7 +241,7 @@ fn taxis_asking_together_spread_out_only_with_claims() {
     let ne = net.num_edges();
     let at = net.edge_by_id("E4E5").unwrap();
     // 1000 idle taxis, spread evenly; the ten that ask are the first ones on `at`.
-    let mut obs = Observed {
+    let mut obs = Snapshot {
         time: 60.0,
         idle_on_edge: vec![0; ne],
         waiting_on_edge: vec![0; ne],
@@ -259,7 +262,7 @@ fn taxis_asking_together_spread_out_only_with_claims() {
         let mut p = s.strategy.wgc.clone();
         p.claims = claims;
         p.horizon = 300.0; // enough for 8 edges; keeps the debug test fast
-        let mut wgc = Wgc::new(&p, &net, &demand).unwrap();
+        let mut wgc = Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default()).unwrap();
         assert!(wgc.wants_observation(obs.time));
         wgc.observe(&ctx, &obs);
         (0..10)

@@ -14,9 +14,10 @@ mod demand_support;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use wgc_sumo::demand::{generate_requests, place_fleet, Demand, Scenario};
+use wgc_sumo::demand::{generate_requests, place_fleet, Demand};
 use wgc_sumo::net::{EdgeIdx, Network, NodeIdx};
-use wgc_sumo::strategy::{IdleAt, Observed, OccupiedTaxi, Strategy, StrategyCtx};
+use wgc_sumo::scenario::Scenario;
+use wgc_sumo::strategy::{IdleAt, OccupiedTaxi, Snapshot, Strategy, StrategyCtx};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Answer {
@@ -29,10 +30,10 @@ struct Answer {
 }
 
 /// A seeded observed state at t = `time`.
-fn observed(net: &Network, demand: &Demand, seed: u64, fleet: usize, time: f64) -> Observed {
+fn observed(net: &Network, demand: &Demand, seed: u64, fleet: usize, time: f64) -> Snapshot {
     let mut rng = ChaCha8Rng::seed_from_u64(seed * 7919 + fleet as u64);
     let ne = net.num_edges();
-    let mut obs = Observed {
+    let mut obs = Snapshot {
         time,
         idle_on_edge: vec![0; ne],
         waiting_on_edge: vec![0; ne],

@@ -16,6 +16,7 @@
 
 pub mod edges;
 pub mod recommendations;
+mod rundir;
 pub mod survival;
 
 use std::fmt::Write as _;
@@ -28,6 +29,7 @@ pub use edges::{
     ObservedEdges,
 };
 pub use recommendations::{calibrate, outcomes, Outcome, Prediction, RecCalibration};
+pub use rundir::{calibrate_dir, CalibrateReport};
 
 use crate::events::Event;
 use crate::metrics::Window;
@@ -132,6 +134,10 @@ pub enum CalibrationError {
         line: usize,
         message: String,
     },
+    #[error("cannot read {what}: {message}")]
+    Input { what: &'static str, message: String },
+    #[error("{} has no predictions: calibrate needs a run of a strategy that predicts (wgc, wgc-paper)", dir.display())]
+    NoPredictions { dir: PathBuf },
 }
 
 fn read(path: &Path) -> Result<String, CalibrationError> {

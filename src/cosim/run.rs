@@ -12,25 +12,26 @@ use super::fleet::Book;
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, Simulation};
+use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use crate::calibration;
-use crate::demand::{write_all, Demand, Plan, RouteFiles, Scenario};
+use crate::demand::{write_all, Demand, Population, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
 use crate::net::{EdgeIdx, Network};
-use crate::output::tripinfo::TripInfos;
 use crate::output::write_summary_json;
 use crate::plot::{LineChart, Series};
-use crate::strategy::{baseline, Strategy, StrategyCost};
-use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
+use crate::scenario::Scenario;
+use crate::strategy::{StrategyCost, StrategyKind};
+use crate::traci::TraciSimulation;
+use crate::tripinfo::TripInfos;
 
 /// Everything one run needs; flags have already been applied to `scenario`.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
     pub sumocfg: PathBuf,
     pub scenario: Scenario,
-    /// `wgc`, `random`, `greedy`, `hotspot` or `sumo`.
-    pub strategy: String,
+    pub strategy: StrategyKind,
     pub out_dir: PathBuf,
     pub sumo_bin: Option<PathBuf>,
     /// Draw a progress bar on stderr.
@@ -70,15 +71,13 @@ pub const SUMMARY_FILE: &str = "summary.json";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
 
 fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
-    let sumo_mode = cfg.strategy == "sumo";
+    let sumo_mode = cfg.strategy.is_sumo_dispatch();
     let s = &cfg.scenario;
-    let mut extra = BTreeMap::new();
-    if let Some(v) = crate::strategy::Variant::from_name(&cfg.strategy) {
-        extra.extend(crate::strategy::describe_wgc(v, s));
-    }
+    let mut extra: BTreeMap<String, String> =
+        s.strategy.settings(cfg.strategy).into_iter().collect();
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
     Settings {
-        strategy: cfg.strategy.clone(),
+        strategy: cfg.strategy,
         fleet: s.fleet.size,
         seed: s.run.seed,
         end: s.run.end,
@@ -99,15 +98,13 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
     }
 }
 
-fn strategy_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
-    let s = &cfg.scenario;
-    Ok(match cfg.strategy.as_str() {
-        "sumo" => Mode::SumoDispatch,
-        name => match crate::strategy::build_wgc(name, s, net, demand) {
-            Some(w) => Mode::Cruise(Box::new(w?) as Box<dyn Strategy>),
-            None => Mode::Cruise(baseline(name, s, net, demand)?),
+fn mode_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
+    Ok(
+        match crate::strategy::build(cfg.strategy, &cfg.scenario, net, demand)? {
+            Some(strategy) => Mode::Cruise(strategy),
+            None => Mode::SumoDispatch,
         },
-    })
+    )
 }
 
 /// Runs one co-simulation to the scenario's end time.
@@ -117,7 +114,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
     let net_name = sumocfg.net_file.display().to_string();
     let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
-    let plan = Plan::generate(&cfg.scenario, &demand, &net);
+    let plan = Population::draw(&cfg.scenario, &demand, &net);
     let routes = write_all(
         &cfg.out_dir,
         &sumocfg.net_file,
@@ -135,7 +132,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         timeline_svg: cfg.out_dir.join("timeline.svg"),
         routes,
     };
-    let mode = strategy_for(cfg, &net, &demand)?;
+    let mode = mode_for(cfg, &net, &demand)?;
     let settings = settings(cfg, &sumocfg.net_file);
 
     let sumo_mode = matches!(mode, Mode::SumoDispatch);
@@ -191,8 +188,8 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         net: &net,
     };
     match cfg.backend {
-        Backend::Traci => finish(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
-        Backend::Libsumo => finish(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Traci => simulate(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Libsumo => simulate(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
     }
 }
 
@@ -202,12 +199,12 @@ struct Parts<'a> {
     files: OutputFiles,
     settings: Settings,
     started: Instant,
-    plan: &'a Plan,
+    plan: &'a Population,
     net: &'a Network,
 }
 
-/// Drives `sim` to the end and writes the outputs; the same for every backend.
-fn finish<S: Simulation>(
+/// Steps `sim` to the end time and writes the outputs; the same for every backend.
+fn simulate<S: Simulation>(
     cfg: &RunConfig,
     parts: Parts<'_>,
     mut sim: S,
@@ -226,9 +223,10 @@ fn finish<S: Simulation>(
         warmup: s.run.warmup,
         ..Timeline::default()
     };
-    let outcome = drive(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
+    let outcome = step_to_end(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
     bar.finish_and_clear();
-    let timeline_written = timeline.write(&files.timeline, &files.timeline_svg, &cfg.strategy);
+    let timeline_written =
+        timeline.write(&files.timeline, &files.timeline_svg, cfg.strategy.name());
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
@@ -345,7 +343,7 @@ fn write_calibration(
         net,
         &cal,
         &outs,
-        &summary.settings.strategy,
+        summary.settings.strategy.name(),
     )
     .map_err(io)?;
     summary.calibration = Some(cal);
@@ -477,7 +475,7 @@ impl Timeline {
 }
 
 /// Steps until the end time; the first error ends the run.
-fn drive<S: Simulation>(
+fn step_to_end<S: Simulation>(
     ctl: &mut Controller,
     sim: &mut S,
     end: f64,

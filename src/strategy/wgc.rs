@@ -19,8 +19,7 @@
 //! are read from the claimed table). Measurements: docs/wgc-cosim.md.
 
 use crate::calibration::{CalibrationLog, ForecastBins, ForecastLog, LoggedPrediction};
-use crate::demand::scenario::{KernelChoice, Search, WgcParams};
-use crate::demand::{Demand, Scenario};
+use crate::demand::{Demand, PICKUP_MARGIN};
 use crate::forecast::{
     EdgeExit, ForecastError, Forecaster, InitialState, Kernel, KnownReturn, Model, Params, Rates,
     TripEnds,
@@ -29,8 +28,9 @@ use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{
     evaluate_path, Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail,
 };
+use crate::scenario::{KernelChoice, Scenario, Search, WgcParams};
 
-use super::{IdleAt, Observed, Recommendation, Strategy, StrategyCost, StrategyCtx};
+use super::{IdleAt, Recommendation, Snapshot, Strategy, StrategyCost, StrategyCtx, StrategyKind};
 
 /// Destinations the forecast's trip returns keep. Returns cost E per destination per
 /// step, and a city has hundreds of junctions (Ingolstadt: 610, a 5 s forecast
@@ -95,16 +95,19 @@ pub enum Variant {
 }
 
 impl Variant {
-    pub fn name(self) -> &'static str {
+    pub fn kind(self) -> StrategyKind {
         match self {
-            Variant::Improved => "wgc",
-            Variant::Paper => "wgc-paper",
+            Variant::Improved => StrategyKind::Wgc,
+            Variant::Paper => StrategyKind::WgcPaper,
         }
     }
-    pub fn from_name(name: &str) -> Option<Variant> {
-        match name {
-            "wgc" => Some(Variant::Improved),
-            "wgc-paper" => Some(Variant::Paper),
+    pub fn name(self) -> &'static str {
+        self.kind().name()
+    }
+    pub fn of(kind: StrategyKind) -> Option<Variant> {
+        match kind {
+            StrategyKind::Wgc => Some(Variant::Improved),
+            StrategyKind::WgcPaper => Some(Variant::Paper),
             _ => None,
         }
     }
@@ -125,15 +128,15 @@ pub struct Stops {
     pub dropoff: f64,
 }
 
-/// The WGC variant named `name` (`wgc` or `wgc-paper`) for a scenario; `None` for
-/// another name.
-pub fn build(
-    name: &str,
+/// The WGC of `kind` (`wgc` or `wgc-paper`) for a scenario; `None` for another
+/// strategy.
+pub fn for_kind(
+    kind: StrategyKind,
     scenario: &Scenario,
     net: &Network,
     demand: &Demand,
 ) -> Option<Result<Wgc, ForecastError>> {
-    let v = Variant::from_name(name)?;
+    let v = Variant::of(kind)?;
     let stops = Stops {
         pickup: scenario.fleet.pickup_duration,
         dropoff: scenario.fleet.dropoff_duration,
@@ -147,67 +150,28 @@ pub fn paper_strategy(
     net: &Network,
     demand: &Demand,
 ) -> Result<Wgc, ForecastError> {
-    build("wgc-paper", scenario, net, demand).unwrap_or_else(|| unreachable!("a known name"))
+    for_kind(StrategyKind::WgcPaper, scenario, net, demand)
+        .unwrap_or_else(|| unreachable!("wgc-paper is a WGC"))
 }
-
-/// Every effective setting of the variant, as `(key, value)` for a run's summary.
-pub fn describe(variant: Variant, scenario: &Scenario) -> Vec<(String, String)> {
-    let w = variant.params(scenario);
-    let pre = variant.name();
-    let mut out = vec![
-        ("horizon", w.horizon.to_string()),
-        ("dt", w.dt.to_string()),
-        ("depth", w.depth.to_string()),
-        ("search", format!("{:?}", w.search).to_lowercase()),
-        ("forecast_period", w.forecast_period.to_string()),
-        ("epsilon", w.epsilon.to_string()),
-        ("hazard", format!("{:?}", w.hazard).to_lowercase()),
-        ("kernel", format!("{:?}", w.kernel).to_lowercase()),
-        ("objective_horizon", w.objective_horizon.to_string()),
-    ];
-    if w.kernel == KernelChoice::Pass {
-        out.push(("pass_rate", w.pass_rate.to_string()));
-    }
-    for (k, v) in [
-        ("tail", w.tail),
-        ("all_prefixes", w.all_prefixes),
-        ("claims", w.claims),
-        ("claim_passengers", w.claim_passengers),
-        ("carry_claims", w.carry_claims),
-        ("known_exits", w.known_exits),
-        ("servable", w.servable),
-        ("stops", w.stops),
-        ("carry_survival", w.carry_survival),
-    ] {
-        out.push((k, v.to_string()));
-    }
-    out.into_iter()
-        .map(|(k, v)| (format!("{pre}.{k}"), v))
-        .collect()
-}
-
-/// Metres a cruising taxi must be short of a passenger on its edge to stop for
-/// them (the controller's matching margin; docs/sumo.md).
-pub const STOP_MARGIN: f64 = 30.0;
 
 /// The share of an edge's passengers that a taxi passing it can stop for: a
-/// passenger stands uniformly in `[m, L - m]` (`m` the demand's position margin for
-/// the edge), and the taxi is first seen on the edge somewhere in its first second
-/// of driving, `[0, v]`; it can stop if at least [`STOP_MARGIN`] short of them.
-pub fn servable_share(length: f64, margin: f64, speed: f64) -> f64 {
-    let (lo, hi) = (margin.max(0.0), (length - margin).max(margin.max(0.0)));
-    if hi <= lo {
-        // Every passenger at one point.
-        let need = STOP_MARGIN;
-        return if lo >= need + 0.5 * speed { 1.0 } else { 0.0 };
-    }
-    // Average over the taxi's first position y of P(x >= y + margin).
+/// passenger stands uniformly in `[lo, hi]` (the demand's pick-up span of the edge),
+/// and the taxi is first seen on the edge somewhere in its first second of driving,
+/// `[0, speed]` metres in; it can stop if at least [`PICKUP_MARGIN`] short of them.
+/// Under kerb placement the span starts beyond that, so every passenger counts.
+pub fn servable_share(lo: f64, hi: f64, speed: f64) -> f64 {
     const N: usize = 32;
+    let speed = speed.max(0.0);
     let mut sum = 0.0;
     for i in 0..N {
-        let y = speed.max(0.0) * (i as f64 + 0.5) / N as f64;
-        let need = y + STOP_MARGIN;
-        sum += ((hi - need.max(lo)) / (hi - lo)).clamp(0.0, 1.0);
+        let need = speed * (i as f64 + 0.5) / N as f64 + PICKUP_MARGIN;
+        sum += if hi > lo {
+            ((hi - need.max(lo)) / (hi - lo)).clamp(0.0, 1.0)
+        } else if lo >= need {
+            1.0
+        } else {
+            0.0
+        };
     }
     sum / N as f64
 }
@@ -279,9 +243,11 @@ impl Wgc {
             };
             if params.servable {
                 model.servable = net
-                    .edges()
-                    .iter()
-                    .map(|e| servable_share(e.length, demand.margin(e.length), e.speed))
+                    .edge_indices()
+                    .map(|e| {
+                        let (lo, hi) = demand.pickup_span(e);
+                        servable_share(lo, hi, net.edge(e).speed)
+                    })
                     .collect();
             }
         }
@@ -427,7 +393,7 @@ impl Wgc {
         &mut self,
         net: &Network,
         demand: &Demand,
-        obs: &Observed,
+        obs: &Snapshot,
     ) -> Result<(), ForecastError> {
         let started = std::time::Instant::now();
         if obs.travel_time.len() == net.num_edges()
@@ -565,7 +531,7 @@ impl Strategy for Wgc {
         Some(&self.log)
     }
 
-    fn observe(&mut self, ctx: &StrategyCtx, obs: &Observed) {
+    fn observe(&mut self, ctx: &StrategyCtx, obs: &Snapshot) {
         self.next_forecast = obs.time + self.params.forecast_period;
         // A forecast that fails keeps the previous one; its inputs come from SUMO and
         // the scenario, both validated, so this is a broken invariant worth a report.

@@ -1,0 +1,215 @@
+//! `wgc-sumo calibrate RUN_DIR`: the instrument on a finished run's files.
+
+use std::path::{Path, PathBuf};
+
+use super::{
+    predictions_from_events, read_forecast_bins, read_idle, read_predictions, write_report,
+    CalibrationError, RunCalibration, FORECAST_BINS_FILE, IDLE_FILE, PREDICTIONS_FILE,
+};
+use crate::metrics::Window;
+use crate::net::Network;
+
+/// What `calibrate` found and wrote.
+#[derive(Debug, Clone)]
+pub struct CalibrateReport {
+    pub dir: PathBuf,
+    pub strategy: String,
+    pub window: Window,
+    /// Where the predictions came from.
+    pub source: &'static str,
+    pub calibration: RunCalibration,
+    pub files: Vec<PathBuf>,
+    pub out: PathBuf,
+}
+
+/// Reads the run in `dir` (its `summary.json` for the window, `replay.sumocfg` for
+/// the network, `events.csv`, and `predictions.csv`, `idle.csv`,
+/// `forecast-bins.csv` when present), computes the calibration and writes the
+/// report into `out`. Without `predictions.csv` the events' E[T_alloc] are taken as
+/// predictions of E[min(T, horizon)].
+pub fn calibrate_dir(
+    dir: &Path,
+    horizon: f64,
+    out: &Path,
+) -> Result<CalibrateReport, CalibrationError> {
+    let summary_path = dir.join(crate::cosim::run::SUMMARY_FILE);
+    let text = std::fs::read_to_string(&summary_path).map_err(|source| CalibrationError::Read {
+        path: summary_path.clone(),
+        source,
+    })?;
+    let bad = |message: String| CalibrationError::Parse {
+        path: summary_path.clone(),
+        line: 0,
+        message,
+    };
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let st = &summary["settings"];
+    let end = st["end"]
+        .as_f64()
+        .ok_or_else(|| bad("no settings.end".into()))?;
+    let warmup = st["warmup"].as_f64().unwrap_or(0.0);
+    let strategy = st["strategy"].as_str().unwrap_or("?").to_string();
+    let replay = dir.join(crate::demand::REPLAY_FILE);
+    let net_file = crate::cosim::sumocfg::SumoCfg::read(&replay)
+        .map_err(|e| CalibrationError::Input {
+            what: "the run's network (replay.sumocfg)",
+            message: crate::cosim::error_chain(&e),
+        })?
+        .net_file;
+    let net = Network::load_for_taxis(&net_file).map_err(|e| CalibrationError::Input {
+        what: "the run's network",
+        message: e.to_string(),
+    })?;
+    let events =
+        crate::events::read_csv(&dir.join(crate::cosim::run::EVENTS_FILE)).map_err(|e| {
+            CalibrationError::Input {
+                what: "the run's events",
+                message: e.to_string(),
+            }
+        })?;
+    let pred_file = dir.join(PREDICTIONS_FILE);
+    let (preds, horizon, source) = if pred_file.exists() {
+        let (p, h) = read_predictions(&pred_file)?;
+        (p, h, "predictions.csv")
+    } else {
+        (
+            predictions_from_events(&events),
+            horizon,
+            "events.csv (E[T_alloc] of each recommendation)",
+        )
+    };
+    if preds.is_empty() {
+        return Err(CalibrationError::NoPredictions {
+            dir: dir.to_path_buf(),
+        });
+    }
+    let idle_file = dir.join(IDLE_FILE);
+    let samples = if idle_file.exists() {
+        read_idle(&idle_file, &net)?
+    } else {
+        Vec::new()
+    };
+    let bins_file = dir.join(FORECAST_BINS_FILE);
+    let bins = if bins_file.exists() {
+        Some(read_forecast_bins(&bins_file, &net)?)
+    } else {
+        None
+    };
+    let window = Window {
+        from: warmup,
+        to: end,
+    };
+    let (calibration, outs, _) = RunCalibration::compute(
+        &net,
+        &events,
+        &preds,
+        horizon,
+        bins.as_ref(),
+        samples,
+        window,
+    );
+    let files = write_report(out, &net, &calibration, &outs, &strategy)?;
+    Ok(CalibrateReport {
+        dir: dir.to_path_buf(),
+        strategy,
+        window,
+        source,
+        calibration,
+        files,
+        out: out.to_path_buf(),
+    })
+}
+
+impl CalibrateReport {
+    /// The figures as `calibrate` prints them.
+    pub fn to_text(&self) -> String {
+        let mut text = String::new();
+        let mut wl = |l: String| {
+            text.push_str(&l);
+            text.push('\n');
+        };
+        let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
+        let c = &self.calibration;
+        let r = &c.recommendations;
+        wl(format!(
+            "calibration of {} ({}), window [{}, {}] s, predictions from {}",
+            self.dir.display(),
+            self.strategy,
+            self.window.from,
+            self.window.to,
+            self.source
+        ));
+        wl(format!(
+            "  recommendations: {} ({} matched before their path began, left out; {} censored before H = {} s)",
+            r.n, r.early, r.censored, r.horizon
+        ));
+        wl(format!(
+            "  correlation predicted/realised {} (n = {}, made at least H before the end; a perfectly calibrated prediction with this spread: {}); of the decile means {}",
+            f(r.correlation),
+            r.correlation_n,
+            f(r.correlation_ceiling),
+            f(r.decile_correlation)
+        ));
+        wl(format!(
+            "  mean predicted {} s, realised (Kaplan-Meier) {} s, ratio {}",
+            f(r.mean_predicted),
+            f(r.mean_realised),
+            f(r.mean_ratio)
+        ));
+        wl("  decile   predicted range (s)       n  censored  mean predicted  realised (KM)  ratio".into());
+        for (i, d) in r.deciles.iter().enumerate() {
+            wl(format!(
+                "  {:>6}   {:>8.1} .. {:<8.1}  {:>6}  {:>8}  {:>14.1}  {:>13.1}  {:>5}",
+                i + 1,
+                d.lo,
+                d.hi,
+                d.n,
+                d.censored,
+                d.mean_predicted,
+                d.mean_realised,
+                f(d.ratio)
+            ));
+        }
+        wl(format!(
+            "  deciles with >= {} recommendations within 25% of the prediction: {} of {}",
+            super::recommendations::DECILE_MIN,
+            r.deciles_within_25pct,
+            r.deciles_counted
+        ));
+        match &c.edges {
+            Some(e) => {
+                wl(format!(
+                    "  edges, {} forecasts: r over edges by minute of the horizon (Q waiting, D idle, A allocations vs matches)",
+                    e.forecasts
+                ));
+                for (m, t) in e.by_horizon.iter().enumerate() {
+                    wl(format!(
+                        "    minute {m}: Q r {} bias {:+.3}; D r {} bias {:+.3}; A r {} total {:.0} vs {:.0}",
+                        f(t.q.correlation),
+                        t.q.bias,
+                        f(t.d.correlation),
+                        t.d.bias,
+                        f(t.a.correlation),
+                        t.a.forecast_total,
+                        t.a.observed_total
+                    ));
+                }
+            }
+            None => wl(format!(
+                "  edges: not compared (the run has no {IDLE_FILE} and {FORECAST_BINS_FILE}: run with [run] log_forecast = true)"
+            )),
+        }
+        if let Some(k) = &c.kernel {
+            wl(format!(
+                "  kernel fitted to SUMO ({} edge-minutes): min(D, Q) rate {:.3}/s (R² {:.3}); (D/tau)(1 - exp(-Q)) rate {:.3} (R² {:.3})",
+                k.min.cells, k.min.rate, k.min.r2, k.pass.rate, k.pass.r2
+            ));
+        }
+        wl(format!("  report in {}:", self.out.display()));
+        for p in &self.files {
+            wl(format!("    {}", p.display()));
+        }
+        text
+    }
+}

@@ -1,0 +1,267 @@
+//! The strategies' parameters (`[strategy]`, `[strategy.wgc]`, ...).
+
+use serde::{Deserialize, Serialize};
+
+use crate::path::TaggedHazard;
+use crate::strategy::StrategyKind;
+
+/// How WGC searches paths.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Search {
+    /// Every simple path of up to `depth` edges (the paper's Stage 2).
+    Exhaustive,
+    /// Keep the best `k` prefixes at each depth (`{ beam = 16 }`).
+    Beam(usize),
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WgcParams {
+    /// Forecast horizon T in seconds.
+    pub horizon: f64,
+    /// Euler step dt in seconds. Forward Euler keeps the queues non-negative only
+    /// when dt (mu + 1) <= 1 (the node outflow runs at rate 1/s), so 1 s is too long.
+    pub dt: f64,
+    /// Maximum path length L in edges.
+    pub depth: usize,
+    pub search: Search,
+    /// Seconds between forecasts from the observed state.
+    pub forecast_period: f64,
+    /// Survival threshold epsilon below which a path evaluation stops.
+    pub epsilon: f64,
+    /// Add the expected time after the path's end (the paper stops at the end).
+    pub tail: bool,
+    /// Let every prefix of up to `depth` edges compete, as the paper's Algorithm 1
+    /// does. With the paper's objective (the survival integral up to the path's end)
+    /// a prefix never scores worse than its extensions, so this picks one-edge paths;
+    /// by default only full-length paths (`depth` edges, or stopped early because
+    /// S < epsilon) compete, which compares like with like.
+    pub all_prefixes: bool,
+    /// The hazard the recommended driver sees: `one_more` counts them as one more
+    /// driver, min(D+1, Q)/(D+1); `limit` is the paper's A/D with its limit 1 where
+    /// D = 0 < Q, which makes any edge with a trace of forecast demand and no
+    /// forecast driver look certain (1/s), so every path wins on its first edge.
+    pub hazard: TaggedHazard,
+    /// Sequential claims: each recommended driver joins the forecast competition
+    /// (D_e along its path, weighted by its survival) that later queries in the same
+    /// forecast period see, so drivers asking together spread out instead of all
+    /// taking the same best path. See `HazardTable::claim` and docs/wgc-cosim.md.
+    pub claims: bool,
+    /// With `claims`: a claimed driver also takes the passengers the paper's fluid
+    /// says it would (only where passengers outnumber drivers).
+    pub claim_passengers: bool,
+    /// With `claims`: at each new forecast, taxis still following their WGC path
+    /// are claimed along the rest of it (and become random walkers only at its end)
+    /// instead of entering the forecast as random walkers.
+    pub carry_claims: bool,
+    /// Idle taxis enter the forecast with their known exit times from their edges
+    /// (from SUMO's lane positions) instead of spread uniformly along them.
+    pub known_exits: bool,
+    /// The matching kernel: `pass` (one chance per pass of an edge, fitted to SUMO;
+    /// docs/validity.md) or `paper` (A = min(D, Q) per second).
+    pub kernel: KernelChoice,
+    /// The pass kernel's rate constant c: a passing driver meets each waiting
+    /// passenger at rate c * servable_e / tau_e.
+    pub pass_rate: f64,
+    /// With the pass kernel: only the part of an edge a passing taxi can still stop
+    /// on counts (a taxi must be 30 m short of the passenger; short edges have
+    /// little or none).
+    pub servable: bool,
+    /// Trip ends and occupied taxis' returns include the pick-up and drop-off stops
+    /// (`fleet.pickup_duration`, `fleet.dropoff_duration`).
+    pub stops: bool,
+    /// The common horizon H of the objective, seconds: paths are compared by
+    /// E[min(T, H)], survival carried past each path's end at the forecast's mean
+    /// hazard. 0: the paper's E[T | path] to the path's end (with `tail`).
+    pub objective_horizon: f64,
+    /// With `carry_claims`: a carried taxi returns at its plan's end weighted by its
+    /// survival along the plan; the rest return after a trip from there.
+    pub carry_survival: bool,
+}
+
+/// The matching kernel of the forecast.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KernelChoice {
+    Paper,
+    Pass,
+}
+
+impl Default for WgcParams {
+    fn default() -> Self {
+        WgcParams {
+            horizon: 600.0,
+            dt: 0.9,
+            depth: 8,
+            search: Search::Exhaustive,
+            forecast_period: 30.0,
+            epsilon: 1e-3,
+            tail: false,
+            all_prefixes: false,
+            hazard: TaggedHazard::Pass,
+            claims: true,
+            claim_passengers: true,
+            carry_claims: true,
+            known_exits: false,
+            kernel: KernelChoice::Pass,
+            pass_rate: 1.0,
+            servable: true,
+            stops: true,
+            objective_horizon: 300.0,
+            carry_survival: true,
+        }
+    }
+}
+
+/// `wgc-paper`: the paper's model and Algorithm 1 with the documented minimal
+/// fixes (dt below the Euler bound; by default only full-length paths compete, since
+/// with every prefix the paper's objective always picks one edge). Its kernel
+/// (A = min(D, Q)), hazard (A / D), objective (E[T | path] to the path's end) and
+/// trip ends (no stops) are the paper's and cannot be changed; it makes no claims.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WgcPaperParams {
+    pub horizon: f64,
+    pub dt: f64,
+    pub depth: usize,
+    pub search: Search,
+    pub forecast_period: f64,
+    pub epsilon: f64,
+    /// Every prefix competes, as Algorithm 1 literally (picks one-edge paths).
+    pub all_prefixes: bool,
+}
+
+impl Default for WgcPaperParams {
+    fn default() -> Self {
+        WgcPaperParams {
+            horizon: 600.0,
+            dt: 0.9,
+            depth: 8,
+            search: Search::Exhaustive,
+            forecast_period: 30.0,
+            epsilon: 1e-3,
+            all_prefixes: false,
+        }
+    }
+}
+
+impl WgcPaperParams {
+    /// The same as a full parameter set (the paper's fixed choices filled in).
+    pub fn to_wgc(&self) -> WgcParams {
+        WgcParams {
+            horizon: self.horizon,
+            dt: self.dt,
+            depth: self.depth,
+            search: self.search,
+            forecast_period: self.forecast_period,
+            epsilon: self.epsilon,
+            tail: false,
+            all_prefixes: self.all_prefixes,
+            hazard: TaggedHazard::Limit,
+            claims: false,
+            claim_passengers: false,
+            carry_claims: false,
+            known_exits: false,
+            kernel: KernelChoice::Paper,
+            pass_rate: 1.0,
+            servable: false,
+            stops: false,
+            objective_horizon: 0.0,
+            carry_survival: false,
+        }
+    }
+}
+
+/// Parameters of the baseline strategies (`random`, `greedy`, `hotspot`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CruiseParams {
+    /// Edges per recommended path (SUMO needs at least 3 ahead of a cruising taxi).
+    pub path_len: usize,
+    /// Allow U-turns where another turn exists (they make demand-chasing
+    /// strategies ping-pong on one edge).
+    pub u_turns: bool,
+}
+
+impl Default for CruiseParams {
+    fn default() -> Self {
+        CruiseParams {
+            path_len: 4,
+            u_turns: false,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StrategyParams {
+    /// The strategy a run uses unless `--strategy` says otherwise.
+    pub name: StrategyKind,
+    pub wgc: WgcParams,
+    pub wgc_paper: WgcPaperParams,
+    pub random: CruiseParams,
+    pub greedy: CruiseParams,
+    pub hotspot: CruiseParams,
+}
+
+impl Default for StrategyParams {
+    fn default() -> Self {
+        StrategyParams {
+            name: StrategyKind::Wgc,
+            wgc: WgcParams::default(),
+            wgc_paper: WgcPaperParams::default(),
+            random: CruiseParams::default(),
+            greedy: CruiseParams::default(),
+            hotspot: CruiseParams::default(),
+        }
+    }
+}
+
+impl WgcParams {
+    /// Every setting as `<prefix>.<field>` = value, for the summary's
+    /// `settings.extra` (so a summary names the exact WGC variant it came from).
+    pub fn settings(&self, prefix: &str) -> Vec<(String, String)> {
+        let mut out = vec![
+            ("horizon", self.horizon.to_string()),
+            ("dt", self.dt.to_string()),
+            ("depth", self.depth.to_string()),
+            ("search", format!("{:?}", self.search).to_lowercase()),
+            ("forecast_period", self.forecast_period.to_string()),
+            ("epsilon", self.epsilon.to_string()),
+            ("hazard", format!("{:?}", self.hazard).to_lowercase()),
+            ("kernel", format!("{:?}", self.kernel).to_lowercase()),
+            ("objective_horizon", self.objective_horizon.to_string()),
+        ];
+        if self.kernel == KernelChoice::Pass {
+            out.push(("pass_rate", self.pass_rate.to_string()));
+        }
+        for (k, v) in [
+            ("tail", self.tail),
+            ("all_prefixes", self.all_prefixes),
+            ("claims", self.claims),
+            ("claim_passengers", self.claim_passengers),
+            ("carry_claims", self.carry_claims),
+            ("known_exits", self.known_exits),
+            ("servable", self.servable),
+            ("stops", self.stops),
+            ("carry_survival", self.carry_survival),
+        ] {
+            out.push((k, v.to_string()));
+        }
+        out.into_iter()
+            .map(|(k, v)| (format!("{prefix}.{k}"), v))
+            .collect()
+    }
+}
+
+impl StrategyParams {
+    /// The settings of strategy `kind` worth naming in a summary.
+    pub fn settings(&self, kind: StrategyKind) -> Vec<(String, String)> {
+        match kind {
+            StrategyKind::Wgc => self.wgc.settings("wgc"),
+            StrategyKind::WgcPaper => self.wgc_paper.to_wgc().settings("wgc-paper"),
+            _ => Vec::new(),
+        }
+    }
+}
