@@ -523,7 +523,7 @@ fn sweep_and_tabulate(req: &sweep::SweepRequest, tables: sweep::Tables) -> Resul
     );
     let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
     let (rows, outcome) = req.execute(&plan, exe)?;
-    let (files, shown) = req.write_tables(tables, &plan, &rows)?;
+    let (files, shown) = req.write_tables(tables, &plan, &rows, &outcome)?;
     out(&format!("{shown}\n"))?;
     out(&outcome.report(&req.dir, &files))?;
     if !outcome.failed.is_empty() {

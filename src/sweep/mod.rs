@@ -20,6 +20,7 @@ pub mod runner;
 pub mod spec;
 pub mod stats;
 pub mod table;
+pub mod targets;
 
 pub use error::SweepError;
 pub use plan::{times_csv, SweepPlan, SweepRequest, Tables};

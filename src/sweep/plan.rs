@@ -189,22 +189,60 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
             .to_string()
     }
 
-    /// `table.md` of a sweep: Table I's shape and the passengers' side; the tables
-    /// as printed are returned too.
-    pub fn sweep_markdown(&self, plan: &SweepPlan, rows: &[Row]) -> (String, String) {
-        let t1 = table::table_i_markdown(rows, &self.strategies);
-        let pass = table::passengers_markdown(rows, &self.strategies);
+    /// `table.md` of a sweep: Table I's shape, the passengers' side, issue 9's
+    /// targets, WGC's calibration, and with a warm-up the same without it
+    /// (`records` gives that window); the tables as printed are returned too.
+    pub fn sweep_markdown(
+        &self,
+        plan: &SweepPlan,
+        rows: &[Row],
+        records: &[super::RunRecord],
+    ) -> (String, String) {
+        let seeds = plan.seeds as usize;
+        let warmup = self.scenario.run.warmup;
+        let block = |rows: &[Row], what: &str| {
+            format!(
+                "## Driver time to allocation (seconds), shaped like the paper's Table I{what}\n\n{}\n\
+## Passengers{what}\n\n{}\n## Issue 9's targets{what}\n\n{}\n",
+                table::table_i_markdown(rows, &self.strategies),
+                table::passengers_markdown(rows, &self.strategies),
+                super::targets::targets_markdown(rows, seeds)
+            )
+        };
+        let mut body = block(
+            rows,
+            &if warmup > 0.0 {
+                format!(" (after a {warmup} s warm-up: [{warmup}, {}] s)", plan.end)
+            } else {
+                String::new()
+            },
+        );
+        body.push_str(&format!(
+            "## WGC's calibration\n\n{}\n",
+            table::calibration_markdown(rows, seeds)
+        ));
+        if warmup > 0.0 {
+            let nw = table::aggregate_no_warmup(records, &self.strategies);
+            body.push_str(&block(
+                &nw,
+                &format!(" (without warm-up: [0, {}] s)", plan.end - warmup),
+            ));
+        }
         let md = format!(
-            "# Sweep: {}, {} s per run, {} seeds\n\n\
-## Driver time to allocation (seconds), shaped like the paper's Table I\n\n{t1}\n\
-## Passengers\n\n{pass}\n## Notes\n\n{}{}",
+            "# Sweep: {}, {} s per run, {} seeds\n\n{body}## Notes\n\n{}{}",
             self.name(),
             plan.end,
             plan.seeds,
             table::notes(plan.end, plan.seeds as usize),
             self.sumo_cap_note(plan.seeds)
         );
-        (md, format!("{t1}\n{pass}"))
+        let shown = format!(
+            "{}\n{}\n{}",
+            table::table_i_markdown(rows, &self.strategies),
+            table::passengers_markdown(rows, &self.strategies),
+            super::targets::targets_markdown(rows, seeds)
+        );
+        (md, shown)
     }
 
     /// `table.md` of a comparison at one fleet; the table as printed too.
@@ -229,9 +267,10 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         kind: Tables,
         plan: &SweepPlan,
         rows: &[Row],
+        outcome: &SweepOutcome,
     ) -> Result<(Vec<String>, String), SweepError> {
         match kind {
-            Tables::TableI => self.write_sweep_tables(plan, rows),
+            Tables::TableI => self.write_sweep_tables(plan, rows, &outcome.records),
             Tables::Compare => self.write_compare_tables(plan, rows),
         }
     }
@@ -240,8 +279,9 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         &self,
         plan: &SweepPlan,
         rows: &[Row],
+        records: &[super::RunRecord],
     ) -> Result<(Vec<String>, String), SweepError> {
-        let (md, shown) = self.sweep_markdown(plan, rows);
+        let (md, shown) = self.sweep_markdown(plan, rows, records);
         write_atomic(&self.dir.join("table.md"), &md)?;
         let mut files = vec!["table.md".to_string()];
         for (name, svg) in plots::fleet_charts(rows, &self.strategies) {

@@ -32,10 +32,17 @@ pub enum Metric {
     /// Served (picked up), percent of requests.
     ServedPct,
     Requests,
+    /// The demand bound (`crate::bound`): an ideal fleet's mean time to allocation,
+    /// open spells included, on the same requests and fleet.
+    Bound,
+    /// WGC's calibration: correlation of predicted and realised time to match.
+    CalibR,
+    /// WGC's calibration: realised (Kaplan-Meier) over predicted mean.
+    CalibRatio,
 }
 
 impl Metric {
-    pub const ALL: [Metric; 8] = [
+    pub const ALL: [Metric; 11] = [
         Metric::AllocMean,
         Metric::AllocWorst,
         Metric::AllocMeanInclCensored,
@@ -44,6 +51,9 @@ impl Metric {
         Metric::AbandonedPct,
         Metric::ServedPct,
         Metric::Requests,
+        Metric::Bound,
+        Metric::CalibR,
+        Metric::CalibRatio,
     ];
 
     /// The CSV name.
@@ -57,6 +67,9 @@ impl Metric {
             Metric::AbandonedPct => "abandoned_pct",
             Metric::ServedPct => "served_pct",
             Metric::Requests => "requests",
+            Metric::Bound => "bound_mean_incl_open_s",
+            Metric::CalibR => "calibration_r",
+            Metric::CalibRatio => "calibration_ratio",
         }
     }
 
@@ -71,6 +84,9 @@ impl Metric {
             Metric::AbandonedPct => "Abandoned (%)",
             Metric::ServedPct => "Served (%)",
             Metric::Requests => "Requests",
+            Metric::Bound => "Demand bound (incl. open)",
+            Metric::CalibR => "Calibration r",
+            Metric::CalibRatio => "Realised / predicted",
         }
     }
 
@@ -84,12 +100,16 @@ impl Metric {
             Metric::AbandonedPct => m.percent_of_requests(m.abandoned),
             Metric::ServedPct => m.percent_of_requests(m.served),
             Metric::Requests => Some(m.requests as f64),
+            Metric::Bound => m.bound_mean,
+            Metric::CalibR => m.calib_r,
+            Metric::CalibRatio => m.calib_ratio,
         }
     }
 
     fn digits(self) -> usize {
         match self {
             Metric::Censored | Metric::Requests => 0,
+            Metric::CalibR | Metric::CalibRatio => 2,
             _ => 1,
         }
     }
@@ -105,6 +125,11 @@ pub struct Row {
 }
 
 impl Row {
+    /// `12.3 ± 4.5` (with `(n=k)` when fewer seeds than `seeds`), `–` without one.
+    pub fn show(&self, m: Metric, seeds: usize) -> String {
+        self.cell(m, seeds)
+    }
+
     pub fn get(&self, m: Metric) -> Option<&Estimate> {
         self.estimates
             .iter()
@@ -127,14 +152,26 @@ impl Row {
 /// Groups records by (strategy, fleet): fleets ascending, strategies in `order`
 /// (any others after, by name).
 pub fn aggregate(records: &[RunRecord], order: &[StrategyKind]) -> Vec<Row> {
+    aggregate_by(records, order, |r| Some(&r.metrics))
+}
+
+/// The same over the window without warm-up (`[0, end - warmup]`), for the runs that
+/// had a warm-up.
+pub fn aggregate_no_warmup(records: &[RunRecord], order: &[StrategyKind]) -> Vec<Row> {
+    aggregate_by(records, order, |r| r.metrics.no_warmup.as_deref())
+}
+
+fn aggregate_by<'a>(
+    records: &'a [RunRecord],
+    order: &[StrategyKind],
+    pick: impl Fn(&'a RunRecord) -> Option<&'a RunMetrics>,
+) -> Vec<Row> {
     let mut groups: BTreeMap<(usize, usize, StrategyKind), Vec<&RunMetrics>> = BTreeMap::new();
-    for r in records {
-        let s = r.spec.strategy;
+    for rec in records {
+        let Some(m) = pick(rec) else { continue };
+        let s = rec.spec.strategy;
         let rank = order.iter().position(|&o| o == s).unwrap_or(order.len());
-        groups
-            .entry((r.spec.fleet, rank, s))
-            .or_default()
-            .push(&r.metrics);
+        groups.entry((rec.spec.fleet, rank, s)).or_default().push(m);
     }
     groups
         .into_iter()
@@ -226,11 +263,12 @@ fn compare_heading(m: Metric) -> &'static str {
 }
 
 /// The rows of Table I's shape for each fleet.
-const TABLE_I_METRICS: [Metric; 4] = [
+const TABLE_I_METRICS: [Metric; 5] = [
     Metric::AllocMean,
     Metric::AllocWorst,
     Metric::AllocMeanInclCensored,
     Metric::Censored,
+    Metric::Bound,
 ];
 
 /// Table I's shape: a block per fleet, a row per metric, our strategies as columns
@@ -261,7 +299,7 @@ pub fn table_i_markdown(rows: &[Row], strategies: &[StrategyKind]) -> String {
                 .iter()
                 .map(|st| rows.iter().find(|r| r.fleet == fleet && r.strategy == *st))
                 .collect();
-            let best = (m != Metric::Censored)
+            let best = (!matches!(m, Metric::Censored | Metric::Bound))
                 .then(|| {
                     cells
                         .iter()
@@ -296,6 +334,25 @@ pub fn table_i_markdown(rows: &[Row], strategies: &[StrategyKind]) -> String {
             }
             s.push('\n');
         }
+    }
+    s
+}
+
+/// WGC's calibration per fleet and variant: correlation of predicted and realised
+/// time to match, and realised over predicted mean (`crate::calibration`).
+pub fn calibration_markdown(rows: &[Row], seeds: usize) -> String {
+    let mut s = String::from(
+        "| Fleet | Strategy | Calibration r | Realised / predicted |\n|---:|---|---:|---:|\n",
+    );
+    for r in rows.iter().filter(|r| r.strategy.is_wgc()) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            r.fleet,
+            r.strategy,
+            r.cell(Metric::CalibR, seeds),
+            r.cell(Metric::CalibRatio, seeds)
+        );
     }
     s
 }
