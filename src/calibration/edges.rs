@@ -23,6 +23,9 @@ pub struct ForecastBins {
     pub q: Vec<f32>,
     pub d: Vec<f32>,
     pub a: Vec<f32>,
+    /// The edges' travel times the forecast used (SUMO's at t0), seconds; empty
+    /// when unknown (then free flow is used to fit kernels).
+    pub tau: Vec<f32>,
 }
 
 /// Every forecast of a run, binned alike.
@@ -33,6 +36,9 @@ pub struct ForecastLog {
     pub bin: f64,
     pub bins: usize,
     pub forecasts: Vec<ForecastBins>,
+    /// Per edge, the share of its passengers a passing taxi can stop for (1 when
+    /// unknown).
+    pub servable: Vec<f64>,
 }
 
 impl ForecastLog {
@@ -42,6 +48,7 @@ impl ForecastLog {
             bin,
             bins,
             forecasts: Vec::new(),
+            servable: vec![1.0; ne],
         }
     }
 }
@@ -347,63 +354,79 @@ pub fn compare(log: &ForecastLog, obs: &ObservedEdges, window: Window) -> EdgeCa
     }
 }
 
-/// A matching kernel fitted to what SUMO did: matches in an (edge, bin) cell
+/// A matching kernel fitted to what SUMO did: matches in an (edge, minute) cell
 /// against the observed mean idle taxis D and waiting passengers Q there.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct KernelFit {
-    /// `k` for `matches = k * bin * x` (least squares through the origin).
+    /// `c` in `matches = c * bin * x(D, Q)`, the Poisson maximum-likelihood
+    /// estimate `sum matches / sum (bin * x)`.
     pub rate: f64,
-    /// Share of the variance of the matches it explains (1 - SSE / SST).
-    pub r2: f64,
+    /// Pearson's r of `c bin x` and the matches over the cells (Poisson noise alone
+    /// keeps it well below 1 where a cell sees a match or two).
+    pub correlation: Option<f64>,
     pub cells: usize,
 }
 
-/// The kernels fitted, each `matches per second = rate * x(D, Q, tau)`:
-/// `min`: x = min(D, Q) (the paper's, with a rate); `pass`: x = (D / tau)(1 - exp(-Q)),
-/// one match per pass of an edge holding at least one passenger (Poisson).
+/// The kernels fitted, each `matches per second = c * x`:
+/// `min`: x = min(D, Q) (the paper's, with a rate); `pass`: x = servable D Q / tau,
+/// the pass kernel as the forecast integrates it (each waiting passenger met by
+/// each passing taxi at rate servable / tau); `saturating`: x = (D / tau)
+/// (1 - exp(-servable Q)), one match per pass of an edge holding at least one
+/// passenger (Poisson).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct KernelFits {
     pub min: KernelFit,
     pub pass: KernelFit,
+    pub saturating: KernelFit,
 }
 
-/// Fits the kernels on the run's minutes inside `window`, with `tau` the edges'
-/// traversal times (seconds).
-pub fn fit_kernels(obs: &ObservedEdges, tau: &[f64], bin: f64, window: Window) -> KernelFits {
-    let mut cells: Vec<(f64, f64, f64, f64)> = Vec::new();
-    let mut a = window.from;
-    while a + bin <= window.to {
-        if let Some((d, q, m)) = obs.window(a, a + bin) {
-            for e in 0..obs.ne.min(tau.len()) {
-                if d[e] > 0.0 || q[e] > 0.0 || m[e] > 0.0 {
-                    cells.push((d[e], q[e], tau[e], m[e]));
-                }
+/// Fits the kernels on the first bin after each forecast inside `window`, with the
+/// travel times that forecast used (free flow `free_tau` when it has none).
+pub fn fit_kernels(
+    log: &ForecastLog,
+    obs: &ObservedEdges,
+    free_tau: &[f64],
+    window: Window,
+) -> KernelFits {
+    let ne = obs.ne.min(free_tau.len());
+    // (D, Q, tau, servable, matches)
+    let mut cells: Vec<(f64, f64, f64, f64, f64)> = Vec::new();
+    for f in &log.forecasts {
+        let (a, z) = (f.t0, f.t0 + log.bin);
+        if a < window.from || z > window.to {
+            continue;
+        }
+        let Some((d, q, m)) = obs.window(a, z) else {
+            continue;
+        };
+        for e in 0..ne {
+            if d[e] > 0.0 || m[e] > 0.0 {
+                let tau = f.tau.get(e).map_or(free_tau[e], |&t| t as f64).max(1e-6);
+                let sigma = log.servable.get(e).copied().unwrap_or(1.0);
+                cells.push((d[e], q[e], tau, sigma, m[e]));
             }
         }
-        a += bin;
     }
-    let fit = |x: &dyn Fn(f64, f64, f64) -> f64| {
-        let (mut sxy, mut sxx, mut sy, mut syy) = (0.0, 0.0, 0.0, 0.0);
-        for &(d, q, t, m) in &cells {
-            let xi = x(d, q, t) * bin;
-            sxy += xi * m;
-            sxx += xi * xi;
-            sy += m;
-            syy += m * m;
-        }
-        let k = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-        let n = cells.len() as f64;
-        let sse = syy - 2.0 * k * sxy + k * k * sxx;
-        let sst = syy - sy * sy / n.max(1.0);
+    let bin = log.bin;
+    let fit = |x: &dyn Fn(f64, f64, f64, f64) -> f64| {
+        let xs: Vec<(f64, f64)> = cells
+            .iter()
+            .map(|&(d, q, t, sg, m)| (x(d, q, t, sg) * bin, m))
+            .collect();
+        let sx: f64 = xs.iter().map(|p| p.0).sum();
+        let sm: f64 = xs.iter().map(|p| p.1).sum();
+        let c = if sx > 0.0 { sm / sx } else { 0.0 };
+        let pairs: Vec<(f64, f64)> = xs.iter().map(|&(x, m)| (c * x, m)).collect();
         KernelFit {
-            rate: k,
-            r2: if sst > 0.0 { 1.0 - sse / sst } else { 0.0 },
+            rate: c,
+            correlation: super::recommendations::pearson(&pairs),
             cells: cells.len(),
         }
     };
     KernelFits {
-        min: fit(&|d, q, _| d.min(q)),
-        pass: fit(&|d, q, t| d / t * (1.0 - (-q).exp())),
+        min: fit(&|d, q, _, _| d.min(q)),
+        pass: fit(&|d, q, t, sg| sg * d * q / t),
+        saturating: fit(&|d, q, t, sg| d / t * (1.0 - (-sg * q).exp())),
     }
 }
 
@@ -489,7 +512,13 @@ mod tests {
         q[0] = (59.5 / 60.0) as f32;
         d[0] = 1.0;
         a[0] = 1.0;
-        log.forecasts.push(ForecastBins { t0: 0.0, q, d, a });
+        log.forecasts.push(ForecastBins {
+            t0: 0.0,
+            q,
+            d,
+            a,
+            tau: Vec::new(),
+        });
         // The second bin lies past the run's end: not compared.
         let c = compare(&log, &obs, Window::whole(60.0));
         assert_eq!(c.by_horizon.len(), 1);
@@ -503,11 +532,12 @@ mod tests {
 
     #[test]
     fn kernel_fit_recovers_a_known_rate() {
-        // Matches = 0.5 * min(D, Q) * 60 exactly on three edge-minutes.
+        // Matches = 0.5 * min(D, Q) * 60 on three edge-minutes: Q = 1 on edge 0 all
+        // the time (a new request each time one is matched), D = 2.
         let net = Network::grid(2, 100.0, 10.0, false).unwrap();
+        let ne = net.num_edges();
         let e0 = net.edges()[0].id.clone();
         let mut events = Vec::new();
-        // Q = 1 all the time on edge 0 (a new request each time one is matched).
         events.push(ev(0.0, request("q0", &e0)));
         let mut k = 0;
         for minute in 0..3 {
@@ -525,10 +555,26 @@ mod tests {
             })
             .collect();
         let obs = ObservedEdges::new(&net, &events, samples);
-        let tau: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
-        let fits = fit_kernels(&obs, &tau, 60.0, Window::whole(180.0));
+        let mut log = ForecastLog::new(ne, 60.0, 1);
+        for m in 0..3 {
+            log.forecasts.push(ForecastBins {
+                t0: m as f64 * 60.0,
+                q: vec![0.0; ne],
+                d: vec![0.0; ne],
+                a: vec![0.0; ne],
+                tau: vec![20.0; ne],
+            });
+        }
+        let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+        let fits = fit_kernels(&log, &obs, &free, Window::whole(180.0));
         assert_eq!(fits.min.cells, 3);
         // min(D = 2, Q = 1) = 1: 30 matches a minute is 0.5 per second.
         assert!((fits.min.rate - 0.5).abs() < 1e-9, "rate {}", fits.min.rate);
+        // servable D Q / tau = 2 / 20: c = 0.5 / 0.1 = 5.
+        assert!(
+            (fits.pass.rate - 5.0).abs() < 1e-9,
+            "rate {}",
+            fits.pass.rate
+        );
     }
 }

@@ -97,10 +97,13 @@ impl RunCalibration {
             (Some(f), Some(o)) if !f.forecasts.is_empty() => Some(compare(f, o, window)),
             _ => None,
         };
-        let kernel = obs.as_ref().map(|o| {
-            let tau: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
-            fit_kernels(o, &tau, BIN, window)
-        });
+        let kernel = match (forecasts, &obs) {
+            (Some(f), Some(o)) if !f.forecasts.is_empty() => {
+                let tau: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+                Some(fit_kernels(f, o, &tau, window))
+            }
+            _ => None,
+        };
         (
             RunCalibration {
                 recommendations: recs,
@@ -293,7 +296,7 @@ pub fn read_idle(path: &Path, net: &Network) -> Result<Vec<IdleSample>, Calibrat
     Ok(out)
 }
 
-const BINS_HEADER: &str = "t0,bin_seconds,bin,edge,q,d,a";
+const BINS_HEADER: &str = "t0,bin_seconds,bin,edge,q,d,a,tau,servable";
 
 /// `forecast-bins.csv`: every forecast's per-edge bins, cells with anything in them.
 pub fn forecast_bins_csv(net: &Network, log: &ForecastLog) -> String {
@@ -303,13 +306,16 @@ pub fn forecast_bins_csv(net: &Network, log: &ForecastLog) -> String {
             for e in 0..log.ne {
                 let k = b * log.ne + e;
                 let (q, d, a) = (f.q[k], f.d[k], f.a[k]);
-                if q > 1e-4 || d > 1e-4 || a > 1e-4 {
+                // Bin 0 of every edge carries its travel time, even when empty.
+                if q > 1e-4 || d > 1e-4 || a > 1e-4 || b == 0 {
+                    let tau = f.tau.get(e).copied().unwrap_or(f32::NAN);
                     let _ = writeln!(
                         s,
-                        "{},{},{b},{},{q:.4},{d:.4},{a:.4}",
+                        "{},{},{b},{},{q:.4},{d:.4},{a:.4},{tau:.3},{:.4}",
                         f.t0,
                         log.bin,
-                        net.edges()[e].id
+                        net.edges()[e].id,
+                        log.servable.get(e).copied().unwrap_or(1.0)
                     );
                 }
             }
@@ -321,7 +327,7 @@ pub fn forecast_bins_csv(net: &Network, log: &ForecastLog) -> String {
 pub fn read_forecast_bins(path: &Path, net: &Network) -> Result<ForecastLog, CalibrationError> {
     let ne = net.num_edges();
     let mut log = ForecastLog::new(ne, BIN, 0);
-    let mut cells: Vec<(f64, usize, usize, [f32; 3])> = Vec::new();
+    let mut cells: Vec<(f64, usize, usize, [f32; 4])> = Vec::new();
     for (line, f) in rows(path, BINS_HEADER)? {
         log.bin = field(path, line, &f, 1, "bin_seconds")?;
         let b: usize = field(path, line, &f, 2, "bin")?;
@@ -339,23 +345,31 @@ pub fn read_forecast_bins(path: &Path, net: &Network) -> Result<ForecastLog, Cal
                 field(path, line, &f, 4, "q")?,
                 field(path, line, &f, 5, "d")?,
                 field(path, line, &f, 6, "a")?,
+                field(path, line, &f, 7, "tau")?,
             ],
         ));
+        if b == 0 {
+            log.servable[e.ix()] = field(path, line, &f, 8, "servable")?;
+        }
         log.bins = log.bins.max(b + 1);
     }
     let size = log.bins * ne;
-    for (t0, b, e, [q, d, a]) in cells {
+    for (t0, b, e, [q, d, a, tau]) in cells {
         if log.forecasts.last().map_or(true, |f| f.t0 != t0) {
             log.forecasts.push(ForecastBins {
                 t0,
                 q: vec![0.0; size],
                 d: vec![0.0; size],
                 a: vec![0.0; size],
+                tau: vec![f32::NAN; ne],
             });
         }
         if let Some(f) = log.forecasts.last_mut() {
             let k = b * ne + e;
             (f.q[k], f.d[k], f.a[k]) = (q, d, a);
+            if b == 0 {
+                f.tau[e] = tau;
+            }
         }
     }
     Ok(log)

@@ -155,7 +155,7 @@ pub fn outcomes(
     (out, early)
 }
 
-fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
+pub(crate) fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
     let n = xy.len();
     if n < 3 {
         return None;

@@ -202,8 +202,14 @@ impl CalibrateReport {
         }
         if let Some(k) = &c.kernel {
             wl(format!(
-                "  kernel fitted to SUMO ({} edge-minutes): min(D, Q) rate {:.3}/s (R² {:.3}); (D/tau)(1 - exp(-Q)) rate {:.3} (R² {:.3})",
-                k.min.cells, k.min.rate, k.min.r2, k.pass.rate, k.pass.r2
+                "  kernels fitted to SUMO ({} edge-minutes, the minute after each forecast): c min(D, Q): c = {:.3}/s (r {}); c servable D Q / tau: c = {:.3} (r {}); c (D / tau)(1 - exp(-servable Q)): c = {:.3} (r {})",
+                k.min.cells,
+                k.min.rate,
+                f(k.min.correlation),
+                k.pass.rate,
+                f(k.pass.correlation),
+                k.saturating.rate,
+                f(k.saturating.correlation)
             ));
         }
         wl(format!("  report in {}:", self.out.display()));

@@ -252,6 +252,7 @@ impl Wgc {
             }
         }
         let horizon = (params.objective_horizon > 0.0).then_some(params.objective_horizon);
+        let servable = model.servable.clone();
         Ok(Wgc {
             variant,
             stops: extra,
@@ -288,11 +289,14 @@ impl Wgc {
             log: CalibrationLog {
                 horizon: crate::calibration::DEFAULT_HORIZON,
                 predictions: Vec::new(),
-                forecasts: ForecastLog::new(
-                    net.num_edges(),
-                    crate::calibration::BIN,
-                    (params.horizon / crate::calibration::BIN).ceil() as usize,
-                ),
+                forecasts: ForecastLog {
+                    servable,
+                    ..ForecastLog::new(
+                        net.num_edges(),
+                        crate::calibration::BIN,
+                        (params.horizon / crate::calibration::BIN).ceil() as usize,
+                    )
+                },
             },
             predict: PathParams {
                 epsilon: 1e-6,
@@ -318,6 +322,7 @@ impl Wgc {
             q: vec![0.0; bins * ne],
             d: vec![0.0; bins * ne],
             a: vec![0.0; bins * ne],
+            tau: self.model.tau.iter().map(|&x| x as f32).collect(),
         };
         let mut count = vec![0u32; bins];
         for k in 0..=t.steps() {
