@@ -42,7 +42,11 @@ fn compare(a: &Row, b: &Row, m: Metric, lower: bool) -> Verdict {
     let (Some(x), Some(y)) = (a.get(m), b.get(m)) else {
         return Verdict::Unknown;
     };
-    let better = if lower { x.mean < y.mean } else { x.mean > y.mean };
+    let better = if lower {
+        x.mean < y.mean
+    } else {
+        x.mean > y.mean
+    };
     let tie = x.mean == y.mean;
     match (x.interval(), y.interval()) {
         _ if tie => Verdict::Overlap,
@@ -89,20 +93,21 @@ pub fn targets_markdown(rows: &[Row], seeds: usize) -> String {
             .iter()
             .filter(|r| r.strategy != StrategyKind::Wgc && !r.strategy.is_sumo_dispatch())
             .collect();
-        let best = others
-            .iter()
-            .filter(|r| r.get(m).is_some())
-            .min_by(|a, b| {
-                let v = |r: &Row| r.get(m).map_or(f64::NAN, |e| e.mean);
-                v(a).total_cmp(&v(b))
-            });
+        let best = others.iter().filter(|r| r.get(m).is_some()).min_by(|a, b| {
+            let v = |r: &Row| r.get(m).map_or(f64::NAN, |e| e.mean);
+            v(a).total_cmp(&v(b))
+        });
         let bounds: Vec<f64> = here
             .iter()
             .filter_map(|r| r.get(Metric::Bound).map(|e| e.mean))
             .collect();
         let bound = (!bounds.is_empty()).then(|| bounds.iter().sum::<f64>() / bounds.len() as f64);
         let (Some(best), Some(b)) = (best, bound) else {
-            let _ = writeln!(s, "| {fleet} | – | – | {} | | | no data | | |", wgc.show(m, seeds));
+            let _ = writeln!(
+                s,
+                "| {fleet} | – | – | {} | | | no data | | |",
+                wgc.show(m, seeds)
+            );
             continue;
         };
         let o = best.get(m).map_or(f64::NAN, |e| e.mean);
@@ -193,20 +198,56 @@ mod tests {
     fn the_rule_follows_the_bound_and_wins_need_apart_intervals() {
         let rows = vec![
             // Fleet 100: O = 100 >= 1.25 B (B = 50), goal 80: wgc ~70, apart.
-            row(StrategyKind::Wgc, 100, &[69.0, 70.0, 71.0], &[50.0, 51.0, 52.0], 50.0),
-            row(StrategyKind::Random, 100, &[99.0, 100.0, 101.0], &[40.0, 41.0, 42.0], 50.0),
+            row(
+                StrategyKind::Wgc,
+                100,
+                &[69.0, 70.0, 71.0],
+                &[50.0, 51.0, 52.0],
+                50.0,
+            ),
+            row(
+                StrategyKind::Random,
+                100,
+                &[99.0, 100.0, 101.0],
+                &[40.0, 41.0, 42.0],
+                50.0,
+            ),
             // Fleet 200: O = 110 < 1.25 B (B = 100), goal 105: wgc 104 +- 6 overlaps.
-            row(StrategyKind::Wgc, 200, &[98.0, 104.0, 110.0], &[60.0, 60.0, 60.0], 100.0),
-            row(StrategyKind::Random, 200, &[109.0, 110.0, 111.0], &[61.0, 61.0, 61.0], 100.0),
+            row(
+                StrategyKind::Wgc,
+                200,
+                &[98.0, 104.0, 110.0],
+                &[60.0, 60.0, 60.0],
+                100.0,
+            ),
+            row(
+                StrategyKind::Random,
+                200,
+                &[109.0, 110.0, 111.0],
+                &[61.0, 61.0, 61.0],
+                100.0,
+            ),
         ];
         let t = targets_markdown(&rows, 3);
         let lines: Vec<&str> = t.lines().collect();
         assert_eq!(lines.len(), 4, "{t}");
         assert!(lines[2].contains("wgc ≤ 0.8 O = 80.0"), "{}", lines[2]);
-        assert!(lines[2].contains("met (95% intervals apart)"), "{}", lines[2]);
+        assert!(
+            lines[2].contains("met (95% intervals apart)"),
+            "{}",
+            lines[2]
+        );
         assert!(lines[3].contains("wgc ≤ (O + B)/2 = 105.0"), "{}", lines[3]);
-        assert!(lines[3].contains("mean met, intervals overlap"), "{}", lines[3]);
+        assert!(
+            lines[3].contains("mean met, intervals overlap"),
+            "{}",
+            lines[3]
+        );
         // Served: 60 against random's 61 is a miss.
-        assert!(lines[3].contains("60.0 % vs 61.0 % (random): missed"), "{}", lines[3]);
+        assert!(
+            lines[3].contains("60.0 % vs 61.0 % (random): missed"),
+            "{}",
+            lines[3]
+        );
     }
 }
