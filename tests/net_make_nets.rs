@@ -28,3 +28,27 @@ fn make_nets_reproduces_the_committed_grid10() {
         "the dated header must be gone"
     );
 }
+
+#[test]
+fn make_nets_reproduces_the_committed_random_network() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rand.net.xml");
+    let status = Command::new(root.join("scripts/make-nets"))
+        .arg("--rand")
+        .arg("--output")
+        .arg(&out)
+        .status()
+        .expect("cannot run scripts/make-nets (bash and Python 3 are needed)");
+    assert!(status.success(), "scripts/make-nets --rand failed: {status}");
+    let made = std::fs::read(&out).unwrap();
+    let committed = std::fs::read(root.join("nets/rand.net.xml")).unwrap();
+    assert!(
+        made == committed,
+        "nets/rand.net.xml differs from what scripts/make-nets --rand writes now; \
+         run scripts/make-nets --rand and commit the result"
+    );
+    // The network is usable by taxis and mostly one strongly connected piece.
+    let net = wgc_sumo::net::Network::load_for_taxis(&root.join("nets/rand.net.xml")).unwrap();
+    assert!(net.num_edges() > 350, "{} edges", net.num_edges());
+}
