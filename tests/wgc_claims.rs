@@ -180,6 +180,39 @@ fn a_taxi_already_on_an_edge_is_claimed_for_what_is_left_of_it() {
     assert_eq!(table.drivers(next, 5 + m), 0.0);
 }
 
+/// A replanned taxi gives up its carried claim: taking a recorded claim back leaves
+/// the table as if only the other claims had been made (drivers, passengers taken
+/// and hazards, to round-off).
+#[test]
+fn a_recorded_claim_is_taken_back_exactly() {
+    let (net, base, a, b) = two_hot_edges(0.08);
+    let next = net.successors(a)[0];
+    let consume = Some(0.1);
+    let mut with = base.clone();
+    let (_, rec) = with.claim_from_edge_recorded(a, 10, &[next, b], 1e-9, consume);
+    with.claim(3, &[b, a], 1e-9, consume);
+    with.unclaim(rec);
+    let mut only = base.clone();
+    only.claim(3, &[b, a], 1e-9, consume);
+    // Where the two claims do not meet, nothing of the first is left.
+    for k in 0..=base.steps() {
+        let d = with.drivers(next, k) - only.drivers(next, k);
+        assert!(d.abs() < 1e-12, "step {k}: {d}");
+    }
+    // Without the other claim, the table is back to the forecast.
+    let mut alone = base.clone();
+    let (c, rec3) = alone.claim_from_edge_recorded(a, 10, &[next, b], 1e-9, consume);
+    assert!(c.consumed > 0.0 && c.cells > 0);
+    alone.unclaim(rec3);
+    for e in net.edge_indices() {
+        for k in 0..=base.steps() {
+            assert!((alone.drivers(e, k) - base.drivers(e, k)).abs() < 1e-12);
+            assert!((alone.passengers(e, k) - base.passengers(e, k)).abs() < 1e-12);
+            assert!((alone.hazard(e, k) - base.hazard(e, k)).abs() < 1e-12);
+        }
+    }
+}
+
 #[test]
 fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
     let (_, mut table, a, _) = two_hot_edges(0.05);

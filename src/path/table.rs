@@ -91,6 +91,17 @@ pub struct HazardTable {
     claim_d: Vec<f64>,
     claim_q: Vec<f64>,
     claims: usize,
+    /// What recorded claims added, (cell, to D, to Q), so they can be taken back
+    /// ([`Self::unclaim`]); `recording` while a recorded claim runs.
+    rec: Vec<(u32, f64, f64)>,
+    recording: bool,
+}
+
+/// A recorded claim: its cells in the table's record, until the next rebuild.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClaimRecord {
+    start: usize,
+    end: usize,
 }
 
 /// Below this many passengers, what a claim took is no longer carried forward.
@@ -135,6 +146,8 @@ impl HazardTable {
             v.resize(ne * stride, 0.0);
         }
         self.claims = 0;
+        self.rec.clear();
+        self.recording = false;
         self.rate.clear();
         self.rate
             .extend((0..ne).map(|e| f.pass_rate(EdgeIdx(e as u32))));
@@ -222,6 +235,51 @@ impl HazardTable {
         self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume)
     }
 
+    /// [`Self::claim_from_edge`], recorded so that [`Self::unclaim`] can take it
+    /// back exactly (a taxi replanned in this forecast period gives up its old plan).
+    pub fn claim_from_edge_recorded(
+        &mut self,
+        on: EdgeIdx,
+        left_steps: usize,
+        rest: &[EdgeIdx],
+        epsilon: f64,
+        consume: Option<f64>,
+    ) -> (Claimed, ClaimRecord) {
+        let start = self.rec.len();
+        self.recording = true;
+        let c = self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume);
+        self.recording = false;
+        (
+            c,
+            ClaimRecord {
+                start,
+                end: self.rec.len(),
+            },
+        )
+    }
+
+    /// Takes back everything a recorded claim added (drivers and passengers taken),
+    /// recomputing those cells' hazards. A record is valid until the next rebuild
+    /// and must be taken back at most once.
+    pub fn unclaim(&mut self, record: ClaimRecord) {
+        let end = record.end.min(self.rec.len());
+        for i in record.start.min(end)..end {
+            let (cell, dd, dq) = self.rec[i];
+            let cell = cell as usize;
+            self.claim_d[cell] -= dd;
+            self.claim_q[cell] -= dq;
+            // Round-off must not leave a phantom claim below zero.
+            if self.claim_d[cell].abs() < 1e-12 {
+                self.claim_d[cell] = 0.0;
+            }
+            if self.claim_q[cell].abs() < 1e-12 {
+                self.claim_q[cell] = 0.0;
+            }
+            self.refresh(cell);
+        }
+        self.claims = self.claims.saturating_sub(1);
+    }
+
     /// The walk of a claim: the partial edge `first` (edge, steps), if any, then
     /// each edge of `rest` for its tau_e.
     fn claim_legs(
@@ -258,6 +316,9 @@ impl HazardTable {
                 self.claim_q[cell] += taken;
                 let d = self.d[cell] + self.claim_d[cell];
                 let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
+                if self.recording {
+                    self.rec.push((cell as u32, s, taken));
+                }
                 if let Some(mu) = consume {
                     taken += self.extra_allocation(e, d, q, s, mu);
                 }
@@ -304,6 +365,9 @@ impl HazardTable {
             let q = self.q[cell] - self.claim_q[cell];
             let gone = missing.min(q.max(0.0));
             self.claim_q[cell] += gone;
+            if self.recording {
+                self.rec.push((cell as u32, 0.0, gone));
+            }
             self.refresh(cell);
             let d = self.d[cell] + self.claim_d[cell];
             // dA/dQ: who would have taken the missing passengers.
