@@ -40,7 +40,10 @@ fn make_nets_reproduces_the_committed_random_network() {
         .arg(&out)
         .status()
         .expect("cannot run scripts/make-nets (bash and Python 3 are needed)");
-    assert!(status.success(), "scripts/make-nets --rand failed: {status}");
+    assert!(
+        status.success(),
+        "scripts/make-nets --rand failed: {status}"
+    );
     let made = std::fs::read(&out).unwrap();
     let committed = std::fs::read(root.join("nets/rand.net.xml")).unwrap();
     assert!(

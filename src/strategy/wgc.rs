@@ -201,6 +201,9 @@ pub struct Wgc {
     /// Routed taxis of the current forecast: (taxi, the edge it is on, steps until
     /// it leaves it, index of the rest of its plan), claimed once the table is built.
     carried: Vec<(usize, EdgeIdx, usize, usize)>,
+    /// The carried claims of this forecast, by taxi, so that a taxi that is given a
+    /// new plan gives its old one up.
+    carried_rec: std::collections::HashMap<usize, crate::path::ClaimRecord>,
     /// Every prediction and forecast, for the calibration instrument.
     log: CalibrationLog,
     /// How a prediction of E[min(T, H)] is evaluated (the mean-hazard tail to H).
@@ -286,6 +289,7 @@ impl Wgc {
             cost: StrategyCost::default(),
             plans: Vec::new(),
             carried: Vec::new(),
+            carried_rec: Default::default(),
             log: CalibrationLog {
                 horizon: crate::calibration::DEFAULT_HORIZON,
                 predictions: Vec::new(),
@@ -497,14 +501,16 @@ impl Wgc {
             .forecaster
             .run(net, &self.model, &init, &rates, params)?;
         self.table.rebuild(f, self.params.hazard);
+        self.carried_rec.clear();
         for &(taxi, on, left, rest) in &self.carried {
-            self.table.claim_from_edge(
+            let (_, rec) = self.table.claim_from_edge_recorded(
                 on,
                 left,
                 &self.plans[taxi].edges[rest..],
                 self.path_params.epsilon,
                 self.params.claim_passengers.then_some(self.model.mu),
             );
+            self.carried_rec.insert(taxi, rec);
         }
         if let Search::Beam(_) = self.params.search {
             self.guide
@@ -562,6 +568,17 @@ impl Strategy for Wgc {
             };
         };
         let started = std::time::Instant::now();
+        // A taxi given a new plan (not an extension of its current one) gives up
+        // the claim its old plan carried into this forecast.
+        let extends = self
+            .plans
+            .get(taxi)
+            .is_some_and(|p| p.edges.last() == Some(&at_edge));
+        if !extends {
+            if let Some(rec) = self.carried_rec.remove(&taxi) {
+                self.table.unclaim(rec);
+            }
+        }
         // Past the horizon the table holds its last state; clamp to stay inside.
         let start_time = (now - t0).clamp(0.0, self.params.horizon);
         let q = Query {
