@@ -3,6 +3,7 @@
 
 mod demand_support;
 
+use wgc_sumo::cosim::TaxiIdx;
 use wgc_sumo::demand::Demand;
 use wgc_sumo::net::{EdgeIdx, Network};
 use wgc_sumo::scenario::{CruiseParams, EdgePick, Scenario};
@@ -31,6 +32,10 @@ fn setup(hotspots: EdgePick) -> (Network, Demand, Scenario) {
     (net, d, s)
 }
 
+fn free_flow(net: &Network) -> Vec<f64> {
+    net.edges().iter().map(|e| e.free_flow_time()).collect()
+}
+
 fn e(net: &Network, id: &str) -> EdgeIdx {
     net.edge_by_id(id).unwrap()
 }
@@ -38,16 +43,18 @@ fn e(net: &Network, id: &str) -> EdgeIdx {
 #[test]
 fn every_path_is_drivable_and_avoids_u_turns() {
     let (net, d, s) = setup(EdgePick::Count(8));
+    let tt = free_flow(&net);
     let ctx = StrategyCtx {
         net: &net,
         demand: &d,
+        travel_time: &tt,
     };
     for name in BASELINES {
         let mut st = baseline(name, &s, &net, &d);
-        assert_eq!(st.name(), name.name());
-        assert!(!st.wants_observation(0.0));
+        assert_eq!(st.kind(), name);
+        assert!(!st.wants_snapshot(0.0));
         for at in net.edge_indices() {
-            let r = st.recommend(&ctx, 0, at, 100.0);
+            let r = st.recommend_one(&ctx, TaxiIdx(0), at, 100.0).unwrap();
             assert_eq!(r.path.len(), 4, "{name} from {}", net.edge(at).id);
             assert!(
                 is_valid_path(&net, at, &r.path),
@@ -77,16 +84,22 @@ fn every_path_is_drivable_and_avoids_u_turns() {
 #[test]
 fn same_seed_same_paths() {
     let (net, d, s) = setup(EdgePick::Count(8));
+    let tt = free_flow(&net);
     let ctx = StrategyCtx {
         net: &net,
         demand: &d,
+        travel_time: &tt,
     };
     let run = |name: StrategyKind, seed: u64| {
         let mut sc = s.clone();
         sc.run.seed = seed;
         let mut st = baseline(name, &sc, &net, &d);
         net.edge_indices()
-            .map(|at| st.recommend(&ctx, at.ix(), at, at.ix() as f64).path)
+            .map(|at| {
+                st.recommend_one(&ctx, TaxiIdx(at.0), at, at.ix() as f64)
+                    .unwrap()
+                    .path
+            })
             .collect::<Vec<_>>()
     };
     for name in BASELINES {
@@ -98,9 +111,11 @@ fn same_seed_same_paths() {
 #[test]
 fn random_walk_uses_every_turn() {
     let (net, d, _) = setup(EdgePick::Count(8));
+    let tt = free_flow(&net);
     let ctx = StrategyCtx {
         net: &net,
         demand: &d,
+        travel_time: &tt,
     };
     let p = CruiseParams {
         path_len: 1,
@@ -110,7 +125,7 @@ fn random_walk_uses_every_turn() {
     let at = e(&net, "B1B2");
     let mut seen = std::collections::BTreeSet::new();
     for _ in 0..200 {
-        seen.insert(st.recommend(&ctx, 0, at, 0.0).path[0]);
+        seen.insert(st.recommend_one(&ctx, TaxiIdx(0), at, 0.0).unwrap().path[0]);
     }
     // Right, straight, left and the U-turn.
     assert_eq!(seen.len(), net.successors(at).len());
@@ -120,12 +135,16 @@ fn random_walk_uses_every_turn() {
 #[test]
 fn greedy_takes_the_highest_rate() {
     let (net, d, _) = setup(EdgePick::Edges(vec!["B2C2".into()]));
+    let tt = free_flow(&net);
     let ctx = StrategyCtx {
         net: &net,
         demand: &d,
+        travel_time: &tt,
     };
     let mut st = Greedy::new(&CruiseParams::default(), 1);
-    let r = st.recommend(&ctx, 0, e(&net, "B1B2"), 0.0);
+    let r = st
+        .recommend_one(&ctx, TaxiIdx(0), e(&net, "B1B2"), 0.0)
+        .unwrap();
     assert_eq!(net.edge(r.path[0]).id, "B2C2");
     // Each later edge is the best turn from the one before.
     let mut prev = r.path[0];
@@ -144,9 +163,11 @@ fn greedy_takes_the_highest_rate() {
 #[test]
 fn hotspot_heads_for_the_hotspot_then_circles_it() {
     let (net, d, _) = setup(EdgePick::Edges(vec!["E4E5".into()]));
+    let tt = free_flow(&net);
     let ctx = StrategyCtx {
         net: &net,
         demand: &d,
+        travel_time: &tt,
     };
     let mut st = HotspotGuided::new(&CruiseParams::default(), &net, &d, 1);
     let hot = e(&net, "E4E5");
@@ -155,7 +176,7 @@ fn hotspot_heads_for_the_hotspot_then_circles_it() {
     let mut at = e(&net, "A0A1");
     let mut trail: Vec<EdgeIdx> = Vec::new();
     while trail.len() < 60 {
-        let r = st.recommend(&ctx, 0, at, 0.0);
+        let r = st.recommend_one(&ctx, TaxiIdx(0), at, 0.0).unwrap();
         assert!(is_valid_path(&net, at, &r.path));
         trail.extend(&r.path);
         at = *r.path.last().unwrap();
@@ -178,8 +199,9 @@ fn hotspot_heads_for_the_hotspot_then_circles_it() {
     let ctx = StrategyCtx {
         net: &net,
         demand: &none,
+        travel_time: &tt,
     };
-    let r = st.recommend(&ctx, 0, hot, 0.0);
+    let r = st.recommend_one(&ctx, TaxiIdx(0), hot, 0.0).unwrap();
     assert_eq!(r.path.len(), 4);
     assert!(is_valid_path(&net, hot, &r.path));
 }
@@ -209,12 +231,18 @@ fn dead_end_gives_an_empty_path() {
     let d = Demand::resolve(&Scenario::default(), &grid, "g").unwrap();
     // A line has no strongly connected part to put demand on; the random walk
     // never reads the demand, so any will do.
+    let tt = free_flow(&net);
     let ctx = StrategyCtx {
         net: &net,
         demand: &d,
+        travel_time: &tt,
     };
     let mut st = RandomWalk::new(&CruiseParams::default(), 1);
-    let r = st.recommend(&ctx, 0, EdgeIdx(0), 0.0);
+    let r = st.recommend_one(&ctx, TaxiIdx(0), EdgeIdx(0), 0.0).unwrap();
     assert_eq!(r.path, vec![EdgeIdx(1)]);
-    assert!(st.recommend(&ctx, 0, EdgeIdx(1), 0.0).path.is_empty());
+    assert!(st
+        .recommend_one(&ctx, TaxiIdx(0), EdgeIdx(1), 0.0)
+        .unwrap()
+        .path
+        .is_empty());
 }

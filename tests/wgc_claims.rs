@@ -220,6 +220,7 @@ fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
 
 mod demand_support;
 
+use wgc_sumo::cosim::TaxiIdx;
 use wgc_sumo::demand::Demand;
 use wgc_sumo::scenario::Scenario;
 use wgc_sumo::strategy::{is_valid_path, IdleAt, Snapshot, Strategy, StrategyCtx, Wgc};
@@ -232,9 +233,11 @@ fn taxis_asking_together_spread_out_only_with_claims() {
     let net = demand_support::grid10();
     let s = Scenario::default();
     let demand = Demand::resolve(&s, &net, "grid10").unwrap();
+    let tt: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
     let ctx = StrategyCtx {
         net: &net,
         demand: &demand,
+        travel_time: &tt,
     };
     let ne = net.num_edges();
     let at = net.edge_by_id("E4E5").unwrap();
@@ -251,7 +254,7 @@ fn taxis_asking_together_spread_out_only_with_claims() {
         let edge = if i < 10 { at } else { EdgeIdx((i % ne) as u32) };
         obs.idle_on_edge[edge.ix()] += 1;
         obs.idle_exits.push(IdleAt {
-            taxi: i,
+            taxi: TaxiIdx(i as u32),
             edge,
             exit_after: 20.0,
         });
@@ -261,10 +264,13 @@ fn taxis_asking_together_spread_out_only_with_claims() {
         p.claims = claims;
         p.horizon = 300.0; // enough for 8 edges; keeps the debug test fast
         let mut wgc = Wgc::new(&p, &net, &demand).unwrap();
-        assert!(wgc.wants_observation(obs.time));
-        wgc.observe(&ctx, &obs);
+        assert!(wgc.wants_snapshot(obs.time));
+        wgc.observe(&ctx, &obs).unwrap();
         (0..10)
-            .map(|taxi| wgc.recommend(&ctx, taxi, at, obs.time + 20.0))
+            .map(|taxi| {
+                wgc.recommend_one(&ctx, TaxiIdx(taxi), at, obs.time + 20.0)
+                    .unwrap()
+            })
             .collect::<Vec<_>>()
     };
     let frozen = ask(false);

@@ -1,14 +1,18 @@
-//! En-route matching, the paper's A_e = min(D_e, Q_e) made concrete: a passenger
-//! waiting on edge e goes to an idle taxi on e that can still stop for them, the
-//! nearest such taxi first, and no reservation or taxi is used twice.
+//! Step 4, match en route: the paper's A_e = min(D_e, Q_e) made concrete. A
+//! passenger waiting on edge e goes to an idle taxi on e that can still stop for
+//! them, the nearest such taxi first, and no reservation or taxi is used twice
+//! ([`match_en_route`], pure); [`match_waiting`] turns the pairs into dispatches.
 
-use crate::net::EdgeIdx;
+use super::act::{Intent, Pending};
+use super::book::{Book, ReqIdx, ReqState, TaxiIdx};
+use crate::backend::Action;
+use crate::events::{EventKind, EventLog, EventsError};
+use crate::net::{EdgeIdx, Network};
 
 /// An idle, cruising taxi as the matcher needs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IdleTaxi {
-    /// Caller's index of the taxi (position in its own table).
-    pub taxi: usize,
+    pub taxi: TaxiIdx,
     pub edge: EdgeIdx,
     /// Metres from the start of the edge.
     pub pos: f64,
@@ -17,8 +21,7 @@ pub struct IdleTaxi {
 /// A passenger waiting for a match.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Waiting {
-    /// Caller's index of the request.
-    pub request: usize,
+    pub request: ReqIdx,
     pub edge: EdgeIdx,
     /// Where the passenger stands, metres from the start of the edge.
     pub pos: f64,
@@ -34,7 +37,7 @@ pub fn match_en_route(
     taxis: &[IdleTaxi],
     waiting: &[Waiting],
     margin: f64,
-    out: &mut Vec<(usize, usize)>,
+    out: &mut Vec<(TaxiIdx, ReqIdx)>,
 ) {
     out.clear();
     if taxis.is_empty() || waiting.is_empty() {
@@ -74,20 +77,99 @@ pub fn match_en_route(
     }
 }
 
+/// Pairs waiting passengers that have a reservation with idle taxis on their edge
+/// (at least `margin` metres behind them) and queues a dispatch for each pair;
+/// the book shows them matched until SUMO refuses.
+pub fn match_waiting(
+    book: &mut Book,
+    net: &Network,
+    now: f64,
+    margin: f64,
+    log: &mut EventLog,
+    pending: &mut Pending,
+    pairs: &mut Vec<(TaxiIdx, ReqIdx)>,
+) -> Result<(), EventsError> {
+    let taxis: Vec<IdleTaxi> = book
+        .taxis()
+        .filter(|(_, t)| t.is_idle())
+        .filter_map(|(i, t)| {
+            t.road.map(|edge| IdleTaxi {
+                taxi: i,
+                edge,
+                pos: t.pos,
+            })
+        })
+        .collect();
+    let waiting: Vec<Waiting> = book
+        .open
+        .iter()
+        .filter_map(|&r| {
+            let req = &book[r];
+            match (req.state, &req.reservation) {
+                (ReqState::Waiting { since }, Some(_)) => Some(Waiting {
+                    request: r,
+                    edge: req.edge,
+                    pos: req.pos,
+                    since,
+                }),
+                _ => None,
+            }
+        })
+        .collect();
+    match_en_route(&taxis, &waiting, margin, pairs);
+    for &(ti, r) in pairs.iter() {
+        let since = match book[r].state {
+            ReqState::Waiting { since } => since,
+            _ => continue,
+        };
+        let res = book[r].reservation.clone().unwrap_or_default();
+        book[r].state = ReqState::Matched { taxi: ti };
+        let (edge, person) = (net.edge(book[r].edge).id.clone(), book[r].id.clone());
+        let taxi = &mut book[ti];
+        taxi.dispatched = true;
+        taxi.needs_path = false;
+        taxi.route = None;
+        taxi.customers.push(r);
+        pending.push(
+            Action::DispatchTaxi {
+                veh: taxi.id.clone(),
+                reservations: vec![res.clone()],
+            },
+            Intent::Dispatch {
+                taxi: ti,
+                req: r,
+                since,
+            },
+        );
+        let (id, odometer) = (taxi.id.clone(), taxi.odometer);
+        log.log(
+            now,
+            EventKind::Match {
+                taxi: id,
+                reservation: res,
+                person,
+                edge,
+                odometer,
+            },
+        )?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn t(taxi: usize, edge: u32, pos: f64) -> IdleTaxi {
+    fn t(taxi: u32, edge: u32, pos: f64) -> IdleTaxi {
         IdleTaxi {
-            taxi,
+            taxi: TaxiIdx(taxi),
             edge: EdgeIdx(edge),
             pos,
         }
     }
-    fn w(request: usize, edge: u32, pos: f64, since: f64) -> Waiting {
+    fn w(request: u32, edge: u32, pos: f64, since: f64) -> Waiting {
         Waiting {
-            request,
+            request: ReqIdx(request),
             edge: EdgeIdx(edge),
             pos,
             since,
@@ -107,12 +189,12 @@ mod tests {
         match_en_route(&taxis, &waiting, 30.0, &mut out);
         // Request 2 (oldest, at 30 m) needs a taxi at <= 0 m: none. Request 1 next gets
         // taxi 1 (150 m; taxi 2 at 190 m is too close), request 0 gets taxi 0.
-        assert_eq!(out, vec![(1, 1), (0, 0)]);
+        assert_eq!(out, vec![(TaxiIdx(1), ReqIdx(1)), (TaxiIdx(0), ReqIdx(0))]);
     }
 
     #[test]
     fn no_taxis_or_no_passengers_gives_no_match() {
-        let mut out = vec![(9, 9)];
+        let mut out = vec![(TaxiIdx(9), ReqIdx(9))];
         match_en_route(&[], &[w(0, 0, 100.0, 0.0)], 30.0, &mut out);
         assert!(out.is_empty());
         match_en_route(&[t(0, 0, 0.0)], &[], 30.0, &mut out);
@@ -121,12 +203,12 @@ mod tests {
 
     #[test]
     fn matches_never_exceed_min_of_drivers_and_queue_per_edge() {
-        let taxis: Vec<IdleTaxi> = (0..5).map(|i| t(i, 7, i as f64)).collect();
-        let waiting: Vec<Waiting> = (0..8).map(|i| w(i, 7, 300.0, i as f64)).collect();
+        let taxis: Vec<IdleTaxi> = (0..5).map(|i| t(i, 7, f64::from(i))).collect();
+        let waiting: Vec<Waiting> = (0..8).map(|i| w(i, 7, 300.0, f64::from(i))).collect();
         let mut out = Vec::new();
         match_en_route(&taxis, &waiting, 30.0, &mut out);
         assert_eq!(out.len(), 5);
-        let mut ts: Vec<usize> = out.iter().map(|p| p.0).collect();
+        let mut ts: Vec<TaxiIdx> = out.iter().map(|p| p.0).collect();
         ts.sort();
         ts.dedup();
         assert_eq!(ts.len(), 5);

@@ -1,13 +1,25 @@
-//! The co-simulation: observe SUMO, estimate, forecast, recommend, match en route,
-//! abandon, act ([`controller`]), driven to the end of a run ([`run`]).
+//! The co-simulation: one step at a time ([`controller`], whose steps each have a
+//! module: [`observe`], [`assign`], [`abandon`], [`matching`], [`estimate`],
+//! [`recommend`] with [`route`], [`act`]), driven to the end of a run ([`run`]).
+//! The book of taxis and requests is [`book`].
 
+pub mod abandon;
+pub mod act;
+pub mod assign;
+pub mod book;
 pub mod controller;
-pub mod fleet;
+pub mod estimate;
 pub mod matching;
+pub mod observe;
+pub mod recommend;
 mod report;
 mod request;
+pub mod route;
 pub mod run;
 pub mod sumocfg;
+
+pub use book::{Book, ReqIdx, TaxiIdx};
+pub use route::MIN_AHEAD;
 
 use std::path::PathBuf;
 
@@ -54,6 +66,12 @@ pub enum RunError {
     Demand(#[from] crate::demand::DemandError),
     #[error(transparent)]
     Strategy(#[from] crate::strategy::StrategyError),
+    #[error("strategy {strategy} answered {answered} of {asked} asks")]
+    Answers {
+        strategy: crate::strategy::StrategyKind,
+        asked: usize,
+        answered: usize,
+    },
     #[error("WGC forecast")]
     Forecast(#[from] crate::forecast::ForecastError),
     #[error("SUMO")]

@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use super::book::Book;
 use super::controller::{Controller, Mode};
-use super::fleet::Book;
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, Simulation};
@@ -219,7 +219,7 @@ fn simulate<S: Simulation>(
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
-        for t in &ctl.book.taxis {
+        for (_, t) in ctl.book.taxis() {
             ctl.log.log(
                 reached,
                 EventKind::TaxiEnd {

@@ -11,7 +11,10 @@
 //! - backward, [`Dijkstra::to_node`]: for one target node `u`, the least time from
 //!   the end of every edge `e` to reach `u`. This is the paper's trip duration
 //!   tau_eu (a passenger picked up on `e` travels to `u`) for a few popular
-//!   destinations, without an all-pairs matrix.
+//!   destinations, without an all-pairs matrix;
+//! - backward from a set of edges, [`Dijkstra::to_edges`]: the least time from
+//!   every edge to the nearest of them (the hotspot baseline's guide), over the
+//!   turns a caller allows.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -157,9 +160,39 @@ impl Dijkstra {
         &self.edge_time
     }
 
+    /// For a set of target edges: for every edge `e`, the least time from entering
+    /// `e` to entering one of `targets` (0 for a target; `f64::INFINITY` where none
+    /// can be reached), taking only the turns `turn_ok(from, to)` allows. The
+    /// search runs over the reversed turns from all targets at once.
+    pub fn to_edges(
+        &mut self,
+        net: &Network,
+        targets: &[EdgeIdx],
+        cost: impl Fn(EdgeIdx) -> f64,
+        mut turn_ok: impl FnMut(EdgeIdx, EdgeIdx) -> bool,
+    ) -> &[f64] {
+        self.reset(net);
+        for &t in targets {
+            self.offer(t, 0.0);
+        }
+        while let Some(Entry { time, edge }) = self.heap.pop() {
+            let s = EdgeIdx(edge);
+            if time > self.edge_time[s.ix()] {
+                continue;
+            }
+            for &p in net.predecessors(s) {
+                if turn_ok(p, s) {
+                    self.offer(p, time + cost(p));
+                }
+            }
+        }
+        &self.edge_time
+    }
+
     /// Per edge, the result of the last search: for [`Dijkstra::from_origin`] the
     /// least time to reach the end of the edge; for [`Dijkstra::to_node`] the least
-    /// time from its end to the target.
+    /// time from its end to the target; for [`Dijkstra::to_edges`] the least time
+    /// from entering it to entering a target.
     pub fn edge_times(&self) -> &[f64] {
         &self.edge_time
     }

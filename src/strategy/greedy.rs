@@ -7,14 +7,16 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{strategy_rng, turns, Recommendation, Strategy, StrategyCtx};
+use super::{
+    one_by_one, strategy_rng, walk, Ask, Recommendation, Strategy, StrategyCtx, StrategyError,
+    StrategyKind,
+};
 use crate::net::EdgeIdx;
 use crate::scenario::CruiseParams;
 
 pub struct Greedy {
     params: CruiseParams,
     rng: ChaCha8Rng,
-    scratch: Vec<EdgeIdx>,
     best: Vec<EdgeIdx>,
 }
 
@@ -23,52 +25,39 @@ impl Greedy {
         Greedy {
             params: params.clone(),
             rng: strategy_rng(seed),
-            scratch: Vec::new(),
             best: Vec::new(),
         }
     }
 }
 
 impl Strategy for Greedy {
-    fn name(&self) -> &str {
-        "greedy"
+    fn kind(&self) -> StrategyKind {
+        StrategyKind::Greedy
     }
 
     fn recommend(
         &mut self,
         ctx: &StrategyCtx,
-        _taxi: usize,
-        at_edge: EdgeIdx,
-        now: f64,
-    ) -> Recommendation {
-        let mut path = Vec::with_capacity(self.params.path_len);
-        let mut cur = at_edge;
-        // The taxi is somewhere on `at_edge`; count from its end.
-        let mut t = now;
-        for _ in 0..self.params.path_len {
-            turns(ctx.net, &self.params, cur, &mut self.scratch);
-            if self.scratch.is_empty() {
-                break;
-            }
-            let mut top = f64::NEG_INFINITY;
-            self.best.clear();
-            for &s in &self.scratch {
-                let r = ctx.demand.rate(s, t);
-                if r > top {
-                    top = r;
-                    self.best.clear();
+        asks: &[Ask],
+    ) -> Result<Vec<Recommendation>, StrategyError> {
+        let (rng, best) = (&mut self.rng, &mut self.best);
+        one_by_one(ctx, asks, |ctx, _taxi, from, at| {
+            let path = walk(ctx.net, &self.params, from, at, |turns, t| {
+                let mut top = f64::NEG_INFINITY;
+                best.clear();
+                for &s in turns {
+                    let r = ctx.demand.rate(s, t);
+                    if r > top {
+                        top = r;
+                        best.clear();
+                    }
+                    if r == top {
+                        best.push(s);
+                    }
                 }
-                if r == top {
-                    self.best.push(s);
-                }
-            }
-            cur = self.best[self.rng.random_range(0..self.best.len())];
-            t += ctx.net.edge(cur).free_flow_time();
-            path.push(cur);
-        }
-        Recommendation {
-            path,
-            expected_alloc: None,
-        }
+                best[rng.random_range(0..best.len())]
+            });
+            Ok(Recommendation::path(path, None))
+        })
     }
 }

@@ -1,11 +1,14 @@
-//! Cruising strategies: where an idle taxi should drive next. A strategy answers
-//! with a short path of edges that follows SUMO's connections from the taxi's edge;
-//! the co-simulation loop appends it to the taxi's route and asks again when the
-//! taxi nears its end unmatched.
+//! Cruising strategies: where an idle taxi should drive next. Each step the
+//! controller hands a strategy every idle taxi that asks ([`Ask`]: it just became
+//! idle, or nears the end of its path unmatched) in one [`Strategy::recommend`]
+//! call; the answer for each is a short path of edges following SUMO's
+//! connections, which the controller appends to the taxi's route. How to add a
+//! strategy: CONTRIBUTING.md.
 //!
 //! Baselines of the paper's section "Baseline Strategies": [`RandomWalk`],
-//! [`Greedy`], [`HotspotGuided`]. WGC itself implements the same trait and uses the
-//! [`Strategy::observe`] hook to forecast from the observed state.
+//! [`Greedy`], [`HotspotGuided`], each a walk ([`walk`]) with its own choice of
+//! turn. WGC implements the same trait and uses [`Strategy::observe`] to forecast
+//! from the controller's [`Snapshot`].
 
 mod greedy;
 mod hotspot;
@@ -22,16 +25,21 @@ pub use wgc::{trip_end_support, Wgc, TRIP_END_SUPPORT};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::cosim::TaxiIdx;
 use crate::demand::Demand;
 use crate::forecast::ForecastError;
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::scenario::{CruiseParams, Scenario};
 
-/// What every strategy may read: the network and the demand model.
+/// What every strategy may read: the network, the demand model, and the
+/// controller's current travel time per edge (free flow until a snapshot has
+/// measured SUMO's congestion).
 #[derive(Debug, Clone, Copy)]
 pub struct StrategyCtx<'a> {
     pub net: &'a Network,
     pub demand: &'a Demand,
+    /// Seconds per edge, indexed by `EdgeIdx`.
+    pub travel_time: &'a [f64],
 }
 
 /// An occupied taxi as the forecast sees it: where and when it will drop off.
@@ -64,20 +72,85 @@ pub struct Snapshot {
 /// An idle taxi as observed: which one, on which edge, and when it leaves it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IdleAt {
-    /// The controller's dense taxi index (as in [`Strategy::recommend`]).
-    pub taxi: usize,
+    pub taxi: TaxiIdx,
     pub edge: EdgeIdx,
     /// Seconds until it leaves `edge`.
     pub exit_after: f64,
 }
 
-/// A strategy's answer: the next edges (the first is a successor of the taxi's
-/// edge; empty only when the edge has no successor) and, if the strategy predicts
-/// one, E\[T_alloc\] along it in seconds.
+/// What a strategy made of a [`Snapshot`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Observed {
+    /// Taken in (a forecast made, or nothing to do).
+    Used,
+    /// It could not be used (a forecast failed); the strategy goes on with what it
+    /// had. The controller counts it as a fallback.
+    KeptPrevious { why: String },
+}
+
+/// Why an idle taxi asks for a path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AskReason {
+    /// It just entered the network or dropped a passenger off.
+    BecameIdle,
+    /// It nears the end of its path unmatched.
+    PathEnding,
+    /// The strategy asked to replan taxis still on a path ([`Strategy::replan`]).
+    Replan,
+}
+
+/// One idle taxi asking for a path: it leaves edge `from` at time `at`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ask {
+    pub taxi: TaxiIdx,
+    /// The edge the path starts after: the taxi's edge, or the last it is
+    /// committed to.
+    pub from: EdgeIdx,
+    /// When the taxi is expected to leave `from`, simulated seconds.
+    pub at: f64,
+    pub why: AskReason,
+    /// Edges the path should have at least, so that SUMO keeps enough edges ahead
+    /// of the taxi ([`crate::cosim::MIN_AHEAD`]); [`one_by_one`] asks again from the
+    /// end of a shorter path.
+    pub min_edges: usize,
+}
+
+/// A strategy's answer to one [`Ask`]: the next edges (the first a successor of
+/// `from`) and, if the strategy predicts one, E\[T_alloc\] along them in seconds.
+/// An empty path means no recommendation: the controller leaves the taxi to SUMO
+/// for a while and counts a fallback; `none_because` says why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recommendation {
     pub path: Vec<EdgeIdx>,
     pub expected_alloc: Option<f64>,
+    pub none_because: Option<String>,
+}
+
+impl Recommendation {
+    pub fn path(path: Vec<EdgeIdx>, expected_alloc: Option<f64>) -> Recommendation {
+        Recommendation {
+            path,
+            expected_alloc,
+            none_because: None,
+        }
+    }
+
+    /// No path, and why.
+    pub fn none(why: impl Into<String>) -> Recommendation {
+        Recommendation {
+            path: Vec::new(),
+            expected_alloc: None,
+            none_because: Some(why.into()),
+        }
+    }
+}
+
+/// A strategy's request to replan, at the step it is made: every idle taxi still
+/// following a path asks again ([`AskReason::Replan`]), keeping the edge it is on
+/// and `keep` more edges of its path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Replan {
+    pub keep: usize,
 }
 
 /// Work a strategy did in a run, for the run's report and the benchmarks.
@@ -89,41 +162,118 @@ pub struct StrategyCost {
     pub query_seconds: f64,
 }
 
-/// A cruising strategy.
+/// A cruising strategy. Every call is at one step of the co-simulation, in this
+/// order: [`Strategy::wants_snapshot`] and [`Strategy::observe`] (when it wants
+/// one), [`Strategy::replan`], then [`Strategy::recommend`] once with every taxi
+/// that asks in the step. An `Err` ends the run; a fallback the strategy can
+/// survive is an [`Observed::KeptPrevious`] or an empty [`Recommendation`].
 pub trait Strategy {
-    /// The `--strategy` name.
-    fn name(&self) -> &str;
+    fn kind(&self) -> StrategyKind;
 
-    /// Whether the strategy wants [`Strategy::observe`] called at `now`; the loop
-    /// builds a [`Snapshot`] only then. The baselines never do.
-    fn wants_observation(&self, _now: f64) -> bool {
+    /// Whether the strategy wants a [`Snapshot`] at `now`; the controller builds
+    /// one only then. The baselines never do.
+    fn wants_snapshot(&self, _now: f64) -> bool {
         false
     }
 
-    /// The observed state, at the times the strategy asked for.
-    fn observe(&mut self, _ctx: &StrategyCtx, _obs: &Snapshot) {}
+    /// The estimated state, at the times the strategy asked for.
+    fn observe(&mut self, _ctx: &StrategyCtx, _snap: &Snapshot) -> Result<Observed, StrategyError> {
+        Ok(Observed::Used)
+    }
+
+    /// Whether idle taxis still on a path should ask again now.
+    fn replan(&mut self, _now: f64) -> Option<Replan> {
+        None
+    }
+
+    /// A path for every ask, in the asks' order (one answer each). The asks come in
+    /// the controller's taxi order; a strategy may assign them jointly. Baselines
+    /// answer [`one_by_one`].
+    fn recommend(
+        &mut self,
+        ctx: &StrategyCtx,
+        asks: &[Ask],
+    ) -> Result<Vec<Recommendation>, StrategyError>;
 
     /// What the strategy's own computation cost so far, if it tracks it.
     fn cost(&self) -> Option<StrategyCost> {
         None
     }
 
-    /// The next edges for idle `taxi` (the controller's dense taxi index) on
-    /// `at_edge` at time `now`.
-    fn recommend(
+    /// One taxi's path from `from` at `at`, as a batch of one (for tests and
+    /// offline use).
+    fn recommend_one(
         &mut self,
         ctx: &StrategyCtx,
-        taxi: usize,
-        at_edge: EdgeIdx,
-        now: f64,
-    ) -> Recommendation;
+        taxi: TaxiIdx,
+        from: EdgeIdx,
+        at: f64,
+    ) -> Result<Recommendation, StrategyError> {
+        let ask = Ask {
+            taxi,
+            from,
+            at,
+            why: AskReason::BecameIdle,
+            min_edges: 1,
+        };
+        let mut r = self.recommend(ctx, &[ask])?;
+        Ok(r.pop().unwrap_or_else(|| Recommendation::none("no answer")))
+    }
+}
+
+/// Answers the asks one at a time, in order: `next(ctx, taxi, from, at)` gives a
+/// taxi's next edges; a path shorter than the ask's `min_edges` is extended by
+/// asking again from its end (at the time the taxi gets there, by `ctx`'s travel
+/// times) until it is long enough or no more comes. The first answer's
+/// E\[T_alloc\] is the recommendation's.
+pub fn one_by_one(
+    ctx: &StrategyCtx,
+    asks: &[Ask],
+    mut next: impl FnMut(&StrategyCtx, TaxiIdx, EdgeIdx, f64) -> Result<Recommendation, StrategyError>,
+) -> Result<Vec<Recommendation>, StrategyError> {
+    asks.iter()
+        .map(|a| {
+            let mut rec = next(ctx, a.taxi, a.from, a.at)?;
+            while !rec.path.is_empty() && rec.path.len() < a.min_edges {
+                let last = *rec.path.last().expect("not empty");
+                let at = a.at
+                    + rec
+                        .path
+                        .iter()
+                        .map(|e| ctx.travel_time[e.ix()])
+                        .sum::<f64>();
+                let more = next(ctx, a.taxi, last, at)?;
+                if more.path.is_empty() {
+                    break;
+                }
+                rec.path.extend_from_slice(&more.path);
+            }
+            Ok(rec)
+        })
+        .collect()
 }
 
 #[derive(Debug, thiserror::Error)]
 pub enum StrategyError {
     /// WGC's forecast model could not be built from the network and the demand.
     #[error("WGC forecast model")]
-    Model(#[from] ForecastError),
+    Model(#[source] ForecastError),
+    /// WGC's first forecast failed: with no forecast at all, WGC would only
+    /// leave taxis to SUMO's random circling while the results say `wgc`.
+    #[error("WGC's first forecast (t = {time} s) failed")]
+    FirstForecast {
+        time: f64,
+        #[source]
+        source: ForecastError,
+    },
+    /// The path search failed in a way no input should cause.
+    #[error("WGC path search from edge {from} at t = {time} s")]
+    Path {
+        from: String,
+        time: f64,
+        #[source]
+        source: crate::path::PathError,
+    },
 }
 
 /// Random stream of the strategies' own draws (demand uses streams 1 to 4).
@@ -147,7 +297,7 @@ pub fn build(
     let seed = scenario.run.seed;
     let p = &scenario.strategy;
     Ok(Some(match kind {
-        StrategyKind::Wgc => Box::new(Wgc::new(&p.wgc, net, demand)?),
+        StrategyKind::Wgc => Box::new(Wgc::new(&p.wgc, net, demand).map_err(StrategyError::Model)?),
         StrategyKind::Random => Box::new(RandomWalk::new(&p.random, seed)),
         StrategyKind::Greedy => Box::new(Greedy::new(&p.greedy, seed)),
         StrategyKind::Hotspot => Box::new(HotspotGuided::new(&p.hotspot, net, demand, seed)),
@@ -174,6 +324,32 @@ pub fn turns(net: &Network, params: &CruiseParams, e: EdgeIdx, out: &mut Vec<Edg
     if out.is_empty() {
         out.extend_from_slice(succ);
     }
+}
+
+/// A cruising walk of `params.path_len` edges from the end of `from`, entered at
+/// time `at`: at each junction `choose(turns, t)` picks one of the [`turns`] (never
+/// empty), `t` being when the taxi enters it at free flow. Stops early at a dead end.
+/// The baselines are this walk with their own choice.
+pub fn walk(
+    net: &Network,
+    params: &CruiseParams,
+    from: EdgeIdx,
+    at: f64,
+    mut choose: impl FnMut(&[EdgeIdx], f64) -> EdgeIdx,
+) -> Vec<EdgeIdx> {
+    let mut path = Vec::with_capacity(params.path_len);
+    let mut options = Vec::new();
+    let (mut cur, mut t) = (from, at);
+    for _ in 0..params.path_len {
+        turns(net, params, cur, &mut options);
+        if options.is_empty() {
+            break;
+        }
+        cur = choose(&options, t);
+        t += net.edge(cur).free_flow_time();
+        path.push(cur);
+    }
+    path
 }
 
 /// Checks that `path` can be driven from `at`: each edge a SUMO connection from the

@@ -4,14 +4,15 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{strategy_rng, turns, Recommendation, Strategy, StrategyCtx};
-use crate::net::EdgeIdx;
+use super::{
+    one_by_one, strategy_rng, walk, Ask, Recommendation, Strategy, StrategyCtx, StrategyError,
+    StrategyKind,
+};
 use crate::scenario::CruiseParams;
 
 pub struct RandomWalk {
     params: CruiseParams,
     rng: ChaCha8Rng,
-    scratch: Vec<EdgeIdx>,
 }
 
 impl RandomWalk {
@@ -19,36 +20,26 @@ impl RandomWalk {
         RandomWalk {
             params: params.clone(),
             rng: strategy_rng(seed),
-            scratch: Vec::new(),
         }
     }
 }
 
 impl Strategy for RandomWalk {
-    fn name(&self) -> &str {
-        "random"
+    fn kind(&self) -> StrategyKind {
+        StrategyKind::Random
     }
 
     fn recommend(
         &mut self,
         ctx: &StrategyCtx,
-        _taxi: usize,
-        at_edge: EdgeIdx,
-        _now: f64,
-    ) -> Recommendation {
-        let mut path = Vec::with_capacity(self.params.path_len);
-        let mut cur = at_edge;
-        for _ in 0..self.params.path_len {
-            turns(ctx.net, &self.params, cur, &mut self.scratch);
-            if self.scratch.is_empty() {
-                break;
-            }
-            cur = self.scratch[self.rng.random_range(0..self.scratch.len())];
-            path.push(cur);
-        }
-        Recommendation {
-            path,
-            expected_alloc: None,
-        }
+        asks: &[Ask],
+    ) -> Result<Vec<Recommendation>, StrategyError> {
+        let rng = &mut self.rng;
+        one_by_one(ctx, asks, |ctx, _taxi, from, at| {
+            let path = walk(ctx.net, &self.params, from, at, |turns, _t| {
+                turns[rng.random_range(0..turns.len())]
+            });
+            Ok(Recommendation::path(path, None))
+        })
     }
 }

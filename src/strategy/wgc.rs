@@ -26,7 +26,12 @@ use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Query, Start, Tail};
 use crate::scenario::{Search, WgcParams};
 
-use super::{IdleAt, Recommendation, Snapshot, Strategy, StrategyCost, StrategyCtx};
+use super::{
+    one_by_one, Ask, IdleAt, Observed, Recommendation, Snapshot, Strategy, StrategyCost,
+    StrategyCtx, StrategyError, StrategyKind,
+};
+use crate::cosim::TaxiIdx;
+use crate::path::PathError;
 
 /// Destinations the forecast's trip returns keep. Returns cost E per destination per
 /// step, and a city has hundreds of junctions (Ingolstadt: 610, a 5 s forecast
@@ -104,7 +109,7 @@ pub struct Wgc {
     plans: Vec<Plan>,
     /// Routed taxis of the current forecast: (taxi, the edge it is on, steps until
     /// it leaves it, index of the rest of its plan), claimed once the table is built.
-    carried: Vec<(usize, EdgeIdx, usize, usize)>,
+    carried: Vec<(TaxiIdx, EdgeIdx, usize, usize)>,
 }
 
 /// A path WGC recommended: the taxi leaves `from` onto `edges`.
@@ -158,7 +163,7 @@ impl Wgc {
         if !(self.params.claims && self.params.carry_claims) {
             return None;
         }
-        let plan = self.plans.get(x.taxi)?;
+        let plan = self.plans.get(x.taxi.ix())?;
         let rest = if plan.from == Some(x.edge) {
             0
         } else {
@@ -171,11 +176,11 @@ impl Wgc {
 
     /// Remembers the path recommended to `taxi` from `at_edge`: a new plan, or the
     /// extension of its current one when it starts where that one ends.
-    fn remember(&mut self, taxi: usize, at_edge: EdgeIdx, path: &[EdgeIdx]) {
-        if self.plans.len() <= taxi {
-            self.plans.resize_with(taxi + 1, Plan::default);
+    fn remember(&mut self, taxi: TaxiIdx, at_edge: EdgeIdx, path: &[EdgeIdx]) {
+        if self.plans.len() <= taxi.ix() {
+            self.plans.resize_with(taxi.ix() + 1, Plan::default);
         }
-        let plan = &mut self.plans[taxi];
+        let plan = &mut self.plans[taxi.ix()];
         if plan.edges.last() != Some(&at_edge) {
             plan.from = Some(at_edge);
             plan.edges.clear();
@@ -232,7 +237,7 @@ impl Wgc {
             if let Some(rest) = self.plan_rest(x) {
                 // Routed: claimed along the rest of its plan (below), and a random
                 // walker again only from the plan's end.
-                let plan = &self.plans[x.taxi].edges;
+                let plan = &self.plans[x.taxi.ix()].edges;
                 let ends = x.exit_after
                     + plan[rest..]
                         .iter()
@@ -275,7 +280,7 @@ impl Wgc {
             self.table.claim_from_edge(
                 on,
                 left,
-                &self.plans[taxi].edges[rest..],
+                &self.plans[taxi.ix()].edges[rest..],
                 self.path_params.epsilon,
                 self.params.claim_passengers.then_some(self.model.mu),
             );
@@ -291,43 +296,17 @@ impl Wgc {
     }
 }
 
-impl Strategy for Wgc {
-    fn name(&self) -> &str {
-        "wgc"
-    }
-
-    fn cost(&self) -> Option<StrategyCost> {
-        Some(self.cost)
-    }
-
-    fn wants_observation(&self, now: f64) -> bool {
-        self.t0.is_none() || now >= self.next_forecast
-    }
-
-    fn observe(&mut self, ctx: &StrategyCtx, obs: &Snapshot) {
-        self.next_forecast = obs.time + self.params.forecast_period;
-        // A forecast that fails keeps the previous one; its inputs come from SUMO and
-        // the scenario, both validated, so this is a broken invariant worth a report.
-        if let Err(e) = self.forecast(ctx.net, ctx.demand, obs) {
-            eprintln!(
-                "wgc: forecast at t = {} failed, keeping the previous one: {e}",
-                obs.time
-            );
-        }
-    }
-
-    fn recommend(
+impl Wgc {
+    /// Stage 2 for one taxi: the best path from the end of `at_edge` at `now`.
+    fn next_path(
         &mut self,
         ctx: &StrategyCtx,
-        taxi: usize,
+        taxi: TaxiIdx,
         at_edge: EdgeIdx,
         now: f64,
-    ) -> Recommendation {
+    ) -> Result<Recommendation, StrategyError> {
         let Some(t0) = self.t0 else {
-            return Recommendation {
-                path: Vec::new(),
-                expected_alloc: None,
-            };
+            return Ok(Recommendation::none("no forecast yet"));
         };
         let started = std::time::Instant::now();
         // Past the horizon the table holds its last state; clamp to stay inside.
@@ -363,15 +342,59 @@ impl Strategy for Wgc {
         self.cost.queries += 1;
         self.cost.query_seconds += started.elapsed().as_secs_f64();
         match found {
-            Ok(r) => Recommendation {
-                path: r.edges,
-                expected_alloc: Some(r.expected_time),
-            },
-            Err(_) => Recommendation {
-                path: Vec::new(),
-                expected_alloc: None,
-            },
+            Ok(r) => Ok(Recommendation::path(r.edges, Some(r.expected_time))),
+            // Nowhere to go from this edge: the taxi is left to SUMO (a fallback).
+            Err(e @ (PathError::NoCandidate { .. } | PathError::NoMove)) => {
+                Ok(Recommendation::none(e.to_string()))
+            }
+            Err(source) => Err(StrategyError::Path {
+                from: ctx.net.edge(at_edge).id.clone(),
+                time: now,
+                source,
+            }),
         }
+    }
+}
+
+impl Strategy for Wgc {
+    fn kind(&self) -> StrategyKind {
+        StrategyKind::Wgc
+    }
+
+    fn cost(&self) -> Option<StrategyCost> {
+        Some(self.cost)
+    }
+
+    fn wants_snapshot(&self, now: f64) -> bool {
+        self.t0.is_none() || now >= self.next_forecast
+    }
+
+    fn observe(&mut self, ctx: &StrategyCtx, snap: &Snapshot) -> Result<Observed, StrategyError> {
+        self.next_forecast = snap.time + self.params.forecast_period;
+        // A forecast that fails keeps the previous one (counted by the controller);
+        // without a previous one WGC cannot recommend at all.
+        match self.forecast(ctx.net, ctx.demand, snap) {
+            Ok(()) => Ok(Observed::Used),
+            Err(source) if self.t0.is_none() => Err(StrategyError::FirstForecast {
+                time: snap.time,
+                source,
+            }),
+            Err(e) => Ok(Observed::KeptPrevious {
+                why: format!("forecast at t = {} s failed: {e}", snap.time),
+            }),
+        }
+    }
+
+    /// The asks one by one in the controller's order, each taxi's claims seen by
+    /// the next.
+    fn recommend(
+        &mut self,
+        ctx: &StrategyCtx,
+        asks: &[Ask],
+    ) -> Result<Vec<Recommendation>, StrategyError> {
+        one_by_one(ctx, asks, |ctx, taxi, from, at| {
+            self.next_path(ctx, taxi, from, at)
+        })
     }
 }
 

@@ -1,12 +1,36 @@
 //! The controller's book of taxis and requests: what each is doing, derived from
-//! SUMO's observations and the controller's own actions. Every change of state is
-//! an event; nothing here computes a statistic.
+//! SUMO's observations and the controller's own actions, indexed densely by
+//! [`TaxiIdx`] and [`ReqIdx`]. Every change of state is an event; nothing here
+//! computes a statistic.
 
 use std::collections::HashMap;
+use std::ops::{Index, IndexMut};
 
 use crate::backend::TaxiState;
 use crate::demand::Request;
 use crate::net::EdgeIdx;
+
+/// A taxi's place in the book, in the order the controller first saw them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct TaxiIdx(pub u32);
+
+impl TaxiIdx {
+    #[inline]
+    pub fn ix(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// A request's place in the book, in the order of the run's population.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ReqIdx(pub u32);
+
+impl ReqIdx {
+    #[inline]
+    pub fn ix(self) -> usize {
+        self.0 as usize
+    }
+}
 
 /// Where a request is in its life.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,12 +41,12 @@ pub enum ReqState {
     Waiting {
         since: f64,
     },
-    /// Assigned to a taxi (index in the fleet table).
+    /// Assigned to a taxi.
     Matched {
-        taxi: usize,
+        taxi: TaxiIdx,
     },
     OnBoard {
-        taxi: usize,
+        taxi: TaxiIdx,
     },
     Delivered,
     Abandoned,
@@ -70,7 +94,7 @@ pub struct Taxi {
     /// The device state last seen; `None` before the taxi entered the network.
     pub state: Option<TaxiState>,
     /// Requests it serves (assigned or on board), in order.
-    pub customers: Vec<usize>,
+    pub customers: Vec<ReqIdx>,
     /// Dispatched this step, not yet seen leaving the empty state.
     pub dispatched: bool,
     /// The controller's copy of the route; `None` when SUMO changed it (dispatch,
@@ -115,13 +139,43 @@ impl Taxi {
     }
 }
 
-/// Taxis and requests, indexed densely, with SUMO id lookups.
+/// Taxis and requests, indexed densely, with SUMO id lookups; `book[taxi]` and
+/// `book[req]` index them.
 #[derive(Debug, Default)]
 pub struct Book {
-    pub taxis: Vec<Taxi>,
-    pub taxi_ix: HashMap<String, usize>,
-    pub reqs: Vec<Req>,
-    pub req_ix: HashMap<String, usize>,
+    taxis: Vec<Taxi>,
+    taxi_ix: HashMap<String, TaxiIdx>,
+    reqs: Vec<Req>,
+    req_ix: HashMap<String, ReqIdx>,
+    /// Requests that have departed and whose fate is still open, in the order
+    /// [`crate::cosim::abandon`] keeps them.
+    pub open: Vec<ReqIdx>,
+}
+
+impl Index<TaxiIdx> for Book {
+    type Output = Taxi;
+    fn index(&self, i: TaxiIdx) -> &Taxi {
+        &self.taxis[i.ix()]
+    }
+}
+
+impl IndexMut<TaxiIdx> for Book {
+    fn index_mut(&mut self, i: TaxiIdx) -> &mut Taxi {
+        &mut self.taxis[i.ix()]
+    }
+}
+
+impl Index<ReqIdx> for Book {
+    type Output = Req;
+    fn index(&self, r: ReqIdx) -> &Req {
+        &self.reqs[r.ix()]
+    }
+}
+
+impl IndexMut<ReqIdx> for Book {
+    fn index_mut(&mut self, r: ReqIdx) -> &mut Req {
+        &mut self.reqs[r.ix()]
+    }
 }
 
 impl Book {
@@ -130,25 +184,58 @@ impl Book {
         let req_ix = reqs
             .iter()
             .enumerate()
-            .map(|(i, r)| (r.id.clone(), i))
+            .map(|(i, r)| (r.id.clone(), ReqIdx(i as u32)))
             .collect();
         Book {
             taxis: Vec::new(),
             taxi_ix: HashMap::new(),
             reqs,
             req_ix,
+            open: Vec::new(),
         }
     }
 
     /// The taxi's index, adding it on first sight.
-    pub fn taxi(&mut self, id: &str) -> usize {
+    pub fn taxi_or_add(&mut self, id: &str) -> TaxiIdx {
         if let Some(&i) = self.taxi_ix.get(id) {
             return i;
         }
-        let i = self.taxis.len();
+        let i = TaxiIdx(self.taxis.len() as u32);
         self.taxis.push(Taxi::new(id.to_string()));
         self.taxi_ix.insert(id.to_string(), i);
         i
+    }
+
+    pub fn taxi_by_id(&self, id: &str) -> Option<TaxiIdx> {
+        self.taxi_ix.get(id).copied()
+    }
+
+    pub fn req_by_id(&self, id: &str) -> Option<ReqIdx> {
+        self.req_ix.get(id).copied()
+    }
+
+    /// Every taxi seen so far, by index.
+    pub fn taxis(&self) -> impl Iterator<Item = (TaxiIdx, &Taxi)> + '_ {
+        self.taxis
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (TaxiIdx(i as u32), t))
+    }
+
+    pub fn taxi_indices(&self) -> impl Iterator<Item = TaxiIdx> {
+        (0..self.taxis.len() as u32).map(TaxiIdx)
+    }
+
+    pub fn num_taxis(&self) -> usize {
+        self.taxis.len()
+    }
+
+    /// Every request of the population, by index.
+    pub fn reqs(&self) -> impl Iterator<Item = (ReqIdx, &Req)> + '_ {
+        self.reqs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (ReqIdx(i as u32), r))
     }
 
     /// Counts of taxis by state: (idle, picking up, occupied), departed taxis only.

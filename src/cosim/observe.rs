@@ -1,0 +1,156 @@
+//! Step 1, observe: SUMO's observation into the book. New requests, reservation
+//! ids and where passengers stand, each taxi's place and device state, pickups,
+//! drop-offs and arrivals; each change of state is logged as it is seen.
+
+use super::book::{Book, ReqState, TaxiIdx};
+use crate::backend::{Observation, TaxiState};
+use crate::events::{EventKind, EventLog, EventsError};
+use crate::net::Network;
+
+/// Applies `obs` to the book. Returns the taxis whose device state changed (SUMO's
+/// own dispatcher may have assigned them).
+pub fn observe(
+    book: &mut Book,
+    net: &Network,
+    obs: &Observation,
+    log: &mut EventLog,
+) -> Result<Vec<TaxiIdx>, EventsError> {
+    let now = obs.time;
+    for p in &obs.departed_persons {
+        let Some(r) = book.req_by_id(p) else {
+            continue;
+        };
+        let req = &mut book[r];
+        if req.state == ReqState::Future {
+            req.state = ReqState::Waiting { since: now };
+            let (edge, dest) = (net.edge(req.edge).id.clone(), net.edge(req.dest).id.clone());
+            let patience = req.patience;
+            book.open.push(r);
+            log.log(
+                now,
+                EventKind::Request {
+                    person: p.clone(),
+                    edge,
+                    dest,
+                    patience,
+                },
+            )?;
+        }
+    }
+    for res in &obs.reservations {
+        for p in &res.persons {
+            if let Some(r) = book.req_by_id(p) {
+                let req = &mut book[r];
+                if req.reservation.is_none() {
+                    req.reservation = Some(res.id.clone());
+                }
+                // SUMO's departPos is the authority on where the person stands.
+                req.pos = res.depart_pos;
+            }
+        }
+    }
+    let mut changed = Vec::new();
+    for t in &obs.taxis {
+        let i = book.taxi_or_add(&t.id);
+        let taxi = &mut book[i];
+        taxi.road = net.edge_by_id(&t.road).ok();
+        taxi.pos = t.lane_pos;
+        taxi.route_index = usize::try_from(t.route_index).unwrap_or(0);
+        taxi.odometer = t.distance;
+        let prev = taxi.state;
+        if prev == Some(t.state) {
+            continue;
+        }
+        taxi.state = Some(t.state);
+        changed.push(i);
+        for kind in transition(book, i, prev, t.state, &t.road) {
+            log.log(now, kind)?;
+        }
+    }
+    // A ride ends when its person arrives (the person's plan ends with the ride).
+    for p in &obs.arrived_persons {
+        let Some(r) = book.req_by_id(p) else {
+            continue;
+        };
+        if let ReqState::OnBoard { taxi } = book[r].state {
+            book[r].state = ReqState::Delivered;
+            let t = &mut book[taxi];
+            t.customers.retain(|&c| c != r);
+            let (id, odometer) = (t.id.clone(), t.odometer);
+            let edge = net.edge(book[r].dest).id.clone();
+            log.log(
+                now,
+                EventKind::DropOff {
+                    taxi: id,
+                    person: p.clone(),
+                    edge,
+                    odometer,
+                },
+            )?;
+        }
+    }
+    for v in &obs.arrived_vehicles {
+        if let Some(i) = book.taxi_by_id(v) {
+            book[i].gone = true;
+        }
+    }
+    Ok(changed)
+}
+
+/// The taxi state machine: what taxi `i`, seen on `road`, does on going from
+/// `prev` to `new` (its state is already `new`), and the events that says.
+///
+/// - first seen empty, or empty again after a ride: idle, owed a fresh path;
+/// - picking up: no longer just dispatched;
+/// - occupied (or picking up while occupied) from picking up: its first assigned
+///   customer is on board.
+pub fn transition(
+    book: &mut Book,
+    i: TaxiIdx,
+    prev: Option<TaxiState>,
+    new: TaxiState,
+    road: &str,
+) -> Vec<EventKind> {
+    let taxi = &mut book[i];
+    let (id, odometer) = (taxi.id.clone(), taxi.odometer);
+    let idle = || EventKind::TaxiIdle {
+        taxi: id.clone(),
+        edge: road.to_string(),
+        odometer,
+    };
+    match (prev, new) {
+        (None, TaxiState::Empty) => {
+            taxi.needs_path = true;
+            vec![idle()]
+        }
+        (_, TaxiState::Pickup) => {
+            taxi.dispatched = false;
+            Vec::new()
+        }
+        (_, TaxiState::Occupied) | (_, TaxiState::PickupAndOccupied) => {
+            taxi.dispatched = false;
+            let customers = taxi.customers.clone();
+            let board = customers
+                .into_iter()
+                .find(|&c| matches!(book[c].state, ReqState::Matched { .. }));
+            let Some(c) = board else {
+                return Vec::new();
+            };
+            book[c].state = ReqState::OnBoard { taxi: i };
+            vec![EventKind::Pickup {
+                taxi: id.clone(),
+                person: book[c].id.clone(),
+                edge: road.to_string(),
+                odometer,
+            }]
+        }
+        (Some(_), TaxiState::Empty) => {
+            // After a drop-off (or a cancelled pickup) the taxi is idle again and
+            // SUMO has changed its route.
+            taxi.needs_path = true;
+            taxi.route = None;
+            taxi.dispatched = false;
+            vec![idle()]
+        }
+    }
+}
