@@ -8,7 +8,8 @@
 //! - [`observe`]: what each step observes ([`ObserveOptions`]), the variables read
 //!   and how each lands in an observation's field, the fleet-state rule;
 //! - [`ids`]: SUMO's variable and command numbers, the same for both;
-//! - [`SimError`]: fatal failures, garbled answers and refusals, naming no backend.
+//! - [`SimError`]: fatal failures, garbled answers and refusals, naming no backend;
+//! - [`scripted`]: a scripted simulation, for testing the controller without SUMO.
 //!
 //! Both answer a whole step (the step and everything observed after it) in one
 //! call, and take all of a step's actions in one call, so a socket backend pays one
@@ -18,6 +19,7 @@ pub mod config;
 mod error;
 pub mod ids;
 pub mod observe;
+pub mod scripted;
 pub mod types;
 
 pub use config::SumoConfig;

@@ -18,7 +18,7 @@ pub mod route;
 pub mod run;
 pub mod sumocfg;
 
-pub use book::{Book, ReqIdx, TaxiIdx};
+pub use book::{Book, ReqIdx, ReqState, TaxiIdx};
 pub use route::MIN_AHEAD;
 
 use std::path::PathBuf;

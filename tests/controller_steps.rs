@@ -1,0 +1,414 @@
+//! The controller step by step, without SUMO: a scripted simulation
+//! (`backend::scripted`) plays what SUMO would report, a scripted strategy records
+//! what it is asked, and each test checks the book, the events and the actions.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use wgc_sumo::backend::scripted::{taxi, Refuse, ScriptedSimulation};
+use wgc_sumo::backend::{Action, Observation, Reservation, TaxiState};
+use wgc_sumo::cosim::controller::{Controller, Mode};
+use wgc_sumo::cosim::{Book, ReqState, TaxiIdx};
+use wgc_sumo::demand::{Demand, Request};
+use wgc_sumo::events::{Event, EventKind, EventLog};
+use wgc_sumo::net::Network;
+use wgc_sumo::scenario::{EdgePick, Scenario};
+use wgc_sumo::strategy::{
+    Ask, AskReason, Recommendation, Replan, Strategy, StrategyCtx, StrategyError, StrategyKind,
+};
+
+/// A 4 x 4 grid of 200 m edges at 10 m/s: `x0y0-x1y0` runs east from the corner.
+fn world() -> (Network, Demand) {
+    let net = Network::grid(4, 200.0, 10.0, false).unwrap();
+    let mut s = Scenario::default();
+    s.demand.hotspots = EdgePick::Count(2);
+    let demand = Demand::resolve(&s, &net, "grid4").unwrap();
+    (net, demand)
+}
+
+/// What the scripted strategy saw, shared with the test.
+#[derive(Debug, Default)]
+struct Seen {
+    batches: Vec<Vec<Ask>>,
+}
+
+/// Answers every ask with the first `len` turns straight on (the lowest-index
+/// successor each time), or with nothing when `len` is 0; asks to replan at the
+/// times in `replan_at`.
+struct Scripted {
+    seen: Rc<RefCell<Seen>>,
+    len: usize,
+    replan_at: Vec<f64>,
+}
+
+impl Strategy for Scripted {
+    fn kind(&self) -> StrategyKind {
+        StrategyKind::Random
+    }
+
+    fn replan(&mut self, now: f64) -> Option<Replan> {
+        self.replan_at.contains(&now).then_some(Replan { keep: 1 })
+    }
+
+    fn recommend(
+        &mut self,
+        ctx: &StrategyCtx,
+        asks: &[Ask],
+    ) -> Result<Vec<Recommendation>, StrategyError> {
+        self.seen.borrow_mut().batches.push(asks.to_vec());
+        Ok(asks
+            .iter()
+            .map(|a| {
+                if self.len == 0 {
+                    return Recommendation::none("scripted: nothing");
+                }
+                let mut path = Vec::new();
+                let mut cur = a.from;
+                for _ in 0..self.len {
+                    cur = ctx.net.successors(cur)[0];
+                    path.push(cur);
+                }
+                Recommendation::path(path, Some(42.0))
+            })
+            .collect())
+    }
+}
+
+struct Run {
+    net: Network,
+    demand: Demand,
+    seen: Rc<RefCell<Seen>>,
+}
+
+impl Run {
+    fn new() -> Run {
+        let (net, demand) = world();
+        Run {
+            net,
+            demand,
+            seen: Rc::default(),
+        }
+    }
+
+    fn controller(&self, requests: &[Request], len: usize, replan_at: Vec<f64>) -> Controller<'_> {
+        let strategy = Scripted {
+            seen: Rc::clone(&self.seen),
+            len,
+            replan_at,
+        };
+        Controller::new(
+            &self.net,
+            &self.demand,
+            Mode::Cruise(Box::new(strategy)),
+            Book::new(requests),
+            EventLog::in_memory(),
+        )
+    }
+
+    fn edge(&self, id: &str) -> wgc_sumo::net::EdgeIdx {
+        self.net.edge_by_id(id).unwrap()
+    }
+
+    fn request(&self, id: &str, edge: &str, pos: f64, patience: f64) -> Request {
+        Request {
+            id: id.into(),
+            depart: 0.0,
+            edge: self.edge(edge),
+            pos,
+            dest: self.edge("x3y3-x2y3"),
+            dest_pos: 100.0,
+            patience,
+        }
+    }
+}
+
+fn at(time: f64, taxis: Vec<wgc_sumo::backend::TaxiObs>) -> Observation {
+    Observation {
+        time,
+        taxis,
+        ..Observation::default()
+    }
+}
+
+fn reservation(id: &str, person: &str, edge: &str, pos: f64) -> Reservation {
+    Reservation {
+        id: id.into(),
+        persons: vec![person.into()],
+        group: String::new(),
+        from_edge: edge.into(),
+        to_edge: "x3y3-x2y3".into(),
+        depart_pos: pos,
+        arrival_pos: 100.0,
+        depart: 1.0,
+        reservation_time: 1.0,
+        state: 1,
+    }
+}
+
+fn kinds(events: &[Event]) -> Vec<&'static str> {
+    events.iter().map(|e| e.kind.name()).collect()
+}
+
+fn routes_sent(sim: &ScriptedSimulation) -> Vec<(String, Vec<String>)> {
+    sim.all_actions()
+        .into_iter()
+        .filter_map(|a| match a {
+            Action::SetRoute { veh, edges } => Some((veh.clone(), edges.clone())),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_new_idle_taxi_asks_once_then_again_near_its_path_end() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x0y0-x1y0"]);
+    let t = |pos: f64, ri: i32| {
+        let mut t = taxi("t0", "x0y0-x1y0", pos, TaxiState::Empty);
+        t.route_index = ri;
+        t
+    };
+    sim.then(at(1.0, vec![t(10.0, 0)]));
+    sim.then(at(2.0, vec![t(20.0, 0)]));
+    ctl.step(&mut sim).unwrap();
+    assert_eq!(kinds(ctl.log.events()), ["idle", "recommendation"]);
+    {
+        let seen = r.seen.borrow();
+        assert_eq!(seen.batches.len(), 1);
+        let ask = seen.batches[0][0];
+        assert_eq!(ask.taxi, TaxiIdx(0));
+        assert_eq!(ask.why, AskReason::BecameIdle);
+        assert_eq!(ask.from, r.edge("x0y0-x1y0"));
+        // 190 m left at 10 m/s.
+        assert!((ask.at - 20.0).abs() < 1e-9, "{}", ask.at);
+        assert_eq!(ask.min_edges, 3);
+    }
+    let sent = routes_sent(&sim);
+    assert_eq!(sent.len(), 1);
+    assert_eq!(sent[0].1.len(), 4, "the current edge and three more");
+    assert_eq!(sent[0].1[0], "x0y0-x1y0");
+    // Three edges ahead: nothing to ask.
+    ctl.step(&mut sim).unwrap();
+    assert_eq!(r.seen.borrow().batches.len(), 1);
+    // On its second edge, two ahead: it asks from its route's end.
+    let second = sent[0].1[1].clone();
+    let mut t2 = taxi("t0", &second, 5.0, TaxiState::Empty);
+    t2.route_index = 1;
+    sim.then(at(3.0, vec![t2]));
+    ctl.step(&mut sim).unwrap();
+    let seen = r.seen.borrow();
+    assert_eq!(seen.batches.len(), 2);
+    let ask = seen.batches[1][0];
+    assert_eq!(ask.why, AskReason::PathEnding);
+    assert_eq!(ask.from, r.edge(&sent[0].1[3]));
+    assert_eq!(ask.min_edges, 1);
+    let sent = routes_sent(&sim);
+    assert_eq!(
+        sent[1].1[..3],
+        sent[0].1[1..],
+        "the rest of the route is kept"
+    );
+}
+
+#[test]
+fn taxis_asking_in_one_step_come_in_one_batch_in_book_order() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    let roads = ["x0y0-x1y0", "x1y1-x2y1", "x2y2-x2y3"];
+    let ids = ["t0", "t1", "t2"];
+    for (id, road) in ids.iter().zip(roads) {
+        sim.set_route(id, &[road]);
+    }
+    sim.then(at(
+        1.0,
+        ids.iter()
+            .zip(roads)
+            .map(|(id, road)| taxi(id, road, 0.0, TaxiState::Empty))
+            .collect(),
+    ));
+    ctl.step(&mut sim).unwrap();
+    let seen = r.seen.borrow();
+    assert_eq!(seen.batches.len(), 1, "one call for the step");
+    let taxis: Vec<TaxiIdx> = seen.batches[0].iter().map(|a| a.taxi).collect();
+    assert_eq!(taxis, [TaxiIdx(0), TaxiIdx(1), TaxiIdx(2)]);
+    assert_eq!(routes_sent(&sim).len(), 3);
+    assert_eq!(sim.applied.len(), 1, "one apply for the step");
+}
+
+#[test]
+fn a_strategy_can_replan_taxis_still_on_their_path() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 3, vec![2.0]);
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x0y0-x1y0"]);
+    sim.then(at(
+        1.0,
+        vec![taxi("t0", "x0y0-x1y0", 0.0, TaxiState::Empty)],
+    ));
+    sim.then(at(
+        2.0,
+        vec![taxi("t0", "x0y0-x1y0", 10.0, TaxiState::Empty)],
+    ));
+    ctl.step(&mut sim).unwrap();
+    ctl.step(&mut sim).unwrap();
+    let seen = r.seen.borrow();
+    assert_eq!(seen.batches.len(), 2);
+    let ask = seen.batches[1][0];
+    assert_eq!(ask.why, AskReason::Replan);
+    let first = routes_sent(&sim)[0].1.clone();
+    // Keeps its edge and one more, and goes on from there.
+    assert_eq!(ask.from, r.edge(&first[1]));
+    assert_eq!(ask.min_edges, 2);
+    assert_eq!(routes_sent(&sim)[1].1[..2], first[..2]);
+}
+
+#[test]
+fn a_passenger_is_matched_picked_up_and_dropped_off() {
+    let r = Run::new();
+    let req = r.request("p0", "x1y0-x2y0", 150.0, 1000.0);
+    let mut ctl = r.controller(&[req], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x1y0-x2y0"]);
+    let t = |pos: f64, state| taxi("t0", "x1y0-x2y0", pos, state);
+    let mut o = at(1.0, vec![t(20.0, TaxiState::Empty)]);
+    o.departed_persons = vec!["p0".into()];
+    sim.then(o);
+    // A step later SUMO reports the reservation; the taxi is 120 m behind.
+    let mut o = at(2.0, vec![t(30.0, TaxiState::Empty)]);
+    o.reservations = vec![reservation("r0", "p0", "x1y0-x2y0", 150.0)];
+    sim.then(o);
+    sim.then(at(3.0, vec![t(60.0, TaxiState::Pickup)]));
+    sim.then(at(4.0, vec![t(150.0, TaxiState::Occupied)]));
+    let mut o = at(5.0, vec![taxi("t0", "x3y3-x2y3", 100.0, TaxiState::Empty)]);
+    o.arrived_persons = vec!["p0".into()];
+    sim.then(o);
+    sim.set_route("t0", &["x3y3-x2y3"]);
+    for _ in 0..5 {
+        ctl.step(&mut sim).unwrap();
+    }
+    assert_eq!(
+        kinds(ctl.log.events()),
+        [
+            "request",
+            "idle",
+            "recommendation",
+            "match",
+            "pickup",
+            "idle",
+            "dropoff",
+            "recommendation"
+        ]
+    );
+    let dispatched: Vec<&Action> = sim
+        .all_actions()
+        .into_iter()
+        .filter(|a| matches!(a, Action::DispatchTaxi { .. }))
+        .collect();
+    assert_eq!(
+        dispatched,
+        [&Action::DispatchTaxi {
+            veh: "t0".into(),
+            reservations: vec!["r0".into()]
+        }]
+    );
+    let p0 = ctl.book.req_by_id("p0").unwrap();
+    assert_eq!(ctl.book[p0].state, ReqState::Delivered);
+    assert!(ctl.book[TaxiIdx(0)].is_idle());
+}
+
+#[test]
+fn a_taxi_too_close_to_the_passenger_is_not_matched() {
+    let r = Run::new();
+    let req = r.request("p0", "x1y0-x2y0", 150.0, 1000.0);
+    let mut ctl = r.controller(&[req], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x1y0-x2y0"]);
+    let mut o = at(1.0, vec![taxi("t0", "x1y0-x2y0", 100.0, TaxiState::Empty)]);
+    o.departed_persons = vec!["p0".into()];
+    sim.then(o);
+    // 25 m short of the passenger: inside the 30 m margin.
+    let mut o = at(2.0, vec![taxi("t0", "x1y0-x2y0", 125.0, TaxiState::Empty)]);
+    o.reservations = vec![reservation("r0", "p0", "x1y0-x2y0", 150.0)];
+    sim.then(o);
+    ctl.step(&mut sim).unwrap();
+    ctl.step(&mut sim).unwrap();
+    assert!(!kinds(ctl.log.events()).contains(&"match"));
+}
+
+#[test]
+fn a_passenger_out_of_patience_abandons_and_is_removed() {
+    let r = Run::new();
+    let req = r.request("p0", "x1y0-x2y0", 150.0, 4.0);
+    let mut ctl = r.controller(&[req], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    let mut o = at(1.0, Vec::new());
+    o.departed_persons = vec!["p0".into()];
+    sim.then(o);
+    for t in 2..=5 {
+        sim.then(at(f64::from(t), Vec::new()));
+    }
+    for _ in 0..4 {
+        ctl.step(&mut sim).unwrap();
+    }
+    assert_eq!(kinds(ctl.log.events()), ["request"]);
+    ctl.step(&mut sim).unwrap();
+    assert_eq!(kinds(ctl.log.events()), ["request", "abandon"]);
+    assert_eq!(
+        sim.applied.last().unwrap(),
+        &[Action::RemovePerson {
+            person: "p0".into()
+        }]
+    );
+    let p0 = ctl.book.req_by_id("p0").unwrap();
+    assert_eq!(ctl.book[p0].state, ReqState::Abandoned);
+}
+
+#[test]
+fn under_sumo_dispatch_the_assignment_is_read_from_the_taxi() {
+    let r = Run::new();
+    let req = r.request("p0", "x1y0-x2y0", 150.0, 1000.0);
+    let mut ctl = Controller::new(
+        &r.net,
+        &r.demand,
+        Mode::SumoDispatch,
+        Book::new(&[req]),
+        EventLog::in_memory(),
+    );
+    let mut sim = ScriptedSimulation::new();
+    let mut o = at(1.0, vec![taxi("t0", "x0y0-x1y0", 10.0, TaxiState::Empty)]);
+    o.departed_persons = vec!["p0".into()];
+    sim.then(o);
+    sim.then(at(
+        2.0,
+        vec![taxi("t0", "x0y0-x1y0", 20.0, TaxiState::Pickup)],
+    ));
+    sim.set_parameter("t0", "device.taxi.currentCustomers", "p0");
+    ctl.step(&mut sim).unwrap();
+    ctl.step(&mut sim).unwrap();
+    assert_eq!(kinds(ctl.log.events()), ["request", "idle", "match"]);
+    assert!(sim.all_actions().is_empty(), "the controller only watches");
+}
+
+#[test]
+fn a_refused_route_is_undone_and_asked_again_later() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x0y0-x1y0"]);
+    sim.refuse(Refuse::Route("t0".into()), 1);
+    for k in 1..=13 {
+        sim.then(at(
+            f64::from(k),
+            vec![taxi("t0", "x0y0-x1y0", f64::from(k), TaxiState::Empty)],
+        ));
+    }
+    for _ in 0..13 {
+        ctl.step(&mut sim).unwrap();
+    }
+    let batches = r.seen.borrow().batches.len();
+    assert_eq!(batches, 2, "asked at once, then again after waiting");
+    assert_eq!(routes_sent(&sim).len(), 2);
+}
