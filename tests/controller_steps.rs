@@ -12,7 +12,7 @@ use wgc_sumo::cosim::{Book, ReqState, TaxiIdx};
 use wgc_sumo::demand::{Demand, Request};
 use wgc_sumo::events::{Event, EventKind, EventLog};
 use wgc_sumo::net::Network;
-use wgc_sumo::scenario::{EdgePick, Scenario};
+use wgc_sumo::scenario::{ControllerParams, EdgePick, Scenario};
 use wgc_sumo::strategy::{
     Ask, AskReason, Recommendation, Replan, Strategy, StrategyCtx, StrategyError, StrategyKind,
 };
@@ -102,6 +102,7 @@ impl Run {
             Mode::Cruise(Box::new(strategy)),
             Book::new(requests),
             EventLog::in_memory(),
+            ControllerParams::default(),
         )
     }
 
@@ -376,6 +377,7 @@ fn under_sumo_dispatch_the_assignment_is_read_from_the_taxi() {
         Mode::SumoDispatch,
         Book::new(&[req]),
         EventLog::in_memory(),
+        ControllerParams::default(),
     );
     let mut sim = ScriptedSimulation::new();
     let mut o = at(1.0, vec![taxi("t0", "x0y0-x1y0", 10.0, TaxiState::Empty)]);

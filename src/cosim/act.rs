@@ -4,6 +4,7 @@
 use super::book::{Book, ReqIdx, ReqState, TaxiIdx};
 use super::RunError;
 use crate::backend::{Action, SimError, Simulation};
+use crate::scenario::ControllerParams;
 
 /// What an action was for, to undo the book when SUMO refuses it.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,6 +50,8 @@ fn refused(r: &Result<(), SimError>) -> Option<String> {
 pub fn act<S: Simulation>(
     book: &mut Book,
     sim: &mut S,
+    params: &ControllerParams,
+    now: f64,
     pending: &mut Pending,
 ) -> Result<(), RunError> {
     if pending.is_empty() {
@@ -68,7 +71,7 @@ pub fn act<S: Simulation>(
             Intent::Route { taxi } => {
                 let t = &mut book[taxi];
                 t.route = None;
-                t.cooldown = 10;
+                t.retry_at = Some(now + params.retry_after_refusal);
             }
             // The person had already left (arrived or removed): nothing to undo.
             Intent::Remove => {}

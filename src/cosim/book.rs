@@ -102,8 +102,9 @@ pub struct Taxi {
     pub route: Option<Vec<EdgeIdx>>,
     /// Idle and owed a fresh path (just entered, or just dropped off).
     pub needs_path: bool,
-    /// Steps to wait before asking again after a refused route.
-    pub cooldown: u32,
+    /// After a fallback (a refused or unusable route, no path), it cruises on
+    /// SUMO's route and asks again only after this time.
+    pub retry_at: Option<f64>,
     /// The normal edge it is on; `None` on a junction (an internal edge).
     pub road: Option<EdgeIdx>,
     /// Metres from the start of its lane.
@@ -124,13 +125,20 @@ impl Taxi {
             dispatched: false,
             route: None,
             needs_path: false,
-            cooldown: 0,
+            retry_at: None,
             road: None,
             pos: 0.0,
             route_index: 0,
             odometer: 0.0,
             gone: false,
         }
+    }
+
+    /// Whether it still waits at `now` to ask again (asks at the first step after
+    /// `retry_at`).
+    pub fn waits_to_retry(&self, now: f64) -> bool {
+        // Half a microsecond: step times are sums of step lengths.
+        self.retry_at.is_some_and(|t| now <= t + 5e-7)
     }
 
     /// Empty, in the network, and not just dispatched: free to cruise and be matched.

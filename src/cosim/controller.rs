@@ -23,6 +23,7 @@ use crate::demand::Demand;
 use crate::events::EventLog;
 use crate::net::paths::Dijkstra;
 use crate::net::Network;
+use crate::scenario::ControllerParams;
 use crate::strategy::{Strategy, StrategyCtx};
 
 /// Who matches passengers to taxis.
@@ -39,8 +40,8 @@ pub struct Controller<'a> {
     pub mode: Mode,
     pub book: Book,
     pub log: EventLog,
-    /// Metres a taxi must be before a passenger to stop for them.
-    pub margin: f64,
+    /// The matching margin, retry delays and fallback threshold.
+    pub params: ControllerParams,
     edge_ids: Vec<String>,
     pending: Pending,
     pairs: Vec<(TaxiIdx, ReqIdx)>,
@@ -56,6 +57,7 @@ impl<'a> Controller<'a> {
         mode: Mode,
         book: Book,
         log: EventLog,
+        params: ControllerParams,
     ) -> Self {
         Controller {
             net,
@@ -63,7 +65,7 @@ impl<'a> Controller<'a> {
             mode,
             book,
             log,
-            margin: crate::demand::PICKUP_MARGIN,
+            params,
             edge_ids: net.edges().iter().map(|e| e.id.clone()).collect(),
             pending: Pending::default(),
             pairs: Vec::new(),
@@ -99,7 +101,7 @@ impl<'a> Controller<'a> {
                 &mut self.book,
                 self.net,
                 now,
-                self.margin,
+                self.params.match_margin,
                 &mut self.log,
                 &mut self.pending,
                 &mut self.pairs,
@@ -107,7 +109,7 @@ impl<'a> Controller<'a> {
             self.estimate(sim, now)?;
             self.recommend(sim, now)?;
         }
-        act(&mut self.book, sim, &mut self.pending)?;
+        act(&mut self.book, sim, &self.params, now, &mut self.pending)?;
         Ok(now)
     }
 
@@ -156,6 +158,7 @@ impl<'a> Controller<'a> {
             strategy.as_mut(),
             &ctx,
             sim,
+            &self.params,
             now,
             &mut self.log,
             &mut self.pending,

@@ -100,7 +100,8 @@ pub fn observe(
 /// The taxi state machine: what taxi `i`, seen on `road`, does on going from
 /// `prev` to `new` (its state is already `new`), and the events that says.
 ///
-/// - first seen empty, or empty again after a ride: idle, owed a fresh path;
+/// - first seen empty, or empty again after a ride: idle, owed a fresh path at
+///   once (an earlier wait to retry is over);
 /// - picking up: no longer just dispatched;
 /// - occupied (or picking up while occupied) from picking up: its first assigned
 ///   customer is on board.
@@ -121,6 +122,7 @@ pub fn transition(
     match (prev, new) {
         (None, TaxiState::Empty) => {
             taxi.needs_path = true;
+            taxi.retry_at = None;
             vec![idle()]
         }
         (_, TaxiState::Pickup) => {
@@ -148,6 +150,7 @@ pub fn transition(
             // After a drop-off (or a cancelled pickup) the taxi is idle again and
             // SUMO has changed its route.
             taxi.needs_path = true;
+            taxi.retry_at = None;
             taxi.route = None;
             taxi.dispatched = false;
             vec![idle()]

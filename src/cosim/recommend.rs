@@ -9,6 +9,7 @@ use super::RunError;
 use crate::backend::{Action, SimError, Simulation};
 use crate::events::{EventKind, EventLog};
 use crate::net::{EdgeIdx, Network};
+use crate::scenario::ControllerParams;
 use crate::strategy::{Ask, AskReason, Strategy, StrategyCtx};
 
 /// Who asks, and what each is committed to. May read a taxi's route from SUMO
@@ -17,6 +18,7 @@ pub fn collect_asks<S: Simulation>(
     book: &mut Book,
     net: &Network,
     sim: &mut S,
+    params: &ControllerParams,
     replan: Option<usize>,
     travel_time: &[f64],
     now: f64,
@@ -27,15 +29,14 @@ pub fn collect_asks<S: Simulation>(
         if !t.is_idle() {
             continue;
         }
-        if t.cooldown > 0 {
-            t.cooldown -= 1;
+        if t.waits_to_retry(now) {
             continue;
         }
         if t.route.is_none() || t.route.as_ref().is_some_and(|r| t.route_index >= r.len()) {
             let edges = match sim.vehicle_route(&t.id) {
                 Ok(r) => r,
                 Err(SimError::Refused { .. }) => {
-                    t.cooldown = 10;
+                    t.retry_at = Some(now + params.retry_after_refusal);
                     continue;
                 }
                 Err(e) => return Err(e.into()),
@@ -46,7 +47,7 @@ pub fn collect_asks<S: Simulation>(
                 Some(r) if !r.is_empty() => t.route = Some(r),
                 // A route through edges taxis may not use: leave it to SUMO.
                 _ => {
-                    t.cooldown = 30;
+                    t.retry_at = Some(now + params.retry_after_foreign_route);
                     continue;
                 }
             }
@@ -82,12 +83,13 @@ pub fn recommend<S: Simulation>(
     strategy: &mut dyn Strategy,
     ctx: &StrategyCtx,
     sim: &mut S,
+    params: &ControllerParams,
     now: f64,
     log: &mut EventLog,
     pending: &mut Pending,
 ) -> Result<(), RunError> {
     let replan = strategy.replan(now).map(|r| r.keep);
-    let asked = collect_asks(book, net, sim, replan, ctx.travel_time, now)?;
+    let asked = collect_asks(book, net, sim, params, replan, ctx.travel_time, now)?;
     if asked.is_empty() {
         return Ok(());
     }
@@ -104,7 +106,7 @@ pub fn recommend<S: Simulation>(
         let i: TaxiIdx = ask.taxi;
         let t = &mut book[i];
         if rec.path.is_empty() {
-            t.cooldown = 5;
+            t.retry_at = Some(now + params.retry_after_no_path);
             continue;
         }
         let new_route = committed.then(&rec.path);

@@ -176,7 +176,14 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     };
     let log = EventLog::create(&files.events)?;
     let book = Book::new(&plan.requests);
-    let ctl = Controller::new(&net, &demand, mode, book, log);
+    let ctl = Controller::new(
+        &net,
+        &demand,
+        mode,
+        book,
+        log,
+        cfg.scenario.controller.clone(),
+    );
     let parts = Parts {
         ctl,
         files,

@@ -36,11 +36,12 @@ pub const PICKUP_MARGIN: f64 = 30.0;
 /// The kerb of an edge of `length` metres and speed limit `speed` m/s: the stretch
 /// `[start, end]` where a passenger can be met by a taxi that enters the edge. The
 /// controller sees a taxi once a step, so a taxi entering the edge is first seen up
-/// to `speed * step` metres in, and must then still be [`PICKUP_MARGIN`] short of
-/// the passenger; the far end keeps `end_margin` clear of the junction. Empty
+/// to `speed * step` metres in, and must then still be `margin` (the scenario's
+/// `controller.match_margin`, by default [`PICKUP_MARGIN`]) short of the
+/// passenger; the far end keeps `end_margin` clear of the junction. Empty
 /// (`start >= end`) on edges too short for any pass to match.
-pub fn kerb(length: f64, speed: f64, step: f64, end_margin: f64) -> (f64, f64) {
-    let start = PICKUP_MARGIN + speed * step;
+pub fn kerb(length: f64, speed: f64, step: f64, margin: f64, end_margin: f64) -> (f64, f64) {
+    let start = margin + speed * step;
     (start, length - end_margin.min(length / 4.0))
 }
 
@@ -155,7 +156,13 @@ impl Demand {
                     let m = spec.position_margin.min(e.length / 4.0);
                     (m, e.length - m)
                 }
-                Placement::Kerb => kerb(e.length, e.speed, step, spec.position_margin),
+                Placement::Kerb => kerb(
+                    e.length,
+                    e.speed,
+                    step,
+                    scenario.controller.match_margin,
+                    spec.position_margin,
+                ),
             })
             .collect();
         let weight: Vec<f64> = pickup_span

@@ -6,9 +6,11 @@
 //!   [`crate::demand::Demand`]);
 //! - [`strategy`]: each strategy's parameters;
 //! - [`run`]: SUMO's dispatch settings, simulated time, the seed;
+//! - [`controller`]: the matching margin, retry delays, the fallback threshold;
 //! - [`select`]: which scenario a command uses (`--preset`, `--scenario`, the
 //!   companion file beside the network, or the default).
 
+pub mod controller;
 pub mod demand;
 mod error;
 pub mod run;
@@ -19,6 +21,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+pub use controller::ControllerParams;
 pub use demand::{
     DemandSpec, Destinations, EdgePick, Fleet, NodePick, Patience, Placement, Range, Sinusoid,
 };
@@ -44,6 +47,8 @@ pub struct Scenario {
     pub strategy: StrategyParams,
     /// SUMO's own taxi dispatch, used by the `sumo` strategy and by replays.
     pub sumo: SumoSettings,
+    /// How the controller matches, retries and tolerates fallbacks.
+    pub controller: ControllerParams,
     /// Simulated time and the seed.
     pub run: RunParams,
 }
@@ -237,6 +242,21 @@ impl Scenario {
             }
         }
         positive("sumo.dispatch_period", self.sumo.dispatch_period)?;
+        let c = &self.controller;
+        nonneg("controller.match_margin", c.match_margin)?;
+        nonneg("controller.retry_after_refusal", c.retry_after_refusal)?;
+        nonneg(
+            "controller.retry_after_foreign_route",
+            c.retry_after_foreign_route,
+        )?;
+        nonneg("controller.retry_after_no_path", c.retry_after_no_path)?;
+        if !(0.0..=1.0).contains(&c.max_fallback_share) {
+            return Err(E::invalid(
+                "controller.max_fallback_share",
+                c.max_fallback_share,
+                "a share must lie in [0, 1]",
+            ));
+        }
         positive("run.end", self.run.end)?;
         positive("run.step_length", self.run.step_length)?;
         Ok(())
