@@ -70,6 +70,72 @@ pub enum EventKind {
     Abandon { person: String, edge: String },
     /// The run ended; the taxi's final odometer (one per taxi, at the end time).
     TaxiEnd { taxi: String, odometer: f64 },
+    /// Something could not be done as intended, and what happened instead (see
+    /// [`FallbackKind`]); `taxi`, `person` and `edge` are empty where they do not
+    /// apply. Counted in `summary.json`'s `fallbacks`.
+    Fallback {
+        kind: FallbackKind,
+        taxi: String,
+        person: String,
+        edge: String,
+        /// Why, in words (SUMO's message, the strategy's reason).
+        note: String,
+    },
+}
+
+/// What fell back. Each is logged where it happens; `summary.json` counts them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FallbackKind {
+    /// The strategy had no path for an idle taxi; it cruises on SUMO's route and
+    /// asks again later.
+    NoRecommendation,
+    /// SUMO refused the route the controller set; the taxi cruises on SUMO's.
+    RouteRefused,
+    /// SUMO would not tell a taxi's route; it cruises on SUMO's for a while.
+    RouteUnreadable,
+    /// A taxi's route runs through edges taxis may not use; left to SUMO a while.
+    RouteOffNetwork,
+    /// SUMO refused a dispatch; the passenger waits on, unmatched.
+    DispatchRefused,
+    /// A forecast failed; the strategy keeps its previous one.
+    ForecastFailed,
+    /// A taxi was seen on no road (teleporting): it is neither matched nor routed
+    /// until it is back. Logged once per spell.
+    TaxiOffRoad,
+    /// A taxi was seen on an edge the taxi network does not have. Once per spell.
+    TaxiOffNetwork,
+    /// SUMO gave no route index for a taxi on a road; it is not routed until it
+    /// does. Once per spell.
+    RouteIndexUnknown,
+}
+
+impl FallbackKind {
+    pub const ALL: [FallbackKind; 9] = [
+        FallbackKind::NoRecommendation,
+        FallbackKind::RouteRefused,
+        FallbackKind::RouteUnreadable,
+        FallbackKind::RouteOffNetwork,
+        FallbackKind::DispatchRefused,
+        FallbackKind::ForecastFailed,
+        FallbackKind::TaxiOffRoad,
+        FallbackKind::TaxiOffNetwork,
+        FallbackKind::RouteIndexUnknown,
+    ];
+
+    /// The name in `events.csv` and `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            FallbackKind::NoRecommendation => "no_recommendation",
+            FallbackKind::RouteRefused => "route_refused",
+            FallbackKind::RouteUnreadable => "route_unreadable",
+            FallbackKind::RouteOffNetwork => "route_off_network",
+            FallbackKind::DispatchRefused => "dispatch_refused",
+            FallbackKind::ForecastFailed => "forecast_failed",
+            FallbackKind::TaxiOffRoad => "taxi_off_road",
+            FallbackKind::TaxiOffNetwork => "taxi_off_network",
+            FallbackKind::RouteIndexUnknown => "route_index_unknown",
+        }
+    }
 }
 
 impl EventKind {
@@ -84,13 +150,16 @@ impl EventKind {
             EventKind::DropOff { .. } => "dropoff",
             EventKind::Abandon { .. } => "abandon",
             EventKind::TaxiEnd { .. } => "end",
+            EventKind::Fallback { .. } => "fallback",
         }
     }
 }
 
 /// The fixed columns of `events.csv`. `value` is the patience of a request or the
-/// predicted E\[T_alloc\] of a recommendation; `path` is space-separated edge ids.
-pub const EVENTS_HEADER: &str = "time,event,taxi,person,reservation,edge,dest,value,odometer,path";
+/// predicted E\[T_alloc\] of a recommendation; `path` is space-separated edge ids;
+/// `note` is a fallback's kind and why (`route_refused: ...`).
+pub const EVENTS_HEADER: &str =
+    "time,event,taxi,person,reservation,edge,dest,value,odometer,path,note";
 
 /// Writing `events.csv` failed.
 #[derive(Debug, thiserror::Error)]
@@ -107,6 +176,7 @@ pub enum EventsError {
 pub fn csv_row(ev: &Event) -> String {
     let (mut taxi, mut person, mut reservation, mut edge, mut dest) = ("", "", "", "", "");
     let (mut value, mut odometer, mut path) = (String::new(), String::new(), String::new());
+    let mut note = String::new();
     let odo = |m: f64| format!("{m:.2}");
     match &ev.kind {
         EventKind::Request {
@@ -173,9 +243,19 @@ pub fn csv_row(ev: &Event) -> String {
             taxi = t;
             odometer = odo(*o);
         }
+        EventKind::Fallback {
+            kind,
+            taxi: t,
+            person: p,
+            edge: e,
+            note: n,
+        } => {
+            (taxi, person, edge) = (t, p, e);
+            note = format!("{}: {n}", kind.name());
+        }
     }
     format!(
-        "{:.2},{},{},{},{},{},{},{},{},{}",
+        "{:.2},{},{},{},{},{},{},{},{},{},{}",
         ev.time,
         ev.kind.name(),
         csv_field(taxi),
@@ -185,7 +265,8 @@ pub fn csv_row(ev: &Event) -> String {
         csv_field(dest),
         value,
         odometer,
-        csv_field(&path)
+        csv_field(&path),
+        csv_field(&note)
     )
 }
 

@@ -10,11 +10,13 @@ use wgc_sumo::backend::{Action, Observation, Reservation, TaxiState};
 use wgc_sumo::cosim::controller::{Controller, Mode};
 use wgc_sumo::cosim::{Book, ReqState, TaxiIdx};
 use wgc_sumo::demand::{Demand, Request};
-use wgc_sumo::events::{Event, EventKind, EventLog};
+use wgc_sumo::events::{Event, EventKind, EventLog, FallbackKind};
+use wgc_sumo::metrics::{Settings, Summary};
 use wgc_sumo::net::Network;
 use wgc_sumo::scenario::{ControllerParams, EdgePick, Scenario};
 use wgc_sumo::strategy::{
-    Ask, AskReason, Recommendation, Replan, Strategy, StrategyCtx, StrategyError, StrategyKind,
+    Ask, AskReason, Observed, Recommendation, Replan, Snapshot, Strategy, StrategyCtx,
+    StrategyError, StrategyKind,
 };
 
 /// A 4 x 4 grid of 200 m edges at 10 m/s: `x0y0-x1y0` runs east from the corner.
@@ -30,6 +32,7 @@ fn world() -> (Network, Demand) {
 #[derive(Debug, Default)]
 struct Seen {
     batches: Vec<Vec<Ask>>,
+    snapshots: Vec<Snapshot>,
 }
 
 /// Answers every ask with the first `len` turns straight on (the lowest-index
@@ -39,11 +42,24 @@ struct Scripted {
     seen: Rc<RefCell<Seen>>,
     len: usize,
     replan_at: Vec<f64>,
+    /// Wants a snapshot every step, and says its forecast failed.
+    failing_forecast: bool,
 }
 
 impl Strategy for Scripted {
     fn kind(&self) -> StrategyKind {
         StrategyKind::Random
+    }
+
+    fn wants_snapshot(&self, _now: f64) -> bool {
+        self.failing_forecast
+    }
+
+    fn observe(&mut self, _ctx: &StrategyCtx, snap: &Snapshot) -> Result<Observed, StrategyError> {
+        self.seen.borrow_mut().snapshots.push(snap.clone());
+        Ok(Observed::KeptPrevious {
+            why: "scripted: the forecast failed".into(),
+        })
     }
 
     fn replan(&mut self, now: f64) -> Option<Replan> {
@@ -91,10 +107,21 @@ impl Run {
     }
 
     fn controller(&self, requests: &[Request], len: usize, replan_at: Vec<f64>) -> Controller<'_> {
+        self.controller_with(requests, len, replan_at, false)
+    }
+
+    fn controller_with(
+        &self,
+        requests: &[Request],
+        len: usize,
+        replan_at: Vec<f64>,
+        failing_forecast: bool,
+    ) -> Controller<'_> {
         let strategy = Scripted {
             seen: Rc::clone(&self.seen),
             len,
             replan_at,
+            failing_forecast,
         };
         Controller::new(
             &self.net,
@@ -148,6 +175,38 @@ fn reservation(id: &str, person: &str, edge: &str, pos: f64) -> Reservation {
 
 fn kinds(events: &[Event]) -> Vec<&'static str> {
     events.iter().map(|e| e.kind.name()).collect()
+}
+
+/// The fallbacks logged: (kind, taxi, person, note).
+fn fallbacks(events: &[Event]) -> Vec<(FallbackKind, String, String, String)> {
+    events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            EventKind::Fallback {
+                kind,
+                taxi,
+                person,
+                note,
+                ..
+            } => Some((*kind, taxi.clone(), person.clone(), note.clone())),
+            _ => None,
+        })
+        .collect()
+}
+
+fn summary(events: &[Event]) -> Result<Summary, wgc_sumo::metrics::MetricsError> {
+    let settings = Settings {
+        strategy: StrategyKind::Random,
+        fleet: 1,
+        seed: 1,
+        end: 100.0,
+        network: "grid4".into(),
+        sumo_dispatch: "traci".into(),
+        sumo_dispatch_period: 60.0,
+        sumo_idle: "randomCircling".into(),
+        extra: Default::default(),
+    };
+    Summary::from_events(events, settings)
 }
 
 fn routes_sent(sim: &ScriptedSimulation) -> Vec<(String, Vec<String>)> {
@@ -413,4 +472,212 @@ fn a_refused_route_is_undone_and_asked_again_later() {
     let batches = r.seen.borrow().batches.len();
     assert_eq!(batches, 2, "asked at once, then again after waiting");
     assert_eq!(routes_sent(&sim).len(), 2);
+    // What SUMO refused is a fallback, not a recommendation.
+    let events = ctl.log.events();
+    assert_eq!(
+        kinds(events),
+        ["idle", "fallback", "recommendation"],
+        "{events:?}"
+    );
+    assert_eq!(fallbacks(events)[0].0, FallbackKind::RouteRefused);
+    assert!(fallbacks(events)[0].3.contains("refused by the script"));
+    let s = summary(events).unwrap();
+    assert_eq!(s.recommendations, 1);
+    assert_eq!(s.fallbacks.route_refused, 1);
+    assert_eq!(s.fallbacks.recommendation_attempts, 2);
+}
+
+/// p0 waits on `x1y0-x2y0` at 150 m from t = 1; its reservation shows at t = 2,
+/// when taxi t0 is 120 m behind it on the same edge.
+fn matchable(r: &Run, patience: f64) -> (Request, ScriptedSimulation) {
+    let req = r.request("p0", "x1y0-x2y0", 150.0, patience);
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x1y0-x2y0"]);
+    let mut o = at(1.0, vec![taxi("t0", "x1y0-x2y0", 20.0, TaxiState::Empty)]);
+    o.departed_persons = vec!["p0".into()];
+    sim.then(o);
+    let mut o = at(2.0, vec![taxi("t0", "x1y0-x2y0", 30.0, TaxiState::Empty)]);
+    o.reservations = vec![reservation("r0", "p0", "x1y0-x2y0", 150.0)];
+    sim.then(o);
+    (req, sim)
+}
+
+#[test]
+fn a_refused_dispatch_logs_no_match_and_the_passenger_is_matched_later() {
+    let r = Run::new();
+    let (req, mut sim) = matchable(&r, 1000.0);
+    sim.refuse(Refuse::Dispatch("t0".into()), 1);
+    let mut o = at(3.0, vec![taxi("t0", "x1y0-x2y0", 40.0, TaxiState::Empty)]);
+    o.reservations = vec![reservation("r0", "p0", "x1y0-x2y0", 150.0)];
+    sim.then(o);
+    let mut ctl = r.controller(&[req], 3, Vec::new());
+    ctl.step(&mut sim).unwrap();
+    ctl.step(&mut sim).unwrap();
+    let events = ctl.log.events();
+    assert!(!kinds(events).contains(&"match"), "{events:?}");
+    let f = fallbacks(events);
+    assert_eq!(f.len(), 1);
+    assert_eq!(
+        (f[0].0, f[0].1.as_str(), f[0].2.as_str()),
+        (FallbackKind::DispatchRefused, "t0", "p0")
+    );
+    let p0 = ctl.book.req_by_id("p0").unwrap();
+    assert!(matches!(ctl.book[p0].state, ReqState::Waiting { .. }));
+    assert!(ctl.book[TaxiIdx(0)].is_idle());
+    // Dispatched again a step later, and this time SUMO takes it.
+    ctl.step(&mut sim).unwrap();
+    let events = ctl.log.events();
+    assert_eq!(kinds(events).iter().filter(|k| **k == "match").count(), 1);
+    let s = summary(events).unwrap();
+    assert_eq!(s.fallbacks.dispatch_refused, 1);
+    assert_eq!(s.fallbacks.dispatch_attempts, 2);
+}
+
+#[test]
+fn a_passenger_whose_dispatch_was_refused_can_still_abandon() {
+    let r = Run::new();
+    let (req, mut sim) = matchable(&r, 3.0);
+    sim.refuse(Refuse::Dispatch("t0".into()), 1);
+    // The taxi drives off the passenger's edge; patience runs out at t = 4.
+    sim.then(at(
+        3.0,
+        vec![taxi("t0", "x2y0-x3y0", 5.0, TaxiState::Empty)],
+    ));
+    sim.then(at(
+        4.0,
+        vec![taxi("t0", "x2y0-x3y0", 15.0, TaxiState::Empty)],
+    ));
+    let mut ctl = r.controller(&[req], 3, Vec::new());
+    for _ in 0..4 {
+        ctl.step(&mut sim).unwrap();
+    }
+    let events = ctl.log.events();
+    assert!(kinds(events).contains(&"abandon"), "{events:?}");
+    // A match that never happened would make this a bad transition.
+    let s = summary(events).unwrap();
+    assert_eq!((s.passengers.abandoned, s.passengers.requests), (1, 1));
+}
+
+#[test]
+fn no_path_from_the_strategy_is_a_counted_fallback_and_asked_again_later() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 0, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x0y0-x1y0"]);
+    for k in 1..=7 {
+        sim.then(at(
+            f64::from(k),
+            vec![taxi("t0", "x0y0-x1y0", f64::from(k), TaxiState::Empty)],
+        ));
+    }
+    for _ in 0..7 {
+        ctl.step(&mut sim).unwrap();
+    }
+    let f = fallbacks(ctl.log.events());
+    assert_eq!(f.len(), 2, "at t = 1 and, 5 s on, at t = 7: {f:?}");
+    assert_eq!(f[0].0, FallbackKind::NoRecommendation);
+    assert_eq!(f[0].3, "scripted: nothing");
+    assert!(routes_sent(&sim).is_empty());
+}
+
+#[test]
+fn a_forecast_that_failed_is_logged_as_a_fallback() {
+    let r = Run::new();
+    let mut ctl = r.controller_with(&[], 3, Vec::new(), true);
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x0y0-x1y0"]);
+    sim.then(at(
+        1.0,
+        vec![taxi("t0", "x0y0-x1y0", 0.0, TaxiState::Empty)],
+    ));
+    ctl.step(&mut sim).unwrap();
+    assert_eq!(sim.edge_stats_calls, 1);
+    let f = fallbacks(ctl.log.events());
+    assert_eq!(f.len(), 1);
+    assert_eq!(f[0].0, FallbackKind::ForecastFailed);
+    assert_eq!(
+        summary(ctl.log.events()).unwrap().fallbacks.forecast_failed,
+        1
+    );
+    let snap = &r.seen.borrow().snapshots[0];
+    assert_eq!(snap.idle_on_edge[r.edge("x0y0-x1y0").ix()], 1);
+}
+
+#[test]
+fn a_taxi_on_no_road_is_off_the_road_not_on_a_junction() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x0y0-x1y0", "x1y0-x2y0"]);
+    // SUMO teleports it: no road, no position, no odometer.
+    let mut gone = taxi("t0", "", -1_073_741_824.0, TaxiState::Empty);
+    gone.distance = -1_073_741_824.0;
+    for k in 1..=3 {
+        let mut g = gone.clone();
+        g.route_index = 0;
+        sim.then(at(f64::from(k), vec![g]));
+    }
+    let mut back = taxi("t0", "x1y0-x2y0", 10.0, TaxiState::Empty);
+    back.route_index = 1;
+    back.distance = 250.0;
+    sim.then(at(4.0, vec![back]));
+    for _ in 0..3 {
+        ctl.step(&mut sim).unwrap();
+    }
+    let f = fallbacks(ctl.log.events());
+    assert_eq!(f.len(), 1, "one spell, one fallback: {f:?}");
+    assert_eq!(f[0].0, FallbackKind::TaxiOffRoad);
+    assert!(
+        r.seen.borrow().batches.is_empty(),
+        "not routed while off the road"
+    );
+    let t = &ctl.book[TaxiIdx(0)];
+    assert!(t.off_road && t.road.is_none());
+    assert_eq!(t.odometer, 0.0, "SUMO's no-value is not an odometer");
+    ctl.step(&mut sim).unwrap();
+    assert_eq!(r.seen.borrow().batches.len(), 1, "routed again once back");
+    assert_eq!(ctl.book[TaxiIdx(0)].odometer, 250.0);
+}
+
+#[test]
+fn a_route_index_sumo_does_not_give_is_not_read_as_zero() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x0y0-x1y0"]);
+    for k in 1..=2 {
+        let mut t = taxi("t0", "x0y0-x1y0", f64::from(k), TaxiState::Empty);
+        t.route_index = -1;
+        sim.then(at(f64::from(k), vec![t]));
+    }
+    ctl.step(&mut sim).unwrap();
+    ctl.step(&mut sim).unwrap();
+    let f = fallbacks(ctl.log.events());
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert_eq!(f[0].0, FallbackKind::RouteIndexUnknown);
+    assert!(r.seen.borrow().batches.is_empty());
+    assert_eq!(ctl.book[TaxiIdx(0)].route_index, None);
+}
+
+#[test]
+fn a_route_set_mid_route_is_indexed_as_sumo_indexes_it() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    // SUMO's route: two edges behind the taxi, which is on the third.
+    sim.set_route("t0", &["x0y0-x1y0", "x1y0-x2y0", "x2y0-x3y0"]);
+    for k in 1..=2 {
+        let mut t = taxi("t0", "x2y0-x3y0", 10.0 * f64::from(k), TaxiState::Empty);
+        t.route_index = 2;
+        sim.then(at(f64::from(k), vec![t]));
+    }
+    ctl.step(&mut sim).unwrap();
+    let sent = routes_sent(&sim);
+    assert_eq!(sent[0].1[0], "x2y0-x3y0");
+    assert_eq!(sent[0].1.len(), 4);
+    // SUMO keeps the passed edges in front: still route index 2, on the first
+    // edge of the route just set, three ahead. Nothing to ask.
+    ctl.step(&mut sim).unwrap();
+    assert_eq!(r.seen.borrow().batches.len(), 1);
+    assert_eq!(routes_sent(&sim).len(), 1);
 }

@@ -215,6 +215,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
             empty_km_per_served: Some(0.05),
         },
         recommendations: 0,
+        fallbacks: Default::default(),
     };
     let m = RunMetrics::from_summary(&s);
     assert_eq!((m.alloc_count, m.censored), (3, 2));

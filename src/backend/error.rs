@@ -10,6 +10,14 @@ pub enum SimError {
     /// trusted, so the run ends.
     #[error("garbled answer from SUMO: {what}: {detail}")]
     Garbled { what: String, detail: String },
+    /// SUMO answered a subscribed variable with an error, or left it out: the
+    /// observation would hold a made-up value, so the run ends.
+    #[error("SUMO could not give {var} of {object}: {message}")]
+    Unevaluated {
+        object: String,
+        var: &'static str,
+        message: String,
+    },
     /// The simulator refused one action or query; the run can go on.
     #[error("{what} refused: {message}")]
     Refused { what: String, message: String },

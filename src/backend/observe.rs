@@ -205,6 +205,46 @@ pub fn set_person_var(p: &mut PersonObs, var: u8, r: Reading) -> Result<(), SimE
     Ok(())
 }
 
+/// One subscribed variable as read: its id, and its value or SUMO's error.
+pub type VarReading = (u8, Result<Reading, String>);
+
+/// Fills `target` from one object's subscription `readings` (variable id, value or
+/// SUMO's error), each put by `set`. Every variable of `specs` must be there and
+/// readable; an error or a gap is [`SimError::Unevaluated`], a variable not in
+/// `specs` is garbled.
+pub fn fill<T>(
+    target: &mut T,
+    object: &str,
+    readings: impl IntoIterator<Item = VarReading>,
+    specs: &[Var],
+    set: fn(&mut T, u8, Reading) -> Result<(), SimError>,
+) -> Result<(), SimError> {
+    let mut seen = 0usize;
+    for (var, r) in readings {
+        let Some(k) = specs.iter().position(|s| s.id == var) else {
+            return Err(SimError::garbled(
+                format!("subscription values of {object}"),
+                format!("variable 0x{var:02x} was not subscribed"),
+            ));
+        };
+        let value = r.map_err(|message| SimError::Unevaluated {
+            object: object.to_string(),
+            var: specs[k].name,
+            message,
+        })?;
+        set(target, var, value)?;
+        seen |= 1 << k;
+    }
+    if let Some(missing) = (0..specs.len()).find(|k| seen & (1 << k) == 0) {
+        return Err(SimError::Unevaluated {
+            object: object.to_string(),
+            var: specs[missing].name,
+            message: "no value in the subscription results".into(),
+        });
+    }
+    Ok(())
+}
+
 /// Sets each taxi's state from SUMO's fleet lists (`getTaxiFleet(1)` and `(2)`): a
 /// taxi in both is picking up while occupied. Both backends read states this way,
 /// since one list per state is far cheaper than a parameter per taxi.
@@ -225,4 +265,99 @@ pub fn set_fleet_states(taxis: &mut [TaxiObs], pickup: &[String], occupied: &[St
 /// backends) that are not subscribed yet: they get subscribed before the next step.
 pub fn new_taxis(fleet: Vec<String>, known: &HashSet<String>) -> impl Iterator<Item = String> + '_ {
     fleet.into_iter().filter(move |t| !known.contains(t))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn taxi_readings() -> Vec<VarReading> {
+        vec![
+            (VAR_ROAD_ID, Ok(Reading::Str("A0A1".into()))),
+            (VAR_LANEPOSITION, Ok(Reading::Double(12.5))),
+            (VAR_ROUTE_INDEX, Ok(Reading::Int(2))),
+            (VAR_SPEED, Ok(Reading::Double(3.0))),
+            (VAR_DISTANCE, Ok(Reading::Double(99.0))),
+        ]
+    }
+
+    #[test]
+    fn every_subscribed_variable_lands_in_its_field() {
+        let specs = taxi_vars(&ObserveOptions::default());
+        let mut t = unread_taxi("t0".into());
+        fill(&mut t, "taxi t0", taxi_readings(), &specs, set_taxi_var).unwrap();
+        assert_eq!(
+            (t.road.as_str(), t.lane_pos, t.route_index),
+            ("A0A1", 12.5, 2)
+        );
+        assert_eq!((t.speed, t.distance), (3.0, 99.0));
+    }
+
+    #[test]
+    fn a_variable_sumo_could_not_evaluate_or_left_out_is_an_error() {
+        let specs = taxi_vars(&ObserveOptions::default());
+        let mut r = taxi_readings();
+        r[1].1 = Err("vehicle is not on a lane".into());
+        let e = fill(
+            &mut unread_taxi("t0".into()),
+            "taxi t0",
+            r,
+            &specs,
+            set_taxi_var,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SimError::Unevaluated {
+                    var: "lane position",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("taxi t0"), "{e}");
+        let mut r = taxi_readings();
+        r.pop();
+        let e = fill(
+            &mut unread_taxi("t0".into()),
+            "taxi t0",
+            r,
+            &specs,
+            set_taxi_var,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SimError::Unevaluated {
+                    var: "distance driven",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let mut r = taxi_readings();
+        r.push((VAR_WAITING_TIME, Ok(Reading::Double(1.0))));
+        let e = fill(
+            &mut unread_taxi("t0".into()),
+            "taxi t0",
+            r,
+            &specs,
+            set_taxi_var,
+        )
+        .unwrap_err();
+        assert!(matches!(e, SimError::Garbled { .. }), "{e}");
+        let mut r = taxi_readings();
+        r[0].1 = Ok(Reading::Double(1.0));
+        let e = fill(
+            &mut unread_taxi("t0".into()),
+            "taxi t0",
+            r,
+            &specs,
+            set_taxi_var,
+        )
+        .unwrap_err();
+        assert!(matches!(e, SimError::Garbled { .. }), "{e}");
+    }
 }

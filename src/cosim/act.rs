@@ -1,22 +1,30 @@
-//! Step 7, act: every action of the step in one call to SUMO, and the book put
-//! back where SUMO refused.
+//! Step 7, act: every action of the step in one call to SUMO. What an action did is
+//! logged after SUMO took it (a match, a recommendation); where SUMO refused, the
+//! book is put back and a fallback logged instead.
 
 use super::book::{Book, ReqIdx, ReqState, TaxiIdx};
 use super::RunError;
-use crate::backend::{Action, SimError, Simulation};
+use crate::backend::{Action, Simulation};
+use crate::events::{EventKind, EventLog, FallbackKind};
 use crate::scenario::ControllerParams;
 
-/// What an action was for, to undo the book when SUMO refuses it.
+/// What an action was for: the event to log when SUMO takes it, and what to undo
+/// when SUMO refuses it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Intent {
+    /// `matched` is the [`EventKind::Match`].
     Dispatch {
         taxi: TaxiIdx,
         req: ReqIdx,
         since: f64,
+        matched: EventKind,
     },
+    /// `recommended` is the [`EventKind::Recommendation`].
     Route {
         taxi: TaxiIdx,
+        recommended: EventKind,
     },
+    /// An abandonment, logged when it was decided (the patience ran out either way).
     Remove,
 }
 
@@ -43,38 +51,79 @@ impl Pending {
     }
 }
 
-fn refused(r: &Result<(), SimError>) -> Option<String> {
-    r.as_ref().err().map(|e| e.to_string())
-}
-
+/// Applies the step's actions in their order, logs each outcome in that order.
 pub fn act<S: Simulation>(
     book: &mut Book,
     sim: &mut S,
     params: &ControllerParams,
     now: f64,
+    log: &mut EventLog,
     pending: &mut Pending,
 ) -> Result<(), RunError> {
     if pending.is_empty() {
         return Ok(());
     }
     let results = sim.apply(&pending.actions)?;
-    for (intent, res) in pending.intents.drain(..).zip(results.iter()) {
-        let Some(_why) = refused(res) else { continue };
-        match intent {
-            Intent::Dispatch { taxi, req, since } => {
+    for (intent, res) in pending.intents.drain(..).zip(results) {
+        let refused = match res {
+            Ok(()) => None,
+            Err(e) => Some(e.to_string()),
+        };
+        match (intent, refused) {
+            (Intent::Dispatch { matched, .. }, None) => log.log(now, matched)?,
+            (Intent::Route { recommended, .. }, None) => log.log(now, recommended)?,
+            (
+                Intent::Dispatch {
+                    taxi,
+                    req,
+                    since,
+                    matched,
+                },
+                Some(why),
+            ) => {
                 book[req].state = ReqState::Waiting { since };
                 book.open.push(req);
                 let t = &mut book[taxi];
                 t.dispatched = false;
                 t.customers.retain(|&c| c != req);
+                let (taxi, person, edge) = match matched {
+                    EventKind::Match {
+                        taxi, person, edge, ..
+                    } => (taxi, person, edge),
+                    _ => (t.id.clone(), book[req].id.clone(), String::new()),
+                };
+                log.log(
+                    now,
+                    EventKind::Fallback {
+                        kind: FallbackKind::DispatchRefused,
+                        taxi,
+                        person,
+                        edge,
+                        note: why,
+                    },
+                )?;
             }
-            Intent::Route { taxi } => {
+            (Intent::Route { taxi, recommended }, Some(why)) => {
                 let t = &mut book[taxi];
                 t.route = None;
                 t.retry_at = Some(now + params.retry_after_refusal);
+                let edge = match &recommended {
+                    EventKind::Recommendation { path, .. } => path.first().cloned(),
+                    _ => None,
+                };
+                log.log(
+                    now,
+                    EventKind::Fallback {
+                        kind: FallbackKind::RouteRefused,
+                        taxi: t.id.clone(),
+                        person: String::new(),
+                        edge: edge.unwrap_or_default(),
+                        note: why,
+                    },
+                )?;
             }
             // The person had already left (arrived or removed): nothing to undo.
-            Intent::Remove => {}
+            (Intent::Remove, _) => {}
         }
     }
     pending.clear();

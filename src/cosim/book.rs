@@ -100,18 +100,29 @@ pub struct Taxi {
     /// The controller's copy of the route; `None` when SUMO changed it (dispatch,
     /// drop-off) and it must be read again before extending it.
     pub route: Option<Vec<EdgeIdx>>,
+    /// SUMO's route index of `route[0]`. SUMO keeps the edges a taxi has passed
+    /// in front of a route set over TraCI, and counts its route index from them, so
+    /// a route the controller sets at route index k starts at k (one read from
+    /// SUMO starts at 0).
+    pub route_base: usize,
     /// Idle and owed a fresh path (just entered, or just dropped off).
     pub needs_path: bool,
     /// After a fallback (a refused or unusable route, no path), it cruises on
     /// SUMO's route and asks again only after this time.
     pub retry_at: Option<f64>,
-    /// The normal edge it is on; `None` on a junction (an internal edge).
+    /// The normal edge it is on; `None` on a junction (an internal edge), and when
+    /// off the road or off the network.
     pub road: Option<EdgeIdx>,
+    /// Seen on no road at all (SUMO reports an empty road while it teleports).
+    pub off_road: bool,
+    /// Seen on an edge the taxi network does not have.
+    pub off_network: bool,
     /// Metres from the start of its lane.
     pub pos: f64,
-    /// Index of its current edge in its route, as SUMO reports it.
-    pub route_index: usize,
-    /// SUMO's distance driven, metres.
+    /// Index of its current edge in its route, as SUMO reports it; `None` when
+    /// SUMO gave none.
+    pub route_index: Option<usize>,
+    /// SUMO's distance driven, metres (the last valid reading).
     pub odometer: f64,
     pub gone: bool,
 }
@@ -124,11 +135,14 @@ impl Taxi {
             customers: Vec::new(),
             dispatched: false,
             route: None,
+            route_base: 0,
             needs_path: false,
             retry_at: None,
             road: None,
+            off_road: false,
+            off_network: false,
             pos: 0.0,
-            route_index: 0,
+            route_index: None,
             odometer: 0.0,
             gone: false,
         }
@@ -139,6 +153,20 @@ impl Taxi {
     pub fn waits_to_retry(&self, now: f64) -> bool {
         // Half a microsecond: step times are sums of step lengths.
         self.retry_at.is_some_and(|t| now <= t + 5e-7)
+    }
+
+    /// Where on its route copy it is: SUMO's route index less the copy's base;
+    /// `None` without a copy, a route index, or when the index falls outside the
+    /// copy (SUMO changed the route).
+    pub fn position_in_route(&self) -> Option<usize> {
+        let ri = self.route_index?.checked_sub(self.route_base)?;
+        (ri < self.route.as_ref()?.len()).then_some(ri)
+    }
+
+    /// Where it is can be told: on a road of the taxi network (or a junction), with
+    /// a route index. Only then is it routed or counted on an edge.
+    pub fn is_placed(&self) -> bool {
+        !self.off_road && !self.off_network && self.route_index.is_some()
     }
 
     /// Empty, in the network, and not just dispatched: free to cruise and be matched.

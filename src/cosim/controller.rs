@@ -20,11 +20,11 @@ use super::book::{Book, ReqIdx, TaxiIdx};
 use super::RunError;
 use crate::backend::Simulation;
 use crate::demand::Demand;
-use crate::events::EventLog;
+use crate::events::{EventKind, EventLog, FallbackKind};
 use crate::net::paths::Dijkstra;
 use crate::net::Network;
 use crate::scenario::ControllerParams;
-use crate::strategy::{Strategy, StrategyCtx};
+use crate::strategy::{Observed, Strategy, StrategyCtx};
 
 /// Who matches passengers to taxis.
 pub enum Mode {
@@ -100,16 +100,21 @@ impl<'a> Controller<'a> {
             super::matching::match_waiting(
                 &mut self.book,
                 self.net,
-                now,
                 self.params.match_margin,
-                &mut self.log,
                 &mut self.pending,
                 &mut self.pairs,
-            )?;
+            );
             self.estimate(sim, now)?;
             self.recommend(sim, now)?;
         }
-        act(&mut self.book, sim, &self.params, now, &mut self.pending)?;
+        act(
+            &mut self.book,
+            sim,
+            &self.params,
+            now,
+            &mut self.log,
+            &mut self.pending,
+        )?;
         Ok(now)
     }
 
@@ -138,7 +143,18 @@ impl<'a> Controller<'a> {
             demand: self.demand,
             travel_time: &self.travel_time,
         };
-        strategy.observe(&ctx, &snap)?;
+        if let Observed::KeptPrevious { why } = strategy.observe(&ctx, &snap)? {
+            self.log.log(
+                now,
+                EventKind::Fallback {
+                    kind: FallbackKind::ForecastFailed,
+                    taxi: String::new(),
+                    person: String::new(),
+                    edge: String::new(),
+                    note: why,
+                },
+            )?;
+        }
         Ok(())
     }
 

@@ -49,11 +49,11 @@ pub fn snapshot(
         if t.gone {
             continue;
         }
-        // On a junction: the edge it is turning into.
+        // On a junction: the edge it is turning into. Nowhere when where it is
+        // cannot be told (off the road or the network, no route index).
         let at = t.road.or_else(|| {
-            t.route
-                .as_ref()
-                .and_then(|r| r.get(t.route_index + 1).copied())
+            let ri = t.position_in_route().filter(|_| t.is_placed())?;
+            t.route.as_ref()?.get(ri + 1).copied()
         });
         if t.is_idle() {
             if let Some(e) = at {

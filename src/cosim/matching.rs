@@ -6,7 +6,7 @@
 use super::act::{Intent, Pending};
 use super::book::{Book, ReqIdx, ReqState, TaxiIdx};
 use crate::backend::Action;
-use crate::events::{EventKind, EventLog, EventsError};
+use crate::events::EventKind;
 use crate::net::{EdgeIdx, Network};
 
 /// An idle, cruising taxi as the matcher needs it.
@@ -79,16 +79,14 @@ pub fn match_en_route(
 
 /// Pairs waiting passengers that have a reservation with idle taxis on their edge
 /// (at least `margin` metres behind them) and queues a dispatch for each pair;
-/// the book shows them matched until SUMO refuses.
+/// the book shows them matched until SUMO refuses ([`super::act`]).
 pub fn match_waiting(
     book: &mut Book,
     net: &Network,
-    now: f64,
     margin: f64,
-    log: &mut EventLog,
     pending: &mut Pending,
     pairs: &mut Vec<(TaxiIdx, ReqIdx)>,
-) -> Result<(), EventsError> {
+) {
     let taxis: Vec<IdleTaxi> = book
         .taxis()
         .filter(|(_, t)| t.is_idle())
@@ -130,30 +128,27 @@ pub fn match_waiting(
         taxi.needs_path = false;
         taxi.route = None;
         taxi.customers.push(r);
+        // Logged once SUMO takes the dispatch.
+        let matched = EventKind::Match {
+            taxi: taxi.id.clone(),
+            reservation: res.clone(),
+            person,
+            edge,
+            odometer: taxi.odometer,
+        };
         pending.push(
             Action::DispatchTaxi {
                 veh: taxi.id.clone(),
-                reservations: vec![res.clone()],
+                reservations: vec![res],
             },
             Intent::Dispatch {
                 taxi: ti,
                 req: r,
                 since,
+                matched,
             },
         );
-        let (id, odometer) = (taxi.id.clone(), taxi.odometer);
-        log.log(
-            now,
-            EventKind::Match {
-                taxi: id,
-                reservation: res,
-                person,
-                edge,
-                odometer,
-            },
-        )?;
     }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -24,7 +24,7 @@ pub use route::MIN_AHEAD;
 use std::path::PathBuf;
 
 pub use request::{RunRequest, DEFAULT_SUMO_DISPATCH_TIMEOUT, DEFAULT_TIMEOUT};
-pub use run::{run, OutputFiles, RunConfig, RunReport};
+pub use run::{run, run_on, OutputFiles, RunConfig, RunReport};
 
 /// An error and its causes on one line, as `anyhow`'s `{:#}` prints them.
 pub fn error_chain(e: &dyn std::error::Error) -> String {
@@ -82,4 +82,11 @@ pub enum RunError {
     Metrics(#[from] crate::metrics::MetricsError),
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
+    /// SUMO's tripinfo, which every finished run is checked against, is unreadable.
+    #[error("cannot cross-check the served rides against SUMO's tripinfo")]
+    Tripinfo(#[source] crate::tripinfo::TripinfoError),
+    /// Past the scenario's `controller.max_fallback_share` (summary.json's
+    /// `fallbacks`, and the `fallback` rows of events.csv, say which and why).
+    #[error("too many fallbacks: {}; see summary.json's fallbacks and the fallback rows of events.csv", .excess.join("; "))]
+    Fallbacks { excess: Vec<String> },
 }

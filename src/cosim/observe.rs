@@ -2,9 +2,9 @@
 //! ids and where passengers stand, each taxi's place and device state, pickups,
 //! drop-offs and arrivals; each change of state is logged as it is seen.
 
-use super::book::{Book, ReqState, TaxiIdx};
-use crate::backend::{Observation, TaxiState};
-use crate::events::{EventKind, EventLog, EventsError};
+use super::book::{Book, ReqState, Taxi, TaxiIdx};
+use crate::backend::{Observation, TaxiObs, TaxiState};
+use crate::events::{EventKind, EventLog, EventsError, FallbackKind};
 use crate::net::Network;
 
 /// Applies `obs` to the book. Returns the taxis whose device state changed (SUMO's
@@ -52,11 +52,10 @@ pub fn observe(
     let mut changed = Vec::new();
     for t in &obs.taxis {
         let i = book.taxi_or_add(&t.id);
+        for kind in place(&mut book[i], net, t) {
+            log.log(now, kind)?;
+        }
         let taxi = &mut book[i];
-        taxi.road = net.edge_by_id(&t.road).ok();
-        taxi.pos = t.lane_pos;
-        taxi.route_index = usize::try_from(t.route_index).unwrap_or(0);
-        taxi.odometer = t.distance;
         let prev = taxi.state;
         if prev == Some(t.state) {
             continue;
@@ -95,6 +94,67 @@ pub fn observe(
         }
     }
     Ok(changed)
+}
+
+/// Where a taxi is, from SUMO's reading: on an edge, on a junction (an internal
+/// edge, `:J_0`), on no road (an empty road id: SUMO is teleporting it), or on an
+/// edge the taxi network lacks; its route index (`None` when SUMO gives a negative
+/// one) and odometer (SUMO's "no value" while off the road keeps the last one).
+/// Each spell off the road, off the network or without a route index starts with
+/// a fallback event.
+pub fn place(taxi: &mut Taxi, net: &Network, t: &TaxiObs) -> Vec<EventKind> {
+    // A taxi seen for the first time starts every spell it is in.
+    let seen = taxi.state.is_some();
+    let was = (
+        seen && taxi.off_road,
+        seen && taxi.off_network,
+        seen && !taxi.off_road && taxi.route_index.is_none(),
+    );
+    taxi.off_road = t.road.is_empty();
+    taxi.off_network = false;
+    taxi.road = None;
+    if !taxi.off_road && !t.road.starts_with(':') {
+        match net.edge_by_id(&t.road) {
+            Ok(e) => taxi.road = Some(e),
+            Err(_) => taxi.off_network = true,
+        }
+    }
+    taxi.pos = t.lane_pos;
+    taxi.route_index = usize::try_from(t.route_index).ok();
+    if t.distance >= 0.0 {
+        taxi.odometer = t.distance;
+    }
+    let mut out = Vec::new();
+    let mut spell = |kind, now_on: bool, was_on: bool, note: String| {
+        if now_on && !was_on {
+            out.push(EventKind::Fallback {
+                kind,
+                taxi: t.id.clone(),
+                person: String::new(),
+                edge: t.road.clone(),
+                note,
+            });
+        }
+    };
+    spell(
+        FallbackKind::TaxiOffRoad,
+        taxi.off_road,
+        was.0,
+        "SUMO reports no road (teleporting)".into(),
+    );
+    spell(
+        FallbackKind::TaxiOffNetwork,
+        taxi.off_network,
+        was.1,
+        format!("edge {:?} is not in the taxi network", t.road),
+    );
+    spell(
+        FallbackKind::RouteIndexUnknown,
+        taxi.route_index.is_none() && !taxi.off_road,
+        was.2,
+        format!("SUMO's route index is {}", t.route_index),
+    );
+    out
 }
 
 /// The taxi state machine: what taxi `i`, seen on `road`, does on going from

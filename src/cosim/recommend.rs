@@ -1,19 +1,32 @@
 //! Step 6, recommend: every idle taxi that asks (it just became idle, it nears the
 //! end of its path unmatched, or the strategy asked to replan) in one batch to the
-//! strategy, then each answer appended to the taxi's committed route.
+//! strategy, then each answer appended to the taxi's committed route. A taxi the
+//! controller cannot route (SUMO will not tell its route, the route leaves the taxi
+//! network, the strategy has no path) is left to SUMO for a while: a fallback.
 
 use super::act::{Intent, Pending};
 use super::book::{Book, TaxiIdx};
 use super::route::{self, Committed, Keep, MIN_AHEAD};
 use super::RunError;
 use crate::backend::{Action, SimError, Simulation};
-use crate::events::{EventKind, EventLog};
+use crate::events::{EventKind, EventLog, FallbackKind};
 use crate::net::{EdgeIdx, Network};
 use crate::scenario::ControllerParams;
 use crate::strategy::{Ask, AskReason, Strategy, StrategyCtx};
 
+fn fallback(kind: FallbackKind, taxi: &str, edge: &str, note: String) -> EventKind {
+    EventKind::Fallback {
+        kind,
+        taxi: taxi.to_string(),
+        person: String::new(),
+        edge: edge.to_string(),
+        note,
+    }
+}
+
 /// Who asks, and what each is committed to. May read a taxi's route from SUMO
 /// when the controller has none (after a dispatch or drop-off, SUMO changed it).
+#[allow(clippy::too_many_arguments)]
 pub fn collect_asks<S: Simulation>(
     book: &mut Book,
     net: &Network,
@@ -22,47 +35,67 @@ pub fn collect_asks<S: Simulation>(
     replan: Option<usize>,
     travel_time: &[f64],
     now: f64,
+    log: &mut EventLog,
 ) -> Result<Vec<(Ask, Committed)>, RunError> {
     let mut asks = Vec::new();
     for i in book.taxi_indices() {
         let t = &mut book[i];
-        if !t.is_idle() {
+        if !t.is_idle() || t.waits_to_retry(now) {
             continue;
         }
-        if t.waits_to_retry(now) {
+        // Off the road, off the network or without a route index: where it is
+        // cannot be told (counted when the spell began); asked again once back.
+        if !t.is_placed() {
             continue;
         }
-        if t.route.is_none() || t.route.as_ref().is_some_and(|r| t.route_index >= r.len()) {
+        if t.position_in_route().is_none() {
             let edges = match sim.vehicle_route(&t.id) {
                 Ok(r) => r,
-                Err(SimError::Refused { .. }) => {
+                Err(e @ SimError::Refused { .. }) => {
                     t.retry_at = Some(now + params.retry_after_refusal);
+                    let kind = FallbackKind::RouteUnreadable;
+                    log.log(now, fallback(kind, &t.id, "", e.to_string()))?;
                     continue;
                 }
                 Err(e) => return Err(e.into()),
             };
-            let parsed: Option<Vec<EdgeIdx>> =
-                edges.iter().map(|e| net.edge_by_id(e).ok()).collect();
+            let parsed: Result<Vec<EdgeIdx>, &String> = edges
+                .iter()
+                .map(|e| net.edge_by_id(e).map_err(|_| e))
+                .collect();
             match parsed {
-                Some(r) if !r.is_empty() => t.route = Some(r),
-                // A route through edges taxis may not use: leave it to SUMO.
-                _ => {
+                Ok(r) if !r.is_empty() => {
+                    t.route = Some(r);
+                    t.route_base = 0;
+                }
+                other => {
+                    // A route through edges taxis may not use: leave it to SUMO.
                     t.retry_at = Some(now + params.retry_after_foreign_route);
+                    let note = match other {
+                        Err(e) => format!("its route runs through {e:?}"),
+                        Ok(_) => "its route is empty".into(),
+                    };
+                    let kind = FallbackKind::RouteOffNetwork;
+                    log.log(now, fallback(kind, &t.id, "", note))?;
                     continue;
                 }
             }
         }
-        let route = t.route.as_deref().expect("route was just set");
+        let (Some(ri), Some(route)) = (t.position_in_route(), t.route.as_deref()) else {
+            // SUMO's route index lies outside even the route it just gave.
+            t.route = None;
+            continue;
+        };
         let (why, keep) = if t.needs_path {
             (AskReason::BecameIdle, Keep::Current)
-        } else if route::ahead(t, route) < MIN_AHEAD {
+        } else if route::ahead(ri, route) < MIN_AHEAD {
             (AskReason::PathEnding, Keep::Rest)
         } else if let Some(k) = replan {
             (AskReason::Replan, Keep::More(k))
         } else {
             continue;
         };
-        let c = route::committed(net, t, route, keep, travel_time, now);
+        let c = route::committed(net, t, ri, route, keep, travel_time, now);
         let ask = Ask {
             taxi: i,
             from: c.last(),
@@ -75,7 +108,8 @@ pub fn collect_asks<S: Simulation>(
     Ok(asks)
 }
 
-/// Asks the strategy once for every taxi in `asks` and queues the new routes.
+/// Asks the strategy once for every taxi in `asks` and queues the new routes;
+/// each recommendation is logged once SUMO took its route ([`super::act`]).
 #[allow(clippy::too_many_arguments)]
 pub fn recommend<S: Simulation>(
     book: &mut Book,
@@ -89,7 +123,7 @@ pub fn recommend<S: Simulation>(
     pending: &mut Pending,
 ) -> Result<(), RunError> {
     let replan = strategy.replan(now).map(|r| r.keep);
-    let asked = collect_asks(book, net, sim, params, replan, ctx.travel_time, now)?;
+    let asked = collect_asks(book, net, sim, params, replan, ctx.travel_time, now, log)?;
     if asked.is_empty() {
         return Ok(());
     }
@@ -107,29 +141,33 @@ pub fn recommend<S: Simulation>(
         let t = &mut book[i];
         if rec.path.is_empty() {
             t.retry_at = Some(now + params.retry_after_no_path);
+            let why = rec.none_because.unwrap_or_else(|| "an empty path".into());
+            let kind = FallbackKind::NoRecommendation;
+            log.log(now, fallback(kind, &t.id, &net.edge(ask.from).id, why))?;
             continue;
         }
         let new_route = committed.then(&rec.path);
         let ids: Vec<String> = new_route.iter().map(|e| net.edge(*e).id.clone()).collect();
         let path_ids: Vec<String> = rec.path.iter().map(|e| net.edge(*e).id.clone()).collect();
+        // SUMO keeps the passed edges in front: the new route starts at the taxi's
+        // route index.
+        t.route_base = t.route_index.unwrap_or(0);
         t.route = Some(new_route);
-        t.route_index = 0;
         t.needs_path = false;
         pending.push(
             Action::SetRoute {
                 veh: t.id.clone(),
                 edges: ids,
             },
-            Intent::Route { taxi: i },
-        );
-        log.log(
-            now,
-            EventKind::Recommendation {
-                taxi: t.id.clone(),
-                path: path_ids,
-                expected_alloc: rec.expected_alloc,
+            Intent::Route {
+                taxi: i,
+                recommended: EventKind::Recommendation {
+                    taxi: t.id.clone(),
+                    path: path_ids,
+                    expected_alloc: rec.expected_alloc,
+                },
             },
-        )?;
+        );
     }
     Ok(())
 }

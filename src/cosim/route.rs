@@ -48,28 +48,30 @@ impl Committed {
     }
 }
 
-/// Where on `route` (non-empty) the taxi is: its route index, clamped.
-pub fn position(taxi: &Taxi, route: &[EdgeIdx]) -> usize {
-    taxi.route_index.min(route.len() - 1)
+/// Where on `route` (non-empty) a taxi at route index `ri` is: `ri`, clamped
+/// (SUMO may have extended the route past the controller's copy).
+pub fn position(ri: usize, route: &[EdgeIdx]) -> usize {
+    ri.min(route.len() - 1)
 }
 
 /// Edges left after the current one.
-pub fn ahead(taxi: &Taxi, route: &[EdgeIdx]) -> usize {
-    route.len() - 1 - position(taxi, route)
+pub fn ahead(ri: usize, route: &[EdgeIdx]) -> usize {
+    route.len() - 1 - position(ri, route)
 }
 
-/// What `taxi` on `route` (non-empty) keeps, and when it leaves it: the rest of
-/// its current edge at the speed limit, then each further committed edge at its
-/// current travel time.
+/// What `taxi`, at route index `ri` of `route` (non-empty), keeps, and when it
+/// leaves it: the rest of its current edge at the speed limit, then each further
+/// committed edge at its current travel time.
 pub fn committed(
     net: &Network,
     taxi: &Taxi,
+    ri: usize,
     route: &[EdgeIdx],
     keep: Keep,
     travel_time: &[f64],
     now: f64,
 ) -> Committed {
-    let ri = position(taxi, route);
+    let ri = position(ri, route);
     let last = route.len() - 1;
     // On a junction it is already turning into the next edge.
     let current_end = if taxi.road.is_some() {
@@ -108,16 +110,15 @@ mod tests {
         let route: Vec<EdgeIdx> = net.edge_indices().take(5).collect();
         let tt = vec![10.0; net.num_edges()];
         let mut t = Taxi::new("t".into());
-        t.route_index = 1;
         t.road = Some(route[1]);
         t.pos = 40.0;
-        let c = committed(&net, &t, &route, Keep::Current, &tt, 100.0);
+        let c = committed(&net, &t, 1, &route, Keep::Current, &tt, 100.0);
         assert_eq!(c.edges, vec![route[1]]);
         // 60 m left at 10 m/s.
         assert!((c.leaves_at - 106.0).abs() < 1e-9);
         assert_eq!(c.min_path_edges(), 3);
         t.road = None;
-        let c = committed(&net, &t, &route, Keep::Current, &tt, 100.0);
+        let c = committed(&net, &t, 1, &route, Keep::Current, &tt, 100.0);
         assert_eq!(c.edges, vec![route[1], route[2]]);
         assert!((c.leaves_at - 110.0).abs() < 1e-9);
         assert_eq!(c.min_path_edges(), 2);
@@ -129,20 +130,18 @@ mod tests {
         let route: Vec<EdgeIdx> = net.edge_indices().take(6).collect();
         let tt = vec![10.0; net.num_edges()];
         let mut t = Taxi::new("t".into());
-        t.route_index = 3;
         t.road = Some(route[3]);
         t.pos = 100.0;
-        let c = committed(&net, &t, &route, Keep::Rest, &tt, 0.0);
+        let c = committed(&net, &t, 3, &route, Keep::Rest, &tt, 0.0);
         assert_eq!(c.edges, route[3..].to_vec());
-        assert_eq!(ahead(&t, &route), 2);
+        assert_eq!(ahead(3, &route), 2);
         assert_eq!(c.leaves_at, 20.0);
         assert_eq!(c.then(&[route[0]]).len(), 4);
-        let c = committed(&net, &t, &route, Keep::More(1), &tt, 0.0);
+        let c = committed(&net, &t, 3, &route, Keep::More(1), &tt, 0.0);
         assert_eq!(c.edges, route[3..5].to_vec());
-        let c = committed(&net, &t, &route, Keep::More(9), &tt, 0.0);
+        let c = committed(&net, &t, 3, &route, Keep::More(9), &tt, 0.0);
         assert_eq!(c.edges, route[3..].to_vec());
         // A route index past the end (SUMO changed the route) is clamped.
-        t.route_index = 99;
-        assert_eq!(position(&t, &route), 5);
+        assert_eq!(position(99, &route), 5);
     }
 }

@@ -11,7 +11,7 @@ use super::book::Book;
 use super::controller::{Controller, Mode};
 use super::sumocfg::SumoCfg;
 use super::RunError;
-use crate::backend::{Backend, Simulation};
+use crate::backend::{Backend, SimError, Simulation};
 use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use crate::demand::{write_all, Demand, Population, RouteFiles};
 use crate::events::{EventKind, EventLog};
@@ -105,8 +105,20 @@ fn mode_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, Run
     )
 }
 
-/// Runs one co-simulation to the scenario's end time.
+/// Runs one co-simulation to the scenario's end time, on the backend `cfg` names.
 pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
+    match cfg.backend {
+        Backend::Traci => run_on(cfg, TraciSimulation::launch),
+        Backend::Libsumo => run_on(cfg, LibsumoSimulation::launch),
+    }
+}
+
+/// [`run`] on the simulation `launch` starts from SUMO's command line and the
+/// observation options (a backend's `launch`, or a scripted simulation in tests).
+pub fn run_on<S: Simulation>(
+    cfg: &RunConfig,
+    launch: impl FnOnce(&SumoConfig, ObserveOptions) -> Result<S, SimError>,
+) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let sumocfg = SumoCfg::read(&cfg.sumocfg)?;
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
@@ -190,10 +202,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         settings,
         started,
     };
-    match cfg.backend {
-        Backend::Traci => simulate(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
-        Backend::Libsumo => simulate(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
-    }
+    simulate(cfg, parts, launch(&sumo_cfg, opts)?)
 }
 
 /// What a run has set up before the simulator starts.
@@ -247,21 +256,46 @@ fn simulate<S: Simulation>(
         Mode::SumoDispatch => None,
     };
     let mut settings = settings;
-    if let Err(e) = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref()) {
+    let failed = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref());
+    if let Err(e) = failed {
         settings.extra.insert(
             "status".into(),
             format!("aborted at t = {reached}: {}", super::error_chain(e)),
         );
     }
-    let summary = Summary::from_events(ctl.log.events(), settings)?;
+    // SUMO has written tripinfo on closing: the served rides, seen by SUMO.
+    let tripinfo = failed.is_ok().then(|| TripInfos::load(&files.tripinfo));
+    let mut summary = Summary::from_events(ctl.log.events(), settings)?;
+    let c = &s.controller;
+    let excess = summary.fallbacks.excess(
+        strategy_cost.map_or(0, |k| k.forecasts),
+        c.max_fallback_share,
+        c.fallback_floor,
+    );
+    let status = match (&tripinfo, excess.is_empty()) {
+        (Some(Err(e)), _) => Some(format!(
+            "failed: tripinfo unreadable: {}",
+            super::error_chain(e)
+        )),
+        (_, false) => Some(format!("failed: too many fallbacks: {}", excess.join("; "))),
+        _ => None,
+    };
+    if let (Some(status), true) = (status, failed.is_ok()) {
+        summary.settings.extra.insert("status".into(), status);
+    }
     write_summary_json(&files.summary, &summary)?;
     outcome?;
     ended?;
     closed?;
     timeline_written?;
-    let crosscheck = TripInfos::load(&files.tripinfo)
-        .ok()
-        .map(|t| crosscheck(ctl.log.events(), &t));
+    let crosscheck = match tripinfo {
+        Some(Ok(t)) => Some(crosscheck(ctl.log.events(), &t)),
+        Some(Err(e)) => return Err(RunError::Tripinfo(e)),
+        None => None,
+    };
+    if !excess.is_empty() {
+        return Err(RunError::Fallbacks { excess });
+    }
     Ok(RunReport {
         summary,
         crosscheck,

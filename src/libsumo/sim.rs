@@ -166,7 +166,13 @@ impl LibsumoSimulation {
         let res = res
             .downcast_into::<PyDict>()
             .map_err(|e| garbled(what, e))?;
-        read_vars(&mut self.obs, &res, &SIM_VARS, what, observe::set_sim_var)
+        read_vars(
+            &mut self.obs,
+            "the simulation",
+            &res,
+            &SIM_VARS,
+            observe::set_sim_var,
+        )
     }
 
     /// Every subscribed taxi, in subscription order; arrived ones drop out.
@@ -335,46 +341,39 @@ fn reading(v: &Bound<'_, PyAny>, spec: &Var, what: &str) -> Result<Reading, SimE
     })
 }
 
-/// One dict of subscription results into `set`, each value read as `specs` say.
+/// One dict of subscription results into `target` through [`observe::fill`], each
+/// value read as `specs` say (a variable missing from the dict is an error there).
 fn read_vars<T>(
     target: &mut T,
+    object: &str,
     vars: &Bound<'_, PyDict>,
     specs: &[Var],
-    what: &str,
     set: fn(&mut T, u8, Reading) -> Result<(), SimError>,
 ) -> Result<(), SimError> {
+    let what = "subscription values";
+    let mut readings = Vec::with_capacity(specs.len());
     for (k, v) in vars.iter() {
         let var: u8 = k.extract().map_err(|e| garbled(what, e))?;
         let spec = specs
             .iter()
             .find(|s| s.id == var)
-            .ok_or_else(|| garbled(what, format!("variable 0x{var:02x}")))?;
-        set(target, var, reading(&v, spec, what)?)?;
+            .ok_or_else(|| garbled(what, format!("{object}: variable 0x{var:02x}")))?;
+        readings.push((var, Ok(reading(&v, spec, what)?)));
     }
-    Ok(())
+    observe::fill(target, object, readings, specs, set)
 }
 
 fn taxi_from(id: String, vars: &Bound<'_, PyDict>, specs: &[Var]) -> Result<TaxiObs, SimError> {
+    let object = format!("taxi {id}");
     let mut t = observe::unread_taxi(id);
-    read_vars(
-        &mut t,
-        vars,
-        specs,
-        "taxi subscription values",
-        observe::set_taxi_var,
-    )?;
+    read_vars(&mut t, &object, vars, specs, observe::set_taxi_var)?;
     Ok(t)
 }
 
 fn person_from(id: String, vars: &Bound<'_, PyDict>) -> Result<PersonObs, SimError> {
+    let object = format!("person {id}");
     let mut p = observe::unread_person(id);
-    read_vars(
-        &mut p,
-        vars,
-        &PERSON_VARS,
-        "person subscription values",
-        observe::set_person_var,
-    )?;
+    read_vars(&mut p, &object, vars, &PERSON_VARS, observe::set_person_var)?;
     Ok(p)
 }
 

@@ -9,4 +9,6 @@ mod summary;
 pub use crosscheck::{crosscheck, CrossCheck};
 pub use error::MetricsError;
 pub use stats::{quantile, round3, Spread};
-pub use summary::{Accounting, DistanceStats, DriverStats, PassengerStats, Settings, Summary};
+pub use summary::{
+    Accounting, DistanceStats, DriverStats, FallbackStats, PassengerStats, Settings, Summary,
+};

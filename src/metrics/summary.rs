@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::stats::{ser_f64, ser_opt_f64, Spread};
 use super::MetricsError;
-use crate::events::{Event, EventKind};
+use crate::events::{Event, EventKind, FallbackKind};
 
 /// What the run was: strategy, fleet, seed, and SUMO's dispatch settings, so that
 /// every summary names the settings it came from.
@@ -77,6 +77,90 @@ pub struct DistanceStats {
     pub empty_km_per_served: Option<f64>,
 }
 
+/// Every fallback of the run by kind (see [`FallbackKind`]), with what each family
+/// is a share of. A run fails past the scenario's threshold
+/// (`controller.max_fallback_share`, see [`FallbackStats::excess`]).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct FallbackStats {
+    pub total: usize,
+    /// Times the controller tried to give a taxi a path: recommendations made
+    /// (and taken by SUMO) plus the next five kinds.
+    pub recommendation_attempts: usize,
+    pub no_recommendation: usize,
+    pub route_refused: usize,
+    pub route_unreadable: usize,
+    pub route_off_network: usize,
+    pub route_index_unknown: usize,
+    /// Matches made (taken by SUMO, or SUMO's own) plus refused dispatches.
+    pub dispatch_attempts: usize,
+    pub dispatch_refused: usize,
+    pub forecast_failed: usize,
+    pub taxi_off_road: usize,
+    pub taxi_off_network: usize,
+}
+
+impl FallbackStats {
+    fn count(&mut self, kind: FallbackKind) {
+        self.total += 1;
+        let n = match kind {
+            FallbackKind::NoRecommendation => &mut self.no_recommendation,
+            FallbackKind::RouteRefused => &mut self.route_refused,
+            FallbackKind::RouteUnreadable => &mut self.route_unreadable,
+            FallbackKind::RouteOffNetwork => &mut self.route_off_network,
+            FallbackKind::RouteIndexUnknown => &mut self.route_index_unknown,
+            FallbackKind::DispatchRefused => &mut self.dispatch_refused,
+            FallbackKind::ForecastFailed => &mut self.forecast_failed,
+            FallbackKind::TaxiOffRoad => &mut self.taxi_off_road,
+            FallbackKind::TaxiOffNetwork => &mut self.taxi_off_network,
+        };
+        *n += 1;
+    }
+
+    /// Recommendation attempts that fell back.
+    pub fn recommendation_fallbacks(&self) -> usize {
+        self.no_recommendation
+            + self.route_refused
+            + self.route_unreadable
+            + self.route_off_network
+            + self.route_index_unknown
+    }
+
+    /// The families past the threshold: more than `floor` fallbacks and more than
+    /// `max_share` of their attempts (forecasts: of `forecasts` made plus failed,
+    /// no floor). Each as a sentence; empty when the run is fine.
+    pub fn excess(&self, forecasts: usize, max_share: f64, floor: usize) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut check = |what: &str, n: usize, of: usize, floor: usize| {
+            if n > floor && n as f64 > max_share * of as f64 {
+                out.push(format!(
+                    "{n} of {of} {what} fell back ({:.1}%, more than {:.1}%)",
+                    100.0 * n as f64 / of.max(1) as f64,
+                    100.0 * max_share
+                ));
+            }
+        };
+        check(
+            "recommendation attempts",
+            self.recommendation_fallbacks(),
+            self.recommendation_attempts,
+            floor,
+        );
+        check(
+            "dispatches",
+            self.dispatch_refused,
+            self.dispatch_attempts,
+            floor,
+        );
+        check(
+            "forecasts",
+            self.forecast_failed,
+            forecasts + self.forecast_failed,
+            0,
+        );
+        out
+    }
+}
+
 /// The run's statistics; `summary.json` is this, serialised with fixed field order
 /// and every number rounded to thousandths.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -85,8 +169,9 @@ pub struct Summary {
     pub drivers: DriverStats,
     pub passengers: PassengerStats,
     pub distance: DistanceStats,
-    /// Recommendations made by the strategy.
+    /// Recommendations made by the strategy (and taken by SUMO).
     pub recommendations: usize,
+    pub fallbacks: FallbackStats,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -183,6 +268,8 @@ impl Summary {
         let mut taxis: HashMap<String, Taxi> = HashMap::new();
         let (mut alloc, mut wait, mut wait_match) = (Vec::new(), Vec::new(), Vec::new());
         let mut recommendations = 0;
+        let mut fallbacks = FallbackStats::default();
+        let mut matches = 0;
 
         for ev in order {
             let t = ev.time;
@@ -204,12 +291,14 @@ impl Summary {
                     x.last_odometer = x.last_odometer.max(*odometer);
                 }
                 EventKind::Recommendation { .. } => recommendations += 1,
+                EventKind::Fallback { kind, .. } => fallbacks.count(*kind),
                 EventKind::Match {
                     taxi,
                     person: p,
                     odometer,
                     ..
                 } => {
+                    matches += 1;
                     let st = person(&mut people, p, t, "match")?;
                     match *st {
                         Person::Waiting { since } => {
@@ -361,6 +450,11 @@ impl Summary {
                 empty_km_per_served: (served > 0).then(|| empty_km / served as f64),
             },
             recommendations,
+            fallbacks: FallbackStats {
+                recommendation_attempts: recommendations + fallbacks.recommendation_fallbacks(),
+                dispatch_attempts: matches + fallbacks.dispatch_refused,
+                ..fallbacks
+            },
         })
     }
 

@@ -26,10 +26,9 @@ use super::constants::*;
 use super::error::TraciError;
 use super::types::{FleetFilter, TaxiState};
 use super::wire::{SubscriptionBody, SubscriptionResult, Value, VarRequest, VarResult};
-use crate::backend::observe::{self, Reading, PERSON_VARS, SIM_VARS};
+use crate::backend::observe::{self, Reading, Var, VarReading, PERSON_VARS, SIM_VARS};
 use crate::backend::{
-    Action, EdgeStats, Observation, ObserveOptions, PersonObs, Reservation, SimError, Simulation,
-    SumoConfig, TaxiObs,
+    Action, EdgeStats, Observation, ObserveOptions, Reservation, SimError, Simulation, SumoConfig,
 };
 
 impl From<TraciError> for SimError {
@@ -52,6 +51,8 @@ pub struct TraciSimulation {
     batch: Batch,
     after: Batch,
     taxi_vars: Vec<VarRequest>,
+    /// The same variables, for reading them back.
+    taxi_specs: Vec<Var>,
     person_vars: Vec<VarRequest>,
 }
 
@@ -88,10 +89,8 @@ impl TraciSimulation {
             time: r.take(time)?,
             ..Observation::default()
         };
-        let taxi_vars = observe::taxi_vars(&opts)
-            .iter()
-            .map(|v| v.id.into())
-            .collect();
+        let taxi_specs = observe::taxi_vars(&opts);
+        let taxi_vars = taxi_specs.iter().map(|v| v.id.into()).collect();
         Ok(TraciSimulation {
             client,
             opts,
@@ -102,6 +101,7 @@ impl TraciSimulation {
             batch: Batch::new(),
             after: Batch::new(),
             taxi_vars,
+            taxi_specs,
             person_vars: PERSON_VARS.iter().map(|v| v.id.into()).collect(),
         })
     }
@@ -113,29 +113,8 @@ impl TraciSimulation {
 
     /// Fills the observation from the step's subscription results.
     fn read_step(&mut self, subs: Vec<SubscriptionResult>) -> Result<(), SimError> {
-        let obs = &mut self.obs;
-        obs.taxis.clear();
-        obs.persons.clear();
-        for s in subs {
-            let SubscriptionBody::Variable(vars) = s.body else {
-                continue;
-            };
-            match s.response {
-                r if r == CMD_SUBSCRIBE_SIM_VARIABLE + RESPONSE_OFFSET => {
-                    for v in vars {
-                        let Ok(value) = v.value else { continue };
-                        observe::set_sim_var(obs, v.var, reading(value, "simulation")?)?;
-                    }
-                }
-                r if r == CMD_SUBSCRIBE_VEHICLE_VARIABLE + RESPONSE_OFFSET => {
-                    obs.taxis.push(taxi_from(s.object, vars)?);
-                }
-                r if r == CMD_SUBSCRIBE_PERSON_VARIABLE + RESPONSE_OFFSET => {
-                    obs.persons.push(person_from(s.object, vars)?);
-                }
-                _ => {}
-            }
-        }
+        read_subscriptions(&mut self.obs, subs, &self.taxi_specs)?;
+        let obs = &self.obs;
         for a in &obs.arrived_vehicles {
             self.taxis.remove(a);
         }
@@ -185,23 +164,63 @@ fn reading(v: Value, what: &str) -> Result<Reading, SimError> {
     })
 }
 
-fn taxi_from(id: String, vars: Vec<VarResult>) -> Result<TaxiObs, SimError> {
-    let mut t = observe::unread_taxi(id);
-    for v in vars {
-        // A variable SUMO could not evaluate this step keeps its default.
-        let Ok(value) = v.value else { continue };
-        observe::set_taxi_var(&mut t, v.var, reading(value, "taxi")?)?;
+/// The step's subscription results into `obs`: the simulation's variables, every
+/// subscribed taxi's and person's. A result nobody subscribed to, a value SUMO
+/// could not evaluate or one left out is an error, never a default.
+fn read_subscriptions(
+    obs: &mut Observation,
+    subs: Vec<SubscriptionResult>,
+    taxi_specs: &[Var],
+) -> Result<(), SimError> {
+    obs.taxis.clear();
+    obs.persons.clear();
+    for s in subs {
+        let SubscriptionBody::Variable(vars) = s.body else {
+            return Err(SimError::garbled(
+                "subscription results",
+                format!("a context subscription result for {:?}", s.object),
+            ));
+        };
+        let vars = readings(vars)?;
+        match s.response {
+            r if r == CMD_SUBSCRIBE_SIM_VARIABLE + RESPONSE_OFFSET => {
+                observe::fill(obs, "the simulation", vars, &SIM_VARS, observe::set_sim_var)?;
+            }
+            r if r == CMD_SUBSCRIBE_VEHICLE_VARIABLE + RESPONSE_OFFSET => {
+                let what = format!("taxi {}", s.object);
+                let mut t = observe::unread_taxi(s.object);
+                observe::fill(&mut t, &what, vars, taxi_specs, observe::set_taxi_var)?;
+                obs.taxis.push(t);
+            }
+            r if r == CMD_SUBSCRIBE_PERSON_VARIABLE + RESPONSE_OFFSET => {
+                let what = format!("person {}", s.object);
+                let mut p = observe::unread_person(s.object);
+                observe::fill(&mut p, &what, vars, &PERSON_VARS, observe::set_person_var)?;
+                obs.persons.push(p);
+            }
+            other => {
+                return Err(SimError::garbled(
+                    "subscription results",
+                    format!("response 0x{other:02x} to a subscription never made"),
+                ))
+            }
+        }
     }
-    Ok(t)
+    Ok(())
 }
 
-fn person_from(id: String, vars: Vec<VarResult>) -> Result<PersonObs, SimError> {
-    let mut p = observe::unread_person(id);
-    for v in vars {
-        let Ok(value) = v.value else { continue };
-        observe::set_person_var(&mut p, v.var, reading(value, "person")?)?;
-    }
-    Ok(p)
+/// One object's subscription values as readings: SUMO's error for a variable it
+/// could not evaluate stays an error (for [`observe::fill`] to report).
+fn readings(vars: Vec<VarResult>) -> Result<Vec<VarReading>, SimError> {
+    vars.into_iter()
+        .map(|v| {
+            let r = match v.value {
+                Ok(value) => Ok(reading(value, "subscription")?),
+                Err(e) => Err(e),
+            };
+            Ok((v.var, r))
+        })
+        .collect()
 }
 
 /// SUMO's refusal of one command becomes a per-action error; anything else is fatal.
@@ -367,5 +386,85 @@ impl Simulation for TraciSimulation {
 
     fn close(self) -> Result<(), SimError> {
         Ok(self.client.close()?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn var(var: u8, value: Value) -> VarResult {
+        VarResult {
+            var,
+            value: Ok(value),
+        }
+    }
+
+    fn taxi(id: &str, vars: Vec<VarResult>) -> SubscriptionResult {
+        SubscriptionResult {
+            response: CMD_SUBSCRIBE_VEHICLE_VARIABLE + RESPONSE_OFFSET,
+            object: id.into(),
+            body: SubscriptionBody::Variable(vars),
+        }
+    }
+
+    fn taxi_vars() -> Vec<VarResult> {
+        vec![
+            var(VAR_ROAD_ID, Value::Str("A0A1".into())),
+            var(VAR_LANEPOSITION, Value::Double(5.0)),
+            var(VAR_ROUTE_INDEX, Value::Int(0)),
+            var(VAR_SPEED, Value::Double(1.0)),
+            var(VAR_DISTANCE, Value::Double(2.0)),
+        ]
+    }
+
+    fn specs() -> Vec<Var> {
+        observe::taxi_vars(&ObserveOptions::default())
+    }
+
+    #[test]
+    fn taxis_are_read_in_full() {
+        let mut obs = Observation::default();
+        read_subscriptions(&mut obs, vec![taxi("t0", taxi_vars())], &specs()).unwrap();
+        assert_eq!(obs.taxis.len(), 1);
+        assert_eq!(
+            (obs.taxis[0].road.as_str(), obs.taxis[0].distance),
+            ("A0A1", 2.0)
+        );
+    }
+
+    #[test]
+    fn a_variable_sumo_could_not_evaluate_is_an_error_not_a_default() {
+        let mut vars = taxi_vars();
+        vars[0].value = Err("vehicle not found".into());
+        let e = read_subscriptions(
+            &mut Observation::default(),
+            vec![taxi("t0", vars)],
+            &specs(),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(&e, SimError::Unevaluated { object, var: "road", .. } if object == "taxi t0"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_result_nobody_subscribed_to_is_an_error() {
+        let mut odd = taxi("e0", taxi_vars());
+        odd.response = 0xea;
+        let e = read_subscriptions(&mut Observation::default(), vec![odd], &specs()).unwrap_err();
+        assert!(matches!(e, SimError::Garbled { .. }), "{e}");
+        let context = SubscriptionResult {
+            response: 0x94,
+            object: "t0".into(),
+            body: SubscriptionBody::Context {
+                domain: 0xa4,
+                objects: Vec::new(),
+            },
+        };
+        let e =
+            read_subscriptions(&mut Observation::default(), vec![context], &specs()).unwrap_err();
+        assert!(matches!(e, SimError::Garbled { .. }), "{e}");
     }
 }
