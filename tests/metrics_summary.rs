@@ -333,3 +333,78 @@ fn summary_csv_flattens_in_a_fixed_order() {
     assert_eq!(get("settings.strategy"), "random");
     assert_eq!(csv, summary_csv(&sum));
 }
+
+fn fallback(t: f64, kind: wgc_sumo::events::FallbackKind) -> Event {
+    ev(
+        t,
+        EventKind::Fallback {
+            kind,
+            taxi: s("taxi0"),
+            person: String::new(),
+            edge: s("A0A1"),
+            note: s("why"),
+        },
+    )
+}
+
+fn recommendation(t: f64) -> Event {
+    ev(
+        t,
+        EventKind::Recommendation {
+            taxi: s("taxi0"),
+            path: vec![s("A1A2")],
+            expected_alloc: None,
+        },
+    )
+}
+
+#[test]
+fn fallbacks_are_counted_by_kind_with_their_attempts() {
+    use wgc_sumo::events::FallbackKind as F;
+    let mut events = vec![idle(0.0, "taxi0", 0.0)];
+    events.extend((0..8).map(|k| recommendation(f64::from(k))));
+    events.push(fallback(1.0, F::RouteRefused));
+    events.push(fallback(2.0, F::NoRecommendation));
+    events.push(fallback(3.0, F::TaxiOffRoad));
+    events.push(fallback(4.0, F::ForecastFailed));
+    let f = Summary::from_events(&events, settings()).unwrap().fallbacks;
+    assert_eq!(f.total, 4);
+    assert_eq!((f.route_refused, f.no_recommendation), (1, 1));
+    assert_eq!((f.taxi_off_road, f.forecast_failed), (1, 1));
+    assert_eq!(f.recommendation_attempts, 10, "8 made and 2 fallen back");
+    assert_eq!(f.dispatch_attempts, 0);
+    let json = Summary::from_events(&events, settings()).unwrap().to_json();
+    assert!(
+        json.contains("\"fallbacks\": {\n    \"total\": 4,"),
+        "{json}"
+    );
+}
+
+#[test]
+fn a_run_fails_past_the_threshold_and_its_floor() {
+    use wgc_sumo::metrics::FallbackStats;
+    let f = FallbackStats {
+        recommendation_attempts: 100,
+        route_refused: 6,
+        ..FallbackStats::default()
+    };
+    // 6 of 100 is past 5%, but not past a floor of 10.
+    assert!(f.excess(0, 0.05, 10).is_empty());
+    let e = f.excess(0, 0.05, 5);
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(e[0].contains("6 of 100 recommendation attempts"), "{e:?}");
+    assert!(f.excess(0, 0.10, 0).is_empty());
+    // Forecasts have no floor: 2 failed of 20 is 10%.
+    let f = FallbackStats {
+        forecast_failed: 2,
+        ..FallbackStats::default()
+    };
+    assert_eq!(f.excess(18, 0.05, 10).len(), 1);
+    assert!(f.excess(18, 0.10, 10).is_empty());
+    let f = FallbackStats {
+        dispatch_attempts: 40,
+        dispatch_refused: 12,
+        ..FallbackStats::default()
+    };
+    assert!(f.excess(0, 0.05, 10)[0].contains("12 of 40 dispatches"));
+}

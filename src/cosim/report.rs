@@ -74,6 +74,34 @@ impl RunReport {
                 1e3 * c.query_seconds / c.queries.max(1) as f64
             ));
         }
+        let f = &s.fallbacks;
+        if f.total == 0 {
+            line("  fallbacks: none".into());
+        } else {
+            let kinds = [
+                ("no recommendation", f.no_recommendation),
+                ("route refused", f.route_refused),
+                ("route unreadable", f.route_unreadable),
+                ("route off the network", f.route_off_network),
+                ("route index unknown", f.route_index_unknown),
+                ("dispatch refused", f.dispatch_refused),
+                ("forecast failed", f.forecast_failed),
+                ("taxi off the road", f.taxi_off_road),
+                ("taxi off the network", f.taxi_off_network),
+            ];
+            let parts: Vec<String> = kinds
+                .iter()
+                .filter(|(_, n)| *n > 0)
+                .map(|(k, n)| format!("{k} {n}"))
+                .collect();
+            line(format!(
+                "  fallbacks: {} ({}; of {} recommendation attempts, {} dispatches)",
+                f.total,
+                parts.join(", "),
+                f.recommendation_attempts,
+                f.dispatch_attempts
+            ));
+        }
         if let Some(c) = &self.crosscheck {
             // SUMO's ride `depart` is when the taxi pulls away with the passenger,
             // which in traffic can be a minute after boarding: only who and how many

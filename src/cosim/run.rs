@@ -16,10 +16,9 @@ use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use crate::demand::{write_all, Demand, Population, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
-use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
+use crate::metrics::{crosscheck, CrossCheck, Settings, Summary, Timeline};
 use crate::net::Network;
 use crate::output::write_summary_json;
-use crate::plot::{LineChart, Series};
 use crate::scenario::Scenario;
 use crate::strategy::{StrategyCost, StrategyKind};
 use crate::traci::TraciSimulation;
@@ -227,11 +226,11 @@ fn simulate<S: Simulation>(
     } = parts;
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
-    let mut timeline = Timeline::default();
-    let outcome = step_to_end(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
+    let mut times = Vec::new();
+    let outcome = step_to_end(&mut ctl, &mut sim, s.run.end, &bar, &mut times);
     bar.finish_and_clear();
-    let timeline_written =
-        timeline.write(&files.timeline, &files.timeline_svg, cfg.strategy.name());
+    let timeline = Timeline::from_events(ctl.log.events(), &times);
+    let timeline_written = write_timeline(&files, &timeline, cfg.strategy.name());
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
@@ -321,68 +320,32 @@ fn progress_bar(show: bool, end: f64) -> ProgressBar {
     bar
 }
 
-/// Per step: taxis idle, picking up, occupied; passengers waiting, matched,
-/// delivered, abandoned.
-#[derive(Debug, Default)]
-struct Timeline {
-    rows: Vec<(f64, [usize; 7])>,
-}
-
-impl Timeline {
-    const HEADER: &'static str = "time,idle,pickup,occupied,waiting,matched,delivered,abandoned";
-
-    fn write(&self, csv: &Path, svg: &Path, strategy: &str) -> Result<(), RunError> {
-        let mut text = String::from(Self::HEADER);
-        text.push('\n');
-        for (t, c) in &self.rows {
-            text.push_str(&format!(
-                "{t},{},{},{},{},{},{},{}\n",
-                c[0], c[1], c[2], c[3], c[4], c[5], c[6]
-            ));
-        }
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| RunError::Write { path, source }
-        };
-        std::fs::write(csv, text).map_err(io(csv))?;
-        let mut chart = LineChart::new(
-            &format!("Taxis and passengers over time ({strategy})"),
-            "time (s)",
-            "count",
-        );
-        for (k, name) in [
-            "taxis idle",
-            "taxis picking up",
-            "taxis occupied",
-            "passengers waiting",
-        ]
-        .iter()
-        .enumerate()
-        {
-            let pts = self.rows.iter().map(|(t, c)| (*t, c[k] as f64)).collect();
-            chart.series.push(Series::new(*name, pts));
-        }
-        std::fs::write(svg, chart.to_svg()).map_err(io(svg))
-    }
+/// Writes `timeline.csv` and `timeline.svg`, computed from the events.
+fn write_timeline(files: &OutputFiles, t: &Timeline, strategy: &str) -> Result<(), RunError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RunError::Write { path, source }
+    };
+    std::fs::write(&files.timeline, t.to_csv()).map_err(io(&files.timeline))?;
+    std::fs::write(&files.timeline_svg, t.to_svg(strategy)).map_err(io(&files.timeline_svg))
 }
 
 /// Steps until the end time; the first error ends the run.
+/// Steps until the end time; the first error ends the run. `times` gets the time
+/// after each step.
 fn step_to_end<S: Simulation>(
     ctl: &mut Controller,
     sim: &mut S,
     end: f64,
     bar: &ProgressBar,
-    timeline: &mut Timeline,
+    times: &mut Vec<f64>,
 ) -> Result<(), RunError> {
     loop {
         let now = ctl.step(sim)?;
-        let (idle, pickup, occ) = ctl.book.state_counts();
-        let (waiting, matched, delivered, abandoned) = ctl.book.request_counts();
-        timeline.rows.push((
-            now,
-            [idle, pickup, occ, waiting, matched, delivered, abandoned],
-        ));
+        times.push(now);
         if !bar.is_hidden() {
+            let (idle, pickup, occ) = ctl.book.state_counts();
+            let (waiting, _, delivered, abandoned) = ctl.book.request_counts();
             bar.set_position(now as u64);
             bar.set_message(format!(
                 "taxis idle {idle} pickup {pickup} occupied {occ} | waiting {waiting} delivered {delivered} abandoned {abandoned}"
