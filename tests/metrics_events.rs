@@ -65,22 +65,36 @@ fn sample() -> Vec<Event> {
 fn rows_have_fixed_columns() {
     assert_eq!(
         EVENTS_HEADER,
-        "time,event,taxi,person,reservation,edge,dest,value,odometer,path"
+        "time,event,taxi,person,reservation,edge,dest,value,odometer,path,note"
     );
     let rows: Vec<String> = sample().iter().map(csv_row).collect();
-    assert_eq!(rows[0], "0.00,idle,taxi0,,,A0A1,,,0.00,");
-    assert_eq!(rows[1], "3.50,request,,p0,,B1B2,C3C4,12.346,,");
+    assert_eq!(rows[0], "0.00,idle,taxi0,,,A0A1,,,0.00,,");
+    assert_eq!(rows[1], "3.50,request,,p0,,B1B2,C3C4,12.346,,,");
     assert_eq!(
         rows[2],
-        "4.00,recommendation,taxi0,,,A1A2,,41.250,,A1A2 A2A3 A3B3"
+        "4.00,recommendation,taxi0,,,A1A2,,41.250,,A1A2 A2A3 A3B3,"
     );
-    assert_eq!(rows[3], "9.00,match,taxi0,p0,0,B1B2,,,812.35,");
-    assert_eq!(rows[4], "9.00,abandon,,\"odd,\"\"id\"\"\",,B1B2,,,,");
-    assert_eq!(rows[5], "600.00,end,taxi0,,,,,,4000.00,");
-    // Ten columns in every row (quoted commas aside).
+    assert_eq!(rows[3], "9.00,match,taxi0,p0,0,B1B2,,,812.35,,");
+    assert_eq!(rows[4], "9.00,abandon,,\"odd,\"\"id\"\"\",,B1B2,,,,,");
+    assert_eq!(rows[5], "600.00,end,taxi0,,,,,,4000.00,,");
+    // Eleven columns in every row (quoted commas aside).
     for r in &rows[..4] {
-        assert_eq!(r.split(',').count(), 10, "{r}");
+        assert_eq!(r.split(',').count(), 11, "{r}");
     }
+    let fallback = Event {
+        time: 12.0,
+        kind: EventKind::Fallback {
+            kind: wgc_sumo::events::FallbackKind::RouteRefused,
+            taxi: s("taxi0"),
+            person: String::new(),
+            edge: s("A1A2"),
+            note: s("vehicle set 0x57 refused: no connection, really"),
+        },
+    };
+    assert_eq!(
+        csv_row(&fallback),
+        "12.00,fallback,taxi0,,,A1A2,,,,,\"route_refused: vehicle set 0x57 refused: no connection, really\""
+    );
 }
 
 #[test]
