@@ -134,7 +134,7 @@ fn an_unknown_strategy_name_is_a_parse_error_listing_the_names() {
     assert!(matches!(err, ScenarioError::Parse { .. }), "{err}");
     let source = std::error::Error::source(&err).unwrap().to_string();
     assert!(
-        source.contains("unknown strategy \"teleport\"; choose one of wgc, random"),
+        source.contains("unknown strategy \"teleport\"; choose one of wgc, wgc-paper, random"),
         "{source}"
     );
 }

@@ -221,6 +221,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
         bound: None,
         no_warmup: None,
         calibration: None,
+        fallbacks: Default::default(),
     };
     let m = RunMetrics::from_summary(&s);
     assert_eq!((m.alloc_count, m.censored), (3, 2));

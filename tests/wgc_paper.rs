@@ -53,7 +53,7 @@ fn observed(net: &Network, demand: &Demand, seed: u64, fleet: usize, time: f64) 
             obs.idle_on_edge[t.edge.ix()] += 1;
             let e = net.edge(t.edge);
             obs.idle_exits.push(IdleAt {
-                taxi: i,
+                taxi: wgc_sumo::cosim::TaxiIdx(i as u32),
                 edge: t.edge,
                 exit_after: (e.length - t.pos).max(0.0) / e.length * obs.travel_time[t.edge.ix()],
             });
@@ -89,15 +89,16 @@ fn answers() -> Vec<Answer> {
             let mut s = paper_scenario(all_prefixes);
             s.run.seed = seed;
             let demand = Demand::resolve(&s, &net, "grid10").unwrap();
+            let obs = observed(&net, &demand, seed, fleet, time);
             let ctx = StrategyCtx {
                 net: &net,
                 demand: &demand,
+                travel_time: &obs.travel_time,
             };
             let mut wgc = wgc_sumo::strategy::paper_strategy(&s, &net, &demand).unwrap();
-            assert_eq!(wgc.name(), "wgc-paper");
-            let obs = observed(&net, &demand, seed, fleet, time);
-            assert!(wgc.wants_observation(time));
-            wgc.observe(&ctx, &obs);
+            assert_eq!(wgc.kind(), wgc_sumo::strategy::StrategyKind::WgcPaper);
+            assert!(wgc.wants_snapshot(time));
+            wgc.observe(&ctx, &obs).unwrap();
             let case =
                 format!("seed {seed}, {fleet} taxis, t = {time}, all_prefixes = {all_prefixes}");
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -105,7 +106,9 @@ fn answers() -> Vec<Answer> {
                 let taxi = q * 7;
                 let at = EdgeIdx(rng.random_range(0..net.num_edges() as u32));
                 let when = time + rng.random_range(0.0..30.0);
-                let r = wgc.recommend(&ctx, taxi, at, when);
+                let r = wgc
+                    .recommend_one(&ctx, wgc_sumo::cosim::TaxiIdx(taxi as u32), at, when)
+                    .unwrap();
                 out.push(Answer {
                     case: case.clone(),
                     taxi,

@@ -1,18 +1,30 @@
-//! The co-simulation: observe SUMO, estimate, forecast, recommend, match en route,
-//! abandon, act ([`controller`]), driven to the end of a run ([`run`]).
+//! The co-simulation: one step at a time ([`controller`], whose steps each have a
+//! module: [`observe`], [`assign`], [`abandon`], [`matching`], [`estimate`],
+//! [`recommend`] with [`route`], [`act`]), driven to the end of a run ([`run`]).
+//! The book of taxis and requests is [`book`].
 
+pub mod abandon;
+pub mod act;
+pub mod assign;
+pub mod book;
 pub mod controller;
-pub mod fleet;
+pub mod estimate;
 pub mod matching;
+pub mod observe;
+pub mod recommend;
 mod report;
 mod request;
+pub mod route;
 pub mod run;
 pub mod sumocfg;
+
+pub use book::{Book, ReqIdx, ReqState, TaxiIdx};
+pub use route::MIN_AHEAD;
 
 use std::path::PathBuf;
 
 pub use request::{RunRequest, DEFAULT_SUMO_DISPATCH_TIMEOUT, DEFAULT_TIMEOUT};
-pub use run::{run, OutputFiles, RunConfig, RunReport};
+pub use run::{run, run_on, OutputFiles, RunConfig, RunReport};
 
 /// An error and its causes on one line, as `anyhow`'s `{:#}` prints them.
 pub fn error_chain(e: &dyn std::error::Error) -> String {
@@ -54,6 +66,12 @@ pub enum RunError {
     Demand(#[from] crate::demand::DemandError),
     #[error(transparent)]
     Strategy(#[from] crate::strategy::StrategyError),
+    #[error("strategy {strategy} answered {answered} of {asked} asks")]
+    Answers {
+        strategy: crate::strategy::StrategyKind,
+        asked: usize,
+        answered: usize,
+    },
     #[error("WGC forecast")]
     Forecast(#[from] crate::forecast::ForecastError),
     #[error("SUMO")]
@@ -66,4 +84,11 @@ pub enum RunError {
     Output(#[from] crate::output::OutputError),
     #[error("calibration")]
     Calibration(#[source] Box<crate::calibration::CalibrationError>),
+    /// SUMO's tripinfo, which every finished run is checked against, is unreadable.
+    #[error("cannot cross-check the served rides against SUMO's tripinfo")]
+    Tripinfo(#[source] crate::tripinfo::TripinfoError),
+    /// Past the scenario's `controller.max_fallback_share` (summary.json's
+    /// `fallbacks`, and the `fallback` rows of events.csv, say which and why).
+    #[error("too many fallbacks: {}; see summary.json's fallbacks and the fallback rows of events.csv", .excess.join("; "))]
+    Fallbacks { excess: Vec<String> },
 }

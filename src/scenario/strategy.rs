@@ -78,6 +78,11 @@ pub struct WgcParams {
     /// With `carry_claims`: a carried taxi returns at its plan's end weighted by its
     /// survival along the plan; the rest return after a trip from there.
     pub carry_survival: bool,
+    /// After each forecast every idle taxi on a path is replanned (keeping the edge
+    /// it is on and `replan_keep` more), served longest idle first; otherwise a taxi
+    /// asks again only near the end of its path, in the controller's order.
+    pub replan: bool,
+    pub replan_keep: usize,
 }
 
 /// The matching kernel of the forecast.
@@ -110,6 +115,8 @@ impl Default for WgcParams {
             stops: true,
             objective_horizon: 300.0,
             carry_survival: true,
+            replan: true,
+            replan_keep: 1,
         }
     }
 }
@@ -169,6 +176,8 @@ impl WgcPaperParams {
             stops: false,
             objective_horizon: 0.0,
             carry_survival: false,
+            replan: false,
+            replan_keep: 1,
         }
     }
 }
@@ -236,6 +245,9 @@ impl WgcParams {
         if self.kernel == KernelChoice::Pass {
             out.push(("pass_rate", self.pass_rate.to_string()));
         }
+        if self.replan {
+            out.push(("replan_keep", self.replan_keep.to_string()));
+        }
         for (k, v) in [
             ("tail", self.tail),
             ("all_prefixes", self.all_prefixes),
@@ -246,6 +258,7 @@ impl WgcParams {
             ("servable", self.servable),
             ("stops", self.stops),
             ("carry_survival", self.carry_survival),
+            ("replan", self.replan),
         ] {
             out.push((k, v.to_string()));
         }

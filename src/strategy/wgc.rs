@@ -30,7 +30,12 @@ use crate::path::{
 };
 use crate::scenario::{KernelChoice, Scenario, Search, WgcParams};
 
-use super::{IdleAt, Recommendation, Snapshot, Strategy, StrategyCost, StrategyCtx, StrategyKind};
+use super::{
+    Ask, AskReason, IdleAt, Observed, Recommendation, Replan, Snapshot, Strategy, StrategyCost,
+    StrategyCtx, StrategyError, StrategyKind,
+};
+use crate::cosim::TaxiIdx;
+use crate::path::PathError;
 
 /// Destinations the forecast's trip returns keep. Returns cost E per destination per
 /// step, and a city has hundreds of junctions (Ingolstadt: 610, a 5 s forecast
@@ -200,17 +205,21 @@ pub struct Wgc {
     plans: Vec<Plan>,
     /// Routed taxis of the current forecast: (taxi, the edge it is on, steps until
     /// it leaves it, index of the rest of its plan), claimed once the table is built.
-    carried: Vec<(usize, EdgeIdx, usize, usize)>,
+    carried: Vec<(TaxiIdx, EdgeIdx, usize, usize)>,
     /// The carried claims of this forecast, by taxi, so that a taxi that is given a
     /// new plan gives its old one up.
-    carried_rec: std::collections::HashMap<usize, crate::path::ClaimRecord>,
+    carried_rec: std::collections::HashMap<TaxiIdx, crate::path::ClaimRecord>,
     /// Every prediction and forecast, for the calibration instrument.
     log: CalibrationLog,
     /// How a prediction of E[min(T, H)] is evaluated (the mean-hazard tail to H).
     predict: PathParams,
-    /// The latest simulated time the controller showed (`wants_observation`), so
-    /// that a prediction knows when it was made.
+    /// The latest simulated time the controller showed (`wants_snapshot`,
+    /// `replan`), so that a prediction knows when it was made.
     clock: std::cell::Cell<f64>,
+    /// Per taxi, when its current idle spell began (as WGC saw it: its first ask).
+    idle_since: Vec<f64>,
+    /// The forecast after which WGC last asked for a replan.
+    replanned_at: f64,
 }
 
 /// A path WGC recommended: the taxi leaves `from` onto `edges`; `survive[i]` is
@@ -309,6 +318,8 @@ impl Wgc {
                 horizon: Some(crate::calibration::DEFAULT_HORIZON),
             },
             clock: std::cell::Cell::new(0.0),
+            idle_since: Vec::new(),
+            replanned_at: f64::NEG_INFINITY,
         })
     }
 
@@ -361,7 +372,7 @@ impl Wgc {
         if !(self.params.claims && self.params.carry_claims) {
             return None;
         }
-        let plan = self.plans.get(x.taxi)?;
+        let plan = self.plans.get(x.taxi.ix())?;
         let rest = if plan.from == Some(x.edge) {
             0
         } else {
@@ -375,11 +386,11 @@ impl Wgc {
     /// Remembers the path recommended to `taxi` from `at_edge`: a new plan, or the
     /// extension of its current one when it starts where that one ends; `survive`
     /// per edge, as for [`Plan`].
-    fn remember(&mut self, taxi: usize, at_edge: EdgeIdx, path: &[EdgeIdx], survive: &[f64]) {
-        if self.plans.len() <= taxi {
-            self.plans.resize_with(taxi + 1, Plan::default);
+    fn remember(&mut self, taxi: TaxiIdx, at_edge: EdgeIdx, path: &[EdgeIdx], survive: &[f64]) {
+        if self.plans.len() <= taxi.ix() {
+            self.plans.resize_with(taxi.ix() + 1, Plan::default);
         }
-        let plan = &mut self.plans[taxi];
+        let plan = &mut self.plans[taxi.ix()];
         if plan.edges.last() != Some(&at_edge) {
             plan.from = Some(at_edge);
             plan.edges.clear();
@@ -441,7 +452,7 @@ impl Wgc {
             if let Some(rest) = self.plan_rest(x) {
                 // Routed: claimed along the rest of its plan (below), and a random
                 // walker again only from the plan's end.
-                let plan = &self.plans[x.taxi];
+                let plan = &self.plans[x.taxi.ix()];
                 let ends = x.exit_after
                     + plan.edges[rest..]
                         .iter()
@@ -502,11 +513,21 @@ impl Wgc {
             .run(net, &self.model, &init, &rates, params)?;
         self.table.rebuild(f, self.params.hazard);
         self.carried_rec.clear();
+        // In an order that does not depend on taxi ids: each claim sees the ones
+        // before it.
+        let plans = &self.plans;
+        self.carried.sort_by(|a, b| {
+            (a.1, a.2, &plans[a.0.ix()].edges[a.3..]).cmp(&(
+                b.1,
+                b.2,
+                &plans[b.0.ix()].edges[b.3..],
+            ))
+        });
         for &(taxi, on, left, rest) in &self.carried {
             let (_, rec) = self.table.claim_from_edge_recorded(
                 on,
                 left,
-                &self.plans[taxi].edges[rest..],
+                &self.plans[taxi.ix()].edges[rest..],
                 self.path_params.epsilon,
                 self.params.claim_passengers.then_some(self.model.mu),
             );
@@ -524,55 +545,25 @@ impl Wgc {
     }
 }
 
-impl Strategy for Wgc {
-    fn name(&self) -> &str {
-        self.variant.name()
-    }
-
-    fn cost(&self) -> Option<StrategyCost> {
-        Some(self.cost)
-    }
-
-    fn wants_observation(&self, now: f64) -> bool {
-        self.clock.set(now);
-        self.t0.is_none() || now >= self.next_forecast
-    }
-
-    fn calibration_log(&self) -> Option<&CalibrationLog> {
-        Some(&self.log)
-    }
-
-    fn observe(&mut self, ctx: &StrategyCtx, obs: &Snapshot) {
-        self.next_forecast = obs.time + self.params.forecast_period;
-        // A forecast that fails keeps the previous one; its inputs come from SUMO and
-        // the scenario, both validated, so this is a broken invariant worth a report.
-        if let Err(e) = self.forecast(ctx.net, ctx.demand, obs) {
-            eprintln!(
-                "wgc: forecast at t = {} failed, keeping the previous one: {e}",
-                obs.time
-            );
-        }
-    }
-
-    fn recommend(
+impl Wgc {
+    /// Stage 2 for one taxi: the best path from the end of `at_edge`, which it
+    /// leaves at `at`.
+    fn next_path(
         &mut self,
         ctx: &StrategyCtx,
-        taxi: usize,
+        taxi: TaxiIdx,
         at_edge: EdgeIdx,
-        now: f64,
-    ) -> Recommendation {
+        at: f64,
+    ) -> Result<Recommendation, StrategyError> {
         let Some(t0) = self.t0 else {
-            return Recommendation {
-                path: Vec::new(),
-                expected_alloc: None,
-            };
+            return Ok(Recommendation::none("no forecast yet"));
         };
         let started = std::time::Instant::now();
         // A taxi given a new plan (not an extension of its current one) gives up
         // the claim its old plan carried into this forecast.
         let extends = self
             .plans
-            .get(taxi)
+            .get(taxi.ix())
             .is_some_and(|p| p.edges.last() == Some(&at_edge));
         if !extends {
             if let Some(rec) = self.carried_rec.remove(&taxi) {
@@ -580,7 +571,7 @@ impl Strategy for Wgc {
             }
         }
         // Past the horizon the table holds its last state; clamp to stay inside.
-        let start_time = (now - t0).clamp(0.0, self.params.horizon);
+        let start_time = (at - t0).clamp(0.0, self.params.horizon);
         let q = Query {
             start: Start::AfterEdge(at_edge),
             depth: self.params.depth,
@@ -613,35 +604,148 @@ impl Strategy for Wgc {
             self.remember(taxi, at_edge, &r.edges, &survive);
             let (_, predicted) = evaluate_path(&self.table, &self.predict, step, &r.edges);
             self.log.predictions.push(LoggedPrediction {
-                at: self.clock.get().min(now),
-                start: now,
-                taxi,
+                at: self.clock.get().min(at),
+                start: at,
+                taxi: taxi.ix(),
                 predicted,
                 optimised: r.expected_time,
             });
-        }
-        if let (Ok(r), true) = (&found, self.params.claims) {
-            // The same start step as the search's (floor of t / dt).
-            let step = (start_time / self.table.dt()).floor() as usize;
-            self.table.claim(
-                step,
-                &r.edges,
-                self.path_params.epsilon,
-                self.params.claim_passengers.then_some(self.model.mu),
-            );
+            if self.params.claims {
+                // The same start step as the search's (floor of t / dt).
+                self.table.claim(
+                    step,
+                    &r.edges,
+                    self.path_params.epsilon,
+                    self.params.claim_passengers.then_some(self.model.mu),
+                );
+            }
         }
         self.cost.queries += 1;
         self.cost.query_seconds += started.elapsed().as_secs_f64();
         match found {
-            Ok(r) => Recommendation {
-                path: r.edges,
-                expected_alloc: Some(r.expected_time),
-            },
-            Err(_) => Recommendation {
-                path: Vec::new(),
-                expected_alloc: None,
-            },
+            Ok(r) => Ok(Recommendation::path(r.edges, Some(r.expected_time))),
+            // Nowhere to go from this edge: the taxi is left to SUMO (a fallback).
+            Err(e @ (PathError::NoCandidate { .. } | PathError::NoMove)) => {
+                Ok(Recommendation::none(e.to_string()))
+            }
+            Err(source) => Err(StrategyError::Path {
+                from: ctx.net.edge(at_edge).id.clone(),
+                time: at,
+                source,
+            }),
         }
+    }
+
+    /// The order in which the asks of one step are served: `wgc-paper` in the
+    /// controller's order (taxi index), as the paper's one-query-at-a-time WGC
+    /// would; `wgc` longest idle first, then by where and when the path starts,
+    /// never by taxi id (taxis alike in all of these are interchangeable).
+    fn service_order(&mut self, asks: &[Ask]) -> Vec<usize> {
+        let now = self.clock.get();
+        for a in asks {
+            let i = a.taxi.ix();
+            if self.idle_since.len() <= i {
+                self.idle_since.resize(i + 1, f64::NAN);
+            }
+            if a.why == AskReason::BecameIdle || self.idle_since[i].is_nan() {
+                self.idle_since[i] = now;
+            }
+        }
+        let mut order: Vec<usize> = (0..asks.len()).collect();
+        if self.variant == Variant::Improved {
+            let since = &self.idle_since;
+            order.sort_by(|&x, &y| {
+                let (a, b) = (&asks[x], &asks[y]);
+                since[a.taxi.ix()]
+                    .total_cmp(&since[b.taxi.ix()])
+                    .then(a.at.total_cmp(&b.at))
+                    .then(a.from.cmp(&b.from))
+            });
+        }
+        order
+    }
+}
+
+impl Strategy for Wgc {
+    fn kind(&self) -> StrategyKind {
+        self.variant.kind()
+    }
+
+    fn cost(&self) -> Option<StrategyCost> {
+        Some(self.cost)
+    }
+
+    fn calibration_log(&self) -> Option<&CalibrationLog> {
+        Some(&self.log)
+    }
+
+    fn wants_snapshot(&self, now: f64) -> bool {
+        self.clock.set(now);
+        self.t0.is_none() || now >= self.next_forecast
+    }
+
+    fn observe(&mut self, ctx: &StrategyCtx, snap: &Snapshot) -> Result<Observed, StrategyError> {
+        self.next_forecast = snap.time + self.params.forecast_period;
+        // A forecast that fails keeps the previous one (counted by the controller);
+        // without a previous one WGC cannot recommend at all.
+        match self.forecast(ctx.net, ctx.demand, snap) {
+            Ok(()) => Ok(Observed::Used),
+            Err(source) if self.t0.is_none() => Err(StrategyError::FirstForecast {
+                time: snap.time,
+                source,
+            }),
+            Err(e) => Ok(Observed::KeptPrevious {
+                why: format!("forecast at t = {} s failed: {e}", snap.time),
+            }),
+        }
+    }
+
+    /// With `replan`: right after each new forecast, every idle taxi on a path asks
+    /// again, keeping `replan_keep` edges beyond the one it is on.
+    fn replan(&mut self, now: f64) -> Option<Replan> {
+        self.clock.set(now);
+        let fresh = self.t0.is_some_and(|t0| t0 > self.replanned_at);
+        if self.params.replan && fresh {
+            self.replanned_at = self.t0.unwrap_or(now);
+            Some(Replan {
+                keep: self.params.replan_keep,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// The asks in [`Wgc::service_order`], each taxi's claims seen by the next; a
+    /// path shorter than an ask's `min_edges` is extended from its end.
+    fn recommend(
+        &mut self,
+        ctx: &StrategyCtx,
+        asks: &[Ask],
+    ) -> Result<Vec<Recommendation>, StrategyError> {
+        let mut out: Vec<Option<Recommendation>> = vec![None; asks.len()];
+        for i in self.service_order(asks) {
+            let a = &asks[i];
+            let mut rec = self.next_path(ctx, a.taxi, a.from, a.at)?;
+            while !rec.path.is_empty() && rec.path.len() < a.min_edges {
+                let last = *rec.path.last().expect("not empty");
+                let at = a.at
+                    + rec
+                        .path
+                        .iter()
+                        .map(|e| ctx.travel_time[e.ix()])
+                        .sum::<f64>();
+                let more = self.next_path(ctx, a.taxi, last, at)?;
+                if more.path.is_empty() {
+                    break;
+                }
+                rec.path.extend_from_slice(&more.path);
+            }
+            out[i] = Some(rec);
+        }
+        Ok(out
+            .into_iter()
+            .map(|r| r.unwrap_or_else(|| Recommendation::none("not served")))
+            .collect())
     }
 }
 
