@@ -223,9 +223,12 @@ impl Brute<'_> {
                     .successors(e)
                     .iter()
                     .any(|s| !nodes.contains(&self.net.edge(*s).to));
+            let dead_end = !full && !stopped && !can_grow;
             let candidate = match self.params.candidates {
                 Candidates::AllPrefixes => true,
-                Candidates::FullLength => full || stopped,
+                Candidates::FullLength => {
+                    full || stopped || (dead_end && self.params.dead_ends_compete())
+                }
             };
             if candidate {
                 self.offer(value, path);

@@ -79,6 +79,16 @@ impl PathParams {
         Ok(())
     }
 
+    /// Whether a path that cannot grow (every successor revisits a node) competes
+    /// under [`Candidates::FullLength`]: only with a common horizon and the
+    /// mean-hazard tail, which score a short path for what follows it too (without
+    /// them a dead end after a few edges would beat every full-length path).
+    pub fn dead_ends_compete(&self) -> bool {
+        self.candidates == Candidates::FullLength
+            && self.horizon.is_some()
+            && self.tail == Tail::MeanHazard
+    }
+
     /// The step at which integration stops for a query starting at `step`.
     pub fn limit(&self, table: &HazardTable, step: usize) -> usize {
         match self.horizon {

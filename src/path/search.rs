@@ -166,6 +166,8 @@ impl PathSearch {
         self.result(q.depth)
     }
 
+    /// Returns whether any edge of `next` could be taken (one not back to a node
+    /// of the path).
     fn dfs(
         &mut self,
         net: &Network,
@@ -174,12 +176,14 @@ impl PathSearch {
         depth: usize,
         next: &[EdgeIdx],
         at: Progress,
-    ) {
+    ) -> bool {
+        let mut took = false;
         for &e in next {
             let v = net.edge(e).to.ix();
             if self.visited[v] == self.stamp {
                 continue;
             }
+            took = true;
             let mut p = at;
             let stopped = p.advance(table, e, params.epsilon);
             self.evaluated += 1;
@@ -193,11 +197,15 @@ impl PathSearch {
             }
             if !full && !stopped {
                 self.visited[v] = self.stamp;
-                self.dfs(net, table, params, depth, net.successors(e), p);
+                let grew = self.dfs(net, table, params, depth, net.successors(e), p);
                 self.visited[v] = 0;
+                if !grew && params.dead_ends_compete() {
+                    self.offer(value, p.survival);
+                }
             }
             self.path.pop();
         }
+        took
     }
 
     /// Beam search of width `k`. Depth by depth, every kept partial path grows by each
@@ -292,6 +300,7 @@ impl PathSearch {
                     self.visited[net.edge(it.edge).to.ix()] = self.stamp;
                     i = it.parent as usize;
                 }
+                let before = level.len();
                 for &e in next {
                     if self.visited[net.edge(e).to.ix()] == self.stamp {
                         continue;
@@ -330,6 +339,14 @@ impl PathSearch {
                         order,
                     });
                     order += 1;
+                }
+                // A partial path that cannot grow competes as it is, when allowed.
+                if level.len() == before && depth > 0 && params.dead_ends_compete() {
+                    if let Some(it) = parent {
+                        Self::trace(&mut self.path, done, depth, pi);
+                        let v = it.progress.value(table, it.edge, params.tail);
+                        self.offer(v, it.progress.survival);
+                    }
                 }
             }
             // Candidates among the new partial paths.
