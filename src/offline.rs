@@ -95,6 +95,7 @@ pub fn recommend(
             Candidates::FullLength
         },
         horizon: None,
+        coverage: 0.0,
     };
     let q = Query {
         start: from,

@@ -168,6 +168,7 @@ impl Brute<'_> {
     fn eval(&self, path: &[EdgeIdx]) -> (f64, bool) {
         let dt = self.table.dt();
         let (mut t, mut s, mut k) = (0.0f64, 1.0f64, self.step0);
+        let mut g = 0.0f64;
         let limit = match self.params.horizon {
             Some(h) => self.step0 + (h / dt).round() as usize,
             None => usize::MAX,
@@ -178,6 +179,7 @@ impl Brute<'_> {
                     break;
                 }
                 t += s * dt;
+                g += s * self.table.gain(e, k) * dt;
                 s *= self.table.factor(e, k);
                 k += 1;
             }
@@ -191,6 +193,11 @@ impl Brute<'_> {
                 t + s * if h > 0.0 { (1.0 / h).min(cap) } else { cap }
             }
             Tail::MeanHazard => t + s * self.table.mean_tail(k, limit),
+        };
+        let v = if self.params.coverage > 0.0 {
+            v - self.params.coverage * g
+        } else {
+            v
         };
         (v, s < self.params.epsilon || k >= limit)
     }
@@ -262,6 +269,8 @@ fn params_from(choice: u8, eps_exp: i32) -> PathParams {
             1 if choice >= 4 => Some(30.0),
             _ => None,
         },
+        // The coverage term sometimes.
+        coverage: if choice % 3 == 2 { 50.0 } else { 0.0 },
     }
 }
 

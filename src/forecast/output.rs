@@ -34,6 +34,8 @@ pub struct Forecast {
     pub(crate) kernel: super::Kernel,
     /// r_e of the pass kernel per edge (0 under the paper's).
     pub(crate) pass_rate: Vec<f64>,
+    /// The abandonment rate mu the forecast ran with.
+    pub(crate) mu: f64,
 }
 
 impl Forecast {
@@ -116,6 +118,10 @@ impl Forecast {
     /// last state has none).
     pub fn allocated(&self, step: usize) -> f64 {
         self.allocated.get(step).copied().unwrap_or(0.0)
+    }
+    /// The abandonment rate mu the forecast ran with.
+    pub fn mu(&self) -> f64 {
+        self.mu
     }
     /// The kernel the forecast ran with.
     pub fn kernel(&self) -> super::Kernel {

@@ -105,6 +105,7 @@ impl Forecaster {
         self.prepare(net, model, init, params.dt, steps);
         model.pass_rates(&mut self.pass_rate);
         self.out.kernel = model.kernel;
+        self.out.mu = model.mu;
         self.out.pass_rate.clone_from(&self.pass_rate);
         for k in 0..steps {
             self.step(model, rates, params.dt, k)?;

@@ -50,6 +50,10 @@ pub struct PathParams {
     /// counts, so the objective is E[min(T, H)] (the rest of a path longer than H
     /// changes nothing). `None`: integrate to each path's end.
     pub horizon: Option<f64>,
+    /// Coverage: seconds of the objective one passenger is worth whom the driver
+    /// would take and who would otherwise abandon. The objective becomes
+    /// `E[T] - coverage * G`, G the expected such passengers along the path; 0 off.
+    pub coverage: f64,
 }
 
 impl Default for PathParams {
@@ -59,6 +63,7 @@ impl Default for PathParams {
             tail: Tail::None,
             candidates: Candidates::AllPrefixes,
             horizon: None,
+            coverage: 0.0,
         }
     }
 }
@@ -106,6 +111,9 @@ pub struct Progress {
     pub survival: f64,
     pub step: usize,
     pub limit: usize,
+    /// Expected passengers taken who would otherwise abandon (see
+    /// [`PathParams::coverage`]).
+    pub gain: f64,
 }
 
 impl Progress {
@@ -120,6 +128,7 @@ impl Progress {
             survival: 1.0,
             step,
             limit,
+            gain: 0.0,
         }
     }
 
@@ -131,34 +140,51 @@ impl Progress {
             .edge_steps(e)
             .min(self.limit.saturating_sub(self.step));
         let dt = table.dt;
-        let (mut t, mut s) = (self.t_alloc, self.survival);
+        let (mut t, mut s, mut g) = (self.t_alloc, self.survival, self.gain);
         let f = table.factors_from(e, self.step);
+        let gains = table.gains_from(e, self.step);
         let inside = m.min(f.len());
         let mut done = 0;
-        for &x in &f[..inside] {
+        for (&x, &r) in f[..inside].iter().zip(&gains[..inside]) {
             if s < epsilon {
                 break;
             }
             t += s * dt;
+            g += s * r * dt;
             s *= x;
             done += 1;
         }
         // Past the horizon the last state's factor holds.
         if done == inside && inside < m {
             let x = f[f.len() - 1];
+            let r = gains[gains.len() - 1];
             while done < m && s >= epsilon {
                 t += s * dt;
+                g += s * r * dt;
                 s *= x;
                 done += 1;
             }
         }
         self.t_alloc = t;
         self.survival = s;
+        self.gain = g;
         self.step += done;
         s < epsilon || self.step >= self.limit
     }
 
-    /// The objective of a path ending here on edge `last`: T plus the tail term.
+    /// The objective of a path ending here on edge `last`: T plus the tail term,
+    /// less the coverage term when `params.coverage` is set.
+    #[inline]
+    pub fn objective(&self, table: &HazardTable, last: EdgeIdx, params: &PathParams) -> f64 {
+        let v = self.value(table, last, params.tail);
+        if params.coverage > 0.0 {
+            v - params.coverage * self.gain
+        } else {
+            v
+        }
+    }
+
+    /// T plus the tail term of a path ending here on edge `last`.
     #[inline]
     pub fn value(&self, table: &HazardTable, last: EdgeIdx, tail: Tail) -> f64 {
         match tail {
@@ -193,7 +219,7 @@ pub fn evaluate_path(
         }
     }
     let v = match last {
-        Some(e) => p.value(table, e, params.tail),
+        Some(e) => p.objective(table, e, params),
         None => 0.0,
     };
     (p, v)

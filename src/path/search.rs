@@ -188,7 +188,7 @@ impl PathSearch {
             let stopped = p.advance(table, e, params.epsilon);
             self.evaluated += 1;
             self.path.push(e);
-            let value = p.value(table, e, params.tail);
+            let value = p.objective(table, e, params);
             let full = self.path.len() == depth;
             match params.candidates {
                 Candidates::AllPrefixes => self.offer(value, p.survival),
@@ -308,11 +308,11 @@ impl PathSearch {
                     let mut p = at;
                     let stopped = p.advance(table, e, params.epsilon);
                     self.evaluated += 1;
-                    let value = p.value(table, e, params.tail);
+                    let value = p.objective(table, e, params);
                     let key = match (guide, params.candidates) {
                         (Some(g), _) => {
                             let r = q.depth - depth - 1;
-                            p.t_alloc + p.survival * g.get(r, e, p.step)
+                            p.t_alloc + p.survival * g.get(r, e, p.step) - params.coverage * p.gain
                         }
                         (None, Candidates::AllPrefixes) => value,
                         (None, Candidates::FullLength) if params.tail == Tail::MeanHazard => {
@@ -344,7 +344,7 @@ impl PathSearch {
                 if level.len() == before && depth > 0 && params.dead_ends_compete() {
                     if let Some(it) = parent {
                         Self::trace(&mut self.path, done, depth, pi);
-                        let v = it.progress.value(table, it.edge, params.tail);
+                        let v = it.progress.objective(table, it.edge, params);
                         self.offer(v, it.progress.survival);
                     }
                 }
@@ -359,7 +359,7 @@ impl PathSearch {
                 if counts {
                     Self::trace(&mut self.path, done, depth, it.parent as usize);
                     self.path.push(it.edge);
-                    let v = it.progress.value(table, it.edge, params.tail);
+                    let v = it.progress.objective(table, it.edge, params);
                     self.offer(v, it.progress.survival);
                 }
             }

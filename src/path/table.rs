@@ -70,6 +70,13 @@ pub struct HazardTable {
     pub(crate) ne: usize,
     pub(crate) h: Vec<f64>,
     pub(crate) factor: Vec<f64>,
+    /// Per cell, the rate at which the tagged driver takes passengers who would
+    /// otherwise abandon: `h * mu / (mu + r D)` under the pass kernel (the share of
+    /// a waiting passenger's exits that are abandonment when the D drivers there
+    /// meet them at rate r each), `h * mu / (mu + 1)` where the paper's kernel has
+    /// drivers outnumbering passengers, else `h` (nobody else would take them).
+    pub(crate) gain: Vec<f64>,
+    mu: f64,
     pub(crate) tau_steps: Vec<u32>,
     pub(crate) mean_tau: f64,
     pub(crate) mean_hazard: f64,
@@ -135,6 +142,9 @@ impl HazardTable {
         self.h.resize(ne * stride, 0.0);
         self.factor.clear();
         self.factor.resize(ne * stride, 1.0);
+        self.gain.clear();
+        self.gain.resize(ne * stride, 0.0);
+        self.mu = f.mu();
         self.rule = rule;
         for v in [
             &mut self.d,
@@ -162,6 +172,7 @@ impl HazardTable {
                 self.h[cell] = h;
                 if h > 0.0 {
                     self.factor[cell] = (-h * f.dt()).exp();
+                    self.gain[cell] = h * self.abandon_share(e, d[e], q[e]);
                 }
             }
         }
@@ -383,13 +394,34 @@ impl HazardTable {
         }
     }
 
+    /// Of the passengers waiting on edge `e` with `d` drivers and `q` passengers,
+    /// the share that would leave by abandonment rather than with another driver.
+    #[inline]
+    fn abandon_share(&self, e: usize, d: f64, q: f64) -> f64 {
+        let mu = self.mu;
+        let others = if self.pass {
+            self.rate[e] * d.max(0.0)
+        } else if d > q {
+            1.0
+        } else {
+            0.0
+        };
+        if mu + others > 0.0 {
+            mu / (mu + others)
+        } else {
+            1.0
+        }
+    }
+
     /// Recomputes the hazard and factor of one cell from its D and Q with claims.
     #[inline]
     fn refresh(&mut self, cell: usize) {
         let d = self.d[cell] + self.claim_d[cell];
         let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
-        let r = self.rate[cell / (self.steps + 1)];
+        let e = cell / (self.steps + 1);
+        let r = self.rate[e];
         let h = self.rule.hazard_with(d, q, r);
+        self.gain[cell] = h * self.abandon_share(e, d, q);
         self.h[cell] = h;
         self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
     }
@@ -491,6 +523,19 @@ impl HazardTable {
     #[inline]
     pub fn factor(&self, e: EdgeIdx, k: usize) -> f64 {
         self.factor[e.ix() * (self.steps + 1) + k.min(self.steps)]
+    }
+    /// The coverage gain rate on `e` at step `k` (same horizon rule as
+    /// [`Self::hazard`]; see the field `gain`).
+    #[inline]
+    pub fn gain(&self, e: EdgeIdx, k: usize) -> f64 {
+        self.gain[e.ix() * (self.steps + 1) + k.min(self.steps)]
+    }
+
+    /// One edge's coverage gains (see the field) from step `k` on, up to the horizon.
+    #[inline]
+    pub(crate) fn gains_from(&self, e: EdgeIdx, k: usize) -> &[f64] {
+        let row = e.ix() * (self.steps + 1);
+        &self.gain[row + k.min(self.steps)..row + self.steps + 1]
     }
     /// One edge's factors from step `k` on, up to the horizon.
     #[inline]

@@ -203,6 +203,7 @@ impl Scenario {
         let w = &self.strategy.wgc;
         positive("strategy.wgc.pass_rate", w.pass_rate)?;
         nonneg("strategy.wgc.objective_horizon", w.objective_horizon)?;
+        nonneg("strategy.wgc.coverage", w.coverage)?;
         if w.hazard == crate::path::TaggedHazard::Pass && w.kernel == strategy::KernelChoice::Paper
         {
             return Err(E::invalid(

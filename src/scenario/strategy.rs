@@ -83,6 +83,10 @@ pub struct WgcParams {
     /// asks again only near the end of its path, in the controller's order.
     pub replan: bool,
     pub replan_keep: usize,
+    /// Coverage: seconds of the objective that one passenger is worth whom the
+    /// driver would take and who would otherwise abandon (the objective becomes
+    /// E[min(T, H)] - coverage x those passengers); 0 for the driver's own time only.
+    pub coverage: f64,
 }
 
 /// The matching kernel of the forecast.
@@ -117,6 +121,7 @@ impl Default for WgcParams {
             carry_survival: true,
             replan: true,
             replan_keep: 1,
+            coverage: 0.0,
         }
     }
 }
@@ -178,6 +183,7 @@ impl WgcPaperParams {
             carry_survival: false,
             replan: false,
             replan_keep: 1,
+            coverage: 0.0,
         }
     }
 }
@@ -241,6 +247,7 @@ impl WgcParams {
             ("hazard", format!("{:?}", self.hazard).to_lowercase()),
             ("kernel", format!("{:?}", self.kernel).to_lowercase()),
             ("objective_horizon", self.objective_horizon.to_string()),
+            ("coverage", self.coverage.to_string()),
         ];
         if self.kernel == KernelChoice::Pass {
             out.push(("pass_rate", self.pass_rate.to_string()));

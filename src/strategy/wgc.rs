@@ -285,6 +285,7 @@ impl Wgc {
                     Candidates::FullLength
                 },
                 horizon,
+                coverage: params.coverage,
             },
             params: params.clone(),
             model,
@@ -316,6 +317,7 @@ impl Wgc {
                 tail: Tail::MeanHazard,
                 candidates: Candidates::FullLength,
                 horizon: Some(crate::calibration::DEFAULT_HORIZON),
+                coverage: 0.0,
             },
             clock: std::cell::Cell::new(0.0),
             idle_since: Vec::new(),
