@@ -103,6 +103,48 @@ fn bench(c: &mut Criterion<CpuTime>) {
     g.bench_function("hazard_table_grid10_600s", |b| {
         b.iter(|| table.rebuild(fc.forecast(), TaggedHazard::Limit))
     });
+    // `wgc`'s model: the pass kernel, its hazard, paths compared at H = 300 s.
+    let mut pass = s.model.clone();
+    pass.kernel = wgc_sumo::forecast::Kernel::Pass { rate: 1.0 };
+    let mut fp = Forecaster::new();
+    let fpass = fp
+        .run(
+            &net,
+            &pass,
+            &s.init,
+            &s.rates,
+            Params {
+                dt: 0.9,
+                horizon: 600.0,
+            },
+        )
+        .unwrap();
+    let ptable = HazardTable::new(fpass, TaggedHazard::Pass);
+    let wgc = PathParams {
+        candidates: Candidates::FullLength,
+        tail: Tail::MeanHazard,
+        horizon: Some(300.0),
+        ..PathParams::default()
+    };
+    let r = search.exhaustive(&net, &ptable, &wgc, &query(8)).unwrap();
+    eprintln!(
+        "wgc: exhaustive L=8 evaluates {} prefixes, {} candidates, best {} edges, E[min(T, 300)] {:.2}",
+        r.evaluated,
+        r.candidates,
+        r.edges.len(),
+        r.expected_time
+    );
+    g.bench_function(BenchmarkId::new("exhaustive_L8", "wgc_pass_H300"), |b| {
+        b.iter(|| search.exhaustive(&net, &ptable, &wgc, &query(8)).unwrap())
+    });
+    let pguide = CostToGo::new(&net, &ptable, &wgc, 8);
+    g.bench_function(BenchmarkId::new("guided_beam16_L8", "wgc_pass_H300"), |b| {
+        b.iter(|| {
+            search
+                .beam_guided(&net, &ptable, &pguide, &wgc, &query(8), 16)
+                .unwrap()
+        })
+    });
     g.finish();
 }
 

@@ -144,3 +144,64 @@ fn beam_16_is_within_one_percent_in_95_percent_of_queries() {
     assert!(w[1] >= 0.90, "plain beam, full-length: {}", w[1]);
     assert!(wg.iter().all(|&x| x >= 0.95), "guided beam: {wg:?}");
 }
+
+/// The same for `wgc`'s objective (the pass kernel and its hazard, E[min(T, 300)]
+/// with the mean-hazard tail, dead ends competing): guided beam k = 16 within 1% of
+/// exhaustive search in at least 95% of 1000 queries, so `wgc` can use it to keep
+/// replanning every taxi at each forecast cheap.
+#[test]
+fn guided_beam_16_is_within_one_percent_for_wgc_objective() {
+    let net = Network::grid(10, 400.0, 13.89, false).unwrap();
+    let params = PathParams {
+        candidates: Candidates::FullLength,
+        tail: Tail::MeanHazard,
+        horizon: Some(300.0),
+        ..PathParams::default()
+    };
+    let mut st = Stats {
+        name: "guided beam, wgc (pass kernel, H = 300 s)".into(),
+        gaps: Vec::new(),
+        length: 0,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(2027);
+    let mut fc = Forecaster::new();
+    let mut table = HazardTable::default();
+    let mut guide = CostToGo::default();
+    let mut search = PathSearch::new();
+    for seed in 0..20 {
+        let drivers = if seed % 2 == 0 { 1000 } else { 5000 };
+        let mut s = paper_like(&net, drivers, 10, seed);
+        s.model.kernel = wgc_sumo::forecast::Kernel::Pass { rate: 1.0 };
+        let f = fc
+            .run(
+                &net,
+                &s.model,
+                &s.init,
+                &s.rates,
+                Params {
+                    dt: 0.9,
+                    horizon: 600.0,
+                },
+            )
+            .unwrap();
+        table.rebuild(f, TaggedHazard::Pass);
+        guide.rebuild(&net, &table, &params, 8);
+        for _ in 0..50 {
+            let q = Query {
+                start: Start::Node(NodeIdx(rng.random_range(0..net.num_nodes()) as u32)),
+                depth: 8,
+                start_time: rng.random_range(0.0..300.0),
+            };
+            let ex = search.exhaustive(&net, &table, &params, &q).unwrap();
+            let gb = search
+                .beam_guided(&net, &table, &guide, &params, &q, 16)
+                .unwrap();
+            assert!(gb.expected_time >= ex.expected_time - 1e-9);
+            st.gaps
+                .push((gb.expected_time - ex.expected_time) / ex.expected_time);
+            st.length += ex.edges.len();
+        }
+    }
+    let within = st.report();
+    assert!(within >= 0.95, "guided beam, wgc objective: {within}");
+}

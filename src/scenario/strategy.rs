@@ -103,7 +103,7 @@ impl Default for WgcParams {
             horizon: 600.0,
             dt: 0.9,
             depth: 8,
-            search: Search::Exhaustive,
+            search: Search::Beam(16),
             forecast_period: 30.0,
             epsilon: 1e-3,
             tail: false,
