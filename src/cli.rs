@@ -103,6 +103,14 @@ pub struct RunArgs {
     /// Print the summary as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also write SUMO's FCD output (`fcd.xml`: every taxi every step, with its
+    /// state); large (tens of MB for 1000 taxis over 600 s).
+    #[arg(long)]
+    pub fcd: bool,
+    /// Watch the run in sumo-gui, taxis coloured by state (`gui-settings.xml`); the
+    /// same seed gives the same events as without it (needs a display).
+    #[arg(long)]
+    pub gui: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -247,6 +255,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         progress: !a.quiet,
         read_timeout: Duration::from_secs_f64(timeout),
         backend: a.backend,
+        fcd: a.fcd,
+        gui: a.gui,
     };
     let report = cosim::run(&cfg).with_context(|| {
         format!(
@@ -347,12 +357,19 @@ fn print_report(r: &RunReport) {
     let f = &r.files;
     println!("  outputs in {}:", f.dir.display());
     for p in [
+        &f.report,
         &f.events,
         &f.summary,
+        &f.drivers,
+        &f.routes.requests,
         &f.tripinfo,
         &f.timeline_svg,
         &f.routes.replay,
-    ] {
+        &f.gui_settings,
+    ]
+    .into_iter()
+    .chain(f.fcd.as_ref())
+    {
         println!("    {}", p.display());
     }
 }
@@ -837,18 +854,27 @@ fn sweep_cmd(a: SweepArgs) -> Result<()> {
     let (rows, outcome) = execute_sweep(c, &plan, &dir)?;
     let t1 = sweep::table::table_i_markdown(&rows, &c.strategies);
     let pass = sweep::table::passengers_markdown(&rows, &c.strategies);
+    let fair = sweep::table::fairness_markdown(&rows);
     let md = format!(
         "# Sweep: {}, {} s per run, {} seeds\n\n\
 ## Driver time to allocation (seconds), shaped like the paper's Table I\n\n{t1}\n\
-## Passengers\n\n{pass}\n## Notes\n\n{}{}",
+## Passengers\n\n{pass}\n## Fairness\n\n{fair}\n## Notes\n\n{}{}{}",
         stem(&c.sumocfg),
         plan.end,
         plan.seeds,
         sweep::table::notes(plan.end, plan.seeds as usize),
-        sumo_cap_note(c, plan.seeds, &a.fleet)
+        sumo_cap_note(c, plan.seeds, &a.fleet),
+        sweep::table::FAIRNESS_NOTES
     );
     write_file(&dir.join("table.md"), &md)?;
-    let mut files = vec!["table.md".to_string()];
+    let title = format!(
+        "wgc-sumo sweep: {}, {} s per run, {} seeds",
+        stem(&c.sumocfg),
+        plan.end,
+        plan.seeds
+    );
+    write_many_report(c, &plan, &a.fleet, &rows, &outcome, &dir, &title, None)?;
+    let mut files = vec!["report.html".to_string(), "table.md".to_string()];
     for (name, svg) in sweep::plots::fleet_charts(&rows, &c.strategies) {
         write_file(&dir.join(&name), &svg)?;
         files.push(name);
@@ -856,6 +882,67 @@ fn sweep_cmd(a: SweepArgs) -> Result<()> {
     println!("{t1}\n{pass}");
     let names: Vec<&str> = files.iter().map(String::as_str).collect();
     finish_sweep(&outcome, &dir, &names)
+}
+
+/// `report.html` of a comparison (`compare_at` its fleet) or a sweep, from the
+/// finished runs' result files.
+#[allow(clippy::too_many_arguments)]
+fn write_many_report(
+    c: &SweepCommon,
+    plan: &SweepPlan,
+    fleets: &[usize],
+    rows: &[sweep::Row],
+    outcome: &sweep::SweepOutcome,
+    dir: &Path,
+    title: &str,
+    compare_at: Option<usize>,
+) -> Result<()> {
+    let fleets_text: Vec<String> = fleets.iter().map(|f| f.to_string()).collect();
+    let settings = vec![
+        (
+            "SUMO configuration".to_string(),
+            c.sumocfg.display().to_string(),
+        ),
+        ("strategies".into(), c.strategies.join(", ")),
+        ("fleet sizes".into(), fleets_text.join(", ")),
+        ("seeds per cell".into(), plan.seeds.to_string()),
+        (
+            "first seed".into(),
+            plan.specs
+                .iter()
+                .map(|s| s.seed)
+                .min()
+                .unwrap_or(0)
+                .to_string(),
+        ),
+        ("simulated seconds per run".into(), plan.end.to_string()),
+        ("backend".into(), c.backend.to_string()),
+        ("runs finished".into(), outcome.records.len().to_string()),
+        ("runs failed".into(), outcome.failed.len().to_string()),
+        (
+            "runs not finished".into(),
+            outcome.pending.len().to_string(),
+        ),
+    ];
+    let notes = vec![
+        sweep::table::notes(plan.end, plan.seeds as usize),
+        sumo_cap_note(c, plan.seeds, fleets),
+    ];
+    let inputs = wgc_sumo::report::ManyInputs {
+        title: title.to_string(),
+        subtitle: format!("{} runs finished", outcome.records.len()),
+        settings,
+        rows,
+        records: &outcome.records,
+        strategies: &c.strategies,
+        dir,
+        notes,
+    };
+    let html = match compare_at {
+        Some(f) => wgc_sumo::report::compare_report(&inputs, f),
+        None => wgc_sumo::report::sweep_report(&inputs),
+    };
+    write_file(&dir.join(wgc_sumo::output::REPORT_FILE), &html)
 }
 
 fn compare_cmd(a: CompareArgs) -> Result<()> {
@@ -867,20 +954,39 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     let plan = plan_sweep(c, &[a.fleet], a.seeds, &dir)?;
     let (rows, outcome) = execute_sweep(c, &plan, &dir)?;
     let table = sweep::table::compare_markdown(&rows);
+    let fair = sweep::table::fairness_markdown(&rows);
     let md = format!(
-        "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Notes\n\n{}{}",
+        "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Fairness\n\n{fair}\n## Notes\n\n{}{}{}",
         stem(&c.sumocfg),
         a.fleet,
         plan.end,
         plan.seeds,
         sweep::table::notes(plan.end, plan.seeds as usize),
-        sumo_cap_note(c, plan.seeds, &[a.fleet])
+        sumo_cap_note(c, plan.seeds, &[a.fleet]),
+        sweep::table::FAIRNESS_NOTES
     );
     write_file(&dir.join("table.md"), &md)?;
+    let title = format!(
+        "wgc-sumo compare: {}, {} taxis, {} s per run, {} seeds",
+        stem(&c.sumocfg),
+        a.fleet,
+        plan.end,
+        plan.seeds
+    );
+    write_many_report(
+        c,
+        &plan,
+        &[a.fleet],
+        &rows,
+        &outcome,
+        &dir,
+        &title,
+        Some(a.fleet),
+    )?;
     write_file(
         &dir.join("compare.svg"),
         &sweep::plots::compare_chart(&rows, &c.strategies, a.fleet),
     )?;
     println!("{table}");
-    finish_sweep(&outcome, &dir, &["table.md", "compare.svg"])
+    finish_sweep(&outcome, &dir, &["report.html", "table.md", "compare.svg"])
 }

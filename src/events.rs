@@ -70,6 +70,16 @@ pub enum EventKind {
     Abandon { person: String, edge: String },
     /// The run ended; the taxi's final odometer (one per taxi, at the end time).
     TaxiEnd { taxi: String, odometer: f64 },
+    /// An idle spell of `taxi` ended now (matched, picked up, or the run ended):
+    /// `still` is how many of its seconds the taxi stood still (below 0.1 m/s,
+    /// SUMO's halting speed). Sampled every step by the run, since SUMO's speeds are
+    /// not otherwise in the events; one event per spell keeps it cheap.
+    IdleStill { taxi: String, still: f64 },
+    /// Over the sample period up to now, idle taxis spent `idle` taxi-seconds on
+    /// `edge`, `still` of them standing still (one event per edge that had any,
+    /// per period, so the size follows the network, not the fleet). Time on
+    /// junctions is in no edge's count.
+    IdleOnEdge { edge: String, idle: f64, still: f64 },
 }
 
 impl EventKind {
@@ -84,13 +94,18 @@ impl EventKind {
             EventKind::DropOff { .. } => "dropoff",
             EventKind::Abandon { .. } => "abandon",
             EventKind::TaxiEnd { .. } => "end",
+            EventKind::IdleStill { .. } => "idle_still",
+            EventKind::IdleOnEdge { .. } => "idle_edge",
         }
     }
 }
 
-/// The fixed columns of `events.csv`. `value` is the patience of a request or the
-/// predicted E\[T_alloc\] of a recommendation; `path` is space-separated edge ids.
-pub const EVENTS_HEADER: &str = "time,event,taxi,person,reservation,edge,dest,value,odometer,path";
+/// The fixed columns of `events.csv`. `value` is the patience of a request, the
+/// predicted E\[T_alloc\] of a recommendation or the idle taxi-seconds of an
+/// `idle_edge`; `path` is space-separated edge ids; `still` is seconds standing
+/// still (`idle_still`, `idle_edge`).
+pub const EVENTS_HEADER: &str =
+    "time,event,taxi,person,reservation,edge,dest,value,odometer,path,still";
 
 /// Writing `events.csv` failed.
 #[derive(Debug, thiserror::Error)]
@@ -107,6 +122,7 @@ pub enum EventsError {
 pub fn csv_row(ev: &Event) -> String {
     let (mut taxi, mut person, mut reservation, mut edge, mut dest) = ("", "", "", "", "");
     let (mut value, mut odometer, mut path) = (String::new(), String::new(), String::new());
+    let mut still = String::new();
     let odo = |m: f64| format!("{m:.2}");
     match &ev.kind {
         EventKind::Request {
@@ -173,9 +189,22 @@ pub fn csv_row(ev: &Event) -> String {
             taxi = t;
             odometer = odo(*o);
         }
+        EventKind::IdleStill { taxi: t, still: s } => {
+            taxi = t;
+            still = format!("{s:.2}");
+        }
+        EventKind::IdleOnEdge {
+            edge: e,
+            idle,
+            still: s,
+        } => {
+            edge = e;
+            value = format!("{idle:.2}");
+            still = format!("{s:.2}");
+        }
     }
     format!(
-        "{:.2},{},{},{},{},{},{},{},{},{}",
+        "{:.2},{},{},{},{},{},{},{},{},{},{}",
         ev.time,
         ev.kind.name(),
         csv_field(taxi),
@@ -185,7 +214,8 @@ pub fn csv_row(ev: &Event) -> String {
         csv_field(dest),
         value,
         odometer,
-        csv_field(&path)
+        csv_field(&path),
+        still
     )
 }
 

@@ -18,6 +18,7 @@ pub mod offline;
 pub mod output;
 pub mod path;
 pub mod plot;
+pub mod report;
 pub mod strategy;
 pub mod sweep;
 pub mod traci;

@@ -3,6 +3,7 @@
 
 pub mod controller;
 pub mod fleet;
+pub mod idle;
 pub mod matching;
 pub mod run;
 pub mod sumocfg;

@@ -9,17 +9,23 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::controller::{Controller, Mode};
 use super::fleet::Book;
+use super::idle::IdleSampler;
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, Simulation};
-use crate::demand::{write_all, Demand, Plan, RouteFiles, Scenario};
+use crate::demand::{write_all, Demand, Plan, Request, RouteFiles, Scenario};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
-use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
+use crate::metrics::{
+    self, crosscheck, driver_rows, drivers_csv, request_fates, CrossCheck, Planned, Settings,
+    Summary,
+};
 use crate::net::Network;
+use crate::output::gui::{gui_settings_xml, GUI_SETTINGS_FILE};
 use crate::output::tripinfo::TripInfos;
-use crate::output::write_summary_json;
+use crate::output::{self, write_summary_json};
 use crate::plot::{LineChart, Series};
+use crate::report::{run_report, RunInputs};
 use crate::strategy::{baseline, Strategy, StrategyCost, Wgc};
 use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
 
@@ -38,6 +44,12 @@ pub struct RunConfig {
     pub read_timeout: Duration,
     /// TraCI (SUMO as a child process) or libsumo (in this process).
     pub backend: Backend,
+    /// Have SUMO write its FCD output (`fcd.xml`, every step, with each taxi's
+    /// state): large, so off unless asked for.
+    pub fcd: bool,
+    /// Drive `sumo-gui` (with `gui-settings.xml`) instead of `sumo`, to watch the
+    /// run; the results are the same (TraCI only).
+    pub gui: bool,
 }
 
 /// The files a run writes.
@@ -51,6 +63,14 @@ pub struct OutputFiles {
     /// Taxis by state and passengers by fate at every step (CSV and SVG).
     pub timeline: PathBuf,
     pub timeline_svg: PathBuf,
+    /// One row per taxi.
+    pub drivers: PathBuf,
+    /// The page with everything above (`report.html`).
+    pub report: PathBuf,
+    /// sumo-gui's view settings: taxis coloured by state.
+    pub gui_settings: PathBuf,
+    /// SUMO's FCD output, with `--fcd`.
+    pub fcd: Option<PathBuf>,
 }
 
 /// What a finished run reports.
@@ -68,7 +88,7 @@ pub const EVENTS_FILE: &str = "events.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
 
-fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
+fn settings(cfg: &RunConfig, net_file: &Path, net: &Network, demand: &Demand) -> Settings {
     let sumo_mode = cfg.strategy == "sumo";
     let s = &cfg.scenario;
     let mut extra = BTreeMap::new();
@@ -115,6 +135,15 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
         } else {
             "randomCircling".into()
         },
+        hotspots: {
+            let mut h: Vec<String> = demand
+                .hotspots()
+                .iter()
+                .map(|&e| net.edge(e).id.clone())
+                .collect();
+            h.sort();
+            h
+        },
         extra,
     }
 }
@@ -153,10 +182,22 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         tripinfo: cfg.out_dir.join(TRIPINFO_FILE),
         timeline: cfg.out_dir.join("timeline.csv"),
         timeline_svg: cfg.out_dir.join("timeline.svg"),
+        drivers: cfg.out_dir.join(output::DRIVERS_FILE),
+        report: cfg.out_dir.join(output::REPORT_FILE),
+        gui_settings: cfg.out_dir.join(GUI_SETTINGS_FILE),
+        fcd: cfg.fcd.then(|| cfg.out_dir.join(output::FCD_FILE)),
         routes,
     };
+    output::write(&files.gui_settings, &gui_settings_xml(None))?;
+    if cfg.gui && cfg.backend == Backend::Libsumo {
+        return Err(RunError::Config {
+            path: cfg.sumocfg.clone(),
+            message: "--gui needs the traci backend (libsumo runs SUMO without a GUI)".into(),
+        });
+    }
     let mode = strategy_for(cfg, &net, &demand)?;
-    let settings = settings(cfg, &sumocfg.net_file);
+    let settings = settings(cfg, &sumocfg.net_file, &net, &demand);
+    let planned = plan.requests.clone();
 
     let sumo_mode = matches!(mode, Mode::SumoDispatch);
     let s = &cfg.scenario;
@@ -178,14 +219,26 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         } else {
             "randomCircling".into()
         }),
-        extra_args: if sumo_mode {
-            vec![
-                "--device.taxi.dispatch-period".into(),
-                s.sumo.dispatch_period.to_string(),
-            ]
-        } else {
-            Vec::new()
+        extra_args: {
+            let mut a: Vec<String> = Vec::new();
+            if sumo_mode {
+                a.push("--device.taxi.dispatch-period".into());
+                a.push(s.sumo.dispatch_period.to_string());
+            }
+            if let Some(f) = &files.fcd {
+                a.push("--fcd-output".into());
+                a.push(f.display().to_string());
+                // Each taxi's device state beside its position, as the report counts.
+                a.push("--fcd-output.params".into());
+                a.push("device.taxi.state".into());
+            }
+            if cfg.gui {
+                a.push("--gui-settings-file".into());
+                a.push(files.gui_settings.display().to_string());
+            }
+            a
         },
+        gui: cfg.gui,
         read_timeout: cfg.read_timeout,
         ..SumoConfig::default()
     };
@@ -202,11 +255,14 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let log = EventLog::create(&files.events)?;
     let book = Book::new(&plan.requests);
     let ctl = Controller::new(&net, &demand, mode, book, log);
+    let sampler = IdleSampler::new(&net);
     let parts = Parts {
         ctl,
         files,
         settings,
         started,
+        sampler,
+        planned,
     };
     match cfg.backend {
         Backend::Traci => finish(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
@@ -220,6 +276,8 @@ struct Parts<'a> {
     files: OutputFiles,
     settings: Settings,
     started: Instant,
+    sampler: IdleSampler,
+    planned: Vec<Request>,
 }
 
 /// Drives `sim` to the end and writes the outputs; the same for every backend.
@@ -233,16 +291,26 @@ fn finish<S: Simulation>(
         files,
         settings,
         started,
+        mut sampler,
+        planned,
     } = parts;
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
     let mut timeline = Timeline::default();
-    let outcome = drive(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
+    let outcome = drive(
+        &mut ctl,
+        &mut sim,
+        s.run.end,
+        &bar,
+        &mut timeline,
+        &mut sampler,
+    );
     bar.finish_and_clear();
     let timeline_written = timeline.write(&files.timeline, &files.timeline_svg, &cfg.strategy);
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
+        sampler.finish(reached, &ctl.book, ctl.net, &mut ctl.log)?;
         for t in &ctl.book.taxis {
             ctl.log.log(
                 reached,
@@ -272,13 +340,28 @@ fn finish<S: Simulation>(
     }
     let summary = Summary::from_events(ctl.log.events(), settings)?;
     write_summary_json(&files.summary, &summary)?;
+    let crosscheck = if outcome.is_ok() && closed.is_ok() {
+        TripInfos::load(&files.tripinfo)
+            .ok()
+            .map(|t| crosscheck(ctl.log.events(), &t))
+    } else {
+        None
+    };
+    // The tables and the page, for a run cut short too.
+    let tables = write_tables_and_report(
+        ctl.net,
+        ctl.log.events(),
+        &summary,
+        &planned,
+        &files,
+        &timeline,
+        crosscheck.as_ref(),
+    );
     outcome?;
     ended?;
     closed?;
     timeline_written?;
-    let crosscheck = TripInfos::load(&files.tripinfo)
-        .ok()
-        .map(|t| crosscheck(ctl.log.events(), &t));
+    tables?;
     Ok(RunReport {
         summary,
         crosscheck,
@@ -286,6 +369,97 @@ fn finish<S: Simulation>(
         wall_seconds: started.elapsed().as_secs_f64(),
         strategy_cost,
     })
+}
+
+/// `drivers.csv`, `requests.csv` with each request's fate, and `report.html`.
+fn write_tables_and_report(
+    net: &Network,
+    events: &[crate::events::Event],
+    summary: &Summary,
+    planned: &[Request],
+    files: &OutputFiles,
+    timeline: &Timeline,
+    check: Option<&CrossCheck>,
+) -> Result<(), RunError> {
+    let end = summary.settings.end;
+    output::write(&files.drivers, &drivers_csv(&driver_rows(events, end)))?;
+    let plan: Vec<Planned<'_>> = planned
+        .iter()
+        .map(|r| Planned {
+            id: &r.id,
+            depart: r.depart,
+            edge: &net.edge(r.edge).id,
+            pos: r.pos,
+            dest: &net.edge(r.dest).id,
+            dest_pos: r.dest_pos,
+            patience: r.patience,
+        })
+        .collect();
+    output::write(
+        &files.routes.requests,
+        &metrics::requests::requests_csv(&plan, &request_fates(events)),
+    )?;
+    let name = |p: &Path| {
+        p.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let mut links: Vec<(String, String)> = vec![
+        ("every event of the run".into(), name(&files.events)),
+        (
+            "the summary (what this page shows)".into(),
+            name(&files.summary),
+        ),
+        ("one row per taxi".into(), name(&files.drivers)),
+        (
+            "each request and its fate".into(),
+            name(&files.routes.requests),
+        ),
+        (
+            "taxis and passengers each step".into(),
+            name(&files.timeline),
+        ),
+        ("SUMO's trip information".into(), name(&files.tripinfo)),
+        ("the fleet (SUMO routes)".into(), name(&files.routes.taxis)),
+        (
+            "the passengers (SUMO routes)".into(),
+            name(&files.routes.persons),
+        ),
+        (
+            "replay of the demand under SUMO's own dispatch (sumo-gui -c)".into(),
+            name(&files.routes.replay),
+        ),
+        (
+            "sumo-gui view: taxis coloured by state".into(),
+            name(&files.gui_settings),
+        ),
+    ];
+    if let Some(f) = &files.fcd {
+        links.push(("SUMO's FCD output with taxi states".into(), name(f)));
+    }
+    let mut notes = Vec::new();
+    if let Some(c) = check {
+        notes.push(format!(
+            "tripinfo cross-check: {} (served: events {}, tripinfo {})",
+            if c.agrees(f64::INFINITY) {
+                "agrees"
+            } else {
+                "DISAGREES"
+            },
+            c.served_events,
+            c.served_tripinfo
+        ));
+    }
+    let inputs = RunInputs {
+        summary,
+        events,
+        net,
+        timeline: timeline.series(),
+        files: links,
+        notes,
+    };
+    output::write(&files.report, &run_report(&inputs))?;
+    Ok(())
 }
 
 fn progress_bar(show: bool, end: f64) -> ProgressBar {
@@ -312,6 +486,25 @@ struct Timeline {
 }
 
 impl Timeline {
+    /// Taxis idle, picking up and occupied, and passengers waiting, over time.
+    fn series(&self) -> Vec<Series> {
+        [
+            "taxis idle",
+            "taxis picking up",
+            "taxis occupied",
+            "passengers waiting",
+        ]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            Series::new(
+                *name,
+                self.rows.iter().map(|(t, c)| (*t, c[k] as f64)).collect(),
+            )
+        })
+        .collect()
+    }
+
     const HEADER: &'static str = "time,idle,pickup,occupied,waiting,matched,delivered,abandoned";
 
     fn write(&self, csv: &Path, svg: &Path, strategy: &str) -> Result<(), RunError> {
@@ -356,9 +549,11 @@ fn drive<S: Simulation>(
     end: f64,
     bar: &ProgressBar,
     timeline: &mut Timeline,
+    sampler: &mut IdleSampler,
 ) -> Result<(), RunError> {
     loop {
         let now = ctl.step(sim)?;
+        sampler.after_step(&ctl.book, sim.observation(), ctl.net, &mut ctl.log)?;
         let (idle, pickup, occ) = ctl.book.state_counts();
         let (waiting, matched, delivered, abandoned) = ctl.book.request_counts();
         timeline.rows.push((

@@ -124,7 +124,8 @@ pub fn requests_csv(net: &Network, requests: &[Request]) -> String {
 }
 
 /// A SUMO configuration that replays the run's demand under SUMO's own dispatch
-/// (the scenario's `[sumo]` settings) and writes `replay-tripinfo.xml`. The net is
+/// (the scenario's `[sumo]` settings) and writes `replay-tripinfo.xml`; sumo-gui
+/// colours its taxis by state with the run's `gui-settings.xml`. The net is
 /// named by absolute path, the route files relative to the configuration.
 pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
     let r = &scenario.run;
@@ -148,6 +149,9 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
         <device.taxi.dispatch-period value="{period}"/>
         <device.taxi.idle-algorithm value="{idle}"/>
     </taxi_device>
+    <gui_only>
+        <gui-settings-file value="gui-settings.xml"/>
+    </gui_only>
     <output>
         <tripinfo-output value="replay-tripinfo.xml"/>
         <tripinfo-output.write-unfinished value="true"/>

@@ -1,12 +1,22 @@
-//! Statistics of a run, computed only from its events ([`crate::events`]), and the
-//! cross-check of served rides and waits against SUMO's own tripinfo.
+//! Statistics of a run, computed only from its events ([`crate::events`]): the
+//! summary, one row per driver ([`drivers`]), each request's fate ([`requests`]),
+//! fairness ([`fairness`]), per-edge totals ([`edges`]), and the cross-check of
+//! served rides and waits against SUMO's own tripinfo.
 
 mod crosscheck;
+pub mod drivers;
+pub mod edges;
 mod error;
+pub mod fairness;
+pub mod requests;
 mod stats;
 mod summary;
 
 pub use crosscheck::{crosscheck, CrossCheck};
+pub use drivers::{driver_rows, drivers_csv, DriverRow, EARNINGS_PROXY};
+pub use edges::{edge_totals, EdgeTotals};
 pub use error::MetricsError;
+pub use fairness::{gini, AreaFairness, Distribution, DriverFairness, Fairness};
+pub use requests::{request_fates, Fate, Planned, RequestFate};
 pub use stats::{quantile, round3, Spread};
 pub use summary::{Accounting, DistanceStats, DriverStats, PassengerStats, Settings, Summary};

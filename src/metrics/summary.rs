@@ -4,6 +4,9 @@ use std::collections::{BTreeMap, HashMap};
 
 use serde::Serialize;
 
+use super::drivers::driver_rows;
+use super::fairness::Fairness;
+use super::requests::request_fates;
 use super::stats::{ser_f64, ser_opt_f64, Spread};
 use super::MetricsError;
 use crate::events::{Event, EventKind};
@@ -26,6 +29,9 @@ pub struct Settings {
     #[serde(serialize_with = "ser_f64")]
     pub sumo_dispatch_period: f64,
     pub sumo_idle: String,
+    /// The hotspot edges of the demand (ids, sorted): the passengers' areas in
+    /// [`Fairness`].
+    pub hotspots: Vec<String>,
     /// Anything else worth recording (strategy parameters, ...), sorted by key.
     pub extra: BTreeMap<String, String>,
 }
@@ -39,6 +45,12 @@ pub struct DriverStats {
     pub time_to_allocation: Spread,
     /// Idle intervals open at the end, seconds (lower bounds).
     pub censored: Spread,
+    /// Idle seconds of all taxis (open spells to the end), and of them standing
+    /// still; equal to the sums over `drivers.csv`.
+    #[serde(serialize_with = "ser_f64")]
+    pub idle_total_s: f64,
+    #[serde(serialize_with = "ser_f64")]
+    pub idle_still_s: f64,
 }
 
 /// Where every request ended up. Each is in exactly one of delivered, in_vehicle,
@@ -87,6 +99,8 @@ pub struct Summary {
     pub distance: DistanceStats,
     /// Recommendations made by the strategy.
     pub recommendations: usize,
+    /// Who gained: drivers' earnings and idle time, passengers by area.
+    pub fairness: Fairness,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -302,6 +316,7 @@ impl Summary {
                     let x = taxis.entry(taxi.clone()).or_default();
                     x.last_odometer = x.last_odometer.max(*odometer);
                 }
+                EventKind::IdleStill { .. } | EventKind::IdleOnEdge { .. } => {}
             }
         }
 
@@ -336,11 +351,16 @@ impl Summary {
         let [delivered, in_vehicle, assigned, waiting, abandoned] = counts;
         let served = delivered + in_vehicle;
         let empty_km = (total_m - occupied_m).max(0.0) / 1000.0;
+        let rows = driver_rows(events, end);
+        let fates = request_fates(events);
+        let fairness = Fairness::of(&rows, &fates, &settings.hotspots);
         Ok(Summary {
             settings,
             drivers: DriverStats {
                 time_to_allocation: Spread::of(alloc),
                 censored: Spread::of(censored),
+                idle_total_s: rows.iter().map(|r| r.idle_s).sum(),
+                idle_still_s: rows.iter().map(|r| r.idle_still_s).sum(),
             },
             passengers: PassengerStats {
                 requests: people.len(),
@@ -361,6 +381,7 @@ impl Summary {
                 empty_km_per_served: (served > 0).then(|| empty_km / served as f64),
             },
             recommendations,
+            fairness,
         })
     }
 

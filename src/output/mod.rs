@@ -8,12 +8,16 @@ use std::path::{Path, PathBuf};
 use crate::events::{csv_row, Event, EVENTS_HEADER};
 use crate::metrics::Summary;
 
+pub mod gui;
 pub mod tripinfo;
 
 pub const EVENTS_FILE: &str = "events.csv";
 pub const SUMMARY_JSON: &str = "summary.json";
 pub const SUMMARY_CSV: &str = "summary.csv";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
+pub const DRIVERS_FILE: &str = "drivers.csv";
+pub const REPORT_FILE: &str = "report.html";
+pub const FCD_FILE: &str = "fcd.xml";
 
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
@@ -25,7 +29,8 @@ pub enum OutputError {
     },
 }
 
-fn write(path: &Path, text: &str) -> Result<(), OutputError> {
+/// Writes `text` to `path`, naming the file in the error.
+pub fn write(path: &Path, text: &str) -> Result<(), OutputError> {
     fs::write(path, text).map_err(|source| OutputError::Write {
         path: path.to_path_buf(),
         source,

@@ -37,6 +37,11 @@ pub struct LineChart {
     pub markers: bool,
     /// Start the y axis at zero.
     pub y_from_zero: bool,
+    /// Name each line at its right end (in its colour) instead of a legend box, so
+    /// lines are told apart without matching colours.
+    pub label_ends: bool,
+    /// Fixed y range (e.g. 0 to 1 for shares) instead of the data's.
+    pub y_range: Option<(f64, f64)>,
 }
 
 impl LineChart {
@@ -50,6 +55,8 @@ impl LineChart {
             height: 440.0,
             markers: false,
             y_from_zero: true,
+            label_ends: false,
+            y_range: None,
         }
     }
 
@@ -75,6 +82,9 @@ impl LineChart {
         }
         if self.y_from_zero && ymin > 0.0 {
             ymin = 0.0;
+        }
+        if let Some((lo, hi)) = self.y_range {
+            (ymin, ymax) = (lo, hi);
         }
         let (xt, x0, x1) = nice_ticks(xmin, xmax, 6);
         let (yt, y0, y1) = nice_ticks(ymin, ymax, 5);
@@ -106,6 +116,19 @@ impl LineChart {
             mt + ph / 2.0,
             esc(&self.y_label)
         );
+        // End labels, pushed apart so that none overlaps the one above it.
+        let mut ends: Vec<(f64, usize)> = self
+            .series
+            .iter()
+            .enumerate()
+            .filter_map(|(i, ser)| ser.points.last().map(|p| (sy(p.1), i)))
+            .collect();
+        ends.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for k in 1..ends.len() {
+            if ends[k].0 < ends[k - 1].0 + 13.0 {
+                ends[k].0 = ends[k - 1].0 + 13.0;
+            }
+        }
         for (i, ser) in self.series.iter().enumerate() {
             let c = PALETTE[i % PALETTE.len()];
             if let Some(errs) = &ser.errors {
@@ -143,6 +166,18 @@ impl LineChart {
                         sy(p.1)
                     );
                 }
+            }
+            if self.label_ends {
+                if let Some(&(y, _)) = ends.iter().find(|e| e.1 == i) {
+                    let _ = writeln!(
+                        s,
+                        r#"<text x="{:.1}" y="{:.1}" fill="{c}" font-weight="bold">{}</text>"#,
+                        ml + pw + 6.0,
+                        y + 4.0,
+                        esc(&ser.name)
+                    );
+                }
+                continue;
             }
             let ly = mt + 10.0 + i as f64 * 20.0;
             let lx = ml + pw + 14.0;

@@ -20,6 +20,6 @@ pub mod table;
 
 pub use error::SweepError;
 pub use runner::{run_sweep, SweepConfig, SweepOutcome, INDEX_FILE};
-pub use spec::{Backend, RunMetrics, RunRecord, RunSpec, RESULT_FILE};
+pub use spec::{Backend, FairnessMetrics, RunMetrics, RunRecord, RunSpec, RESULT_FILE};
 pub use stats::{t975, Estimate};
 pub use table::{aggregate, Metric, Row};

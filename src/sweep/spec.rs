@@ -72,6 +72,8 @@ impl RunSpec {
             progress,
             read_timeout: Duration::from_secs_f64(self.timeout),
             backend: self.backend,
+            fcd: false,
+            gui: false,
         }
     }
 
@@ -167,6 +169,61 @@ pub struct RunMetrics {
     pub abandoned: usize,
     /// Request to pickup, served passengers.
     pub wait_mean: Option<f64>,
+    /// Fairness (summary.json's `fairness`); absent in records written before it.
+    #[serde(default)]
+    pub fairness: FairnessMetrics,
+}
+
+/// The fairness numbers of one run that the sweep tables aggregate: driver earnings
+/// (occupied km) and idle time spread, drivers never matched, and passengers on
+/// hotspot edges against the others. Percentages are of the group.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FairnessMetrics {
+    pub earnings_gini: Option<f64>,
+    pub earnings_p10: Option<f64>,
+    pub earnings_p50: Option<f64>,
+    pub earnings_p90: Option<f64>,
+    pub idle_gini: Option<f64>,
+    pub idle_p10: Option<f64>,
+    pub idle_p50: Option<f64>,
+    pub idle_p90: Option<f64>,
+    pub drivers_never_matched_pct: Option<f64>,
+    pub hotspot_served_pct: Option<f64>,
+    pub other_served_pct: Option<f64>,
+    pub hotspot_never_matched_pct: Option<f64>,
+    pub other_never_matched_pct: Option<f64>,
+    pub hotspot_wait_p50: Option<f64>,
+    pub other_wait_p50: Option<f64>,
+    pub hotspot_wait_gini: Option<f64>,
+    pub other_wait_gini: Option<f64>,
+}
+
+impl FairnessMetrics {
+    pub fn from_summary(s: &Summary) -> FairnessMetrics {
+        let r = |x: Option<f64>| x.map(round3);
+        let pct = |x: Option<f64>| x.map(|v| round3(100.0 * v));
+        let f = &s.fairness;
+        let (d, h, o) = (&f.drivers, &f.passengers.hotspot, &f.passengers.other);
+        FairnessMetrics {
+            earnings_gini: r(d.earnings.gini),
+            earnings_p10: r(d.earnings.p10),
+            earnings_p50: r(d.earnings.p50),
+            earnings_p90: r(d.earnings.p90),
+            idle_gini: r(d.idle_s.gini),
+            idle_p10: r(d.idle_s.p10),
+            idle_p50: r(d.idle_s.p50),
+            idle_p90: r(d.idle_s.p90),
+            drivers_never_matched_pct: pct(d.never_matched_share),
+            hotspot_served_pct: pct(h.served_share),
+            other_served_pct: pct(o.served_share),
+            hotspot_never_matched_pct: pct(h.never_matched_share),
+            other_never_matched_pct: pct(o.never_matched_share),
+            hotspot_wait_p50: r(h.wait.p50),
+            other_wait_p50: r(o.wait.p50),
+            hotspot_wait_gini: r(h.wait.gini),
+            other_wait_gini: r(o.wait.gini),
+        }
+    }
 }
 
 impl RunMetrics {
@@ -193,6 +250,7 @@ impl RunMetrics {
             served: s.passengers.served,
             abandoned: s.passengers.abandoned,
             wait_mean: r(s.passengers.wait.mean),
+            fairness: FairnessMetrics::from_summary(s),
         }
     }
 

@@ -31,10 +31,28 @@ pub enum Metric {
     /// Served (picked up), percent of requests.
     ServedPct,
     Requests,
+    /// Fairness ([`super::spec::FairnessMetrics`]): driver earnings (occupied km).
+    EarningsGini,
+    EarningsP10,
+    EarningsP50,
+    EarningsP90,
+    /// Driver idle time, seconds.
+    IdleGini,
+    IdleP10,
+    IdleP50,
+    IdleP90,
+    DriversNeverMatchedPct,
+    /// Passengers on hotspot edges and on the others.
+    HotspotServedPct,
+    OtherServedPct,
+    HotspotNeverMatchedPct,
+    OtherNeverMatchedPct,
+    HotspotWaitP50,
+    OtherWaitP50,
 }
 
 impl Metric {
-    pub const ALL: [Metric; 8] = [
+    pub const ALL: [Metric; 23] = [
         Metric::AllocMean,
         Metric::AllocWorst,
         Metric::AllocMeanInclCensored,
@@ -43,6 +61,40 @@ impl Metric {
         Metric::AbandonedPct,
         Metric::ServedPct,
         Metric::Requests,
+        Metric::EarningsGini,
+        Metric::EarningsP10,
+        Metric::EarningsP50,
+        Metric::EarningsP90,
+        Metric::IdleGini,
+        Metric::IdleP10,
+        Metric::IdleP50,
+        Metric::IdleP90,
+        Metric::DriversNeverMatchedPct,
+        Metric::HotspotServedPct,
+        Metric::OtherServedPct,
+        Metric::HotspotNeverMatchedPct,
+        Metric::OtherNeverMatchedPct,
+        Metric::HotspotWaitP50,
+        Metric::OtherWaitP50,
+    ];
+
+    /// The fairness columns, in table order.
+    pub const FAIRNESS: [Metric; 15] = [
+        Metric::EarningsGini,
+        Metric::EarningsP10,
+        Metric::EarningsP50,
+        Metric::EarningsP90,
+        Metric::IdleGini,
+        Metric::IdleP10,
+        Metric::IdleP50,
+        Metric::IdleP90,
+        Metric::DriversNeverMatchedPct,
+        Metric::HotspotServedPct,
+        Metric::OtherServedPct,
+        Metric::HotspotNeverMatchedPct,
+        Metric::OtherNeverMatchedPct,
+        Metric::HotspotWaitP50,
+        Metric::OtherWaitP50,
     ];
 
     /// The CSV name.
@@ -56,6 +108,21 @@ impl Metric {
             Metric::AbandonedPct => "abandoned_pct",
             Metric::ServedPct => "served_pct",
             Metric::Requests => "requests",
+            Metric::EarningsGini => "earnings_gini",
+            Metric::EarningsP10 => "earnings_p10_km",
+            Metric::EarningsP50 => "earnings_p50_km",
+            Metric::EarningsP90 => "earnings_p90_km",
+            Metric::IdleGini => "idle_gini",
+            Metric::IdleP10 => "idle_p10_s",
+            Metric::IdleP50 => "idle_p50_s",
+            Metric::IdleP90 => "idle_p90_s",
+            Metric::DriversNeverMatchedPct => "drivers_never_matched_pct",
+            Metric::HotspotServedPct => "hotspot_served_pct",
+            Metric::OtherServedPct => "other_served_pct",
+            Metric::HotspotNeverMatchedPct => "hotspot_never_matched_pct",
+            Metric::OtherNeverMatchedPct => "other_never_matched_pct",
+            Metric::HotspotWaitP50 => "hotspot_wait_p50_s",
+            Metric::OtherWaitP50 => "other_wait_p50_s",
         }
     }
 
@@ -70,6 +137,21 @@ impl Metric {
             Metric::AbandonedPct => "Abandoned (%)",
             Metric::ServedPct => "Served (%)",
             Metric::Requests => "Requests",
+            Metric::EarningsGini => "Earnings Gini",
+            Metric::EarningsP10 => "Earnings p10 (km)",
+            Metric::EarningsP50 => "Earnings p50 (km)",
+            Metric::EarningsP90 => "Earnings p90 (km)",
+            Metric::IdleGini => "Idle Gini",
+            Metric::IdleP10 => "Idle p10 (s)",
+            Metric::IdleP50 => "Idle p50 (s)",
+            Metric::IdleP90 => "Idle p90 (s)",
+            Metric::DriversNeverMatchedPct => "Drivers never matched (%)",
+            Metric::HotspotServedPct => "Hotspot served (%)",
+            Metric::OtherServedPct => "Other served (%)",
+            Metric::HotspotNeverMatchedPct => "Hotspot never matched (%)",
+            Metric::OtherNeverMatchedPct => "Other never matched (%)",
+            Metric::HotspotWaitP50 => "Hotspot wait p50 (s)",
+            Metric::OtherWaitP50 => "Other wait p50 (s)",
         }
     }
 
@@ -83,12 +165,29 @@ impl Metric {
             Metric::AbandonedPct => m.percent_of_requests(m.abandoned),
             Metric::ServedPct => m.percent_of_requests(m.served),
             Metric::Requests => Some(m.requests as f64),
+            Metric::EarningsGini => m.fairness.earnings_gini,
+            Metric::EarningsP10 => m.fairness.earnings_p10,
+            Metric::EarningsP50 => m.fairness.earnings_p50,
+            Metric::EarningsP90 => m.fairness.earnings_p90,
+            Metric::IdleGini => m.fairness.idle_gini,
+            Metric::IdleP10 => m.fairness.idle_p10,
+            Metric::IdleP50 => m.fairness.idle_p50,
+            Metric::IdleP90 => m.fairness.idle_p90,
+            Metric::DriversNeverMatchedPct => m.fairness.drivers_never_matched_pct,
+            Metric::HotspotServedPct => m.fairness.hotspot_served_pct,
+            Metric::OtherServedPct => m.fairness.other_served_pct,
+            Metric::HotspotNeverMatchedPct => m.fairness.hotspot_never_matched_pct,
+            Metric::OtherNeverMatchedPct => m.fairness.other_never_matched_pct,
+            Metric::HotspotWaitP50 => m.fairness.hotspot_wait_p50,
+            Metric::OtherWaitP50 => m.fairness.other_wait_p50,
         }
     }
 
-    fn digits(self) -> usize {
+    /// Decimals shown in tables.
+    pub fn digits(self) -> usize {
         match self {
             Metric::Censored | Metric::Requests => 0,
+            Metric::EarningsGini | Metric::IdleGini => 3,
             _ => 1,
         }
     }
@@ -111,7 +210,8 @@ impl Row {
             .and_then(|(_, e)| e.as_ref())
     }
 
-    fn cell(&self, m: Metric, seeds: usize) -> String {
+    /// The table cell: `mean ± half-width`, `(n=k)` when fewer seeds than `seeds`.
+    pub fn cell(&self, m: Metric, seeds: usize) -> String {
         let Some(e) = self.get(m) else {
             return "–".into();
         };
@@ -179,7 +279,7 @@ pub fn csv(rows: &[Row]) -> String {
 
 /// The most seeds of any row: the sweep's seed count, against which a row with
 /// fewer is marked `(n=k)`.
-fn max_seeds(rows: &[Row]) -> usize {
+pub fn max_seeds(rows: &[Row]) -> usize {
     rows.iter().map(|r| r.seeds).max().unwrap_or(0)
 }
 
@@ -355,3 +455,33 @@ own fluid model (CTMC drivers, forward Euler, 10 s mean patience, 100 trials), \
 not SUMO. They are there for the shape of the comparison, not for equality.\n"
     )
 }
+
+/// Fairness side by side: a line per (fleet, strategy), a column per fairness
+/// metric ([`Metric::FAIRNESS`]).
+pub fn fairness_markdown(rows: &[Row]) -> String {
+    let seeds = max_seeds(rows);
+    let mut s = String::from("| Fleet | Strategy |");
+    for m in Metric::FAIRNESS {
+        let _ = write!(s, " {} |", m.label());
+    }
+    s.push_str("\n|---:|---|");
+    s.push_str(&"---:|".repeat(Metric::FAIRNESS.len()));
+    s.push('\n');
+    for r in rows {
+        let _ = write!(s, "| {} | {} |", r.fleet, r.strategy);
+        for m in Metric::FAIRNESS {
+            let _ = write!(s, " {} |", r.cell(m, seeds));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// What the fairness numbers are, said under the fairness table.
+pub const FAIRNESS_NOTES: &str = "Fairness, per run then averaged over seeds: driver \
+earnings are occupied kilometres (driven with a passenger aboard); the Gini \
+coefficient is 0 when every driver has the same and (n-1)/n when one has everything; \
+p10/p50/p90 are the drivers' 10th, 50th and 90th percentiles. Idle time counts spells \
+open at the end up to the end. Passengers are split by where they asked: on a \
+hotspot edge of the demand, or elsewhere; never matched = abandoned or still \
+unmatched at the end; wait = request to pickup of the served.\n";

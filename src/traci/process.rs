@@ -40,6 +40,9 @@ pub struct SumoConfig {
     /// `--device.taxi.idle-algorithm`; `randomCircling` by default.
     pub idle_algorithm: Option<String>,
     pub extra_args: Vec<String>,
+    /// Run `sumo-gui` (found beside `sumo`) instead of `sumo`, started at once and
+    /// closed at the end, so a run can be watched as it happens.
+    pub gui: bool,
     /// How long a reply may take before SUMO counts as hung.
     pub read_timeout: Duration,
     /// How long SUMO may take to start listening.
@@ -62,6 +65,7 @@ impl Default for SumoConfig {
             dispatch_algorithm: Some("traci".into()),
             idle_algorithm: Some("randomCircling".into()),
             extra_args: Vec::new(),
+            gui: false,
             read_timeout: Duration::from_secs(30),
             start_timeout: Duration::from_secs(30),
         }
@@ -124,13 +128,20 @@ impl SumoConfig {
         }
         // SUMO's per-step progress line on stdout only costs time here.
         opt("--no-step-log", "true".into());
+        if self.gui {
+            // Without these sumo-gui waits for a click before the first step and
+            // stays open after the last, and the run would never end.
+            opt("--start", "true".into());
+            opt("--quit-on-end", "true".into());
+        }
         a.extend(self.extra_args.iter().map(OsString::from));
         a
     }
 
-    /// The `sumo` binary this config runs.
+    /// The `sumo` (or `sumo-gui`) binary this config runs.
     pub fn locate_sumo(&self) -> Result<Located, TraciError> {
-        Ok(locate("sumo", self.sumo_bin.as_deref())?)
+        let name = if self.gui { "sumo-gui" } else { "sumo" };
+        Ok(locate(name, self.sumo_bin.as_deref())?)
     }
 }
 

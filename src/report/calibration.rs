@@ -1,0 +1,116 @@
+//! The hook for the forecast's calibration (predicted E\[T_alloc\] against the time
+//! it really took), rendered from the `calibration` block of a WGC `summary.json`
+//! when there is one. The block's exact fields belong to the calibration module;
+//! this reads it loosely: every number in it goes in a table, and an array of bins
+//! whose entries have a predicted and a realised value (`predicted` or
+//! `predicted_mean`; `realised`, `realized`, `observed` or their `_mean`) becomes a
+//! reliability diagram.
+
+use super::html::{esc, num};
+use crate::plot::{LineChart, Series};
+
+const PREDICTED: [&str; 2] = ["predicted", "predicted_mean"];
+const REALISED: [&str; 6] = [
+    "realised",
+    "realized",
+    "observed",
+    "realised_mean",
+    "realized_mean",
+    "observed_mean",
+];
+
+fn field(o: &serde_json::Map<String, serde_json::Value>, names: &[&str]) -> Option<f64> {
+    names
+        .iter()
+        .find_map(|n| o.get(*n).and_then(|v| v.as_f64()))
+}
+
+/// The reliability points of the first array of bins in the block.
+fn reliability(block: &serde_json::Value) -> Option<(String, Vec<(f64, f64)>)> {
+    let obj = block.as_object()?;
+    for (name, v) in obj {
+        let Some(items) = v.as_array() else { continue };
+        let pts: Vec<(f64, f64)> = items
+            .iter()
+            .filter_map(|it| {
+                let o = it.as_object()?;
+                Some((field(o, &PREDICTED)?, field(o, &REALISED)?))
+            })
+            .collect();
+        if !pts.is_empty() {
+            return Some((name.clone(), pts));
+        }
+    }
+    None
+}
+
+fn scalars(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                scalars(&key, x, out);
+            }
+        }
+        serde_json::Value::Number(n) => out.push((prefix.to_string(), num(n.as_f64(), 3))),
+        serde_json::Value::String(s) => out.push((prefix.to_string(), s.clone())),
+        serde_json::Value::Bool(b) => out.push((prefix.to_string(), b.to_string())),
+        _ => {}
+    }
+}
+
+/// The calibration section's body: the block rendered, or why there is none.
+pub fn calibration_section(summary: &serde_json::Value, strategy: &str) -> String {
+    let Some(block) = summary.get("calibration").filter(|b| !b.is_null()) else {
+        return if strategy == "wgc" {
+            "<p class=\"na\" id=\"calibration-status\">Calibration not available for this run: \
+its summary.json has no <code>calibration</code> block.</p>\n"
+                .into()
+        } else {
+            format!(
+                "<p class=\"na\" id=\"calibration-status\">Calibration not available for this strategy \
+({}): only WGC predicts a time to allocation.</p>\n",
+                esc(strategy)
+            )
+        };
+    };
+    let mut s = String::from(
+        "<p id=\"calibration-status\">From summary.json's <code>calibration</code> block.</p>\n",
+    );
+    let mut rows = Vec::new();
+    scalars("", block, &mut rows);
+    if !rows.is_empty() {
+        s.push_str("<table><tr><th class=\"l\">calibration</th><th>value</th></tr>\n");
+        for (k, v) in rows {
+            s.push_str(&format!(
+                "<tr><td class=\"l\">{}</td><td data-key=\"calibration.{}\">{}</td></tr>\n",
+                esc(&k),
+                esc(&k),
+                esc(&v)
+            ));
+        }
+        s.push_str("</table>\n");
+    }
+    if let Some((name, pts)) = reliability(block) {
+        let mut c = LineChart::new(
+            "Reliability: predicted against realised time to allocation",
+            "predicted E[T_alloc] (s)",
+            "realised time to allocation (s)",
+        );
+        c.markers = true;
+        c.label_ends = true;
+        c.width = 580.0;
+        c.height = 380.0;
+        let hi = pts.iter().fold(0.0f64, |m, p| m.max(p.0).max(p.1));
+        c.series.push(Series::new(format!("{name} bins"), pts));
+        let mut eq = Series::new("perfect", vec![(0.0, 0.0), (hi, hi)]);
+        eq.dashed = true;
+        c.series.push(eq);
+        s.push_str(&c.to_svg());
+    }
+    s
+}
