@@ -65,7 +65,7 @@ fn sample() -> Vec<Event> {
 fn rows_have_fixed_columns() {
     assert_eq!(
         EVENTS_HEADER,
-        "time,event,taxi,person,reservation,edge,dest,value,odometer,path"
+        "time,event,taxi,person,reservation,edge,dest,value,odometer,path,still"
     );
     let rows: Vec<String> = sample().iter().map(csv_row).collect();
     assert_eq!(rows[0], "0.00,idle,taxi0,,,A0A1,,,0.00,");

@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 
 use wgc_sumo::demand::Scenario;
-use wgc_sumo::metrics::{DistanceStats, DriverStats, PassengerStats, Settings, Spread, Summary};
+use wgc_sumo::metrics::{
+    DistanceStats, DriverStats, Fairness, PassengerStats, Settings, Spread, Summary,
+};
 use wgc_sumo::sweep::table::{compare_markdown, csv, table_i_markdown};
 use wgc_sumo::sweep::{aggregate, t975, Backend, Estimate, Metric, RunMetrics, RunRecord, RunSpec};
 
@@ -34,6 +36,7 @@ fn metrics(mean: Option<f64>, worst: Option<f64>, censored: usize) -> RunMetrics
         served: 50,
         abandoned: 100,
         wait_mean: Some(20.0),
+        fairness: Default::default(),
     }
 }
 
@@ -187,6 +190,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
         sumo_dispatch: "traci".into(),
         sumo_dispatch_period: 60.0,
         sumo_idle: "randomCircling".into(),
+        hotspots: Vec::new(),
         extra: Default::default(),
     };
     let s = Summary {
@@ -194,6 +198,8 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
         drivers: DriverStats {
             time_to_allocation: spread(&[10.0, 20.0, 30.0]),
             censored: spread(&[100.0, 300.0]),
+            idle_total_s: 460.0,
+            idle_still_s: 0.0,
         },
         passengers: PassengerStats {
             requests: 40,
@@ -214,6 +220,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
             empty_km_per_served: Some(0.05),
         },
         recommendations: 0,
+        fairness: Fairness::of(&[], &[], &[]),
     };
     let m = RunMetrics::from_summary(&s);
     assert_eq!((m.alloc_count, m.censored), (3, 2));

@@ -57,6 +57,7 @@ fn a_result_counts_only_for_the_same_run() {
             served: 1,
             abandoned: 0,
             wait_mean: Some(2.0),
+            fairness: Default::default(),
         },
         wall_seconds: 0.5,
         spec: s.clone(),

@@ -49,8 +49,8 @@ pub fn lorenz_points(sample: &[f64], n: usize) -> Vec<(f64, f64)> {
 
 /// Distribution functions of several samples on one chart (seconds on x).
 pub fn cdf_chart(title: &str, x_label: &str, samples: &[(&str, &[f64], bool)]) -> String {
+    // Every curve ends at 1: a legend tells them apart better than end labels.
     let mut c = LineChart::new(title, x_label, "share of the sample (0 to 1)");
-    c.label_ends = true;
     c.y_range = Some((0.0, 1.0));
     c.width = 580.0;
     c.height = 360.0;
