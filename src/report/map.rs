@@ -41,10 +41,10 @@ pub fn edge_panel(net: &Network, title: &str, unit: &str, values: &[f64]) -> Str
         .fold(0.0, f64::max);
     // Class 0 is zero; classes 1..5 split (0, vmax] evenly.
     let class = |v: f64| -> usize {
-        if !(v > 0.0) || vmax <= 0.0 {
+        if v.is_nan() || v <= 0.0 || vmax <= 0.0 {
             0
         } else {
-            (1 + ((v / vmax) * 5.0).ceil() as usize - 1).clamp(1, 5)
+            (((v / vmax) * 5.0).ceil() as usize).clamp(1, 5)
         }
     };
     let mut paths: Vec<String> = vec![String::new(); CLASSES.len()];
