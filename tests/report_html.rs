@@ -213,12 +213,10 @@ fn run_report_numbers_are_the_summarys() {
     }
     // Self-contained: no script, nothing fetched.
     assert!(!html.contains("<script"));
-    assert!(
-        !html.contains("http://")
-            || html.matches("http://").count()
-                == html.matches("xmlns=\"http://www.w3.org/2000/svg\"").count()
-    );
-    assert!(!html.contains("https://"));
+    // The only address is the SVG namespace, which names and fetches nothing.
+    let rest = html.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
+    assert!(!rest.contains("http"), "the page refers to the network");
+    assert!(!html.contains("<link") && !html.contains(" src="));
     // Escaped, and the settings' odd network name shown as text.
     assert!(html.contains("grid &lt;3x3&gt; &amp; co"));
     assert!(html.contains("Calibration not available for this run"));

@@ -21,7 +21,6 @@ use crate::metrics::{
     Summary,
 };
 use crate::net::Network;
-use crate::output::gui::{gui_settings_xml, GUI_SETTINGS_FILE};
 use crate::output::tripinfo::TripInfos;
 use crate::output::{self, write_summary_json};
 use crate::plot::{LineChart, Series};
@@ -184,11 +183,10 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         timeline_svg: cfg.out_dir.join("timeline.svg"),
         drivers: cfg.out_dir.join(output::DRIVERS_FILE),
         report: cfg.out_dir.join(output::REPORT_FILE),
-        gui_settings: cfg.out_dir.join(GUI_SETTINGS_FILE),
+        gui_settings: routes.gui_settings.clone(),
         fcd: cfg.fcd.then(|| cfg.out_dir.join(output::FCD_FILE)),
         routes,
     };
-    output::write(&files.gui_settings, &gui_settings_xml(None))?;
     if cfg.gui && cfg.backend == Backend::Libsumo {
         return Err(RunError::Config {
             path: cfg.sumocfg.clone(),

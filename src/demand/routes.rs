@@ -25,6 +25,9 @@ pub struct RouteFiles {
     pub persons: PathBuf,
     pub requests: PathBuf,
     pub replay: PathBuf,
+    /// sumo-gui's view for the replay (taxis coloured by state); `replay.sumocfg`
+    /// names it, and SUMO refuses a configuration whose settings file is missing.
+    pub gui_settings: PathBuf,
 }
 
 fn write(path: &Path, text: &str) -> Result<(), DemandError> {
@@ -171,7 +174,7 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
     )
 }
 
-/// Writes the four files into `dir` (created if missing). `net_path` is the network
+/// Writes the five files into `dir` (created if missing). `net_path` is the network
 /// file the run uses; it must exist.
 pub fn write_all(
     dir: &Path,
@@ -194,10 +197,15 @@ pub fn write_all(
         persons: dir.join(PERSONS_FILE),
         requests: dir.join(REQUESTS_FILE),
         replay: dir.join(REPLAY_FILE),
+        gui_settings: dir.join(crate::output::gui::GUI_SETTINGS_FILE),
     };
     write(&files.taxis, &taxis_xml(net, scenario, fleet))?;
     write(&files.persons, &persons_xml(net, requests))?;
     write(&files.requests, &requests_csv(net, requests))?;
     write(&files.replay, &replay_sumocfg(&abs_net, scenario))?;
+    write(
+        &files.gui_settings,
+        &crate::output::gui::gui_settings_xml(None),
+    )?;
     Ok(files)
 }
