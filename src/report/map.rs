@@ -15,7 +15,7 @@ const CLASSES: [&str; 6] = [
 
 /// One panel: a value per edge (indexed like `Network::edges`), in `unit`.
 pub fn edge_panel(net: &Network, title: &str, unit: &str, values: &[f64]) -> String {
-    let (w, h) = (440.0, 500.0);
+    let w = 440.0;
     let pad = 14.0;
     let top = 34.0;
     let inner = w - 2.0 * pad;
@@ -32,6 +32,9 @@ pub fn edge_panel(net: &Network, title: &str, unit: &str, values: &[f64]) -> Str
     }
     let span = (x1 - x0).max(y1 - y0).max(1e-9);
     let scale = inner / span;
+    // As tall as the network is (a wide city leaves no empty band), plus the legend.
+    let drawn = (y1 - y0).max(0.0) * scale;
+    let h = top + 2.0 * pad + drawn + 58.0;
     // Each direction of a street drawn a little to its right, so both show.
     let shift = 1.6 / scale;
     let vmax = values
@@ -85,7 +88,7 @@ pub fn edge_panel(net: &Network, title: &str, unit: &str, values: &[f64]) -> Str
         );
     }
     // Legend: the classes and their ranges.
-    let ly = top + pad + inner + 14.0;
+    let ly = top + 2.0 * pad + drawn;
     let step = inner / CLASSES.len() as f64;
     for (k, c) in CLASSES.iter().enumerate() {
         let x = pad + k as f64 * step;
@@ -107,10 +110,9 @@ pub fn edge_panel(net: &Network, title: &str, unit: &str, values: &[f64]) -> Str
     }
     let _ = writeln!(
         s,
-        r#"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{}</text></svg>"#,
-        w - pad,
-        h - 4.0,
-        esc(&format!("per edge, {unit}"))
+        r#"<text x="{pad}" y="{:.1}" font-size="11">{}</text></svg>"#,
+        ly + 36.0,
+        esc(&format!("per edge: {unit}"))
     );
     s
 }
