@@ -17,7 +17,7 @@ fn settings() -> Settings {
         sumo_dispatch: "traci".into(),
         sumo_dispatch_period: 60.0,
         sumo_idle: "randomCircling".into(),
-        hotspots: vec!["B1B2".into()],
+        hotspots: vec!["B1B2".into(), "C3C4".into()],
         extra: BTreeMap::from([("path_len".to_string(), "4".to_string())]),
     }
 }

@@ -72,6 +72,17 @@ pub fn summary_csv(summary: &Summary) -> String {
                 }
             }
             serde_json::Value::Null => out.push((prefix.to_string(), String::new())),
+            // Lists (the hotspot edges) as one space-separated cell.
+            serde_json::Value::Array(items) => {
+                let words: Vec<String> = items
+                    .iter()
+                    .map(|x| x.as_str().map_or_else(|| x.to_string(), str::to_string))
+                    .collect();
+                out.push((
+                    prefix.to_string(),
+                    crate::demand::csv_field(&words.join(" ")).into_owned(),
+                ))
+            }
             serde_json::Value::String(s) => {
                 out.push((prefix.to_string(), crate::demand::csv_field(s).into_owned()))
             }
