@@ -68,18 +68,40 @@ fn rows_have_fixed_columns() {
         "time,event,taxi,person,reservation,edge,dest,value,odometer,path,still"
     );
     let rows: Vec<String> = sample().iter().map(csv_row).collect();
-    assert_eq!(rows[0], "0.00,idle,taxi0,,,A0A1,,,0.00,");
-    assert_eq!(rows[1], "3.50,request,,p0,,B1B2,C3C4,12.346,,");
+    assert_eq!(rows[0], "0.00,idle,taxi0,,,A0A1,,,0.00,,");
+    assert_eq!(rows[1], "3.50,request,,p0,,B1B2,C3C4,12.346,,,");
     assert_eq!(
         rows[2],
-        "4.00,recommendation,taxi0,,,A1A2,,41.250,,A1A2 A2A3 A3B3"
+        "4.00,recommendation,taxi0,,,A1A2,,41.250,,A1A2 A2A3 A3B3,"
     );
-    assert_eq!(rows[3], "9.00,match,taxi0,p0,0,B1B2,,,812.35,");
-    assert_eq!(rows[4], "9.00,abandon,,\"odd,\"\"id\"\"\",,B1B2,,,,");
-    assert_eq!(rows[5], "600.00,end,taxi0,,,,,,4000.00,");
-    // Ten columns in every row (quoted commas aside).
-    for r in &rows[..4] {
-        assert_eq!(r.split(',').count(), 10, "{r}");
+    assert_eq!(rows[3], "9.00,match,taxi0,p0,0,B1B2,,,812.35,,");
+    assert_eq!(rows[4], "9.00,abandon,,\"odd,\"\"id\"\"\",,B1B2,,,,,");
+    assert_eq!(rows[5], "600.00,end,taxi0,,,,,,4000.00,,");
+    let idle = [
+        Event {
+            time: 30.0,
+            kind: EventKind::IdleStill {
+                taxi: "taxi0".into(),
+                still: 12.5,
+            },
+        },
+        Event {
+            time: 60.0,
+            kind: EventKind::IdleOnEdge {
+                edge: "A0A1".into(),
+                idle: 120.0,
+                still: 40.25,
+            },
+        },
+    ];
+    assert_eq!(csv_row(&idle[0]), "30.00,idle_still,taxi0,,,,,,,,12.50");
+    assert_eq!(csv_row(&idle[1]), "60.00,idle_edge,,,,A0A1,,120.00,,,40.25");
+    // Eleven columns in every row (quoted commas aside).
+    for r in rows[..4]
+        .iter()
+        .chain(&[csv_row(&idle[0]), csv_row(&idle[1])])
+    {
+        assert_eq!(r.split(',').count(), 11, "{r}");
     }
 }
 
