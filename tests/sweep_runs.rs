@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
+use wgc_sumo::sweep::Metric;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -113,7 +115,7 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         assert!(summary.contains("\"requests\""), "{summary}");
     }
     let csv = read(&whole.join("table.csv"));
-    assert_eq!(csv.lines().count(), 1 + 4 * 8, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 4 * Metric::ALL.len(), "{csv}");
     assert!(csv.contains("random,20,alloc_mean_s,"), "{csv}");
     let md = read(&whole.join("table.md"));
     assert!(
@@ -259,12 +261,18 @@ fn compare_tabulates_every_strategy_on_the_same_demand() {
         "{md}"
     );
     assert!(md.contains("Student t"), "{md}");
-    // Same demand per seed: both strategies saw the same requests.
-    let requests = |id: &str| read(&out.join("runs").join(id).join("requests.csv"));
+    // Same demand per seed: both strategies saw the same requests (the planned
+    // columns; their fates differ).
+    let requests = |id: &str| {
+        read(&out.join("runs").join(id).join("requests.csv"))
+            .lines()
+            .map(|l| l.splitn(8, ',').take(7).collect::<Vec<_>>().join(","))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(requests("random-n20-s1"), requests("sumo-n20-s1"));
     assert_ne!(requests("random-n20-s1"), requests("random-n20-s2"));
     let svg = read(&out.join("compare.svg"));
     assert!(svg.contains("<rect") && svg.contains("random") && svg.contains("sumo"));
     let csv = read(&out.join("table.csv"));
-    assert_eq!(csv.lines().count(), 1 + 2 * 8, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 2 * Metric::ALL.len(), "{csv}");
 }
