@@ -238,6 +238,25 @@ fn calibration_only_for_wgc_and_rendered_when_present() {
     });
     let s = calibration_section(&block, "wgc");
     assert!(s.contains("Reliability"), "{s}");
+    // Nested, as the calibration module writes it.
+    let nested = serde_json::json!({
+        "calibration": {
+            "recommendations": {
+                "n": 300,
+                "deciles": [
+                    {"lo": 0.0, "hi": 20.0, "n": 30, "mean_predicted": 12.0, "mean_realised": 15.0},
+                    {"lo": 20.0, "hi": 60.0, "n": 30, "mean_predicted": 40.0, "mean_realised": 38.0}
+                ]
+            },
+            "edges": null
+        }
+    });
+    let s2 = calibration_section(&nested, "wgc");
+    assert!(
+        s2.contains("deciles bins") && s2.contains("<polyline"),
+        "{s2}"
+    );
+    assert!(s2.contains("calibration.recommendations.n"), "{s2}");
     assert!(s.contains("<polyline"), "{s}");
     assert!(s.contains("calibration.predictions"), "{s}");
 }

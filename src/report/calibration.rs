@@ -1,19 +1,22 @@
 //! The hook for the forecast's calibration (predicted E\[T_alloc\] against the time
 //! it really took), rendered from the `calibration` block of a WGC `summary.json`
 //! when there is one. The block's exact fields belong to the calibration module;
-//! this reads it loosely: every number in it goes in a table, and an array of bins
-//! whose entries have a predicted and a realised value (`predicted` or
-//! `predicted_mean`; `realised`, `realized`, `observed` or their `_mean`) becomes a
-//! reliability diagram.
+//! this reads it loosely: every number in it goes in a table, and the first array
+//! (at any depth, e.g. `recommendations.deciles`) whose entries have a predicted
+//! and a realised value (`predicted`, `mean_predicted`, `predicted_mean`;
+//! `realised`, `mean_realised`, and the like) becomes a reliability diagram.
 
 use super::html::{esc, num};
 use crate::plot::{LineChart, Series};
 
-const PREDICTED: [&str; 2] = ["predicted", "predicted_mean"];
-const REALISED: [&str; 6] = [
+const PREDICTED: [&str; 3] = ["predicted", "mean_predicted", "predicted_mean"];
+const REALISED: [&str; 9] = [
     "realised",
     "realized",
     "observed",
+    "mean_realised",
+    "mean_realized",
+    "mean_observed",
     "realised_mean",
     "realized_mean",
     "observed_mean",
@@ -25,20 +28,23 @@ fn field(o: &serde_json::Map<String, serde_json::Value>, names: &[&str]) -> Opti
         .find_map(|n| o.get(*n).and_then(|v| v.as_f64()))
 }
 
-/// The reliability points of the first array of bins in the block.
+/// The reliability points of the first array of bins in the block, at any depth.
 fn reliability(block: &serde_json::Value) -> Option<(String, Vec<(f64, f64)>)> {
     let obj = block.as_object()?;
     for (name, v) in obj {
-        let Some(items) = v.as_array() else { continue };
-        let pts: Vec<(f64, f64)> = items
-            .iter()
-            .filter_map(|it| {
-                let o = it.as_object()?;
-                Some((field(o, &PREDICTED)?, field(o, &REALISED)?))
-            })
-            .collect();
-        if !pts.is_empty() {
-            return Some((name.clone(), pts));
+        if let Some(items) = v.as_array() {
+            let pts: Vec<(f64, f64)> = items
+                .iter()
+                .filter_map(|it| {
+                    let o = it.as_object()?;
+                    Some((field(o, &PREDICTED)?, field(o, &REALISED)?))
+                })
+                .collect();
+            if !pts.is_empty() {
+                return Some((name.clone(), pts));
+            }
+        } else if let Some(found) = reliability(v) {
+            return Some(found);
         }
     }
     None
