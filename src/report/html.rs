@@ -26,6 +26,7 @@ h1{font-size:1.5em;margin:.6em 0 .2em}h2{font-size:1.2em;border-bottom:1px solid
 nav a{margin-right:1em;color:#0072B2}
 table{border-collapse:collapse;margin:.5em 0 1em;font-size:.92em}
 th,td{border:1px solid #d0d0d0;padding:.25em .55em;text-align:right}
+td{white-space:nowrap}
 th{background:#f2f2f2}td.l,th.l{text-align:left}
 .note{color:#444;font-size:.9em;max-width:60em}
 .grid{display:flex;flex-wrap:wrap;gap:1em}
@@ -33,6 +34,7 @@ th{background:#f2f2f2}td.l,th.l{text-align:left}
 figure figcaption{font-size:.9em;color:#444;max-width:460px}
 svg{max-width:100%;height:auto}
 .na{color:#666;font-style:italic}
+.wide{overflow-x:auto;max-width:100%}
 .bad{color:#D55E00;font-weight:bold}
 "#;
 

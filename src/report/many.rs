@@ -45,8 +45,9 @@ fn est_cell(r: &Row, m: Metric, seeds: usize) -> String {
 /// A line per (fleet, strategy), a column per metric.
 fn metric_table(rows: &[Row], metrics: &[Metric]) -> String {
     let seeds = crate::sweep::table::max_seeds(rows);
-    let mut s =
-        String::from("<table><tr><th>Fleet</th><th class=\"l\">Strategy</th><th>Seeds</th>");
+    let mut s = String::from(
+        "<div class=\"wide\"><table><tr><th>Fleet</th><th class=\"l\">Strategy</th><th>Seeds</th>",
+    );
     for m in metrics {
         let _ = write!(s, "<th>{}</th>", esc(m.label()));
     }
@@ -64,7 +65,7 @@ fn metric_table(rows: &[Row], metrics: &[Metric]) -> String {
         }
         s.push_str("</tr>\n");
     }
-    s.push_str("</table>\n");
+    s.push_str("</table></div>\n");
     s
 }
 
@@ -208,17 +209,18 @@ fn fairness_vs_fleet(rows: &[Row], strategies: &[String]) -> Vec<String> {
 /// Fairness at one fleet as grouped bars.
 fn fairness_bars(rows: &[Row], strategies: &[String], fleet: usize) -> String {
     let metrics = [
-        (Metric::DriversNeverMatchedPct, "drivers never matched"),
+        (Metric::DriversNeverMatchedPct, "drivers unmatched"),
         (Metric::HotspotServedPct, "hotspot served"),
         (Metric::OtherServedPct, "other served"),
-        (Metric::HotspotNeverMatchedPct, "hotspot never matched"),
-        (Metric::OtherNeverMatchedPct, "other never matched"),
+        (Metric::HotspotNeverMatchedPct, "hotspot unmatched"),
+        (Metric::OtherNeverMatchedPct, "other unmatched"),
     ];
     let mut c = BarChart::new(
         &format!("Fairness at {fleet} taxis (mean over seeds, 95% CI)"),
         "percent of the group (%)",
         metrics.iter().map(|(_, l)| l.to_string()).collect(),
     );
+    c.width = 900.0;
     for st in strategies {
         let Some(r) = rows.iter().find(|r| r.fleet == fleet && &r.strategy == st) else {
             continue;
@@ -267,7 +269,7 @@ pub fn compare_report(m: &ManyInputs<'_>, fleet: usize) -> String {
     ));
     plots_html.push_str(&figure(
         &fairness_bars(m.rows, m.strategies, fleet),
-        "Percent of drivers, or of the area's requests; whiskers: 95% confidence intervals over seeds.",
+        "Percent of drivers never matched, or of the area's requests served and never matched; whiskers: 95% confidence intervals over seeds.",
     ));
     plots_html.push_str("</div>\n");
     body.push_str(&section("plots", "Plots", &plots_html));
