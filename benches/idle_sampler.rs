@@ -9,7 +9,8 @@ use std::time::Duration;
 
 use cpu_time::CpuTime;
 use criterion::{criterion_group, criterion_main, Criterion};
-use wgc_sumo::backend::{set_fleet_states, Observation, TaxiObs, TaxiState};
+use wgc_sumo::backend::observe::set_fleet_states;
+use wgc_sumo::backend::{Observation, TaxiObs, TaxiState};
 use wgc_sumo::cosim::fleet::Book;
 use wgc_sumo::cosim::idle::IdleSampler;
 use wgc_sumo::events::EventLog;

@@ -19,6 +19,8 @@ pub mod output;
 pub mod path;
 pub mod plot;
 pub mod report;
+pub mod scenario;
 pub mod strategy;
 pub mod sweep;
 pub mod traci;
+pub mod tripinfo;

@@ -4,9 +4,10 @@
 
 mod demand_support;
 
-use wgc_sumo::demand::scenario::Placement;
-use wgc_sumo::demand::{kerb, Demand, Plan, Scenario, PICKUP_MARGIN};
+use wgc_sumo::demand::{kerb, Demand, Population, PICKUP_MARGIN};
 use wgc_sumo::net::Network;
+use wgc_sumo::scenario::Placement;
+use wgc_sumo::scenario::Scenario;
 
 fn ingolstadt() -> (Network, Scenario, Demand) {
     let root = demand_support::root();
@@ -27,7 +28,7 @@ fn kerb_placement_keeps_requests_off_edges_where_no_pass_can_match() {
         "most edges are short: {short} of {}",
         net.num_edges()
     );
-    let plan = Plan::generate(&s, &d, &net);
+    let plan = Population::draw(&s, &d, &net);
     assert!(
         plan.requests.len() > 300,
         "{} requests",

@@ -91,7 +91,7 @@ fn end(taxi: &str, odo: f64) -> Event {
 
 fn settings() -> Settings {
     Settings {
-        strategy: "random".into(),
+        strategy: wgc_sumo::strategy::StrategyKind::Random,
         fleet: 3,
         seed: 7,
         end: 100.0,

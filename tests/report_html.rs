@@ -13,6 +13,7 @@ use wgc_sumo::net::Network;
 use wgc_sumo::plot::Series;
 use wgc_sumo::report::calibration::calibration_section;
 use wgc_sumo::report::{run_report, RunInputs};
+use wgc_sumo::strategy::StrategyKind;
 
 fn ev(time: f64, kind: EventKind) -> Event {
     Event { time, kind }
@@ -146,9 +147,9 @@ fn events(net: &Network) -> Vec<Event> {
     ]
 }
 
-fn summary(net: &Network, events: &[Event], strategy: &str) -> Summary {
+fn summary(net: &Network, events: &[Event], strategy: StrategyKind) -> Summary {
     let settings = Settings {
-        strategy: strategy.into(),
+        strategy,
         fleet: 2,
         seed: 3,
         end: 60.0,
@@ -162,7 +163,7 @@ fn summary(net: &Network, events: &[Event], strategy: &str) -> Summary {
     Summary::from_events(events, settings).unwrap()
 }
 
-fn report(strategy: &str) -> (String, Summary) {
+fn report(strategy: StrategyKind) -> (String, Summary) {
     let net = Network::grid(3, 100.0, 10.0, false).unwrap();
     let ev = events(&net);
     let sum = summary(&net, &ev, strategy);
@@ -179,7 +180,7 @@ fn report(strategy: &str) -> (String, Summary) {
 
 #[test]
 fn run_report_numbers_are_the_summarys() {
-    let (html, sum) = report("wgc");
+    let (html, sum) = report(StrategyKind::Wgc);
     let json = serde_json::to_value(&sum).unwrap();
     let n = report_support::check_against_summary(&html, &json);
     assert!(n >= 60, "only {n} numbers carry their summary key");
@@ -224,7 +225,7 @@ fn run_report_numbers_are_the_summarys() {
 
 #[test]
 fn calibration_only_for_wgc_and_rendered_when_present() {
-    let (html, _) = report("random");
+    let (html, _) = report(StrategyKind::Random);
     assert!(html.contains("Calibration not available for this strategy (random)"));
     let block = serde_json::json!({
         "calibration": {

@@ -13,7 +13,8 @@ use super::idle::IdleSampler;
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, Simulation};
-use crate::demand::{write_all, Demand, Plan, Request, RouteFiles, Scenario};
+use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
+use crate::demand::{write_all, Demand, Population, Request, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{
@@ -21,20 +22,20 @@ use crate::metrics::{
     Summary,
 };
 use crate::net::Network;
-use crate::output::tripinfo::TripInfos;
 use crate::output::{self, write_summary_json};
 use crate::plot::{LineChart, Series};
 use crate::report::{run_report, RunInputs};
-use crate::strategy::{baseline, Strategy, StrategyCost, Wgc};
-use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
+use crate::scenario::Scenario;
+use crate::strategy::{StrategyCost, StrategyKind};
+use crate::traci::TraciSimulation;
+use crate::tripinfo::TripInfos;
 
 /// Everything one run needs; flags have already been applied to `scenario`.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
     pub sumocfg: PathBuf,
     pub scenario: Scenario,
-    /// `wgc`, `random`, `greedy`, `hotspot` or `sumo`.
-    pub strategy: String,
+    pub strategy: StrategyKind,
     pub out_dir: PathBuf,
     pub sumo_bin: Option<PathBuf>,
     /// Draw a progress bar on stderr.
@@ -88,37 +89,13 @@ pub const SUMMARY_FILE: &str = "summary.json";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
 
 fn settings(cfg: &RunConfig, net_file: &Path, net: &Network, demand: &Demand) -> Settings {
-    let sumo_mode = cfg.strategy == "sumo";
+    let sumo_mode = cfg.strategy.is_sumo_dispatch();
     let s = &cfg.scenario;
-    let mut extra = BTreeMap::new();
-    if cfg.strategy == "wgc" {
-        let w = &s.strategy.wgc;
-        extra.insert("wgc.horizon".into(), w.horizon.to_string());
-        extra.insert("wgc.dt".into(), w.dt.to_string());
-        extra.insert("wgc.depth".into(), w.depth.to_string());
-        extra.insert(
-            "wgc.search".into(),
-            format!("{:?}", w.search).to_lowercase(),
-        );
-        extra.insert("wgc.forecast_period".into(), w.forecast_period.to_string());
-        extra.insert(
-            "wgc.hazard".into(),
-            format!("{:?}", w.hazard).to_lowercase(),
-        );
-        for (k, v) in [
-            ("wgc.tail", w.tail),
-            ("wgc.all_prefixes", w.all_prefixes),
-            ("wgc.claims", w.claims),
-            ("wgc.claim_passengers", w.claim_passengers),
-            ("wgc.carry_claims", w.carry_claims),
-            ("wgc.known_exits", w.known_exits),
-        ] {
-            extra.insert(k.into(), v.to_string());
-        }
-    }
+    let mut extra: BTreeMap<String, String> =
+        s.strategy.settings(cfg.strategy).into_iter().collect();
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
     Settings {
-        strategy: cfg.strategy.clone(),
+        strategy: cfg.strategy,
         fleet: s.fleet.size,
         seed: s.run.seed,
         end: s.run.end,
@@ -147,15 +124,13 @@ fn settings(cfg: &RunConfig, net_file: &Path, net: &Network, demand: &Demand) ->
     }
 }
 
-fn strategy_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
-    let s = &cfg.scenario;
-    Ok(match cfg.strategy.as_str() {
-        "sumo" => Mode::SumoDispatch,
-        "wgc" => {
-            Mode::Cruise(Box::new(Wgc::new(&s.strategy.wgc, net, demand)?) as Box<dyn Strategy>)
-        }
-        name => Mode::Cruise(baseline(name, s, net, demand)?),
-    })
+fn mode_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
+    Ok(
+        match crate::strategy::build(cfg.strategy, &cfg.scenario, net, demand)? {
+            Some(strategy) => Mode::Cruise(strategy),
+            None => Mode::SumoDispatch,
+        },
+    )
 }
 
 /// Runs one co-simulation to the scenario's end time.
@@ -165,7 +140,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
     let net_name = sumocfg.net_file.display().to_string();
     let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
-    let plan = Plan::generate(&cfg.scenario, &demand, &net);
+    let plan = Population::draw(&cfg.scenario, &demand, &net);
     let routes = write_all(
         &cfg.out_dir,
         &sumocfg.net_file,
@@ -193,7 +168,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
             message: "--gui needs the traci backend (libsumo runs SUMO without a GUI)".into(),
         });
     }
-    let mode = strategy_for(cfg, &net, &demand)?;
+    let mode = mode_for(cfg, &net, &demand)?;
     let settings = settings(cfg, &sumocfg.net_file, &net, &demand);
     let planned = plan.requests.clone();
 
@@ -263,8 +238,8 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         planned,
     };
     match cfg.backend {
-        Backend::Traci => finish(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
-        Backend::Libsumo => finish(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Traci => simulate(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Libsumo => simulate(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
     }
 }
 
@@ -278,8 +253,8 @@ struct Parts<'a> {
     planned: Vec<Request>,
 }
 
-/// Drives `sim` to the end and writes the outputs; the same for every backend.
-fn finish<S: Simulation>(
+/// Steps `sim` to the end time and writes the outputs; the same for every backend.
+fn simulate<S: Simulation>(
     cfg: &RunConfig,
     parts: Parts<'_>,
     mut sim: S,
@@ -295,7 +270,7 @@ fn finish<S: Simulation>(
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
     let mut timeline = Timeline::default();
-    let outcome = drive(
+    let outcome = step_to_end(
         &mut ctl,
         &mut sim,
         s.run.end,
@@ -304,7 +279,8 @@ fn finish<S: Simulation>(
         &mut sampler,
     );
     bar.finish_and_clear();
-    let timeline_written = timeline.write(&files.timeline, &files.timeline_svg, &cfg.strategy);
+    let timeline_written =
+        timeline.write(&files.timeline, &files.timeline_svg, cfg.strategy.name());
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
@@ -541,7 +517,7 @@ impl Timeline {
 }
 
 /// Steps until the end time; the first error ends the run.
-fn drive<S: Simulation>(
+fn step_to_end<S: Simulation>(
     ctl: &mut Controller,
     sim: &mut S,
     end: f64,

@@ -72,7 +72,8 @@ fn scalars(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>)
 /// The calibration section's body: the block rendered, or why there is none.
 pub fn calibration_section(summary: &serde_json::Value, strategy: &str) -> String {
     let Some(block) = summary.get("calibration").filter(|b| !b.is_null()) else {
-        return if strategy == "wgc" {
+        // WGC and its variants (`wgc-paper`) forecast a time to allocation.
+        return if strategy.starts_with("wgc") {
             "<p class=\"na\" id=\"calibration-status\">Calibration not available for this run: \
 its summary.json has no <code>calibration</code> block.</p>\n"
                 .into()

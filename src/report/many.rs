@@ -9,8 +9,12 @@ use std::path::Path;
 
 use super::html::{esc, figure, num, page, section};
 use crate::plot::{BarChart, LineChart, Series};
+use crate::strategy::StrategyKind;
+use crate::sweep::runner::SweepOutcome;
+use crate::sweep::spec::write_atomic;
 use crate::sweep::table::{Metric, Row, COMPARE_METRICS};
-use crate::sweep::{plots, RunRecord};
+use crate::sweep::{plots, RunRecord, SweepError};
+use crate::sweep::{SweepPlan, SweepRequest, Tables};
 
 /// What a comparison or sweep report is made of.
 #[derive(Debug, Clone)]
@@ -22,7 +26,7 @@ pub struct ManyInputs<'a> {
     pub rows: &'a [Row],
     pub records: &'a [RunRecord],
     /// Strategies in column order.
-    pub strategies: &'a [String],
+    pub strategies: &'a [StrategyKind],
     /// The sweep's directory: links to runs are made relative to it.
     pub dir: &'a Path,
     /// What the numbers are (paragraphs of plain text).
@@ -34,7 +38,7 @@ fn est_cell(r: &Row, m: Metric, seeds: usize) -> String {
     let v = r.get(m).map(|e| e.mean);
     format!(
         "<td data-key=\"{}/{}/{}\" data-value=\"{}\">{}</td>",
-        esc(&r.strategy),
+        esc(r.strategy.name()),
         r.fleet,
         m.key(),
         v.map_or("null".into(), |x| format!("{x:.3}")),
@@ -57,7 +61,7 @@ fn metric_table(rows: &[Row], metrics: &[Metric]) -> String {
             s,
             "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td>",
             r.fleet,
-            esc(&r.strategy),
+            esc(r.strategy.name()),
             r.seeds
         );
         for &m in metrics {
@@ -70,14 +74,14 @@ fn metric_table(rows: &[Row], metrics: &[Metric]) -> String {
 }
 
 /// A block per fleet, a row per metric, strategies as columns.
-fn by_strategy_table(rows: &[Row], strategies: &[String], metrics: &[Metric]) -> String {
+fn by_strategy_table(rows: &[Row], strategies: &[StrategyKind], metrics: &[Metric]) -> String {
     let seeds = crate::sweep::table::max_seeds(rows);
     let mut fleets: Vec<usize> = rows.iter().map(|r| r.fleet).collect();
     fleets.sort_unstable();
     fleets.dedup();
     let mut s = String::from("<table><tr><th>Fleet</th><th class=\"l\">Metric</th>");
     for st in strategies {
-        let _ = write!(s, "<th>{}</th>", esc(st));
+        let _ = write!(s, "<th>{}</th>", esc(st.name()));
     }
     s.push_str("</tr>\n");
     for f in fleets {
@@ -89,7 +93,7 @@ fn by_strategy_table(rows: &[Row], strategies: &[String], metrics: &[Metric]) ->
                 esc(m.label())
             );
             for st in strategies {
-                match rows.iter().find(|r| r.fleet == f && &r.strategy == st) {
+                match rows.iter().find(|r| r.fleet == f && r.strategy == *st) {
                     Some(r) => s.push_str(&est_cell(r, m, seeds)),
                     None => s.push_str("<td>–</td>"),
                 }
@@ -131,7 +135,7 @@ fn runs_table(m: &ManyInputs<'_>) -> String {
             s,
             "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\"><a class=\"run-report\" href=\"{}\">report</a></td></tr>",
             esc(&r.id),
-            esc(&r.spec.strategy),
+            esc(r.spec.strategy.name()),
             r.spec.fleet,
             r.spec.seed,
             num(x.alloc_mean, 1),
@@ -156,7 +160,7 @@ fn notes(m: &ManyInputs<'_>) -> String {
 }
 
 /// Fairness against fleet size: earnings Gini, and the served share by area.
-fn fairness_vs_fleet(rows: &[Row], strategies: &[String]) -> Vec<String> {
+fn fairness_vs_fleet(rows: &[Row], strategies: &[StrategyKind]) -> Vec<String> {
     let line = |title: &str, y: &str, metrics: &[(Metric, &str)]| {
         let mut c = LineChart::new(title, "fleet size (taxis)", y);
         c.markers = true;
@@ -167,7 +171,7 @@ fn fairness_vs_fleet(rows: &[Row], strategies: &[String]) -> Vec<String> {
             for (metric, suffix) in metrics {
                 let pts: Vec<(f64, f64, f64)> = rows
                     .iter()
-                    .filter(|r| &r.strategy == st)
+                    .filter(|r| r.strategy == *st)
                     .filter_map(|r| {
                         r.get(*metric)
                             .map(|e| (r.fleet as f64, e.mean, e.half_width.unwrap_or(0.0)))
@@ -177,9 +181,9 @@ fn fairness_vs_fleet(rows: &[Row], strategies: &[String]) -> Vec<String> {
                     continue;
                 }
                 let name = if suffix.is_empty() {
-                    st.clone()
+                    st.name().to_string()
                 } else {
-                    format!("{st} {suffix}")
+                    format!("{} {suffix}", st.name())
                 };
                 let mut s = Series::new(name, pts.iter().map(|p| (p.0, p.1)).collect());
                 s.errors = Some(pts.iter().map(|p| p.2).collect());
@@ -207,7 +211,7 @@ fn fairness_vs_fleet(rows: &[Row], strategies: &[String]) -> Vec<String> {
 }
 
 /// Fairness at one fleet as grouped bars.
-fn fairness_bars(rows: &[Row], strategies: &[String], fleet: usize) -> String {
+fn fairness_bars(rows: &[Row], strategies: &[StrategyKind], fleet: usize) -> String {
     let metrics = [
         (Metric::DriversNeverMatchedPct, "drivers unmatched"),
         (Metric::HotspotServedPct, "hotspot served"),
@@ -222,11 +226,11 @@ fn fairness_bars(rows: &[Row], strategies: &[String], fleet: usize) -> String {
     );
     c.width = 900.0;
     for st in strategies {
-        let Some(r) = rows.iter().find(|r| r.fleet == fleet && &r.strategy == st) else {
+        let Some(r) = rows.iter().find(|r| r.fleet == fleet && r.strategy == *st) else {
             continue;
         };
         c.series.push((
-            st.clone(),
+            st.name().to_string(),
             metrics
                 .iter()
                 .map(|(m, _)| r.get(*m).map(|e| (e.mean, e.half_width)))
@@ -332,4 +336,80 @@ pub fn sweep_report(m: &ManyInputs<'_>) -> String {
     body.push_str(&section("runs", "Runs", &runs_table(m)));
     body.push_str(&section("notes", "Notes", &notes(m)));
     page(&m.title, &m.subtitle, &NAV, &body)
+}
+
+impl SweepRequest {
+    /// Writes the sweep's (or comparison's) `report.html` from the finished runs'
+    /// records; returns its file name.
+    pub fn write_report(
+        &self,
+        kind: Tables,
+        plan: &SweepPlan,
+        rows: &[Row],
+        outcome: &SweepOutcome,
+    ) -> Result<String, SweepError> {
+        let names: Vec<&str> = self.strategies.iter().map(|s| s.name()).collect();
+        let fleets: Vec<String> = self.fleets.iter().map(|f| f.to_string()).collect();
+        let first_seed = plan.specs.iter().map(|s| s.seed).min().unwrap_or(0);
+        let settings = vec![
+            (
+                "SUMO configuration".to_string(),
+                self.sumocfg.display().to_string(),
+            ),
+            ("strategies".into(), names.join(", ")),
+            ("fleet sizes".into(), fleets.join(", ")),
+            ("seeds per cell".into(), plan.seeds.to_string()),
+            ("first seed".into(), first_seed.to_string()),
+            ("simulated seconds per run".into(), plan.end.to_string()),
+            ("backend".into(), self.backend.to_string()),
+            ("runs finished".into(), outcome.records.len().to_string()),
+            ("runs failed".into(), outcome.failed.len().to_string()),
+            (
+                "runs not finished".into(),
+                outcome.pending.len().to_string(),
+            ),
+        ];
+        let (title, compare_at) = match kind {
+            Tables::Compare => {
+                let f = self.fleets.first().copied().unwrap_or(0);
+                (
+                    format!(
+                        "wgc-sumo compare: {}, {f} taxis, {} s per run, {} seeds",
+                        self.name(),
+                        plan.end,
+                        plan.seeds
+                    ),
+                    Some(f),
+                )
+            }
+            Tables::TableI => (
+                format!(
+                    "wgc-sumo sweep: {}, {} s per run, {} seeds",
+                    self.name(),
+                    plan.end,
+                    plan.seeds
+                ),
+                None,
+            ),
+        };
+        let inputs = ManyInputs {
+            title,
+            subtitle: format!("{} runs finished", outcome.records.len()),
+            settings,
+            rows,
+            records: &outcome.records,
+            strategies: &self.strategies,
+            dir: &self.dir,
+            notes: vec![
+                crate::sweep::table::notes(plan.end, plan.seeds as usize),
+                self.sumo_cap_note(plan.seeds),
+            ],
+        };
+        let html = match compare_at {
+            Some(f) => compare_report(&inputs, f),
+            None => sweep_report(&inputs),
+        };
+        write_atomic(&self.dir.join(crate::output::REPORT_FILE), &html)?;
+        Ok(crate::output::REPORT_FILE.to_string())
+    }
 }

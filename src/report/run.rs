@@ -315,7 +315,7 @@ pub fn run_report(r: &RunInputs<'_>) -> String {
     body.push_str(&section(
         "calibration",
         "Forecast calibration",
-        &calibration_section(&json, &st.strategy),
+        &calibration_section(&json, st.strategy.name()),
     ));
 
     let mut files = String::from("<ul>\n");
