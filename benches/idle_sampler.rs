@@ -11,7 +11,7 @@ use cpu_time::CpuTime;
 use criterion::{criterion_group, criterion_main, Criterion};
 use wgc_sumo::backend::observe::set_fleet_states;
 use wgc_sumo::backend::{Observation, TaxiObs, TaxiState};
-use wgc_sumo::cosim::fleet::Book;
+use wgc_sumo::cosim::book::Book;
 use wgc_sumo::cosim::idle::IdleSampler;
 use wgc_sumo::events::EventLog;
 use wgc_sumo::net::{EdgeIdx, Network};
@@ -25,8 +25,8 @@ fn bench(c: &mut Criterion<CpuTime>) {
     let mut obs = Observation::default();
     for i in 0..TAXIS {
         let id = format!("taxi{i}");
-        let k = book.taxi(&id);
-        let t = &mut book.taxis[k];
+        let k = book.taxi_or_add(&id);
+        let t = &mut book[k];
         t.state = Some(TaxiState::Empty);
         t.road = Some(EdgeIdx(i as u32 % ne));
         obs.taxis.push(TaxiObs {

@@ -80,6 +80,72 @@ pub enum EventKind {
     /// per period, so the size follows the network, not the fleet). Time on
     /// junctions is in no edge's count.
     IdleOnEdge { edge: String, idle: f64, still: f64 },
+    /// Something could not be done as intended, and what happened instead (see
+    /// [`FallbackKind`]); `taxi`, `person` and `edge` are empty where they do not
+    /// apply. Counted in `summary.json`'s `fallbacks`.
+    Fallback {
+        kind: FallbackKind,
+        taxi: String,
+        person: String,
+        edge: String,
+        /// Why, in words (SUMO's message, the strategy's reason).
+        note: String,
+    },
+}
+
+/// What fell back. Each is logged where it happens; `summary.json` counts them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FallbackKind {
+    /// The strategy had no path for an idle taxi; it cruises on SUMO's route and
+    /// asks again later.
+    NoRecommendation,
+    /// SUMO refused the route the controller set; the taxi cruises on SUMO's.
+    RouteRefused,
+    /// SUMO would not tell a taxi's route; it cruises on SUMO's for a while.
+    RouteUnreadable,
+    /// A taxi's route runs through edges taxis may not use; left to SUMO a while.
+    RouteOffNetwork,
+    /// SUMO refused a dispatch; the passenger waits on, unmatched.
+    DispatchRefused,
+    /// A forecast failed; the strategy keeps its previous one.
+    ForecastFailed,
+    /// A taxi was seen on no road (teleporting): it is neither matched nor routed
+    /// until it is back. Logged once per spell.
+    TaxiOffRoad,
+    /// A taxi was seen on an edge the taxi network does not have. Once per spell.
+    TaxiOffNetwork,
+    /// SUMO gave no route index for a taxi on a road; it is not routed until it
+    /// does. Once per spell.
+    RouteIndexUnknown,
+}
+
+impl FallbackKind {
+    pub const ALL: [FallbackKind; 9] = [
+        FallbackKind::NoRecommendation,
+        FallbackKind::RouteRefused,
+        FallbackKind::RouteUnreadable,
+        FallbackKind::RouteOffNetwork,
+        FallbackKind::DispatchRefused,
+        FallbackKind::ForecastFailed,
+        FallbackKind::TaxiOffRoad,
+        FallbackKind::TaxiOffNetwork,
+        FallbackKind::RouteIndexUnknown,
+    ];
+
+    /// The name in `events.csv` and `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            FallbackKind::NoRecommendation => "no_recommendation",
+            FallbackKind::RouteRefused => "route_refused",
+            FallbackKind::RouteUnreadable => "route_unreadable",
+            FallbackKind::RouteOffNetwork => "route_off_network",
+            FallbackKind::DispatchRefused => "dispatch_refused",
+            FallbackKind::ForecastFailed => "forecast_failed",
+            FallbackKind::TaxiOffRoad => "taxi_off_road",
+            FallbackKind::TaxiOffNetwork => "taxi_off_network",
+            FallbackKind::RouteIndexUnknown => "route_index_unknown",
+        }
+    }
 }
 
 impl EventKind {
@@ -96,6 +162,7 @@ impl EventKind {
             EventKind::TaxiEnd { .. } => "end",
             EventKind::IdleStill { .. } => "idle_still",
             EventKind::IdleOnEdge { .. } => "idle_edge",
+            EventKind::Fallback { .. } => "fallback",
         }
     }
 }
@@ -103,9 +170,10 @@ impl EventKind {
 /// The fixed columns of `events.csv`. `value` is the patience of a request, the
 /// predicted E\[T_alloc\] of a recommendation or the idle taxi-seconds of an
 /// `idle_edge`; `path` is space-separated edge ids; `still` is seconds standing
-/// still (`idle_still`, `idle_edge`).
+/// still (`idle_still`, `idle_edge`); `note` is a fallback's kind and why
+/// (`route_refused: ...`).
 pub const EVENTS_HEADER: &str =
-    "time,event,taxi,person,reservation,edge,dest,value,odometer,path,still";
+    "time,event,taxi,person,reservation,edge,dest,value,odometer,path,still,note";
 
 /// Writing `events.csv` failed.
 #[derive(Debug, thiserror::Error)]
@@ -123,6 +191,7 @@ pub fn csv_row(ev: &Event) -> String {
     let (mut taxi, mut person, mut reservation, mut edge, mut dest) = ("", "", "", "", "");
     let (mut value, mut odometer, mut path) = (String::new(), String::new(), String::new());
     let mut still = String::new();
+    let mut note = String::new();
     let odo = |m: f64| format!("{m:.2}");
     match &ev.kind {
         EventKind::Request {
@@ -202,9 +271,19 @@ pub fn csv_row(ev: &Event) -> String {
             value = format!("{idle:.2}");
             still = format!("{s:.2}");
         }
+        EventKind::Fallback {
+            kind,
+            taxi: t,
+            person: p,
+            edge: e,
+            note: n,
+        } => {
+            (taxi, person, edge) = (t, p, e);
+            note = format!("{}: {n}", kind.name());
+        }
     }
     format!(
-        "{:.2},{},{},{},{},{},{},{},{},{},{}",
+        "{:.2},{},{},{},{},{},{},{},{},{},{},{}",
         ev.time,
         ev.kind.name(),
         csv_field(taxi),
@@ -215,7 +294,8 @@ pub fn csv_row(ev: &Event) -> String {
         value,
         odometer,
         csv_field(&path),
-        still
+        still,
+        csv_field(&note)
     )
 }
 

@@ -221,6 +221,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
             empty_km_per_served: Some(0.05),
         },
         recommendations: 0,
+        fallbacks: Default::default(),
         fairness: Fairness::of(&[], &[], &[]),
     };
     let m = RunMetrics::from_summary(&s);

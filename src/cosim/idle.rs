@@ -6,7 +6,7 @@
 //! and a few events per spell and per edge, never one per taxi per step, so it
 //! stays cheap at 5000 taxis.
 
-use super::fleet::Book;
+use super::book::Book;
 use crate::backend::Observation;
 use crate::events::{EventKind, EventLog, EventsError};
 use crate::net::Network;
@@ -47,16 +47,17 @@ impl IdleSampler {
         let now = obs.time;
         let dt = self.last.map_or(0.0, |l| (now - l).max(0.0));
         self.last = Some(now);
-        let n = book.taxis.len();
+        let n = book.num_taxis();
         self.was_idle.resize(n, false);
         self.still.resize(n, 0.0);
         self.speed.resize(n, 0.0);
         for t in &obs.taxis {
-            if let Some(&i) = book.taxi_ix.get(&t.id) {
-                self.speed[i] = t.speed;
+            if let Some(i) = book.taxi_by_id(&t.id) {
+                self.speed[i.ix()] = t.speed;
             }
         }
-        for (i, taxi) in book.taxis.iter().enumerate() {
+        for (ti, taxi) in book.taxis() {
+            let i = ti.ix();
             let idle = taxi.is_idle();
             if self.was_idle[i] && !idle {
                 log.log(
@@ -117,7 +118,8 @@ impl IdleSampler {
         log: &mut EventLog,
     ) -> Result<(), EventsError> {
         self.flush(now, net, log)?;
-        for (i, taxi) in book.taxis.iter().enumerate() {
+        for (ti, taxi) in book.taxis() {
+            let i = ti.ix();
             if self.was_idle.get(i).copied().unwrap_or(false) {
                 log.log(
                     now,

@@ -138,7 +138,8 @@ pub fn driver_rows(events: &[Event], end: f64) -> Vec<DriverRow> {
             EventKind::Request { .. }
             | EventKind::Recommendation { .. }
             | EventKind::Abandon { .. }
-            | EventKind::IdleOnEdge { .. } => {}
+            | EventKind::IdleOnEdge { .. }
+            | EventKind::Fallback { .. } => {}
         }
     }
     let mut out: Vec<DriverRow> = rows

@@ -1,0 +1,305 @@
+//! The controller's book of taxis and requests: what each is doing, derived from
+//! SUMO's observations and the controller's own actions, indexed densely by
+//! [`TaxiIdx`] and [`ReqIdx`]. Every change of state is an event; nothing here
+//! computes a statistic.
+
+use std::collections::HashMap;
+use std::ops::{Index, IndexMut};
+
+use crate::backend::TaxiState;
+use crate::demand::Request;
+use crate::net::EdgeIdx;
+
+/// A taxi's place in the book, in the order the controller first saw them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct TaxiIdx(pub u32);
+
+impl TaxiIdx {
+    #[inline]
+    pub fn ix(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// A request's place in the book, in the order of the run's population.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ReqIdx(pub u32);
+
+impl ReqIdx {
+    #[inline]
+    pub fn ix(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// Where a request is in its life.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ReqState {
+    /// Not yet departed in SUMO.
+    Future,
+    /// Asked for a ride at `since`, not matched yet: patience runs.
+    Waiting {
+        since: f64,
+    },
+    /// Assigned to a taxi.
+    Matched {
+        taxi: TaxiIdx,
+    },
+    OnBoard {
+        taxi: TaxiIdx,
+    },
+    Delivered,
+    Abandoned,
+}
+
+#[derive(Debug, Clone)]
+pub struct Req {
+    pub id: String,
+    pub edge: EdgeIdx,
+    pub pos: f64,
+    pub dest: EdgeIdx,
+    pub depart: f64,
+    pub patience: f64,
+    /// SUMO's reservation id, once SUMO reports one (a step after departure).
+    pub reservation: Option<String>,
+    pub state: ReqState,
+}
+
+impl Req {
+    pub fn from_plan(r: &Request) -> Req {
+        Req {
+            id: r.id.clone(),
+            edge: r.edge,
+            pos: r.pos,
+            dest: r.dest,
+            depart: r.depart,
+            patience: r.patience,
+            reservation: None,
+            state: ReqState::Future,
+        }
+    }
+
+    /// When patience runs out, if the request is still unmatched.
+    pub fn deadline(&self) -> Option<f64> {
+        match self.state {
+            ReqState::Waiting { since } => Some(since + self.patience),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Taxi {
+    pub id: String,
+    /// The device state last seen; `None` before the taxi entered the network.
+    pub state: Option<TaxiState>,
+    /// Requests it serves (assigned or on board), in order.
+    pub customers: Vec<ReqIdx>,
+    /// Dispatched this step, not yet seen leaving the empty state.
+    pub dispatched: bool,
+    /// The controller's copy of the route; `None` when SUMO changed it (dispatch,
+    /// drop-off) and it must be read again before extending it.
+    pub route: Option<Vec<EdgeIdx>>,
+    /// SUMO's route index of `route[0]`. SUMO keeps the edges a taxi has passed
+    /// in front of a route set over TraCI, and counts its route index from them, so
+    /// a route the controller sets at route index k starts at k (one read from
+    /// SUMO starts at 0).
+    pub route_base: usize,
+    /// Idle and owed a fresh path (just entered, or just dropped off).
+    pub needs_path: bool,
+    /// After a fallback (a refused or unusable route, no path), it cruises on
+    /// SUMO's route and asks again only after this time.
+    pub retry_at: Option<f64>,
+    /// The normal edge it is on; `None` on a junction (an internal edge), and when
+    /// off the road or off the network.
+    pub road: Option<EdgeIdx>,
+    /// Seen on no road at all (SUMO reports an empty road while it teleports).
+    pub off_road: bool,
+    /// Seen on an edge the taxi network does not have.
+    pub off_network: bool,
+    /// Metres from the start of its lane.
+    pub pos: f64,
+    /// Index of its current edge in its route, as SUMO reports it; `None` when
+    /// SUMO gave none.
+    pub route_index: Option<usize>,
+    /// SUMO's distance driven, metres (the last valid reading).
+    pub odometer: f64,
+    pub gone: bool,
+}
+
+impl Taxi {
+    pub fn new(id: String) -> Taxi {
+        Taxi {
+            id,
+            state: None,
+            customers: Vec::new(),
+            dispatched: false,
+            route: None,
+            route_base: 0,
+            needs_path: false,
+            retry_at: None,
+            road: None,
+            off_road: false,
+            off_network: false,
+            pos: 0.0,
+            route_index: None,
+            odometer: 0.0,
+            gone: false,
+        }
+    }
+
+    /// Whether it still waits at `now` to ask again (asks at the first step after
+    /// `retry_at`).
+    pub fn waits_to_retry(&self, now: f64) -> bool {
+        // Half a microsecond: step times are sums of step lengths.
+        self.retry_at.is_some_and(|t| now <= t + 5e-7)
+    }
+
+    /// Where on its route copy it is: SUMO's route index less the copy's base;
+    /// `None` without a copy, a route index, or when the index falls outside the
+    /// copy (SUMO changed the route).
+    pub fn position_in_route(&self) -> Option<usize> {
+        let ri = self.route_index?.checked_sub(self.route_base)?;
+        (ri < self.route.as_ref()?.len()).then_some(ri)
+    }
+
+    /// Where it is can be told: on a road of the taxi network (or a junction), with
+    /// a route index. Only then is it routed or counted on an edge.
+    pub fn is_placed(&self) -> bool {
+        !self.off_road && !self.off_network && self.route_index.is_some()
+    }
+
+    /// Empty, in the network, and not just dispatched: free to cruise and be matched.
+    pub fn is_idle(&self) -> bool {
+        self.state == Some(TaxiState::Empty) && !self.dispatched && !self.gone
+    }
+}
+
+/// Taxis and requests, indexed densely, with SUMO id lookups; `book[taxi]` and
+/// `book[req]` index them.
+#[derive(Debug, Default)]
+pub struct Book {
+    taxis: Vec<Taxi>,
+    taxi_ix: HashMap<String, TaxiIdx>,
+    reqs: Vec<Req>,
+    req_ix: HashMap<String, ReqIdx>,
+    /// Requests that have departed and whose fate is still open, in the order
+    /// [`crate::cosim::abandon`] keeps them.
+    pub open: Vec<ReqIdx>,
+}
+
+impl Index<TaxiIdx> for Book {
+    type Output = Taxi;
+    fn index(&self, i: TaxiIdx) -> &Taxi {
+        &self.taxis[i.ix()]
+    }
+}
+
+impl IndexMut<TaxiIdx> for Book {
+    fn index_mut(&mut self, i: TaxiIdx) -> &mut Taxi {
+        &mut self.taxis[i.ix()]
+    }
+}
+
+impl Index<ReqIdx> for Book {
+    type Output = Req;
+    fn index(&self, r: ReqIdx) -> &Req {
+        &self.reqs[r.ix()]
+    }
+}
+
+impl IndexMut<ReqIdx> for Book {
+    fn index_mut(&mut self, r: ReqIdx) -> &mut Req {
+        &mut self.reqs[r.ix()]
+    }
+}
+
+impl Book {
+    pub fn new(requests: &[Request]) -> Book {
+        let reqs: Vec<Req> = requests.iter().map(Req::from_plan).collect();
+        let req_ix = reqs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.id.clone(), ReqIdx(i as u32)))
+            .collect();
+        Book {
+            taxis: Vec::new(),
+            taxi_ix: HashMap::new(),
+            reqs,
+            req_ix,
+            open: Vec::new(),
+        }
+    }
+
+    /// The taxi's index, adding it on first sight.
+    pub fn taxi_or_add(&mut self, id: &str) -> TaxiIdx {
+        if let Some(&i) = self.taxi_ix.get(id) {
+            return i;
+        }
+        let i = TaxiIdx(self.taxis.len() as u32);
+        self.taxis.push(Taxi::new(id.to_string()));
+        self.taxi_ix.insert(id.to_string(), i);
+        i
+    }
+
+    pub fn taxi_by_id(&self, id: &str) -> Option<TaxiIdx> {
+        self.taxi_ix.get(id).copied()
+    }
+
+    pub fn req_by_id(&self, id: &str) -> Option<ReqIdx> {
+        self.req_ix.get(id).copied()
+    }
+
+    /// Every taxi seen so far, by index.
+    pub fn taxis(&self) -> impl Iterator<Item = (TaxiIdx, &Taxi)> + '_ {
+        self.taxis
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (TaxiIdx(i as u32), t))
+    }
+
+    pub fn taxi_indices(&self) -> impl Iterator<Item = TaxiIdx> {
+        (0..self.taxis.len() as u32).map(TaxiIdx)
+    }
+
+    pub fn num_taxis(&self) -> usize {
+        self.taxis.len()
+    }
+
+    /// Every request of the population, by index.
+    pub fn reqs(&self) -> impl Iterator<Item = (ReqIdx, &Req)> + '_ {
+        self.reqs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (ReqIdx(i as u32), r))
+    }
+
+    /// Counts of taxis by state: (idle, picking up, occupied), departed taxis only.
+    pub fn state_counts(&self) -> (usize, usize, usize) {
+        let (mut idle, mut pickup, mut occ) = (0, 0, 0);
+        for t in self.taxis.iter().filter(|t| !t.gone) {
+            match t.state {
+                Some(TaxiState::Empty) if !t.dispatched => idle += 1,
+                Some(TaxiState::Empty) | Some(TaxiState::Pickup) => pickup += 1,
+                Some(TaxiState::Occupied) | Some(TaxiState::PickupAndOccupied) => occ += 1,
+                None => {}
+            }
+        }
+        (idle, pickup, occ)
+    }
+
+    /// Counts of requests: (waiting, matched or on board, delivered, abandoned).
+    pub fn request_counts(&self) -> (usize, usize, usize, usize) {
+        let (mut w, mut m, mut d, mut a) = (0, 0, 0, 0);
+        for r in &self.reqs {
+            match r.state {
+                ReqState::Future => {}
+                ReqState::Waiting { .. } => w += 1,
+                ReqState::Matched { .. } | ReqState::OnBoard { .. } => m += 1,
+                ReqState::Delivered => d += 1,
+                ReqState::Abandoned => a += 1,
+            }
+        }
+        (w, m, d, a)
+    }
+}
