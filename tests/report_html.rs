@@ -191,6 +191,8 @@ fn run_report_numbers_are_the_summarys() {
         "fairness.drivers.earnings.gini",
         "fairness.passengers.hotspot.served_share",
         "fairness.passengers.other.never_matched_share",
+        "fallbacks.total",
+        "fallbacks.route_refused",
     ] {
         assert!(
             html.contains(&format!("data-key=\"{key}\"")),

@@ -56,6 +56,25 @@ fn pair_table(json: &serde_json::Value, head: &str, rows: &[(&str, &str, usize)]
     s
 }
 
+/// Every fallback count in summary.json (none is silent), as it names them.
+fn fallbacks_table(json: &serde_json::Value) -> String {
+    let Some(obj) = json.get("fallbacks").and_then(|v| v.as_object()) else {
+        return String::new();
+    };
+    let mut s = String::from(
+        "<table id=\"fallbacks\"><tr><th class=\"l\">fallbacks</th><th>count</th></tr>\n",
+    );
+    for (k, v) in obj {
+        if v.is_number() {
+            let _ = write!(s, "<tr><td class=\"l\">{}</td>", esc(&k.replace('_', " ")));
+            s.push_str(&key_cell(&format!("fallbacks.{k}"), json, 0));
+            s.push_str("</tr>\n");
+        }
+    }
+    s.push_str("</table>\n");
+    s
+}
+
 fn settings_section(json: &serde_json::Value) -> String {
     let mut s =
         String::from("<table><tr><th class=\"l\">setting</th><th class=\"l\">value</th></tr>\n");
@@ -209,6 +228,7 @@ pub fn run_report(r: &RunInputs<'_>) -> String {
             ("recommendations", "recommendations", 0),
         ],
     ));
+    summary.push_str(&fallbacks_table(&json));
     summary.push_str("</div>\n");
     for n in &r.notes {
         let _ = writeln!(summary, "<p class=\"note\">{}</p>", esc(n));
