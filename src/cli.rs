@@ -534,7 +534,8 @@ fn forecast_cmd(a: ForecastArgs) -> Result<()> {
 #[derive(Args, Debug)]
 pub struct SweepCommon {
     /// The SUMO configuration naming the network.
-    pub sumocfg: PathBuf,
+    #[arg(required_unless_present = "collect")]
+    pub sumocfg: Option<PathBuf>,
     /// traci or libsumo (one SUMO per run either way: each run is its own process).
     #[arg(long, default_value_t = Backend::Traci)]
     pub backend: Backend,
@@ -584,6 +585,54 @@ pub struct SweepCommon {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub slurm: SlurmArgs,
+    /// Run nothing: rebuild the tables and plots of the sweep in DIR from its files
+    /// (sweep.json, specs, each run's result.json), e.g. after its Slurm jobs ran,
+    /// and say plainly which runs are missing and why.
+    #[arg(long, value_name = "DIR", conflicts_with_all = [
+        "sumocfg", "slurm", "resume", "table_only", "out", "end", "strategies"
+    ])]
+    pub collect: Option<PathBuf>,
+}
+
+/// The sweep as Slurm job arrays (docs/cluster.md).
+#[derive(Args, Debug)]
+pub struct SlurmArgs {
+    /// Do not run: write the specs and a Slurm job array script
+    /// (`<out>/slurm/NNN/job.sbatch`, one array task per run not yet finished nor
+    /// queued); `--submit` submits it. Collect with `sweep --collect <out>`.
+    #[arg(long, conflicts_with_all = ["resume", "table_only"])]
+    pub slurm: bool,
+    /// Submit the job array with sbatch (and say its job id).
+    #[arg(long, requires = "slurm")]
+    pub submit: bool,
+    /// The Slurm partition to run in.
+    #[arg(long, requires = "slurm")]
+    pub partition: Option<String>,
+    /// Time limit per run (Slurm's format: minutes, HH:MM:SS, D-HH:MM, ...).
+    #[arg(long, requires = "slurm")]
+    pub time: Option<String>,
+    /// At most this many runs at once (the array's `%K`; `-j` is for local sweeps).
+    #[arg(long, requires = "slurm")]
+    pub max_parallel: Option<usize>,
+    /// A further sbatch option for the script, one token, repeatable
+    /// (`--sbatch-arg=--account=abc --sbatch-arg=--mem=2G`).
+    #[arg(
+        long = "sbatch-arg",
+        value_name = "OPTION",
+        requires = "slurm",
+        allow_hyphen_values = true
+    )]
+    pub sbatch_args: Vec<String>,
+}
+
+impl SweepCommon {
+    fn sumocfg(&self) -> Result<&Path> {
+        self.sumocfg
+            .as_deref()
+            .context("a sweep needs the SUMO configuration (or --collect DIR)")
+    }
 }
 
 #[derive(Args, Debug)]
@@ -653,7 +702,7 @@ fn run_spec_cmd(a: RunSpecArgs) -> Result<()> {
 
 /// One spec per (fleet, seed, strategy), all on the same scenario.
 fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Result<SweepPlan> {
-    let cfg_file = cosim::sumocfg::SumoCfg::read(&c.sumocfg)?;
+    let cfg_file = cosim::sumocfg::SumoCfg::read(c.sumocfg()?)?;
     let base = load_scenario(&c.scenario, Some(&cfg_file.companion_scenario()))?;
     let end = c.end.unwrap_or(base.run.end);
     if fleets.is_empty() || fleets.contains(&0) {
@@ -673,8 +722,9 @@ fn plan_sweep(c: &SweepCommon, fleets: &[usize], seeds: u64, dir: &Path) -> Resu
     if c.backend == Backend::Libsumo && !wgc_sumo::libsumo::AVAILABLE {
         return Err(wgc_sumo::libsumo::LibsumoError::NotBuilt.into());
     }
-    let sumocfg = std::path::absolute(&c.sumocfg)
-        .with_context(|| format!("cannot resolve {}", c.sumocfg.display()))?;
+    let given = c.sumocfg()?;
+    let sumocfg = std::path::absolute(given)
+        .with_context(|| format!("cannot resolve {}", given.display()))?;
     let first = base.run.seed;
     let mut specs = Vec::new();
     for &fleet in fleets {
@@ -715,12 +765,8 @@ struct SweepPlan {
     seeds: u64,
 }
 
-/// Runs the planned specs; returns the aggregated rows (and the outcome).
-fn execute_sweep(
-    c: &SweepCommon,
-    plan: &SweepPlan,
-    dir: &Path,
-) -> Result<(Vec<sweep::Row>, sweep::SweepOutcome)> {
+/// Runs the planned specs.
+fn execute_sweep(c: &SweepCommon, plan: &SweepPlan, dir: &Path) -> Result<sweep::SweepOutcome> {
     let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
     let mut child_args = Vec::new();
     if let Some(b) = &c.sumo_bin {
@@ -743,10 +789,37 @@ fn execute_sweep(
         c.jobs,
         dir.display()
     );
-    let outcome = sweep::run_sweep(&cfg)?;
-    let rows = sweep::aggregate(&outcome.records, &c.strategies);
+    Ok(sweep::run_sweep(&cfg)?)
+}
+
+/// What the sweep directory says of itself (`sweep.json`), for `--collect`.
+fn manifest(
+    kind: sweep::SweepKind,
+    c: &SweepCommon,
+    fleets: &[usize],
+    plan: &SweepPlan,
+) -> Result<sweep::Manifest> {
+    Ok(sweep::Manifest {
+        kind,
+        sumocfg: c.sumocfg()?.to_path_buf(),
+        strategies: c.strategies.clone(),
+        fleets: fleets.to_vec(),
+        seeds: plan.seeds,
+        end: plan.end,
+        sumo_large_fleet: c.sumo_large_fleet,
+        sumo_large_seeds: c.sumo_large_seeds,
+        command: std::env::args().collect(),
+        runs: plan.specs.iter().map(sweep::RunSpec::id).collect(),
+    })
+}
+
+/// Writes the sweep's tables and plots from its finished runs (a local sweep and
+/// `--collect` alike) and prints the tables; returns the files written besides
+/// table.csv and times.csv.
+fn tabulate(m: &sweep::Manifest, dir: &Path, records: &[sweep::RunRecord]) -> Result<Vec<String>> {
+    let rows = sweep::aggregate(records, &m.strategies);
     let mut times = String::from("id,strategy,fleet,seed,wall_seconds\n");
-    for r in &outcome.records {
+    for r in records {
         times.push_str(&format!(
             "{},{},{},{},{:.3}\n",
             r.id, r.spec.strategy, r.spec.fleet, r.spec.seed, r.wall_seconds
@@ -754,7 +827,48 @@ fn execute_sweep(
     }
     write_file(&dir.join("times.csv"), &times)?;
     write_file(&dir.join("table.csv"), &sweep::table::csv(&rows))?;
-    Ok((rows, outcome))
+    let name = stem(&m.sumocfg);
+    match m.kind {
+        sweep::SweepKind::Sweep => {
+            let t1 = sweep::table::table_i_markdown(&rows, &m.strategies);
+            let pass = sweep::table::passengers_markdown(&rows, &m.strategies);
+            let md = format!(
+                "# Sweep: {name}, {} s per run, {} seeds\n\n\
+## Driver time to allocation (seconds), shaped like the paper's Table I\n\n{t1}\n\
+## Passengers\n\n{pass}\n## Notes\n\n{}{}",
+                m.end,
+                m.seeds,
+                sweep::table::notes(m.end, m.seeds as usize),
+                sumo_cap_note(m)
+            );
+            write_file(&dir.join("table.md"), &md)?;
+            let mut files = vec!["table.md".to_string()];
+            for (name, svg) in sweep::plots::fleet_charts(&rows, &m.strategies) {
+                write_file(&dir.join(&name), &svg)?;
+                files.push(name);
+            }
+            println!("{t1}\n{pass}");
+            Ok(files)
+        }
+        sweep::SweepKind::Compare => {
+            let fleet = m.fleets.first().copied().unwrap_or(0);
+            let table = sweep::table::compare_markdown(&rows);
+            let md = format!(
+                "# Compare: {name}, {fleet} taxis, {} s per run, {} seeds\n\n{table}\n## Notes\n\n{}{}",
+                m.end,
+                m.seeds,
+                sweep::table::notes(m.end, m.seeds as usize),
+                sumo_cap_note(m)
+            );
+            write_file(&dir.join("table.md"), &md)?;
+            write_file(
+                &dir.join("compare.svg"),
+                &sweep::plots::compare_chart(&rows, &m.strategies, fleet),
+            )?;
+            println!("{table}");
+            Ok(vec!["table.md".into(), "compare.svg".into()])
+        }
+    }
 }
 
 fn write_file(path: &Path, text: &str) -> Result<()> {
@@ -803,16 +917,16 @@ fn finish_sweep(outcome: &sweep::SweepOutcome, dir: &Path, files: &[&str]) -> Re
     Ok(())
 }
 
-fn sumo_cap_note(c: &SweepCommon, seeds: u64, fleets: &[usize]) -> String {
-    let capped = c.strategies.iter().any(|s| s == "sumo")
-        && c.sumo_large_seeds < seeds
-        && fleets.iter().any(|&f| f >= c.sumo_large_fleet);
+fn sumo_cap_note(m: &sweep::Manifest) -> String {
+    let capped = m.strategies.iter().any(|s| s == "sumo")
+        && m.sumo_large_seeds < m.seeds
+        && m.fleets.iter().any(|&f| f >= m.sumo_large_fleet);
     if capped {
         format!(
             "SUMO's own dispatch (`sumo`) is slow with many taxis, so at fleets of {} \
-and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
+and more it ran only {} of the {} seeds (`--sumo-large-fleet`, \
 `--sumo-large-seeds`).\n",
-            c.sumo_large_fleet, c.sumo_large_seeds
+            m.sumo_large_fleet, m.sumo_large_seeds, m.seeds
         )
     } else {
         String::new()
@@ -828,59 +942,183 @@ fn stem(p: &Path) -> String {
 
 fn sweep_cmd(a: SweepArgs) -> Result<()> {
     let c = &a.common;
-    let dir = c
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", stem(&c.sumocfg))));
+    if let Some(dir) = &c.collect {
+        return collect_cmd(dir);
+    }
+    let dir = c.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out").join(format!(
+            "sweep-{}",
+            stem(c.sumocfg().unwrap_or(Path::new("run")))
+        ))
+    });
     let dir = std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
     let plan = plan_sweep(c, &a.fleet, a.seeds, &dir)?;
-    let (rows, outcome) = execute_sweep(c, &plan, &dir)?;
-    let t1 = sweep::table::table_i_markdown(&rows, &c.strategies);
-    let pass = sweep::table::passengers_markdown(&rows, &c.strategies);
-    let md = format!(
-        "# Sweep: {}, {} s per run, {} seeds\n\n\
-## Driver time to allocation (seconds), shaped like the paper's Table I\n\n{t1}\n\
-## Passengers\n\n{pass}\n## Notes\n\n{}{}",
-        stem(&c.sumocfg),
-        plan.end,
-        plan.seeds,
-        sweep::table::notes(plan.end, plan.seeds as usize),
-        sumo_cap_note(c, plan.seeds, &a.fleet)
-    );
-    write_file(&dir.join("table.md"), &md)?;
-    let mut files = vec!["table.md".to_string()];
-    for (name, svg) in sweep::plots::fleet_charts(&rows, &c.strategies) {
-        write_file(&dir.join(&name), &svg)?;
-        files.push(name);
-    }
-    println!("{t1}\n{pass}");
-    let names: Vec<&str> = files.iter().map(String::as_str).collect();
-    finish_sweep(&outcome, &dir, &names)
+    let m = manifest(sweep::SweepKind::Sweep, c, &a.fleet, &plan)?;
+    start_sweep(c, &plan, &m, &dir)
 }
 
 fn compare_cmd(a: CompareArgs) -> Result<()> {
     let c = &a.common;
+    if let Some(dir) = &c.collect {
+        return collect_cmd(dir);
+    }
     let dir = c.out.clone().unwrap_or_else(|| {
-        PathBuf::from("out").join(format!("compare-{}-n{}", stem(&c.sumocfg), a.fleet))
+        PathBuf::from("out").join(format!(
+            "compare-{}-n{}",
+            stem(c.sumocfg().unwrap_or(Path::new("run"))),
+            a.fleet
+        ))
     });
     let dir = std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
     let plan = plan_sweep(c, &[a.fleet], a.seeds, &dir)?;
-    let (rows, outcome) = execute_sweep(c, &plan, &dir)?;
-    let table = sweep::table::compare_markdown(&rows);
-    let md = format!(
-        "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Notes\n\n{}{}",
-        stem(&c.sumocfg),
-        a.fleet,
-        plan.end,
-        plan.seeds,
-        sweep::table::notes(plan.end, plan.seeds as usize),
-        sumo_cap_note(c, plan.seeds, &[a.fleet])
+    let m = manifest(sweep::SweepKind::Compare, c, &[a.fleet], &plan)?;
+    start_sweep(c, &plan, &m, &dir)
+}
+
+/// Runs the planned sweep here, or writes (and submits) it as Slurm job arrays.
+fn start_sweep(c: &SweepCommon, plan: &SweepPlan, m: &sweep::Manifest, dir: &Path) -> Result<()> {
+    m.save(dir)?;
+    if c.slurm.slurm {
+        return slurm_cmd(c, plan, dir);
+    }
+    let outcome = execute_sweep(c, plan, dir)?;
+    let files = tabulate(m, dir, &outcome.records)?;
+    let names: Vec<&str> = files.iter().map(String::as_str).collect();
+    finish_sweep(&outcome, dir, &names)
+}
+
+/// `--slurm`: the specs and a job array for what is left to run; `--submit`
+/// submits it.
+fn slurm_cmd(c: &SweepCommon, plan: &SweepPlan, dir: &Path) -> Result<()> {
+    use sweep::slurm;
+    let s = &c.slurm;
+    let mut child_args = Vec::new();
+    if let Some(b) = &c.sumo_bin {
+        let b = std::path::absolute(b)
+            .with_context(|| format!("cannot resolve --sumo-bin {}", b.display()))?;
+        child_args.push("--sumo-bin".into());
+        child_args.push(b.into_os_string());
+    }
+    let opts = slurm::SlurmOptions {
+        partition: s.partition.clone(),
+        time: s.time.clone(),
+        max_parallel: s.max_parallel,
+        extra: s.sbatch_args.clone(),
+        job_name: format!("wgc-sumo-{}", stem(c.sumocfg()?)),
+        exe: std::env::current_exe().context("cannot find this program for the job script")?,
+        child_args,
+        workdir: std::env::current_dir().context("cannot read the working directory")?,
+    };
+    let mut prep = slurm::prepare(dir, &plan.specs, &opts, &slurm::Squeue)?;
+    let todo: usize = prep.batches.iter().map(|b| b.ids.len()).sum();
+    println!(
+        "{} runs: {} finished (not resubmitted), {} still queued or running in earlier jobs (not resubmitted), {todo} to run",
+        plan.specs.len(),
+        prep.finished.len(),
+        prep.live.len()
     );
-    write_file(&dir.join("table.md"), &md)?;
-    write_file(
-        &dir.join("compare.svg"),
-        &sweep::plots::compare_chart(&rows, &c.strategies, a.fleet),
-    )?;
-    println!("{table}");
-    finish_sweep(&outcome, &dir, &["table.md", "compare.svg"])
+    if !prep.queue_checked && slurm::batches(dir)?.iter().any(|b| b.job_id.is_some()) {
+        println!(
+            "note: squeue is not on PATH, so runs still queued or running in earlier jobs could not be left out"
+        );
+    }
+    let collect = format!(
+        "wgc-sumo sweep --collect {}",
+        slurm::shell_word(&dir.display().to_string())
+    );
+    if prep.batches.is_empty() {
+        println!("nothing to submit; collect the results with: {collect}");
+        return Ok(());
+    }
+    for b in &prep.batches {
+        println!(
+            "batch {}: {} runs, array {}: {}",
+            b.number,
+            b.ids.len(),
+            slurm::array_range(b.ids.len(), s.max_parallel),
+            b.script().display()
+        );
+    }
+    if s.submit {
+        slurm::submit(&mut prep.batches)?;
+        for b in &prep.batches {
+            println!(
+                "submitted batch {} as job {} ({} array tasks); logs in {}",
+                b.number,
+                b.job_id.as_deref().unwrap_or("?"),
+                b.ids.len(),
+                b.dir.join("logs").display()
+            );
+        }
+        let ids: Vec<&str> = prep
+            .batches
+            .iter()
+            .filter_map(|b| b.job_id.as_deref())
+            .collect();
+        println!("watch with: squeue -j {}", ids.join(","));
+    } else {
+        println!("submit with:");
+        for (k, b) in prep.batches.iter().enumerate() {
+            let after = if k > 0 {
+                " --dependency=afterany:<the job before>"
+            } else {
+                ""
+            };
+            println!(
+                "  sbatch{after} {}",
+                slurm::shell_word(&b.script().display().to_string())
+            );
+        }
+    }
+    println!("when the jobs have ended: {collect}");
+    Ok(())
+}
+
+/// `--collect DIR`: the tables from the runs that finished, and a plain account of
+/// the ones that did not.
+fn collect_cmd(dir: &Path) -> Result<()> {
+    let dir =
+        std::path::absolute(dir).with_context(|| format!("bad --collect {}", dir.display()))?;
+    let got = sweep::collect(&dir, &sweep::slurm::Squeue)?;
+    sweep::collect::write_index(&dir, &got.records)?;
+    let files = tabulate(&got.manifest, &dir, &got.records)?;
+    let total = got.specs.len();
+    println!("collected {} of {total} runs", got.records.len());
+    println!("outputs in {}:", dir.display());
+    for f in files
+        .iter()
+        .map(String::as_str)
+        .chain(["table.csv", "times.csv", sweep::INDEX_FILE])
+    {
+        println!("    {}", dir.join(f).display());
+    }
+    if got.missing.is_empty() {
+        return Ok(());
+    }
+    let failed = got.missing.iter().filter(|m| m.failed()).count();
+    eprintln!(
+        "{} of {total} runs are missing ({failed} failed, {} not finished or not started):",
+        got.missing.len(),
+        got.missing.len() - failed
+    );
+    for m in &got.missing {
+        eprintln!("  {}", m.describe());
+    }
+    let again = if got.manifest.command.is_empty() {
+        "the sweep's command".to_string()
+    } else {
+        let words: Vec<String> = got
+            .manifest
+            .command
+            .iter()
+            .map(|w| sweep::slurm::shell_word(w))
+            .collect();
+        words.join(" ")
+    };
+    bail!(
+        "the tables hold {} of {total} runs, {} missing; once the failures are fixed, \
+running {again} again runs (or submits) only the missing ones",
+        got.records.len(),
+        got.missing.len()
+    )
 }

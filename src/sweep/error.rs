@@ -30,4 +30,12 @@ pub enum SweepError {
     },
     #[error("a sweep needs at least one run")]
     Empty,
+    #[error("{dir} is not a sweep directory (it has no sweep.json)")]
+    NotASweep { dir: PathBuf },
+    #[error("{option}: {message}")]
+    SlurmOption { option: String, message: String },
+    #[error("cannot use {path} in a Slurm job script: {why}")]
+    SlurmPath { path: PathBuf, why: String },
+    #[error("{command} failed: {message}")]
+    Slurm { command: String, message: String },
 }

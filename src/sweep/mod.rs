@@ -9,17 +9,26 @@
 //! - [`table`]: the aggregation by strategy and fleet, as Markdown and CSV, beside
 //!   the paper's published figures ([`paper`]).
 //! - [`plots`]: SVG charts of the aggregated metrics.
+//! - [`manifest`]: `sweep.json`, what a sweep directory holds, so that its tables
+//!   can be rebuilt from it alone.
+//! - [`slurm`]: the sweep as Slurm job arrays (script writer, submission, queue).
+//! - [`collect`]: a sweep directory read back, with why each missing run is missing.
 
+pub mod collect;
 mod error;
+pub mod manifest;
 pub mod paper;
 pub mod plots;
 pub mod runner;
+pub mod slurm;
 pub mod spec;
 pub mod stats;
 pub mod table;
 
+pub use collect::{collect, Collected, Missing, MissingState};
 pub use error::SweepError;
-pub use runner::{run_sweep, SweepConfig, SweepOutcome, INDEX_FILE};
+pub use manifest::{Manifest, SweepKind, MANIFEST_FILE};
+pub use runner::{run_sweep, write_specs, SweepConfig, SweepOutcome, INDEX_FILE};
 pub use spec::{Backend, RunMetrics, RunRecord, RunSpec, RESULT_FILE};
 pub use stats::{t975, Estimate};
 pub use table::{aggregate, Metric, Row};

@@ -74,16 +74,14 @@ pub fn spec_path(dir: &Path, spec: &RunSpec) -> PathBuf {
     dir.join("specs").join(format!("{}.json", spec.id()))
 }
 
-/// Runs the sweep. Errors are about the sweep itself (a bad or duplicate spec, an
-/// unwritable directory); a run that fails is reported in
-/// [`SweepOutcome::failed`] and the others go on.
-pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
-    let started = Instant::now();
-    if cfg.specs.is_empty() {
+/// Checks the specs (valid, no two runs alike or writing to the same place) and
+/// writes each to `specs/<id>.json`; returns the files in order.
+pub fn write_specs(dir: &Path, specs: &[RunSpec]) -> Result<Vec<PathBuf>, SweepError> {
+    if specs.is_empty() {
         return Err(SweepError::Empty);
     }
     let (mut ids, mut dirs) = (HashSet::new(), HashSet::new());
-    for s in &cfg.specs {
+    for s in specs {
         s.validate()?;
         if !ids.insert(s.id()) || !dirs.insert(s.out_dir.clone()) {
             return Err(SweepError::DuplicateRun {
@@ -92,10 +90,19 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
             });
         }
     }
-    let files: Vec<PathBuf> = cfg.specs.iter().map(|s| spec_path(&cfg.dir, s)).collect();
-    for (s, f) in cfg.specs.iter().zip(&files) {
+    let files: Vec<PathBuf> = specs.iter().map(|s| spec_path(dir, s)).collect();
+    for (s, f) in specs.iter().zip(&files) {
         s.save(f)?;
     }
+    Ok(files)
+}
+
+/// Runs the sweep. Errors are about the sweep itself (a bad or duplicate spec, an
+/// unwritable directory); a run that fails is reported in
+/// [`SweepOutcome::failed`] and the others go on.
+pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
+    let started = Instant::now();
+    let files = write_specs(&cfg.dir, &cfg.specs)?;
     let index = cfg.dir.join(INDEX_FILE);
     let resume = cfg.resume || cfg.collect_only;
     if !resume {

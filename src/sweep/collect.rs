@@ -1,0 +1,332 @@
+//! `wgc-sumo sweep --collect DIR`: a sweep's finished runs read back from its
+//! directory (`sweep.json`, `specs/`, each run's `result.json`), and for every run
+//! without a result, why: its Slurm task failed (exit status, logs and their last
+//! lines), is still queued or running, ended without a status (killed), was never
+//! started, or its local run failed (`run.log`).
+
+use std::collections::HashMap;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+use super::manifest::Manifest;
+use super::runner::{INDEX_FILE, LOG_FILE};
+use super::slurm::{batches, live_runs, Batch, LiveTask, Queue};
+use super::spec::{write_atomic, RunRecord, RunSpec};
+use super::SweepError;
+
+/// Lines of a failed run's log shown in its report.
+pub const TAIL_LINES: usize = 8;
+
+/// A sweep directory read back.
+#[derive(Debug, Clone)]
+pub struct Collected {
+    pub manifest: Manifest,
+    pub specs: Vec<RunSpec>,
+    /// The finished runs, in the order of the specs.
+    pub records: Vec<RunRecord>,
+    /// The runs without a result, in the order of the specs.
+    pub missing: Vec<Missing>,
+    /// False when `squeue` could not be asked which tasks are still live.
+    pub queue_checked: bool,
+}
+
+/// A run without a result, and what is known of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Missing {
+    pub id: String,
+    pub state: MissingState,
+}
+
+/// Where a Slurm task's files are.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskRef {
+    pub batch: PathBuf,
+    pub job_id: Option<String>,
+    pub task: usize,
+    pub stdout: PathBuf,
+    pub stderr: PathBuf,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum MissingState {
+    /// Its task exited with this non-zero status.
+    Failed {
+        task: TaskRef,
+        exit: i32,
+        tail: Vec<String>,
+    },
+    /// Its task exited 0 but left no `result.json` for this spec.
+    NoResult { task: TaskRef, tail: Vec<String> },
+    /// Slurm still has it queued or running.
+    Live { task: TaskRef, state: String },
+    /// Its task started (it has logs) but recorded no exit status: still running,
+    /// or killed before it could (memory, node failure, SIGKILL).
+    NoStatus {
+        task: TaskRef,
+        tail: Vec<String>,
+        queue_checked: bool,
+    },
+    /// In a batch, but its task never started.
+    NotStarted { task: TaskRef, queue_checked: bool },
+    /// A local run that failed (its `run.log`).
+    LocalFailed { log: PathBuf, tail: Vec<String> },
+    /// Never run, in no batch.
+    NeverRun,
+}
+
+impl Missing {
+    /// Failed, as opposed to not finished yet (queued, running, not submitted).
+    pub fn failed(&self) -> bool {
+        match &self.state {
+            MissingState::Failed { .. }
+            | MissingState::NoResult { .. }
+            | MissingState::LocalFailed { .. } => true,
+            MissingState::NoStatus { queue_checked, .. } => *queue_checked,
+            MissingState::NotStarted {
+                task,
+                queue_checked,
+            } => task.job_id.is_some() && *queue_checked,
+            MissingState::Live { .. } | MissingState::NeverRun => false,
+        }
+    }
+
+    /// A plain report: the run, what happened, the logs and their last lines.
+    pub fn describe(&self) -> String {
+        let mut s = format!("{}: ", self.id);
+        let where_ = |t: &TaskRef| match &t.job_id {
+            Some(j) => format!("array task {} of job {j} ({})", t.task, t.batch.display()),
+            None => format!("array task {} of {}", t.task, t.batch.display()),
+        };
+        let logs = |t: &TaskRef| {
+            format!(
+                "\n    logs: {}\n          {}",
+                t.stdout.display(),
+                t.stderr.display()
+            )
+        };
+        let tail = |s: &mut String, lines: &[String]| {
+            if lines.is_empty() {
+                s.push_str("\n    (the logs are empty)");
+            } else {
+                s.push_str("\n    last lines:");
+                for l in lines {
+                    let _ = write!(s, "\n      | {l}");
+                }
+            }
+        };
+        match &self.state {
+            MissingState::Failed {
+                task,
+                exit,
+                tail: t,
+            } => {
+                let _ = write!(s, "FAILED with exit status {exit}, {}", where_(task));
+                s.push_str(&logs(task));
+                tail(&mut s, t);
+            }
+            MissingState::NoResult { task, tail: t } => {
+                let _ = write!(
+                    s,
+                    "FAILED: exited 0 but wrote no result.json for this spec, {}",
+                    where_(task)
+                );
+                s.push_str(&logs(task));
+                tail(&mut s, t);
+            }
+            MissingState::Live { task, state } => {
+                let _ = write!(s, "not finished yet: {state}, {}", where_(task));
+            }
+            MissingState::NoStatus {
+                task,
+                tail: t,
+                queue_checked,
+            } => {
+                if *queue_checked {
+                    let _ = write!(
+                        s,
+                        "FAILED: started but recorded no exit status and is no longer \
+queued (killed: memory limit, node failure or SIGKILL?), {}",
+                        where_(task)
+                    );
+                } else {
+                    let _ = write!(
+                        s,
+                        "no exit status yet: still running, or killed before it could \
+record one (squeue was not there to ask), {}",
+                        where_(task)
+                    );
+                }
+                s.push_str(&logs(task));
+                tail(&mut s, t);
+            }
+            MissingState::NotStarted {
+                task,
+                queue_checked,
+            } => match (&task.job_id, queue_checked) {
+                (Some(_), true) => {
+                    let _ = write!(
+                        s,
+                        "FAILED: its job is no longer queued but the task never started \
+(cancelled?), {}",
+                        where_(task)
+                    );
+                }
+                (Some(_), false) => {
+                    let _ = write!(
+                        s,
+                        "not started yet (or cancelled; squeue was not there to ask), {}",
+                        where_(task)
+                    );
+                }
+                (None, _) => {
+                    let _ = write!(
+                        s,
+                        "not started: {} was written but not submitted by --submit (if \
+you submitted it yourself, it has not started yet)",
+                        task.batch.join(super::slurm::SCRIPT_FILE).display()
+                    );
+                }
+            },
+            MissingState::LocalFailed { log, tail: t } => {
+                let _ = write!(s, "FAILED in a local sweep\n    log: {}", log.display());
+                tail(&mut s, t);
+            }
+            MissingState::NeverRun => s.push_str("never run (in no batch, no log)"),
+        }
+        s
+    }
+}
+
+/// Reads a sweep directory back; `queue` says which Slurm tasks are still live.
+pub fn collect(dir: &Path, queue: &dyn Queue) -> Result<Collected, SweepError> {
+    let manifest = Manifest::load(dir)?;
+    let specs = manifest.specs(dir)?;
+    let batches = batches(dir)?;
+    let mut records = Vec::new();
+    let mut unfinished = Vec::new();
+    for s in &specs {
+        match s.finished() {
+            Some(r) => records.push(r),
+            None => unfinished.push(s),
+        }
+    }
+    // Ask the queue only about jobs that hold an unfinished run.
+    let relevant: Vec<Batch> = batches
+        .iter()
+        .filter(|b| unfinished.iter().any(|s| b.task_of(&s.id()).is_some()))
+        .cloned()
+        .collect();
+    let live = if unfinished.is_empty() {
+        Some(HashMap::new())
+    } else {
+        live_runs(&relevant, queue)?
+    };
+    let queue_checked = live.is_some();
+    let live = live.unwrap_or_default();
+    let missing = unfinished
+        .into_iter()
+        .map(|s| {
+            let id = s.id();
+            let state = diagnose(s, &id, &batches, &live, queue_checked);
+            Missing { id, state }
+        })
+        .collect();
+    Ok(Collected {
+        manifest,
+        specs,
+        records,
+        missing,
+        queue_checked,
+    })
+}
+
+fn diagnose(
+    spec: &RunSpec,
+    id: &str,
+    batches: &[Batch],
+    live: &HashMap<String, LiveTask>,
+    queue_checked: bool,
+) -> MissingState {
+    // The latest batch holding the run says what became of it.
+    let Some((b, task)) = batches
+        .iter()
+        .rev()
+        .find_map(|b| b.task_of(id).map(|t| (b, t)))
+    else {
+        let log = spec.out_dir.join(LOG_FILE);
+        return if log.exists() {
+            MissingState::LocalFailed {
+                tail: tail(&[&log]),
+                log,
+            }
+        } else {
+            MissingState::NeverRun
+        };
+    };
+    let task_ref = TaskRef {
+        batch: b.dir.clone(),
+        job_id: b.job_id.clone(),
+        task,
+        stdout: b.stdout_log(task),
+        stderr: b.stderr_log(task),
+    };
+    if let Some(t) = live
+        .get(id)
+        .filter(|t| Some(&t.job_id) == b.job_id.as_ref())
+    {
+        return MissingState::Live {
+            task: task_ref,
+            state: t.state.clone(),
+        };
+    }
+    let log_tail = tail(&[&task_ref.stderr, &task_ref.stdout]);
+    let status = std::fs::read_to_string(b.status_file(task))
+        .ok()
+        .and_then(|s| s.trim().parse::<i32>().ok());
+    match status {
+        Some(0) => MissingState::NoResult {
+            task: task_ref,
+            tail: log_tail,
+        },
+        Some(exit) => MissingState::Failed {
+            task: task_ref,
+            exit,
+            tail: log_tail,
+        },
+        None if task_ref.stdout.exists() || task_ref.stderr.exists() => MissingState::NoStatus {
+            task: task_ref,
+            tail: log_tail,
+            queue_checked,
+        },
+        None => MissingState::NotStarted {
+            task: task_ref,
+            queue_checked,
+        },
+    }
+}
+
+/// The last [`TAIL_LINES`] non-empty lines of the first of `logs` that has any.
+fn tail(logs: &[&Path]) -> Vec<String> {
+    for log in logs {
+        let text = std::fs::read_to_string(log).unwrap_or_default();
+        let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+        if !lines.is_empty() {
+            return lines[lines.len().saturating_sub(TAIL_LINES)..]
+                .iter()
+                .map(|l| l.to_string())
+                .collect();
+        }
+    }
+    Vec::new()
+}
+
+/// Rewrites `runs.jsonl` with the finished runs, in the order of the specs (a local
+/// sweep appends them as they finish; under Slurm nothing does).
+pub fn write_index(dir: &Path, records: &[RunRecord]) -> Result<(), SweepError> {
+    let mut text = String::new();
+    for r in records {
+        text.push_str(&r.index_line());
+        text.push('\n');
+    }
+    write_atomic(&dir.join(INDEX_FILE), &text)
+}
