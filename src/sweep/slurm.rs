@@ -399,9 +399,9 @@ pub fn prepare(
             todo.push((id, f.clone()));
         }
     }
-    let mut next = earlier.last().map_or(1, |b| b.number + 1);
+    let first = earlier.last().map_or(1, |b| b.number + 1);
     let mut written = Vec::new();
-    for chunk in todo.chunks(ARRAY_LIMIT) {
+    for (next, chunk) in (first..).zip(todo.chunks(ARRAY_LIMIT)) {
         let dir = sweep_dir.join(SLURM_DIR).join(format!("{next:03}"));
         if dir.exists() {
             return Err(SweepError::SlurmPath {
@@ -424,7 +424,6 @@ pub fn prepare(
         write_atomic(&batch.tasks_file(), &tasks)?;
         write_atomic(&batch.script(), &script(&batch, sweep_dir, opts)?)?;
         written.push(batch);
-        next += 1;
     }
     Ok(Prepared {
         batches: written,
