@@ -85,6 +85,17 @@ pub struct RunArgs {
     /// With `--strategy sumo`: SUMO's idle algorithm (default stop).
     #[arg(long)]
     pub sumo_idle: Option<String>,
+    /// With `--strategy sumo`: SUMO's `--routing-algorithm` (default dijkstra; astar,
+    /// CH, CHWrapper, CCH; docs/sumo-dispatch.md).
+    #[arg(long)]
+    pub sumo_routing: Option<String>,
+    /// With `--strategy sumo`: `--device.taxi.dispatch-algorithm.params`
+    /// (`KEY:VALUE[,KEY:VALUE]`).
+    #[arg(long)]
+    pub sumo_dispatch_params: Option<String>,
+    /// With `--strategy sumo`: SUMO's `--device.rerouting.threads` (default 0).
+    #[arg(long)]
+    pub sumo_threads: Option<usize>,
     /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).
     #[arg(long)]
     pub sumo_bin: Option<PathBuf>,
@@ -209,6 +220,15 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     if let Some(i) = a.sumo_idle {
         s.sumo.idle_algorithm = i;
     }
+    if let Some(r) = a.sumo_routing {
+        s.sumo.routing_algorithm = r;
+    }
+    if let Some(p) = a.sumo_dispatch_params {
+        s.sumo.dispatch_params = p;
+    }
+    if let Some(t) = a.sumo_threads {
+        s.sumo.routing_threads = t;
+    }
     let strategy = a.strategy.unwrap_or_else(|| s.strategy.name.clone());
     if !STRATEGIES.contains(&strategy.as_str()) {
         bail!(
@@ -286,10 +306,21 @@ fn print_report(r: &RunReport) {
         st.strategy, st.fleet, st.seed, st.end, r.wall_seconds
     );
     if st.strategy == "sumo" {
-        println!(
-            "  SUMO dispatch: {} every {} s, idle taxis: {}",
-            st.sumo_dispatch, st.sumo_dispatch_period, st.sumo_idle
+        let x = |k: &str| st.extra.get(k).map_or("?", String::as_str);
+        let mut line = format!(
+            "  SUMO dispatch: {} every {} s, idle taxis: {}, routing: {}",
+            st.sumo_dispatch,
+            st.sumo_dispatch_period,
+            st.sumo_idle,
+            x("sumo.routing_algorithm")
         );
+        if !x("sumo.dispatch_params").is_empty() {
+            line.push_str(&format!(", params: {}", x("sumo.dispatch_params")));
+        }
+        if x("sumo.routing_threads") != "0" {
+            line.push_str(&format!(", routing threads: {}", x("sumo.routing_threads")));
+        }
+        println!("{line}");
     }
     println!(
         "  {:<28} {:>8} {:>8} {:>8} {:>8}",
@@ -839,7 +870,7 @@ fn tabulate(m: &sweep::Manifest, dir: &Path, records: &[sweep::RunRecord]) -> Re
                 m.end,
                 m.seeds,
                 sweep::table::notes(m.end, m.seeds as usize),
-                sumo_cap_note(m)
+                sumo_cap_note(m) + &sumo_settings_note(records)
             );
             write_file(&dir.join("table.md"), &md)?;
             let mut files = vec!["table.md".to_string()];
@@ -858,7 +889,7 @@ fn tabulate(m: &sweep::Manifest, dir: &Path, records: &[sweep::RunRecord]) -> Re
                 m.end,
                 m.seeds,
                 sweep::table::notes(m.end, m.seeds as usize),
-                sumo_cap_note(m)
+                sumo_cap_note(m) + &sumo_settings_note(records)
             );
             write_file(&dir.join("table.md"), &md)?;
             write_file(
@@ -915,6 +946,22 @@ fn finish_sweep(outcome: &sweep::SweepOutcome, dir: &Path, files: &[&str]) -> Re
         );
     }
     Ok(())
+}
+
+/// The SUMO dispatch settings the `sumo` runs used (docs/sumo-dispatch.md).
+fn sumo_settings_note(records: &[sweep::RunRecord]) -> String {
+    let mut seen: Vec<String> = Vec::new();
+    for r in records.iter().filter(|r| r.spec.strategy == "sumo") {
+        let d = r.spec.scenario.sumo.describe();
+        if !seen.contains(&d) {
+            seen.push(d);
+        }
+    }
+    if seen.is_empty() {
+        String::new()
+    } else {
+        format!("`sumo` ran SUMO's own dispatch: {}.\n", seen.join("; "))
+    }
 }
 
 fn sumo_cap_note(m: &sweep::Manifest) -> String {

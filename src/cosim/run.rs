@@ -98,6 +98,12 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
         }
     }
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
+    if sumo_mode {
+        let d = &s.sumo;
+        extra.insert("sumo.routing_algorithm".into(), d.routing_algorithm.clone());
+        extra.insert("sumo.dispatch_params".into(), d.dispatch_params.clone());
+        extra.insert("sumo.routing_threads".into(), d.routing_threads.to_string());
+    }
     Settings {
         strategy: cfg.strategy.clone(),
         fleet: s.fleet.size,
@@ -178,14 +184,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         } else {
             "randomCircling".into()
         }),
-        extra_args: if sumo_mode {
-            vec![
-                "--device.taxi.dispatch-period".into(),
-                s.sumo.dispatch_period.to_string(),
-            ]
-        } else {
-            Vec::new()
-        },
+        extra_args: if sumo_mode { s.sumo.args() } else { Vec::new() },
         read_timeout: cfg.read_timeout,
         ..SumoConfig::default()
     };

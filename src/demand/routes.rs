@@ -146,8 +146,11 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
     <taxi_device>
         <device.taxi.dispatch-algorithm value="{alg}"/>
         <device.taxi.dispatch-period value="{period}"/>
-        <device.taxi.idle-algorithm value="{idle}"/>
+        <device.taxi.idle-algorithm value="{idle}"/>{params}
     </taxi_device>
+    <routing>
+        <routing-algorithm value="{router}"/>{threads}
+    </routing>
     <output>
         <tripinfo-output value="replay-tripinfo.xml"/>
         <tripinfo-output.write-unfinished value="true"/>
@@ -163,6 +166,23 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
         alg = escape(d.dispatch_algorithm.as_str()),
         period = d.dispatch_period,
         idle = escape(d.idle_algorithm.as_str()),
+        params = if d.dispatch_params.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "\n        <device.taxi.dispatch-algorithm.params value=\"{}\"/>",
+                escape(d.dispatch_params.as_str())
+            )
+        },
+        router = escape(d.routing_algorithm.as_str()),
+        threads = if d.routing_threads == 0 {
+            String::new()
+        } else {
+            format!(
+                "\n        <device.rerouting.threads value=\"{}\"/>",
+                d.routing_threads
+            )
+        },
         seed = r.seed,
     )
 }

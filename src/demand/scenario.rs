@@ -311,7 +311,8 @@ impl Default for StrategyParams {
     }
 }
 
-/// SUMO's own dispatch settings; the defaults are SUMO 1.28's.
+/// SUMO's own dispatch settings; the defaults are SUMO 1.28's (docs/sumo-dispatch.md
+/// says what the others cost and change).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SumoSettings {
@@ -321,6 +322,15 @@ pub struct SumoSettings {
     pub dispatch_period: f64,
     /// `--device.taxi.idle-algorithm`.
     pub idle_algorithm: String,
+    /// `--routing-algorithm`: the router behind the dispatcher's pickup-time
+    /// queries (one per waiting reservation and idle taxi): `dijkstra`, `astar`,
+    /// `CH`, `CHWrapper` or `CCH`.
+    pub routing_algorithm: String,
+    /// `--device.taxi.dispatch-algorithm.params`, `KEY:VALUE[,KEY:VALUE]`; empty for
+    /// none.
+    pub dispatch_params: String,
+    /// `--device.rerouting.threads`; 0 routes in SUMO's main thread.
+    pub routing_threads: usize,
 }
 
 impl Default for SumoSettings {
@@ -329,7 +339,53 @@ impl Default for SumoSettings {
             dispatch_algorithm: "greedy".into(),
             dispatch_period: 60.0,
             idle_algorithm: "stop".into(),
+            routing_algorithm: "dijkstra".into(),
+            dispatch_params: String::new(),
+            routing_threads: 0,
         }
+    }
+}
+
+/// SUMO 1.28's routers.
+pub const ROUTING_ALGORITHMS: [&str; 5] = ["dijkstra", "astar", "CH", "CHWrapper", "CCH"];
+
+impl SumoSettings {
+    /// SUMO's options for a run under its own dispatch (the algorithm and idling
+    /// are passed apart).
+    pub fn args(&self) -> Vec<String> {
+        let mut a = vec![
+            "--device.taxi.dispatch-period".to_string(),
+            self.dispatch_period.to_string(),
+            "--routing-algorithm".into(),
+            self.routing_algorithm.clone(),
+        ];
+        if !self.dispatch_params.is_empty() {
+            a.push("--device.taxi.dispatch-algorithm.params".into());
+            a.push(self.dispatch_params.clone());
+        }
+        if self.routing_threads > 0 {
+            a.push("--device.rerouting.threads".into());
+            a.push(self.routing_threads.to_string());
+        }
+        a
+    }
+
+    /// One line naming every setting, for summaries and tables.
+    pub fn describe(&self) -> String {
+        let mut s = format!(
+            "{} every {} s, idle taxis {}, routing {}",
+            self.dispatch_algorithm,
+            self.dispatch_period,
+            self.idle_algorithm,
+            self.routing_algorithm
+        );
+        if !self.dispatch_params.is_empty() {
+            s.push_str(&format!(", params {}", self.dispatch_params));
+        }
+        if self.routing_threads > 0 {
+            s.push_str(&format!(", {} routing threads", self.routing_threads));
+        }
+        s
     }
 }
 
@@ -549,6 +605,25 @@ impl Scenario {
             ));
         }
         positive("sumo.dispatch_period", self.sumo.dispatch_period)?;
+        if !ROUTING_ALGORITHMS.contains(&self.sumo.routing_algorithm.as_str()) {
+            return Err(E::invalid(
+                "sumo.routing_algorithm",
+                &self.sumo.routing_algorithm,
+                "must be one of dijkstra, astar, CH, CHWrapper, CCH",
+            ));
+        }
+        let p = &self.sumo.dispatch_params;
+        let pair = |kv: &str| {
+            kv.split_once(':')
+                .is_some_and(|(k, v)| !k.is_empty() && !v.is_empty())
+        };
+        if !p.is_empty() && (p.contains(char::is_whitespace) || !p.split(',').all(pair)) {
+            return Err(E::invalid(
+                "sumo.dispatch_params",
+                p,
+                "must be KEY:VALUE pairs separated by commas, without spaces",
+            ));
+        }
         positive("run.end", self.run.end)?;
         positive("run.step_length", self.run.step_length)?;
         Ok(())
