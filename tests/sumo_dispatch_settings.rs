@@ -6,8 +6,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use wgc_sumo::demand::scenario::SumoSettings;
-use wgc_sumo::demand::{replay_sumocfg, Scenario};
+use wgc_sumo::demand::replay_sumocfg;
+use wgc_sumo::scenario::{Scenario, SumoSettings};
 
 #[test]
 fn defaults_are_sumos_and_become_its_options() {

@@ -8,7 +8,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use wgc_sumo::demand::Scenario;
+use wgc_sumo::scenario::Scenario;
+use wgc_sumo::strategy::StrategyKind;
 use wgc_sumo::sweep::slurm::{
     self, array_range, check_time, sbatch_quote, shell_quote, LiveTask, Queue, SlurmOptions,
 };
@@ -28,7 +29,7 @@ impl Queue for FakeQueue {
 fn spec(dir: &Path, strategy: &str, fleet: usize, seed: u64) -> RunSpec {
     let mut s = RunSpec {
         sumocfg: PathBuf::from("/nets/grid10.sumocfg"),
-        strategy: strategy.into(),
+        strategy: strategy.parse::<StrategyKind>().expect("a strategy"),
         fleet,
         seed,
         end: 60.0,
@@ -337,7 +338,7 @@ fn the_collector_says_why_each_missing_run_is_missing() {
     Manifest {
         kind: SweepKind::Sweep,
         sumocfg: "/nets/grid10.sumocfg".into(),
-        strategies: vec!["random".into()],
+        strategies: vec![StrategyKind::Random],
         fleets: vec![20],
         seeds: ids.len() as u64,
         end: 60.0,

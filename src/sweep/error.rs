@@ -38,4 +38,6 @@ pub enum SweepError {
     SlurmPath { path: PathBuf, why: String },
     #[error("{command} failed: {message}")]
     Slurm { command: String, message: String },
+    #[error("{flag} {message}")]
+    BadRequest { flag: &'static str, message: String },
 }

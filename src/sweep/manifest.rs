@@ -7,9 +7,11 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::plan::{SweepPlan, SweepRequest, Tables};
 use super::runner::spec_path;
 use super::spec::{write_atomic, RunSpec};
 use super::SweepError;
+use crate::strategy::StrategyKind;
 
 /// The manifest's file name in a sweep directory.
 pub const MANIFEST_FILE: &str = "sweep.json";
@@ -31,7 +33,7 @@ pub struct Manifest {
     /// The SUMO configuration the runs use (its stem titles the tables).
     pub sumocfg: PathBuf,
     /// The table's columns, in order.
-    pub strategies: Vec<String>,
+    pub strategies: Vec<StrategyKind>,
     pub fleets: Vec<usize>,
     /// Seeds per (strategy, fleet), consecutive from the first run's.
     pub seeds: u64,
@@ -48,7 +50,72 @@ pub struct Manifest {
     pub runs: Vec<String>,
 }
 
+impl From<Tables> for SweepKind {
+    fn from(t: Tables) -> SweepKind {
+        match t {
+            Tables::TableI => SweepKind::Sweep,
+            Tables::Compare => SweepKind::Compare,
+        }
+    }
+}
+
+impl From<SweepKind> for Tables {
+    fn from(k: SweepKind) -> Tables {
+        match k {
+            SweepKind::Sweep => Tables::TableI,
+            SweepKind::Compare => Tables::Compare,
+        }
+    }
+}
+
 impl Manifest {
+    /// The manifest of a planned sweep; `command` is the command line that asked.
+    pub fn new(req: &SweepRequest, plan: &SweepPlan, tables: Tables, command: Vec<String>) -> Self {
+        Manifest {
+            kind: tables.into(),
+            sumocfg: req.sumocfg.clone(),
+            strategies: req.strategies.clone(),
+            fleets: req.fleets.clone(),
+            seeds: plan.seeds,
+            end: plan.end,
+            sumo_large_fleet: req.sumo_large_fleet,
+            sumo_large_seeds: req.sumo_large_seeds,
+            command,
+            runs: plan.specs.iter().map(RunSpec::id).collect(),
+        }
+    }
+
+    /// The request and plan that tabulate this sweep's finished runs from `dir`
+    /// without running any (`table_only`), as `--table-only` would.
+    pub fn tabulation(&self, dir: &Path, specs: &[RunSpec]) -> (SweepRequest, SweepPlan) {
+        let first = specs.first();
+        let req = SweepRequest {
+            sumocfg: self.sumocfg.clone(),
+            backend: first.map(|s| s.backend).unwrap_or_default(),
+            scenario: first.map(|s| s.scenario.clone()).unwrap_or_default(),
+            strategies: self.strategies.clone(),
+            fleets: self.fleets.clone(),
+            seeds: self.seeds,
+            jobs: 1,
+            resume: true,
+            table_only: true,
+            end: Some(self.end),
+            dir: dir.to_path_buf(),
+            sumo_large_fleet: self.sumo_large_fleet,
+            sumo_large_seeds: self.sumo_large_seeds,
+            sumo_bin: None,
+            timeout: 60.0,
+            sumo_timeout: 3600.0,
+            progress: false,
+        };
+        let plan = SweepPlan {
+            specs: specs.to_vec(),
+            end: self.end,
+            seeds: self.seeds,
+        };
+        (req, plan)
+    }
+
     pub fn path(dir: &Path) -> PathBuf {
         dir.join(MANIFEST_FILE)
     }

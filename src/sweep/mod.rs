@@ -1,6 +1,8 @@
 //! Many runs at once: the paper's protocol (Table I: strategies x fleet sizes x
 //! seeds, 600 s each) in SUMO.
 //!
+//! - [`SweepRequest`]: a sweep or comparison as asked for, planned into specs,
+//!   executed, and its tables written.
 //! - [`spec`]: one run as a JSON file ([`RunSpec`]) and what it produced
 //!   ([`RunRecord`], `result.json`).
 //! - [`runner`]: runs the specs in parallel, each in its own `wgc-sumo run-spec`
@@ -18,6 +20,7 @@ pub mod collect;
 mod error;
 pub mod manifest;
 pub mod paper;
+mod plan;
 pub mod plots;
 pub mod runner;
 pub mod slurm;
@@ -28,6 +31,7 @@ pub mod table;
 pub use collect::{collect, Collected, Missing, MissingState};
 pub use error::SweepError;
 pub use manifest::{Manifest, SweepKind, MANIFEST_FILE};
+pub use plan::{times_csv, SweepPlan, SweepRequest, Tables};
 pub use runner::{run_sweep, write_specs, SweepConfig, SweepOutcome, INDEX_FILE};
 pub use spec::{Backend, RunMetrics, RunRecord, RunSpec, RESULT_FILE};
 pub use stats::{t975, Estimate};
