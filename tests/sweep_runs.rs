@@ -180,6 +180,34 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         "{stdout}"
     );
 
+    // `--collect` rebuilds the same tables and plots from the directory alone.
+    let charts = [
+        "alloc_mean_vs_fleet.svg",
+        "alloc_worst_vs_fleet.svg",
+        "alloc_mean_incl_open_vs_fleet.svg",
+    ];
+    let before_collect: Vec<String> = charts.iter().map(|f| read(&cut.join(f))).collect();
+    for f in ["table.md", "table.csv"].iter().chain(&charts) {
+        std::fs::remove_file(cut.join(f)).expect("remove a table");
+    }
+    let stdout = ok(&bin()
+        .arg("sweep")
+        .arg("--collect")
+        .arg(&cut)
+        .output()
+        .expect("wgc-sumo runs"));
+    assert!(stdout.contains("collected 8 of 8 runs"), "{stdout}");
+    assert_eq!(read(&cut.join("table.md")), md);
+    assert_eq!(read(&cut.join("table.csv")), csv);
+    for (f, svg) in charts.iter().zip(&before_collect) {
+        assert_eq!(&read(&cut.join(f)), svg, "{f}");
+    }
+    assert_eq!(
+        index_lines(&cut).len(),
+        8,
+        "runs.jsonl rewritten in spec order"
+    );
+
     // run-spec on a sweep's spec file, written elsewhere, gives the same summary.
     let id = "greedy-n40-s2";
     let mut spec: serde_json::Value =
