@@ -384,6 +384,11 @@ pub struct SweepCommon {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// SUMO's `--routing-algorithm` for the `sumo` strategy's runs (the scenario's
+    /// `[sumo] routing_algorithm` otherwise; `CCH` is several times faster at large
+    /// fleets, docs/sumo-dispatch.md).
+    #[arg(long)]
+    pub sumo_routing: Option<String>,
     #[command(flatten)]
     pub slurm: SlurmArgs,
     /// Run nothing: rebuild the tables and plots of the sweep in DIR from its files
@@ -504,10 +509,15 @@ impl SweepCommon {
             .unwrap_or_else(|| PathBuf::from("out").join(default_dir));
         let dir =
             std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
+        let mut scenario = self.scenario.load(sumocfg)?;
+        if let Some(r) = &self.sumo_routing {
+            scenario.sumo.routing_algorithm = r.clone();
+            scenario.validate()?;
+        }
         Ok(sweep::SweepRequest {
             sumocfg: sumocfg.to_path_buf(),
             backend: self.backend,
-            scenario: self.scenario.load(sumocfg)?,
+            scenario,
             strategies: self.strategies.clone(),
             fleets,
             seeds,
