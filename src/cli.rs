@@ -617,7 +617,6 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
 fn slurm_cmd(c: &SweepCommon, req: &sweep::SweepRequest, plan: &sweep::SweepPlan) -> Result<()> {
     use sweep::slurm;
     let s = &c.slurm;
-    let dir = &req.dir;
     let mut child_args = Vec::new();
     if let Some(b) = &c.sumo_bin {
         let b = std::path::absolute(b)
@@ -635,71 +634,11 @@ fn slurm_cmd(c: &SweepCommon, req: &sweep::SweepRequest, plan: &sweep::SweepPlan
         child_args,
         workdir: std::env::current_dir().context("cannot read the working directory")?,
     };
-    let mut prep = slurm::prepare(dir, &plan.specs, &opts, &slurm::Squeue)?;
-    let todo: usize = prep.batches.iter().map(|b| b.ids.len()).sum();
-    let mut text = format!(
-        "{} runs: {} finished (not resubmitted), {} still queued or running in earlier jobs (not resubmitted), {todo} to run\n",
-        plan.specs.len(),
-        prep.finished.len(),
-        prep.live.len()
-    );
-    if !prep.queue_checked && slurm::batches(dir)?.iter().any(|b| b.job_id.is_some()) {
-        text.push_str(
-            "note: squeue is not on PATH, so runs still queued or running in earlier jobs could not be left out\n",
-        );
-    }
-    let collect = format!(
-        "wgc-sumo sweep --collect {}",
-        slurm::shell_word(&dir.display().to_string())
-    );
-    if prep.batches.is_empty() {
-        text.push_str(&format!(
-            "nothing to submit; collect the results with: {collect}\n"
-        ));
-        return out(&text);
-    }
-    for b in &prep.batches {
-        text.push_str(&format!(
-            "batch {}: {} runs, array {}: {}\n",
-            b.number,
-            b.ids.len(),
-            slurm::array_range(b.ids.len(), s.max_parallel),
-            b.script().display()
-        ));
-    }
+    let mut prep = slurm::prepare(&req.dir, &plan.specs, &opts, &slurm::Squeue)?;
     if s.submit {
         slurm::submit(&mut prep.batches)?;
-        for b in &prep.batches {
-            text.push_str(&format!(
-                "submitted batch {} as job {} ({} array tasks); logs in {}\n",
-                b.number,
-                b.job_id.as_deref().unwrap_or("?"),
-                b.ids.len(),
-                b.dir.join("logs").display()
-            ));
-        }
-        let ids: Vec<&str> = prep
-            .batches
-            .iter()
-            .filter_map(|b| b.job_id.as_deref())
-            .collect();
-        text.push_str(&format!("watch with: squeue -j {}\n", ids.join(",")));
-    } else {
-        text.push_str("submit with:\n");
-        for (k, b) in prep.batches.iter().enumerate() {
-            let after = if k > 0 {
-                " --dependency=afterany:<the job before>"
-            } else {
-                ""
-            };
-            text.push_str(&format!(
-                "  sbatch{after} {}\n",
-                slurm::shell_word(&b.script().display().to_string())
-            ));
-        }
     }
-    text.push_str(&format!("when the jobs have ended: {collect}\n"));
-    out(&text)
+    out(&prep.report(&req.dir, plan.specs.len(), s.max_parallel))
 }
 
 /// `--collect DIR`: the tables from the runs that finished, made as a local
@@ -708,50 +647,16 @@ fn collect_cmd(dir: &Path) -> Result<()> {
     let dir =
         std::path::absolute(dir).with_context(|| format!("bad --collect {}", dir.display()))?;
     let got = sweep::collect(&dir, &sweep::slurm::Squeue)?;
-    let m = &got.manifest;
-    let (req, plan) = m.tabulation(&dir, &got.specs);
+    let (req, plan) = got.manifest.tabulation(&dir, &got.specs);
     let exe = std::env::current_exe().context("cannot find this program")?;
     // Table-only: runs nothing, reads back the finished runs.
     let (rows, _) = req.execute(&plan, exe)?;
     sweep::collect::write_index(&dir, &got.records)?;
-    let (files, shown) = req.write_tables(m.kind.into(), &plan, &rows)?;
-    let total = got.specs.len();
-    let mut text = format!("{shown}\ncollected {} of {total} runs\n", got.records.len());
-    text.push_str(&format!("outputs in {}:\n", dir.display()));
-    for f in files
-        .iter()
-        .map(String::as_str)
-        .chain(["table.csv", "times.csv", sweep::INDEX_FILE])
-    {
-        text.push_str(&format!("    {}\n", dir.join(f).display()));
-    }
-    out(&text)?;
+    let (files, shown) = req.write_tables(got.manifest.kind.into(), &plan, &rows)?;
+    out(&format!("{shown}\n{}", got.report(&dir, &files)))?;
     if got.missing.is_empty() {
         return Ok(());
     }
-    let failed = got.missing.iter().filter(|m| m.failed()).count();
-    eprintln!(
-        "{} of {total} runs are missing ({failed} failed, {} not finished or not started):",
-        got.missing.len(),
-        got.missing.len() - failed
-    );
-    for x in &got.missing {
-        eprintln!("  {}", x.describe());
-    }
-    let again = if m.command.is_empty() {
-        "the sweep's command".to_string()
-    } else {
-        let words: Vec<String> = m
-            .command
-            .iter()
-            .map(|w| sweep::slurm::shell_word(w))
-            .collect();
-        words.join(" ")
-    };
-    bail!(
-        "the tables hold {} of {total} runs, {} missing; once the failures are fixed, \
-running {again} again runs (or submits) only the missing ones",
-        got.records.len(),
-        got.missing.len()
-    )
+    eprint!("{}", got.missing_report());
+    bail!("{}", got.retry_hint())
 }

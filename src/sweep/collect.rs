@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use super::manifest::Manifest;
 use super::runner::{INDEX_FILE, LOG_FILE};
-use super::slurm::{batches, live_runs, Batch, LiveTask, Queue};
+use super::slurm::{batches, live_runs, shell_word, Batch, LiveTask, Queue};
 use super::spec::{write_atomic, RunRecord, RunSpec};
 use super::SweepError;
 
@@ -194,6 +194,61 @@ you submitted it yourself, it has not started yet)",
             MissingState::NeverRun => s.push_str("never run (in no batch, no log)"),
         }
         s
+    }
+}
+
+impl Collected {
+    /// How many runs were collected, and the files written (`files` besides the
+    /// fixed ones).
+    pub fn report(&self, dir: &Path, files: &[String]) -> String {
+        let mut s = format!(
+            "collected {} of {} runs\noutputs in {}:\n",
+            self.records.len(),
+            self.specs.len(),
+            dir.display()
+        );
+        let fixed = ["table.csv", "times.csv", INDEX_FILE];
+        for f in files.iter().map(String::as_str).chain(fixed) {
+            let _ = writeln!(s, "    {}", dir.join(f).display());
+        }
+        s
+    }
+
+    /// Every missing run and why, one block each.
+    pub fn missing_report(&self) -> String {
+        let failed = self.missing.iter().filter(|m| m.failed()).count();
+        let mut s = format!(
+            "{} of {} runs are missing ({failed} failed, {} not finished or not started):\n",
+            self.missing.len(),
+            self.specs.len(),
+            self.missing.len() - failed
+        );
+        for m in &self.missing {
+            let _ = writeln!(s, "  {}", m.describe());
+        }
+        s
+    }
+
+    /// What the tables hold, and the command that resubmits only what is missing.
+    pub fn retry_hint(&self) -> String {
+        let again = if self.manifest.command.is_empty() {
+            "the sweep's command".to_string()
+        } else {
+            let words: Vec<String> = self
+                .manifest
+                .command
+                .iter()
+                .map(|w| shell_word(w))
+                .collect();
+            words.join(" ")
+        };
+        format!(
+            "the tables hold {} of {} runs, {} missing; once the failures are fixed, \
+running {again} again runs (or submits) only the missing ones",
+            self.records.len(),
+            self.specs.len(),
+            self.missing.len()
+        )
     }
 }
 

@@ -375,6 +375,76 @@ pub struct Prepared {
     pub queue_checked: bool,
 }
 
+impl Prepared {
+    /// What was written (and submitted), and what to do next, for the terminal.
+    pub fn report(&self, sweep_dir: &Path, total: usize, max_parallel: Option<usize>) -> String {
+        let todo: usize = self.batches.iter().map(|b| b.ids.len()).sum();
+        let mut s = format!(
+            "{total} runs: {} finished (not resubmitted), {} still queued or running in \
+earlier jobs (not resubmitted), {todo} to run\n",
+            self.finished.len(),
+            self.live.len()
+        );
+        if !self.queue_checked {
+            s.push_str(
+                "note: squeue is not on PATH, so runs still queued or running in earlier \
+jobs could not be left out\n",
+            );
+        }
+        let collect = format!(
+            "wgc-sumo sweep --collect {}",
+            shell_word(&sweep_dir.display().to_string())
+        );
+        if self.batches.is_empty() {
+            s.push_str(&format!(
+                "nothing to submit; collect the results with: {collect}\n"
+            ));
+            return s;
+        }
+        for b in &self.batches {
+            s.push_str(&format!(
+                "batch {}: {} runs, array {}: {}\n",
+                b.number,
+                b.ids.len(),
+                array_range(b.ids.len(), max_parallel),
+                b.script().display()
+            ));
+        }
+        let submitted: Vec<&str> = self
+            .batches
+            .iter()
+            .filter_map(|b| b.job_id.as_deref())
+            .collect();
+        if submitted.is_empty() {
+            s.push_str("submit with:\n");
+            for (k, b) in self.batches.iter().enumerate() {
+                let after = if k > 0 {
+                    " --dependency=afterany:<the job before>"
+                } else {
+                    ""
+                };
+                s.push_str(&format!(
+                    "  sbatch{after} {}\n",
+                    shell_word(&b.script().display().to_string())
+                ));
+            }
+        } else {
+            for b in &self.batches {
+                s.push_str(&format!(
+                    "submitted batch {} as job {} ({} array tasks); logs in {}\n",
+                    b.number,
+                    b.job_id.as_deref().unwrap_or("?"),
+                    b.ids.len(),
+                    b.dir.join("logs").display()
+                ));
+            }
+            s.push_str(&format!("watch with: squeue -j {}\n", submitted.join(",")));
+        }
+        s.push_str(&format!("when the jobs have ended: {collect}\n"));
+        s
+    }
+}
+
 /// Writes the specs and a batch (or several) for the runs left to do.
 pub fn prepare(
     sweep_dir: &Path,
