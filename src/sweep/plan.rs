@@ -279,7 +279,7 @@ fn sumo_settings_note(specs: &[RunSpec]) -> String {
     if seen.is_empty() {
         String::new()
     } else {
-        format!("`sumo` ran SUMO's own dispatch: {}.\n", seen.join("; "))
+        format!("\n`sumo` ran SUMO's own dispatch: {}.\n", seen.join("; "))
     }
 }
 
