@@ -7,19 +7,18 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use super::book::Book;
 use super::controller::{Controller, Mode};
-use super::fleet::Book;
 use super::sumocfg::SumoCfg;
 use super::RunError;
-use crate::backend::{Backend, Simulation};
+use crate::backend::{Backend, SimError, Simulation};
 use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use crate::demand::{write_all, Demand, Population, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
-use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
+use crate::metrics::{crosscheck, CrossCheck, Settings, Summary, Timeline};
 use crate::net::Network;
 use crate::output::write_summary_json;
-use crate::plot::{LineChart, Series};
 use crate::scenario::Scenario;
 use crate::strategy::{StrategyCost, StrategyKind};
 use crate::traci::TraciSimulation;
@@ -111,8 +110,20 @@ fn mode_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, Run
     )
 }
 
-/// Runs one co-simulation to the scenario's end time.
+/// Runs one co-simulation to the scenario's end time, on the backend `cfg` names.
 pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
+    match cfg.backend {
+        Backend::Traci => run_on(cfg, TraciSimulation::launch),
+        Backend::Libsumo => run_on(cfg, LibsumoSimulation::launch),
+    }
+}
+
+/// [`run`] on the simulation `launch` starts from SUMO's command line and the
+/// observation options (a backend's `launch`, or a scripted simulation in tests).
+pub fn run_on<S: Simulation>(
+    cfg: &RunConfig,
+    launch: impl FnOnce(&SumoConfig, ObserveOptions) -> Result<S, SimError>,
+) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let sumocfg = SumoCfg::read(&cfg.sumocfg)?;
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
@@ -175,17 +186,21 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     };
     let log = EventLog::create(&files.events)?;
     let book = Book::new(&plan.requests);
-    let ctl = Controller::new(&net, &demand, mode, book, log);
+    let ctl = Controller::new(
+        &net,
+        &demand,
+        mode,
+        book,
+        log,
+        cfg.scenario.controller.clone(),
+    );
     let parts = Parts {
         ctl,
         files,
         settings,
         started,
     };
-    match cfg.backend {
-        Backend::Traci => simulate(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
-        Backend::Libsumo => simulate(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
-    }
+    simulate(cfg, parts, launch(&sumo_cfg, opts)?)
 }
 
 /// What a run has set up before the simulator starts.
@@ -210,15 +225,15 @@ fn simulate<S: Simulation>(
     } = parts;
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
-    let mut timeline = Timeline::default();
-    let outcome = step_to_end(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
+    let mut times = Vec::new();
+    let outcome = step_to_end(&mut ctl, &mut sim, s.run.end, &bar, &mut times);
     bar.finish_and_clear();
-    let timeline_written =
-        timeline.write(&files.timeline, &files.timeline_svg, cfg.strategy.name());
+    let timeline = Timeline::from_events(ctl.log.events(), &times);
+    let timeline_written = write_timeline(&files, &timeline, cfg.strategy.name());
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
-        for t in &ctl.book.taxis {
+        for (_, t) in ctl.book.taxis() {
             ctl.log.log(
                 reached,
                 EventKind::TaxiEnd {
@@ -239,21 +254,46 @@ fn simulate<S: Simulation>(
         Mode::SumoDispatch => None,
     };
     let mut settings = settings;
-    if let Err(e) = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref()) {
+    let failed = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref());
+    if let Err(e) = failed {
         settings.extra.insert(
             "status".into(),
             format!("aborted at t = {reached}: {}", super::error_chain(e)),
         );
     }
-    let summary = Summary::from_events(ctl.log.events(), settings)?;
+    // SUMO has written tripinfo on closing: the served rides, seen by SUMO.
+    let tripinfo = failed.is_ok().then(|| TripInfos::load(&files.tripinfo));
+    let mut summary = Summary::from_events(ctl.log.events(), settings)?;
+    let c = &s.controller;
+    let excess = summary.fallbacks.excess(
+        strategy_cost.map_or(0, |k| k.forecasts),
+        c.max_fallback_share,
+        c.fallback_floor,
+    );
+    let status = match (&tripinfo, excess.is_empty()) {
+        (Some(Err(e)), _) => Some(format!(
+            "failed: tripinfo unreadable: {}",
+            super::error_chain(e)
+        )),
+        (_, false) => Some(format!("failed: too many fallbacks: {}", excess.join("; "))),
+        _ => None,
+    };
+    if let (Some(status), true) = (status, failed.is_ok()) {
+        summary.settings.extra.insert("status".into(), status);
+    }
     write_summary_json(&files.summary, &summary)?;
     outcome?;
     ended?;
     closed?;
     timeline_written?;
-    let crosscheck = TripInfos::load(&files.tripinfo)
-        .ok()
-        .map(|t| crosscheck(ctl.log.events(), &t));
+    let crosscheck = match tripinfo {
+        Some(Ok(t)) => Some(crosscheck(ctl.log.events(), &t)),
+        Some(Err(e)) => return Err(RunError::Tripinfo(e)),
+        None => None,
+    };
+    if !excess.is_empty() {
+        return Err(RunError::Fallbacks { excess });
+    }
     Ok(RunReport {
         summary,
         crosscheck,
@@ -279,68 +319,32 @@ fn progress_bar(show: bool, end: f64) -> ProgressBar {
     bar
 }
 
-/// Per step: taxis idle, picking up, occupied; passengers waiting, matched,
-/// delivered, abandoned.
-#[derive(Debug, Default)]
-struct Timeline {
-    rows: Vec<(f64, [usize; 7])>,
-}
-
-impl Timeline {
-    const HEADER: &'static str = "time,idle,pickup,occupied,waiting,matched,delivered,abandoned";
-
-    fn write(&self, csv: &Path, svg: &Path, strategy: &str) -> Result<(), RunError> {
-        let mut text = String::from(Self::HEADER);
-        text.push('\n');
-        for (t, c) in &self.rows {
-            text.push_str(&format!(
-                "{t},{},{},{},{},{},{},{}\n",
-                c[0], c[1], c[2], c[3], c[4], c[5], c[6]
-            ));
-        }
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| RunError::Write { path, source }
-        };
-        std::fs::write(csv, text).map_err(io(csv))?;
-        let mut chart = LineChart::new(
-            &format!("Taxis and passengers over time ({strategy})"),
-            "time (s)",
-            "count",
-        );
-        for (k, name) in [
-            "taxis idle",
-            "taxis picking up",
-            "taxis occupied",
-            "passengers waiting",
-        ]
-        .iter()
-        .enumerate()
-        {
-            let pts = self.rows.iter().map(|(t, c)| (*t, c[k] as f64)).collect();
-            chart.series.push(Series::new(*name, pts));
-        }
-        std::fs::write(svg, chart.to_svg()).map_err(io(svg))
-    }
+/// Writes `timeline.csv` and `timeline.svg`, computed from the events.
+fn write_timeline(files: &OutputFiles, t: &Timeline, strategy: &str) -> Result<(), RunError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RunError::Write { path, source }
+    };
+    std::fs::write(&files.timeline, t.to_csv()).map_err(io(&files.timeline))?;
+    std::fs::write(&files.timeline_svg, t.to_svg(strategy)).map_err(io(&files.timeline_svg))
 }
 
 /// Steps until the end time; the first error ends the run.
+/// Steps until the end time; the first error ends the run. `times` gets the time
+/// after each step.
 fn step_to_end<S: Simulation>(
     ctl: &mut Controller,
     sim: &mut S,
     end: f64,
     bar: &ProgressBar,
-    timeline: &mut Timeline,
+    times: &mut Vec<f64>,
 ) -> Result<(), RunError> {
     loop {
         let now = ctl.step(sim)?;
-        let (idle, pickup, occ) = ctl.book.state_counts();
-        let (waiting, matched, delivered, abandoned) = ctl.book.request_counts();
-        timeline.rows.push((
-            now,
-            [idle, pickup, occ, waiting, matched, delivered, abandoned],
-        ));
+        times.push(now);
         if !bar.is_hidden() {
+            let (idle, pickup, occ) = ctl.book.state_counts();
+            let (waiting, _, delivered, abandoned) = ctl.book.request_counts();
             bar.set_position(now as u64);
             bar.set_message(format!(
                 "taxis idle {idle} pickup {pickup} occupied {occ} | waiting {waiting} delivered {delivered} abandoned {abandoned}"
