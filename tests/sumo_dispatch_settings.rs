@@ -1,5 +1,5 @@
 //! SUMO's own dispatch settings (`[sumo]` in the scenario; `--sumo-*` on `run`):
-//! their defaults are SUMO 1.28's, bad values are refused by field, SUMO gets them,
+//! their defaults are SUMO 1.28's but for the router (CCH), bad values are refused by field, SUMO gets them,
 //! and every output names them: summary.json, the run's summary line, the replay
 //! configuration. The end-to-end case needs SUMO (scripts/test installs it).
 
@@ -10,7 +10,7 @@ use wgc_sumo::demand::replay_sumocfg;
 use wgc_sumo::scenario::{Scenario, SumoSettings};
 
 #[test]
-fn defaults_are_sumos_and_become_its_options() {
+fn defaults_are_sumos_but_the_router_and_become_its_options() {
     let d = SumoSettings::default();
     assert_eq!(
         d.args(),
@@ -18,12 +18,12 @@ fn defaults_are_sumos_and_become_its_options() {
             "--device.taxi.dispatch-period",
             "60",
             "--routing-algorithm",
-            "dijkstra"
+            "CCH"
         ]
     );
     assert_eq!(
         d.describe(),
-        "greedy every 60 s, idle taxis stop, routing dijkstra"
+        "greedy every 60 s, idle taxis stop, routing CCH"
     );
     let fast = SumoSettings {
         routing_algorithm: "CH".into(),

@@ -2,8 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
-/// SUMO's own dispatch settings; the defaults are SUMO 1.28's (docs/sumo-dispatch.md
-/// says what the others cost and change).
+/// SUMO's own dispatch settings. The defaults are SUMO 1.28's but for the router:
+/// CCH instead of dijkstra, which gives the same dispatch up to tie-breaking at a
+/// quarter to an eighth of the CPU from 1000 taxis (docs/sumo-dispatch.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SumoSettings {
@@ -30,7 +31,7 @@ impl Default for SumoSettings {
             dispatch_algorithm: "greedy".into(),
             dispatch_period: 60.0,
             idle_algorithm: "stop".into(),
-            routing_algorithm: "dijkstra".into(),
+            routing_algorithm: "CCH".into(),
             dispatch_params: String::new(),
             routing_threads: 0,
         }
