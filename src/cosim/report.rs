@@ -37,10 +37,21 @@ impl RunReport {
             st.strategy, st.fleet, st.seed, st.end, self.wall_seconds
         ));
         if st.strategy.is_sumo_dispatch() {
-            line(format!(
-                "  SUMO dispatch: {} every {} s, idle taxis: {}",
-                st.sumo_dispatch, st.sumo_dispatch_period, st.sumo_idle
-            ));
+            let x = |k: &str| st.extra.get(k).map_or("?", String::as_str);
+            let mut l = format!(
+                "  SUMO dispatch: {} every {} s, idle taxis: {}, routing: {}",
+                st.sumo_dispatch,
+                st.sumo_dispatch_period,
+                st.sumo_idle,
+                x("sumo.routing_algorithm")
+            );
+            if !x("sumo.dispatch_params").is_empty() {
+                l.push_str(&format!(", params: {}", x("sumo.dispatch_params")));
+            }
+            if x("sumo.routing_threads") != "0" {
+                l.push_str(&format!(", routing threads: {}", x("sumo.routing_threads")));
+            }
+            line(l);
         }
         line(format!(
             "  {:<28} {:>8} {:>8} {:>8} {:>8}",

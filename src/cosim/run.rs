@@ -94,6 +94,12 @@ fn settings(cfg: &RunConfig, net_file: &Path, net: &Network, demand: &Demand) ->
     let mut extra: BTreeMap<String, String> =
         s.strategy.settings(cfg.strategy).into_iter().collect();
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
+    if sumo_mode {
+        let d = &s.sumo;
+        extra.insert("sumo.routing_algorithm".into(), d.routing_algorithm.clone());
+        extra.insert("sumo.dispatch_params".into(), d.dispatch_params.clone());
+        extra.insert("sumo.routing_threads".into(), d.routing_threads.to_string());
+    }
     Settings {
         strategy: cfg.strategy,
         fleet: s.fleet.size,
@@ -205,11 +211,7 @@ pub fn run_on<S: Simulation>(
             "randomCircling".into()
         }),
         extra_args: {
-            let mut a: Vec<String> = Vec::new();
-            if sumo_mode {
-                a.push("--device.taxi.dispatch-period".into());
-                a.push(s.sumo.dispatch_period.to_string());
-            }
+            let mut a: Vec<String> = if sumo_mode { s.sumo.args() } else { Vec::new() };
             if let Some(f) = &files.fcd {
                 a.push("--fcd-output".into());
                 a.push(f.display().to_string());

@@ -2,7 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
-/// SUMO's own dispatch settings; the defaults are SUMO 1.28's.
+/// SUMO's own dispatch settings. The defaults are SUMO 1.28's but for the router:
+/// CCH instead of dijkstra, which gives the same dispatch up to tie-breaking at a
+/// quarter to an eighth of the CPU from 1000 taxis (docs/sumo-dispatch.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SumoSettings {
@@ -12,6 +14,15 @@ pub struct SumoSettings {
     pub dispatch_period: f64,
     /// `--device.taxi.idle-algorithm`.
     pub idle_algorithm: String,
+    /// `--routing-algorithm`: the router behind the dispatcher's pickup-time
+    /// queries (one per waiting reservation and idle taxi): `dijkstra`, `astar`,
+    /// `CH`, `CHWrapper` or `CCH`.
+    pub routing_algorithm: String,
+    /// `--device.taxi.dispatch-algorithm.params`, `KEY:VALUE[,KEY:VALUE]`; empty for
+    /// none.
+    pub dispatch_params: String,
+    /// `--device.rerouting.threads`; 0 routes in SUMO's main thread.
+    pub routing_threads: usize,
 }
 
 impl Default for SumoSettings {
@@ -20,7 +31,53 @@ impl Default for SumoSettings {
             dispatch_algorithm: "greedy".into(),
             dispatch_period: 60.0,
             idle_algorithm: "stop".into(),
+            routing_algorithm: "CCH".into(),
+            dispatch_params: String::new(),
+            routing_threads: 0,
         }
+    }
+}
+
+/// SUMO 1.28's routers.
+pub const ROUTING_ALGORITHMS: [&str; 5] = ["dijkstra", "astar", "CH", "CHWrapper", "CCH"];
+
+impl SumoSettings {
+    /// SUMO's options for a run under its own dispatch (the algorithm and idling
+    /// are passed apart).
+    pub fn args(&self) -> Vec<String> {
+        let mut a = vec![
+            "--device.taxi.dispatch-period".to_string(),
+            self.dispatch_period.to_string(),
+            "--routing-algorithm".into(),
+            self.routing_algorithm.clone(),
+        ];
+        if !self.dispatch_params.is_empty() {
+            a.push("--device.taxi.dispatch-algorithm.params".into());
+            a.push(self.dispatch_params.clone());
+        }
+        if self.routing_threads > 0 {
+            a.push("--device.rerouting.threads".into());
+            a.push(self.routing_threads.to_string());
+        }
+        a
+    }
+
+    /// One line naming every setting, for summaries and tables.
+    pub fn describe(&self) -> String {
+        let mut s = format!(
+            "{} every {} s, idle taxis {}, routing {}",
+            self.dispatch_algorithm,
+            self.dispatch_period,
+            self.idle_algorithm,
+            self.routing_algorithm
+        );
+        if !self.dispatch_params.is_empty() {
+            s.push_str(&format!(", params {}", self.dispatch_params));
+        }
+        if self.routing_threads > 0 {
+            s.push_str(&format!(", {} routing threads", self.routing_threads));
+        }
+        s
     }
 }
 
