@@ -204,6 +204,7 @@ fn summary(events: &[Event]) -> Result<Summary, wgc_sumo::metrics::MetricsError>
         sumo_dispatch: "traci".into(),
         sumo_dispatch_period: 60.0,
         sumo_idle: "randomCircling".into(),
+        hotspots: Vec::new(),
         extra: Default::default(),
     };
     Summary::from_events(events, settings)

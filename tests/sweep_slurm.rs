@@ -56,6 +56,7 @@ fn finish(s: &RunSpec) {
             served: 4,
             abandoned: 3,
             wait_mean: Some(5.0),
+            fairness: Default::default(),
         },
         wall_seconds: 1.0,
         spec: s.clone(),

@@ -9,6 +9,7 @@ pub mod assign;
 pub mod book;
 pub mod controller;
 pub mod estimate;
+pub mod idle;
 pub mod matching;
 pub mod observe;
 pub mod recommend;

@@ -132,12 +132,19 @@ impl RunReport {
         let f = &self.files;
         line(format!("  outputs in {}:", f.dir.display()));
         for p in [
+            &f.report,
             &f.events,
             &f.summary,
+            &f.drivers,
+            &f.routes.requests,
             &f.tripinfo,
             &f.timeline_svg,
             &f.routes.replay,
-        ] {
+            &f.gui_settings,
+        ]
+        .into_iter()
+        .chain(f.fcd.as_ref())
+        {
             let _ = writeln!(out, "    {}", p.display());
         }
         out

@@ -74,7 +74,9 @@ impl Timeline {
                     }
                     EventKind::Recommendation { .. }
                     | EventKind::TaxiEnd { .. }
-                    | EventKind::Fallback { .. } => {}
+                    | EventKind::Fallback { .. }
+                    | EventKind::IdleStill { .. }
+                    | EventKind::IdleOnEdge { .. } => {}
                 }
             }
             let mut c: Counts = [0; 7];

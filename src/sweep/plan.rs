@@ -165,7 +165,7 @@ impl SweepRequest {
     }
 
     /// The note on `sumo`'s capped seeds, when the cap applied.
-    fn sumo_cap_note(&self, seeds: u64) -> String {
+    pub(crate) fn sumo_cap_note(&self, seeds: u64) -> String {
         let capped = self.strategies.iter().any(|s| s.is_sumo_dispatch())
             && self.sumo_large_seeds < seeds
             && self.fleets.iter().any(|&f| f >= self.sumo_large_fleet);
@@ -181,7 +181,7 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         }
     }
 
-    fn name(&self) -> String {
+    pub(crate) fn name(&self) -> String {
         self.sumocfg
             .file_stem()
             .and_then(|x| x.to_str())
@@ -194,15 +194,17 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
     pub fn sweep_markdown(&self, plan: &SweepPlan, rows: &[Row]) -> (String, String) {
         let t1 = table::table_i_markdown(rows, &self.strategies);
         let pass = table::passengers_markdown(rows, &self.strategies);
+        let fair = table::fairness_markdown(rows);
         let md = format!(
             "# Sweep: {}, {} s per run, {} seeds\n\n\
 ## Driver time to allocation (seconds), shaped like the paper's Table I\n\n{t1}\n\
-## Passengers\n\n{pass}\n## Notes\n\n{}{}",
+## Passengers\n\n{pass}\n## Fairness\n\n{fair}\n## Notes\n\n{}{}{}",
             self.name(),
             plan.end,
             plan.seeds,
             table::notes(plan.end, plan.seeds as usize),
-            self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs)
+            self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs),
+            table::FAIRNESS_NOTES
         );
         (md, format!("{t1}\n{pass}"))
     }
@@ -210,14 +212,16 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
     /// `table.md` of a comparison at one fleet; the table as printed too.
     pub fn compare_markdown(&self, plan: &SweepPlan, rows: &[Row]) -> (String, String) {
         let table = table::compare_markdown(rows);
+        let fair = table::fairness_markdown(rows);
         let md = format!(
-            "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Notes\n\n{}{}",
+            "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Fairness\n\n{fair}\n## Notes\n\n{}{}{}",
             self.name(),
             self.fleets.first().copied().unwrap_or(0),
             plan.end,
             plan.seeds,
             table::notes(plan.end, plan.seeds as usize),
-            self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs)
+            self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs),
+            table::FAIRNESS_NOTES
         );
         (md, table)
     }
