@@ -5,15 +5,13 @@
 use std::time::Instant;
 
 use crate::demand::{place_fleet, Demand};
-use crate::forecast::{Forecast, ForecastError, Forecaster, InitialState, Model, Params, TripEnds};
+use crate::forecast::{Forecast, ForecastError, Forecaster, InitialState, Model, Params};
 use crate::net::Network;
 use crate::path::{
-    Candidates, CostToGo, HazardTable, PathError, PathParams, PathSearch, Query, Recommendation,
-    Start, TaggedHazard, Tail,
+    CostToGo, HazardTable, PathError, PathSearch, Query, Recommendation, Start, TaggedHazard,
 };
-use crate::scenario::Scenario;
-use crate::scenario::Search;
-use crate::strategy::{trip_end_support, TRIP_END_SUPPORT};
+use crate::scenario::{Scenario, Search};
+use crate::strategy::{find_path, forecast_model, path_params};
 
 /// A forecast from the paper's initial condition: every driver idle at a node.
 pub struct Offline {
@@ -32,13 +30,7 @@ impl Offline {
         horizon: f64,
         dt: f64,
     ) -> Result<Offline, ForecastError> {
-        let (dests, p) = trip_end_support(demand.destination_probs(), TRIP_END_SUPPORT);
-        let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
-        let model = Model::new(
-            net,
-            demand.mu(),
-            TripEnds::shortest_paths(net, &free, dests, p)?,
-        );
+        let (model, _) = forecast_model(net, demand)?;
         let mut init = InitialState::empty(net);
         for t in place_fleet(demand, net, scenario.run.seed, drivers, 0.0) {
             init.p[net.edge(t.edge).from.ix()] += 1.0;
@@ -82,19 +74,7 @@ pub fn recommend(
     horizon: f64,
 ) -> Result<(Recommendation, f64), PathError> {
     let table = HazardTable::new(forecast, spec.hazard);
-    let params = PathParams {
-        epsilon: spec.epsilon,
-        tail: if spec.tail {
-            Tail::LastHazard { cap: horizon }
-        } else {
-            Tail::None
-        },
-        candidates: if spec.all_prefixes {
-            Candidates::AllPrefixes
-        } else {
-            Candidates::FullLength
-        },
-    };
+    let params = path_params(spec.epsilon, spec.tail, spec.all_prefixes, horizon);
     let q = Query {
         start: from,
         depth: spec.depth,
@@ -102,12 +82,11 @@ pub fn recommend(
     };
     let mut search = PathSearch::new();
     let started = Instant::now();
-    let rec = match spec.search {
-        Search::Exhaustive => search.exhaustive(net, &table, &params, &q)?,
-        Search::Beam(k) => {
-            let guide = CostToGo::new(net, &table, &params, spec.depth);
-            search.beam_guided(net, &table, &guide, &params, &q, k)?
-        }
+    // A single query pays for the beam's guide.
+    let guide = match spec.search {
+        Search::Exhaustive => CostToGo::default(),
+        Search::Beam(_) => CostToGo::new(net, &table, &params, spec.depth),
     };
+    let rec = find_path(&mut search, net, &table, &guide, &params, &q, spec.search)?;
     Ok((rec, started.elapsed().as_secs_f64()))
 }

@@ -20,7 +20,9 @@ pub use greedy::Greedy;
 pub use hotspot::HotspotGuided;
 pub use kind::{StrategyKind, UnknownStrategy};
 pub use random::RandomWalk;
-pub use wgc::{trip_end_support, Wgc, TRIP_END_SUPPORT};
+pub use wgc::{
+    find_path, forecast_model, path_params, trip_end_support, TripEndSupport, Wgc, TRIP_END_SUPPORT,
+};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

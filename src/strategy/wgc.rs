@@ -119,28 +119,66 @@ struct Plan {
     edges: Vec<EdgeIdx>,
 }
 
+/// The destinations the forecast keeps, with their probabilities (the paper's R).
+pub type TripEndSupport = (Vec<NodeIdx>, Vec<f64>);
+
+/// The forecast model on `net` at free-flow travel times, with the demand's
+/// abandonment rate and trip ends (at most [`TRIP_END_SUPPORT`] destinations);
+/// shared by WGC in the co-simulation and the offline commands.
+pub fn forecast_model(
+    net: &Network,
+    demand: &Demand,
+) -> Result<(Model, TripEndSupport), ForecastError> {
+    let (nodes, p) = trip_end_support(demand.destination_probs(), TRIP_END_SUPPORT);
+    let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+    let trip_ends = TripEnds::shortest_paths(net, &free, nodes.clone(), p.clone())?;
+    Ok((Model::new(net, demand.mu(), trip_ends), (nodes, p)))
+}
+
+/// The path evaluation WGC's settings ask for; `horizon` caps the tail.
+pub fn path_params(epsilon: f64, tail: bool, all_prefixes: bool, horizon: f64) -> PathParams {
+    PathParams {
+        epsilon,
+        tail: if tail {
+            Tail::LastHazard { cap: horizon }
+        } else {
+            Tail::None
+        },
+        candidates: if all_prefixes {
+            Candidates::AllPrefixes
+        } else {
+            Candidates::FullLength
+        },
+    }
+}
+
+/// The best path for `q` by the search `how` names: exhaustive, or beam search
+/// guided by `guide` (built for the same table and parameters).
+pub fn find_path(
+    search: &mut PathSearch,
+    net: &Network,
+    table: &HazardTable,
+    guide: &CostToGo,
+    params: &PathParams,
+    q: &Query,
+    how: Search,
+) -> Result<crate::path::Recommendation, PathError> {
+    match how {
+        Search::Exhaustive => search.exhaustive(net, table, params, q),
+        Search::Beam(k) => search.beam_guided(net, table, guide, params, q, k),
+    }
+}
+
 impl Wgc {
     pub fn new(params: &WgcParams, net: &Network, demand: &Demand) -> Result<Wgc, ForecastError> {
-        let (nodes, p) = trip_end_support(demand.destination_probs(), TRIP_END_SUPPORT);
-        let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
-        let trip_ends = TripEnds::shortest_paths(net, &free, nodes.clone(), p.clone())?;
-        let model = Model::new(net, demand.mu(), trip_ends);
+        let (model, dests) = forecast_model(net, demand)?;
         Ok(Wgc {
-            path_params: PathParams {
-                epsilon: params.epsilon,
-                tail: if params.tail {
-                    Tail::LastHazard {
-                        cap: params.horizon,
-                    }
-                } else {
-                    Tail::None
-                },
-                candidates: if params.all_prefixes {
-                    Candidates::AllPrefixes
-                } else {
-                    Candidates::FullLength
-                },
-            },
+            path_params: path_params(
+                params.epsilon,
+                params.tail,
+                params.all_prefixes,
+                params.horizon,
+            ),
             params: params.clone(),
             model,
             forecaster: Forecaster::new(),
@@ -149,7 +187,7 @@ impl Wgc {
             search: PathSearch::new(),
             t0: None,
             next_forecast: 0.0,
-            dests: (nodes, p),
+            dests,
             cost: StrategyCost::default(),
             plans: Vec::new(),
             carried: Vec::new(),
@@ -316,16 +354,15 @@ impl Wgc {
             depth: self.params.depth,
             start_time,
         };
-        let found = match self.params.search {
-            Search::Exhaustive => {
-                self.search
-                    .exhaustive(ctx.net, &self.table, &self.path_params, &q)
-            }
-            Search::Beam(k) => {
-                self.search
-                    .beam_guided(ctx.net, &self.table, &self.guide, &self.path_params, &q, k)
-            }
-        };
+        let found = find_path(
+            &mut self.search,
+            ctx.net,
+            &self.table,
+            &self.guide,
+            &self.path_params,
+            &q,
+            self.params.search,
+        );
         if let Ok(r) = &found {
             self.remember(taxi, at_edge, &r.edges);
         }
