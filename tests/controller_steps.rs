@@ -15,7 +15,7 @@ use wgc_sumo::metrics::{Settings, Summary};
 use wgc_sumo::net::Network;
 use wgc_sumo::scenario::{ControllerParams, EdgePick, Scenario};
 use wgc_sumo::strategy::{
-    Ask, AskReason, Observed, Recommendation, Replan, Snapshot, Strategy, StrategyCtx,
+    Ask, AskReason, Recommendation, Replan, Snapshot, SnapshotUse, Strategy, StrategyCtx,
     StrategyError, StrategyKind,
 };
 
@@ -55,9 +55,13 @@ impl Strategy for Scripted {
         self.failing_forecast
     }
 
-    fn observe(&mut self, _ctx: &StrategyCtx, snap: &Snapshot) -> Result<Observed, StrategyError> {
+    fn observe(
+        &mut self,
+        _ctx: &StrategyCtx,
+        snap: &Snapshot,
+    ) -> Result<SnapshotUse, StrategyError> {
         self.seen.borrow_mut().snapshots.push(snap.clone());
-        Ok(Observed::KeptPrevious {
+        Ok(SnapshotUse::KeptPrevious {
             why: "scripted: the forecast failed".into(),
         })
     }

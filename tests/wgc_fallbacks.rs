@@ -8,7 +8,9 @@ use wgc_sumo::cosim::TaxiIdx;
 use wgc_sumo::demand::Demand;
 use wgc_sumo::net::{EdgeIdx, Network};
 use wgc_sumo::scenario::Scenario;
-use wgc_sumo::strategy::{IdleAt, Observed, Snapshot, Strategy, StrategyCtx, StrategyError, Wgc};
+use wgc_sumo::strategy::{
+    IdleAt, Snapshot, SnapshotUse, Strategy, StrategyCtx, StrategyError, Wgc,
+};
 
 fn snapshot(net: &Network, time: f64, exit_after: f64) -> Snapshot {
     let ne = net.num_edges();
@@ -70,7 +72,7 @@ fn a_later_failed_forecast_keeps_the_previous_one() {
     let mut wgc = Wgc::new(&p, &net, &demand).unwrap();
     assert_eq!(
         wgc.observe(&ctx, &snapshot(&net, 1.0, 10.0)).unwrap(),
-        Observed::Used
+        SnapshotUse::Used
     );
     let before = wgc
         .recommend_one(&ctx, TaxiIdx(0), EdgeIdx(0), 5.0)
@@ -78,7 +80,7 @@ fn a_later_failed_forecast_keeps_the_previous_one() {
     assert!(!before.path.is_empty());
     // A taxi that leaves its edge at no known time: the forecast rejects it.
     match wgc.observe(&ctx, &snapshot(&net, 31.0, f64::NAN)).unwrap() {
-        Observed::KeptPrevious { why } => assert!(why.contains("t = 31"), "{why}"),
+        SnapshotUse::KeptPrevious { why } => assert!(why.contains("t = 31"), "{why}"),
         other => panic!("expected the previous forecast kept, got {other:?}"),
     }
     assert_eq!(wgc.cost().unwrap().forecasts, 1);

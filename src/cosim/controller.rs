@@ -24,7 +24,7 @@ use crate::events::{EventKind, EventLog, FallbackKind};
 use crate::net::paths::Dijkstra;
 use crate::net::Network;
 use crate::scenario::ControllerParams;
-use crate::strategy::{Observed, Strategy, StrategyCtx};
+use crate::strategy::{SnapshotUse, Strategy, StrategyCtx};
 
 /// Who matches passengers to taxis.
 pub enum Mode {
@@ -143,7 +143,7 @@ impl<'a> Controller<'a> {
             demand: self.demand,
             travel_time: &self.travel_time,
         };
-        if let Observed::KeptPrevious { why } = strategy.observe(&ctx, &snap)? {
+        if let SnapshotUse::KeptPrevious { why } = strategy.observe(&ctx, &snap)? {
             self.log.log(
                 now,
                 EventKind::Fallback {

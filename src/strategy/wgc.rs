@@ -27,7 +27,7 @@ use crate::path::{Candidates, CostToGo, HazardTable, PathParams, PathSearch, Que
 use crate::scenario::{Search, WgcParams};
 
 use super::{
-    one_by_one, Ask, IdleAt, Observed, Recommendation, Snapshot, Strategy, StrategyCost,
+    one_by_one, Ask, IdleAt, Recommendation, Snapshot, SnapshotUse, Strategy, StrategyCost,
     StrategyCtx, StrategyError, StrategyKind,
 };
 use crate::cosim::TaxiIdx;
@@ -406,17 +406,21 @@ impl Strategy for Wgc {
         self.t0.is_none() || now >= self.next_forecast
     }
 
-    fn observe(&mut self, ctx: &StrategyCtx, snap: &Snapshot) -> Result<Observed, StrategyError> {
+    fn observe(
+        &mut self,
+        ctx: &StrategyCtx,
+        snap: &Snapshot,
+    ) -> Result<SnapshotUse, StrategyError> {
         self.next_forecast = snap.time + self.params.forecast_period;
         // A forecast that fails keeps the previous one (counted by the controller);
         // without a previous one WGC cannot recommend at all.
         match self.forecast(ctx.net, ctx.demand, snap) {
-            Ok(()) => Ok(Observed::Used),
+            Ok(()) => Ok(SnapshotUse::Used),
             Err(source) if self.t0.is_none() => Err(StrategyError::FirstForecast {
                 time: snap.time,
                 source,
             }),
-            Err(e) => Ok(Observed::KeptPrevious {
+            Err(e) => Ok(SnapshotUse::KeptPrevious {
                 why: format!("forecast at t = {} s failed: {e}", snap.time),
             }),
         }
