@@ -323,3 +323,85 @@ impl SweepOutcome {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request() -> SweepRequest {
+        SweepRequest {
+            sumocfg: PathBuf::from("nets/grid10.sumocfg"),
+            backend: Backend::Traci,
+            scenario: Scenario::default(),
+            strategies: vec![StrategyKind::Wgc, StrategyKind::Sumo],
+            fleets: vec![100, 2000],
+            seeds: 3,
+            jobs: 2,
+            resume: false,
+            table_only: false,
+            end: Some(120.0),
+            dir: PathBuf::from("/sweep"),
+            sumo_large_fleet: 2000,
+            sumo_large_seeds: 1,
+            sumo_bin: None,
+            timeout: 60.0,
+            sumo_timeout: 3600.0,
+            progress: false,
+        }
+    }
+
+    #[test]
+    fn one_spec_per_fleet_seed_and_strategy_with_sumo_capped_at_large_fleets() {
+        let r = request();
+        let plan = r.plan().unwrap();
+        let ids: Vec<String> = plan.specs.iter().map(RunSpec::id).collect();
+        assert_eq!(
+            ids,
+            [
+                "wgc-n100-s1",
+                "sumo-n100-s1",
+                "wgc-n100-s2",
+                "sumo-n100-s2",
+                "wgc-n100-s3",
+                "sumo-n100-s3",
+                "wgc-n2000-s1",
+                "sumo-n2000-s1",
+                "wgc-n2000-s2",
+                "wgc-n2000-s3",
+            ]
+        );
+        for s in &plan.specs {
+            assert_eq!(s.end, 120.0);
+            assert_eq!(s.scenario.strategy.name, s.strategy);
+            assert_eq!(s.out_dir, PathBuf::from("/sweep/runs").join(s.id()));
+            let want = if s.strategy.is_sumo_dispatch() {
+                3600.0
+            } else {
+                60.0
+            };
+            assert_eq!(s.timeout, want);
+            assert!(s.sumocfg.is_absolute());
+        }
+        assert!(r
+            .sumo_cap_note(plan.seeds)
+            .contains("only 1 of the 3 seeds"));
+    }
+
+    #[test]
+    fn impossible_plans_name_the_flag() {
+        for (flag, change) in [
+            (
+                "--fleet",
+                (|r: &mut SweepRequest| r.fleets = vec![0]) as fn(&mut SweepRequest),
+            ),
+            ("--seeds", |r| r.seeds = 0),
+            ("-j", |r| r.jobs = 0),
+            ("--strategies", |r| r.strategies.clear()),
+        ] {
+            let mut r = request();
+            change(&mut r);
+            let e = r.plan().unwrap_err().to_string();
+            assert!(e.starts_with(flag), "{e}");
+        }
+    }
+}
