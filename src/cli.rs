@@ -110,6 +110,17 @@ pub struct RunArgs {
     /// With `--strategy sumo`: SUMO's idle algorithm (default stop).
     #[arg(long)]
     pub sumo_idle: Option<String>,
+    /// With `--strategy sumo`: SUMO's `--routing-algorithm` (default dijkstra; astar,
+    /// CH, CHWrapper, CCH; docs/sumo-dispatch.md).
+    #[arg(long)]
+    pub sumo_routing: Option<String>,
+    /// With `--strategy sumo`: `--device.taxi.dispatch-algorithm.params`
+    /// (`KEY:VALUE[,KEY:VALUE]`).
+    #[arg(long)]
+    pub sumo_dispatch_params: Option<String>,
+    /// With `--strategy sumo`: SUMO's `--device.rerouting.threads` (default 0).
+    #[arg(long)]
+    pub sumo_threads: Option<usize>,
     /// The sumo binary (else WGC_SUMO_BIN, SUMO_HOME, the project's .venv, PATH).
     #[arg(long)]
     pub sumo_bin: Option<PathBuf>,
@@ -128,6 +139,14 @@ pub struct RunArgs {
     /// Print the summary as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also write SUMO's FCD output (`fcd.xml`: every vehicle every step, with each
+    /// taxi's state); large (about 16 MB for 80 taxis over 240 s).
+    #[arg(long)]
+    pub fcd: bool,
+    /// Watch the run in sumo-gui, taxis coloured by state (`gui-settings.xml`); the
+    /// same seed gives the same events as without it (needs a display).
+    #[arg(long)]
+    pub gui: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -245,11 +264,16 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         sumo_dispatch: a.sumo_dispatch,
         sumo_dispatch_period: a.sumo_dispatch_period,
         sumo_idle: a.sumo_idle,
+        sumo_routing: a.sumo_routing,
+        sumo_dispatch_params: a.sumo_dispatch_params,
+        sumo_threads: a.sumo_threads,
         out: a.out,
         sumo_bin: a.sumo_bin,
         timeout: a.timeout,
         backend: a.backend,
         progress: !a.quiet,
+        fcd: a.fcd,
+        gui: a.gui,
         ..RunRequest::new(a.sumocfg.clone())
     };
     let cfg = req.resolve()?;
@@ -344,7 +368,8 @@ fn forecast_cmd(a: ForecastArgs) -> Result<()> {
 #[derive(Args, Debug)]
 pub struct SweepCommon {
     /// The SUMO configuration naming the network.
-    pub sumocfg: PathBuf,
+    #[arg(required_unless_present = "collect")]
+    pub sumocfg: Option<PathBuf>,
     /// traci or libsumo (one SUMO per run either way: each run is its own process).
     #[arg(long, default_value_t = Backend::Traci)]
     pub backend: Backend,
@@ -398,6 +423,51 @@ pub struct SweepCommon {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// SUMO's `--routing-algorithm` for the `sumo` strategy's runs (the scenario's
+    /// `[sumo] routing_algorithm` otherwise; `CCH` is several times faster at large
+    /// fleets, docs/sumo-dispatch.md).
+    #[arg(long)]
+    pub sumo_routing: Option<String>,
+    #[command(flatten)]
+    pub slurm: SlurmArgs,
+    /// Run nothing: rebuild the tables and plots of the sweep in DIR from its files
+    /// (sweep.json, specs, each run's result.json), e.g. after its Slurm jobs ran,
+    /// and say plainly which runs are missing and why.
+    #[arg(long, value_name = "DIR", conflicts_with_all = [
+        "sumocfg", "slurm", "resume", "table_only", "out", "end", "strategies"
+    ])]
+    pub collect: Option<PathBuf>,
+}
+
+/// The sweep as Slurm job arrays (docs/cluster.md).
+#[derive(Args, Debug)]
+pub struct SlurmArgs {
+    /// Do not run: write the specs and a Slurm job array script
+    /// (`<out>/slurm/NNN/job.sbatch`, one array task per run not yet finished nor
+    /// queued); `--submit` submits it. Collect with `sweep --collect <out>`.
+    #[arg(long, conflicts_with_all = ["resume", "table_only"])]
+    pub slurm: bool,
+    /// Submit the job array with sbatch (and say its job id).
+    #[arg(long, requires = "slurm")]
+    pub submit: bool,
+    /// The Slurm partition to run in.
+    #[arg(long, requires = "slurm")]
+    pub partition: Option<String>,
+    /// Time limit per run (Slurm's format: minutes, HH:MM:SS, D-HH:MM, ...).
+    #[arg(long, requires = "slurm")]
+    pub time: Option<String>,
+    /// At most this many runs at once (the array's `%K`; `-j` is for local sweeps).
+    #[arg(long, requires = "slurm")]
+    pub max_parallel: Option<usize>,
+    /// A further sbatch option for the script, one token, repeatable
+    /// (`--sbatch-arg=--account=abc --sbatch-arg=--mem=2G`).
+    #[arg(
+        long = "sbatch-arg",
+        value_name = "OPTION",
+        requires = "slurm",
+        allow_hyphen_values = true
+    )]
+    pub sbatch_args: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -470,19 +540,24 @@ impl SweepCommon {
         seeds: u64,
         default_dir: String,
     ) -> Result<sweep::SweepRequest> {
-        sumocfg::SumoCfg::read(&self.sumocfg)?;
+        let sumocfg = self.sumocfg()?;
+        sumocfg::SumoCfg::read(sumocfg)?;
         let dir = self
             .out
             .clone()
             .unwrap_or_else(|| PathBuf::from("out").join(default_dir));
         let dir =
             std::path::absolute(&dir).with_context(|| format!("bad --out {}", dir.display()))?;
-        let mut scenario = self.scenario.load(&self.sumocfg)?;
+        let mut scenario = self.scenario.load(sumocfg)?;
         if let Some(w) = self.warmup {
             scenario.run.warmup = w;
         }
+        if let Some(r) = &self.sumo_routing {
+            scenario.sumo.routing_algorithm = r.clone();
+            scenario.validate()?;
+        }
         Ok(sweep::SweepRequest {
-            sumocfg: self.sumocfg.clone(),
+            sumocfg: sumocfg.to_path_buf(),
             backend: self.backend,
             scenario,
             strategies: self.strategies.clone(),
@@ -502,19 +577,40 @@ impl SweepCommon {
         })
     }
 
+    fn sumocfg(&self) -> Result<&Path> {
+        self.sumocfg
+            .as_deref()
+            .context("a sweep needs the SUMO configuration (or --collect DIR)")
+    }
+
     fn stem(&self) -> String {
         self.sumocfg
-            .file_stem()
+            .as_deref()
+            .and_then(Path::file_stem)
             .and_then(|x| x.to_str())
             .unwrap_or("run")
             .to_string()
     }
 }
 
-/// Plans and runs a sweep or comparison, writes its tables with `tables`, prints
-/// them and what ran; fails when a run failed.
-fn sweep_and_tabulate(req: &sweep::SweepRequest, tables: sweep::Tables) -> Result<()> {
+/// Plans a sweep or comparison and writes its `sweep.json`; then runs it here, or
+/// writes (and submits) it as Slurm job arrays with `--slurm`.
+fn plan_and_start(c: &SweepCommon, req: &sweep::SweepRequest, tables: sweep::Tables) -> Result<()> {
     let plan = req.plan()?;
+    sweep::Manifest::new(req, &plan, tables, std::env::args().collect()).save(&req.dir)?;
+    if c.slurm.slurm {
+        return slurm_cmd(c, req, &plan);
+    }
+    sweep_and_tabulate(req, &plan, tables)
+}
+
+/// Runs a planned sweep or comparison, writes its tables with `tables`, prints
+/// them and what ran; fails when a run failed.
+fn sweep_and_tabulate(
+    req: &sweep::SweepRequest,
+    plan: &sweep::SweepPlan,
+    tables: sweep::Tables,
+) -> Result<()> {
     eprintln!(
         "wgc-sumo: {} runs, {} at a time, in {}",
         plan.specs.len(),
@@ -522,8 +618,9 @@ fn sweep_and_tabulate(req: &sweep::SweepRequest, tables: sweep::Tables) -> Resul
         req.dir.display()
     );
     let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
-    let (rows, outcome) = req.execute(&plan, exe)?;
-    let (files, shown) = req.write_tables(tables, &plan, &rows, &outcome)?;
+    let (rows, outcome) = req.execute(plan, exe)?;
+    let (mut files, shown) = req.write_tables(tables, plan, &rows, &outcome)?;
+    files.insert(0, req.write_report(tables, plan, &rows, &outcome)?);
     out(&format!("{shown}\n"))?;
     out(&outcome.report(&req.dir, &files))?;
     if !outcome.failed.is_empty() {
@@ -538,18 +635,76 @@ fn sweep_and_tabulate(req: &sweep::SweepRequest, tables: sweep::Tables) -> Resul
 
 fn sweep_cmd(a: SweepArgs) -> Result<()> {
     let c = &a.common;
+    if let Some(dir) = &c.collect {
+        return collect_cmd(dir);
+    }
     let req = c.request(a.fleet.clone(), a.seeds, format!("sweep-{}", c.stem()))?;
-    sweep_and_tabulate(&req, sweep::Tables::TableI)
+    plan_and_start(c, &req, sweep::Tables::TableI)
 }
 
 fn compare_cmd(a: CompareArgs) -> Result<()> {
     let c = &a.common;
+    if let Some(dir) = &c.collect {
+        return collect_cmd(dir);
+    }
     let req = c.request(
         vec![a.fleet],
         a.seeds,
         format!("compare-{}-n{}", c.stem(), a.fleet),
     )?;
-    sweep_and_tabulate(&req, sweep::Tables::Compare)
+    plan_and_start(c, &req, sweep::Tables::Compare)
+}
+
+/// `--slurm`: the specs and a job array for what is left to run; `--submit`
+/// submits it.
+fn slurm_cmd(c: &SweepCommon, req: &sweep::SweepRequest, plan: &sweep::SweepPlan) -> Result<()> {
+    use sweep::slurm;
+    let s = &c.slurm;
+    let mut child_args = Vec::new();
+    if let Some(b) = &c.sumo_bin {
+        let b = std::path::absolute(b)
+            .with_context(|| format!("cannot resolve --sumo-bin {}", b.display()))?;
+        child_args.push("--sumo-bin".into());
+        child_args.push(b.into_os_string());
+    }
+    let opts = slurm::SlurmOptions {
+        partition: s.partition.clone(),
+        time: s.time.clone(),
+        max_parallel: s.max_parallel,
+        extra: s.sbatch_args.clone(),
+        job_name: format!("wgc-sumo-{}", c.stem()),
+        exe: std::env::current_exe().context("cannot find this program for the job script")?,
+        child_args,
+        workdir: std::env::current_dir().context("cannot read the working directory")?,
+    };
+    let mut prep = slurm::prepare(&req.dir, &plan.specs, &opts, &slurm::Squeue)?;
+    if s.submit {
+        slurm::submit(&mut prep.batches)?;
+    }
+    out(&prep.report(&req.dir, plan.specs.len(), s.max_parallel))
+}
+
+/// `--collect DIR`: the tables from the runs that finished, made as a local
+/// sweep's `--table-only` makes them, and a plain account of the ones missing.
+fn collect_cmd(dir: &Path) -> Result<()> {
+    let dir =
+        std::path::absolute(dir).with_context(|| format!("bad --collect {}", dir.display()))?;
+    let got = sweep::collect(&dir, &sweep::slurm::Squeue)?;
+    let (req, plan) = got.manifest.tabulation(&dir, &got.specs);
+    let exe = std::env::current_exe().context("cannot find this program")?;
+    // Table-only: runs nothing, reads back the finished runs.
+    let (rows, outcome) = req.execute(&plan, exe)?;
+    sweep::collect::write_index(&dir, &got.records)?;
+    let kind = got.manifest.kind.into();
+    let (mut files, shown) = req.write_tables(kind, &plan, &rows, &outcome)?;
+    // The same page as a local sweep's: made from the same result files.
+    files.insert(0, req.write_report(kind, &plan, &rows, &outcome)?);
+    out(&format!("{shown}\n{}", got.report(&dir, &files)))?;
+    if got.missing.is_empty() {
+        return Ok(());
+    }
+    eprint!("{}", got.missing_report());
+    bail!("{}", got.retry_hint())
 }
 
 fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {

@@ -20,6 +20,7 @@ pub mod offline;
 pub mod output;
 pub mod path;
 pub mod plot;
+pub mod report;
 pub mod scenario;
 pub mod strategy;
 pub mod sweep;

@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
+use wgc_sumo::sweep::Metric;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -113,7 +115,7 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         assert!(summary.contains("\"requests\""), "{summary}");
     }
     let csv = read(&whole.join("table.csv"));
-    assert_eq!(csv.lines().count(), 1 + 4 * 8, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 4 * Metric::ALL.len(), "{csv}");
     assert!(csv.contains("random,20,alloc_mean_s,"), "{csv}");
     let md = read(&whole.join("table.md"));
     assert!(
@@ -178,6 +180,34 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
     assert!(
         stdout.contains("0 runs now, 8 already finished"),
         "{stdout}"
+    );
+
+    // `--collect` rebuilds the same tables and plots from the directory alone.
+    let charts = [
+        "alloc_mean_vs_fleet.svg",
+        "alloc_worst_vs_fleet.svg",
+        "alloc_mean_incl_open_vs_fleet.svg",
+    ];
+    let before_collect: Vec<String> = charts.iter().map(|f| read(&cut.join(f))).collect();
+    for f in ["table.md", "table.csv"].iter().chain(&charts) {
+        std::fs::remove_file(cut.join(f)).expect("remove a table");
+    }
+    let stdout = ok(&bin()
+        .arg("sweep")
+        .arg("--collect")
+        .arg(&cut)
+        .output()
+        .expect("wgc-sumo runs"));
+    assert!(stdout.contains("collected 8 of 8 runs"), "{stdout}");
+    assert_eq!(read(&cut.join("table.md")), md);
+    assert_eq!(read(&cut.join("table.csv")), csv);
+    for (f, svg) in charts.iter().zip(&before_collect) {
+        assert_eq!(&read(&cut.join(f)), svg, "{f}");
+    }
+    assert_eq!(
+        index_lines(&cut).len(),
+        8,
+        "runs.jsonl rewritten in spec order"
     );
 
     // run-spec on a sweep's spec file, written elsewhere, gives the same summary.
@@ -259,12 +289,18 @@ fn compare_tabulates_every_strategy_on_the_same_demand() {
         "{md}"
     );
     assert!(md.contains("Student t"), "{md}");
-    // Same demand per seed: both strategies saw the same requests.
-    let requests = |id: &str| read(&out.join("runs").join(id).join("requests.csv"));
+    // Same demand per seed: both strategies saw the same requests (the planned
+    // columns; their fates differ).
+    let requests = |id: &str| {
+        read(&out.join("runs").join(id).join("requests.csv"))
+            .lines()
+            .map(|l| l.splitn(8, ',').take(7).collect::<Vec<_>>().join(","))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(requests("random-n20-s1"), requests("sumo-n20-s1"));
     assert_ne!(requests("random-n20-s1"), requests("random-n20-s2"));
     let svg = read(&out.join("compare.svg"));
     assert!(svg.contains("<rect") && svg.contains("random") && svg.contains("sumo"));
     let csv = read(&out.join("table.csv"));
-    assert_eq!(csv.lines().count(), 1 + 2 * 8, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 2 * Metric::ALL.len(), "{csv}");
 }

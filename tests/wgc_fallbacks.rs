@@ -9,7 +9,7 @@ use wgc_sumo::demand::Demand;
 use wgc_sumo::net::{EdgeIdx, Network};
 use wgc_sumo::scenario::Scenario;
 use wgc_sumo::strategy::{
-    IdleAt, Observed, Snapshot, Stops, Strategy, StrategyCtx, StrategyError, Variant, Wgc,
+    IdleAt, Snapshot, SnapshotUse, Stops, Strategy, StrategyCtx, StrategyError, Variant, Wgc,
 };
 
 fn snapshot(net: &Network, time: f64, exit_after: f64) -> Snapshot {
@@ -72,7 +72,7 @@ fn a_later_failed_forecast_keeps_the_previous_one() {
     let mut wgc = Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default()).unwrap();
     assert_eq!(
         wgc.observe(&ctx, &snapshot(&net, 1.0, 10.0)).unwrap(),
-        Observed::Used
+        SnapshotUse::Used
     );
     let before = wgc
         .recommend_one(&ctx, TaxiIdx(0), EdgeIdx(0), 5.0)
@@ -80,7 +80,7 @@ fn a_later_failed_forecast_keeps_the_previous_one() {
     assert!(!before.path.is_empty());
     // A taxi that leaves its edge at no known time: the forecast rejects it.
     match wgc.observe(&ctx, &snapshot(&net, 31.0, f64::NAN)).unwrap() {
-        Observed::KeptPrevious { why } => assert!(why.contains("t = 31"), "{why}"),
+        SnapshotUse::KeptPrevious { why } => assert!(why.contains("t = 31"), "{why}"),
         other => panic!("expected the previous forecast kept, got {other:?}"),
     }
     assert_eq!(wgc.cost().unwrap().forecasts, 1);

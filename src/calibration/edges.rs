@@ -1,8 +1,8 @@
 //! The forecast's edges against SUMO's: per forecast, edge and minute of its
 //! horizon, the forecast's mean waiting passengers Q_e, mean idle drivers D_e and
-//! allocations, against the mean waiting passengers (from the events), the mean idle
-//! taxis (the controller's book, sampled) and the matches (from the events) in the
-//! same minute of simulated time. Errors by minute of the horizon show how fast the
+//! allocations, against the mean waiting passengers, the mean idle taxis (the
+//! events' `idle_edge` rows) and the matches, all from the events, in the same
+//! minute of simulated time. Errors by minute of the horizon show how fast the
 //! forecast decays; errors summed over each forecast's horizon, per edge, show where
 //! it is wrong.
 
@@ -10,9 +10,10 @@ use std::collections::HashMap;
 
 use serde::Serialize;
 
+use crate::cosim::idle::IDLE_SAMPLE_PERIOD;
 use crate::events::{Event, EventKind};
 use crate::metrics::Window;
-use crate::net::{EdgeIdx, Network};
+use crate::net::Network;
 
 /// What one forecast said, in bins of its horizon: `[b * ne + e]`, Q and D as means
 /// over the bin, A as the allocations (passengers matched) in it.
@@ -53,32 +54,32 @@ impl ForecastLog {
     }
 }
 
-/// Idle taxis per edge at one moment (the controller's book).
-#[derive(Debug, Clone, PartialEq)]
-pub struct IdleSample {
-    pub time: f64,
-    /// (edge, idle taxis), edges with at least one.
-    pub counts: Vec<(EdgeIdx, u32)>,
-}
-
-/// What SUMO did, per edge, in a form that answers any time window.
+/// What SUMO did, per edge, in a form that answers any time window: waiting
+/// passengers and matches from the events, idle taxis from their `idle_edge` rows
+/// (idle taxi-seconds per edge over each sampling period of the run, taken as
+/// spread evenly over it).
 #[derive(Debug, Clone)]
 pub struct ObservedEdges {
     ne: usize,
     /// Per edge, (time, waiting count from then on), ascending.
     waiting: Vec<Vec<(f64, f64)>>,
     matches: Vec<Vec<f64>>,
-    samples: Vec<IdleSample>,
+    /// The sampling periods `[start, end]`, ascending, and per period the idle
+    /// taxi-seconds of the edges that had any.
+    periods: Vec<(f64, f64)>,
+    idle: Vec<Vec<(usize, f64)>>,
 }
 
 impl ObservedEdges {
-    /// From a run's events and idle samples; edge ids are resolved on `net`.
-    pub fn new(net: &Network, events: &[Event], samples: Vec<IdleSample>) -> ObservedEdges {
+    /// From a run's events; edge ids are resolved on `net`.
+    pub fn new(net: &Network, events: &[Event]) -> ObservedEdges {
         let ne = net.num_edges();
         let mut order: Vec<&Event> = events.iter().collect();
         order.sort_by(|a, b| a.time.total_cmp(&b.time));
         let mut waiting: Vec<Vec<(f64, f64)>> = vec![Vec::new(); ne];
         let mut matches: Vec<Vec<f64>> = vec![Vec::new(); ne];
+        let mut periods: Vec<(f64, f64)> = Vec::new();
+        let mut idle: Vec<Vec<(usize, f64)>> = Vec::new();
         let mut level = vec![0.0f64; ne];
         // Waiting persons: their edge, until a match, a pickup or abandonment.
         let mut at: HashMap<&str, usize> = HashMap::new();
@@ -118,17 +119,36 @@ impl ObservedEdges {
                         change(e, t, -1.0, &mut level);
                     }
                 }
+                EventKind::IdleOnEdge {
+                    edge, idle: secs, ..
+                } => {
+                    // A new period at each new time; it began where the last ended
+                    // (at most one sampling period before).
+                    if periods.last().map_or(true, |p| p.1 != t) {
+                        let start = periods.last().map_or(0.0, |p| p.1);
+                        let start = start.max(t - IDLE_SAMPLE_PERIOD);
+                        periods.push((start, t));
+                        idle.push(Vec::new());
+                    }
+                    if let (Some(&e), Some(v)) = (ids.get(edge.as_str()), idle.last_mut()) {
+                        v.push((e, *secs));
+                    }
+                }
                 _ => {}
             }
         }
-        let mut samples = samples;
-        samples.sort_by(|a, b| a.time.total_cmp(&b.time));
         ObservedEdges {
             ne,
             waiting,
             matches,
-            samples,
+            periods,
+            idle,
         }
+    }
+
+    /// Whether the run sampled idle taxis at all (runs before the sampler did not).
+    pub fn has_idle(&self) -> bool {
+        !self.periods.is_empty()
     }
 
     /// Mean waiting passengers on each edge over `[a, b)`, into `out`.
@@ -159,26 +179,31 @@ impl ObservedEdges {
         }
     }
 
-    /// Mean idle taxis over the samples in `[a, b)`; `false` when none falls in it.
+    /// Mean idle taxis over `[a, b)`, each period's taxi-seconds spread evenly over
+    /// it; `false` unless sampled periods cover the window.
     fn idle_mean(&self, a: f64, b: f64, out: &mut [f64]) -> bool {
         out.fill(0.0);
-        let lo = self.samples.partition_point(|s| s.time < a);
-        let hi = self.samples.partition_point(|s| s.time < b);
-        if hi == lo {
-            return false;
-        }
-        for s in &self.samples[lo..hi] {
-            for &(e, c) in &s.counts {
-                out[e.ix()] += c as f64;
+        let mut covered = 0.0;
+        for (k, &(s, e)) in self.periods.iter().enumerate() {
+            let overlap = (e.min(b) - s.max(a)).max(0.0);
+            if overlap <= 0.0 || e <= s {
+                continue;
+            }
+            covered += overlap;
+            let share = overlap / (e - s);
+            for &(edge, secs) in &self.idle[k] {
+                out[edge] += secs * share;
             }
         }
-        let n = (hi - lo) as f64;
-        out.iter_mut().for_each(|x| *x /= n);
+        if covered < 0.99 * (b - a) {
+            return false;
+        }
+        out.iter_mut().for_each(|x| *x /= b - a);
         true
     }
 
-    /// (mean idle taxis, mean waiting, matches) per edge in `[a, b)`; `None` without
-    /// an idle sample in it.
+    /// (mean idle taxis, mean waiting, matches) per edge in `[a, b)`; `None` when
+    /// idle taxis were not sampled over it.
     pub fn window(&self, a: f64, b: f64) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
         let mut d = vec![0.0; self.ne];
         if !self.idle_mean(a, b, &mut d) {
@@ -445,6 +470,13 @@ mod tests {
             patience: 100.0,
         }
     }
+    fn idle_on(e: &str, secs: f64) -> EventKind {
+        EventKind::IdleOnEdge {
+            edge: e.into(),
+            idle: secs,
+            still: 0.0,
+        }
+    }
     fn matched(p: &str, e: &str) -> EventKind {
         EventKind::Match {
             taxi: "t".into(),
@@ -463,6 +495,8 @@ mod tests {
             ev(10.0, request("p0", &e0)),
             ev(20.0, request("p1", &e0)),
             ev(40.0, matched("p0", &e0)),
+            // 90 idle taxi-seconds on edge 0 over [0, 60]: 1.5 taxis on average.
+            ev(60.0, idle_on(&e0, 90.0)),
             ev(
                 70.0,
                 EventKind::Abandon {
@@ -470,26 +504,21 @@ mod tests {
                     edge: e0.clone(),
                 },
             ),
+            ev(120.0, idle_on(&e0, 30.0)),
         ];
-        let samples = vec![
-            IdleSample {
-                time: 0.0,
-                counts: vec![(EdgeIdx(0), 2)],
-            },
-            IdleSample {
-                time: 30.0,
-                counts: vec![(EdgeIdx(0), 1)],
-            },
-        ];
-        let obs = ObservedEdges::new(&net, &events, samples);
+        let obs = ObservedEdges::new(&net, &events);
         let (d, q, m) = obs.window(0.0, 60.0).unwrap();
         // Waiting: 1 on [10, 20), 2 on [20, 40), 1 on [40, 60): 10 + 40 + 20 = 70 / 60.
         assert!((q[0] - 70.0 / 60.0).abs() < 1e-12);
         assert_eq!(m[0], 1.0);
         assert!((d[0] - 1.5).abs() < 1e-12);
         assert_eq!(q[1], 0.0);
-        // [60, 120): no idle sample, no window.
-        assert!(obs.window(60.0, 120.0).is_none());
+        // A window across two periods takes each period's share: [30, 90) holds half
+        // of 90 and half of 30 taxi-seconds, 60 / 60 s.
+        let (d, _, _) = obs.window(30.0, 90.0).unwrap();
+        assert!((d[0] - 1.0).abs() < 1e-12);
+        // Past the last period: no idle data, no window.
+        assert!(obs.window(120.0, 180.0).is_none());
     }
 
     #[test]
@@ -499,12 +528,12 @@ mod tests {
         let e0 = net.edges()[0].id.clone();
         // One passenger waits on edge 0 all minute and is matched at its end; one
         // taxi idle on edge 0.
-        let events = vec![ev(0.0, request("p0", &e0)), ev(59.5, matched("p0", &e0))];
-        let samples = vec![IdleSample {
-            time: 0.0,
-            counts: vec![(EdgeIdx(0), 1)],
-        }];
-        let obs = ObservedEdges::new(&net, &events, samples);
+        let events = vec![
+            ev(0.0, request("p0", &e0)),
+            ev(59.5, matched("p0", &e0)),
+            ev(60.0, idle_on(&e0, 60.0)),
+        ];
+        let obs = ObservedEdges::new(&net, &events);
         let mut log = ForecastLog::new(ne, 60.0, 2);
         let mut q = vec![0.0f32; 2 * ne];
         let mut d = vec![0.0f32; 2 * ne];
@@ -548,13 +577,10 @@ mod tests {
                 events.push(ev(t, request(&format!("q{k}"), &e0)));
             }
         }
-        let samples: Vec<IdleSample> = (0..3)
-            .map(|m| IdleSample {
-                time: m as f64 * 60.0,
-                counts: vec![(EdgeIdx(0), 2)],
-            })
-            .collect();
-        let obs = ObservedEdges::new(&net, &events, samples);
+        for m in 1..=3 {
+            events.push(ev(m as f64 * 60.0, idle_on(&e0, 120.0)));
+        }
+        let obs = ObservedEdges::new(&net, &events);
         let mut log = ForecastLog::new(ne, 60.0, 1);
         for m in 0..3 {
             log.forecasts.push(ForecastBins {

@@ -9,10 +9,11 @@
 //!   minute of the horizon and per edge; a matching kernel fitted to SUMO.
 //!
 //! A WGC run logs what it needs ([`CalibrationLog`]: every prediction, every
-//! forecast binned per edge and minute) and the run samples idle taxis per edge;
-//! [`RunCalibration::compute`] is a pure function of those and the events. The files
-//! (`predictions.csv`, `idle.csv`, `forecast-bins.csv`) let `wgc-sumo calibrate`
-//! redo it on a finished run; [`write_report`] writes the tables and pictures.
+//! forecast binned per edge and minute); SUMO's side is in the events (requests,
+//! matches, and the `idle_edge` rows of idle taxi-seconds per edge).
+//! [`RunCalibration::compute`] is a pure function of those. The files
+//! (`predictions.csv`, `forecast-bins.csv`) let `wgc-sumo calibrate` redo it on a
+//! finished run; [`write_report`] writes the tables and pictures.
 
 pub mod edges;
 pub mod recommendations;
@@ -25,8 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 pub use edges::{
-    compare, fit_kernels, EdgeCalibration, ForecastBins, ForecastLog, IdleSample, KernelFits,
-    ObservedEdges,
+    compare, fit_kernels, EdgeCalibration, ForecastBins, ForecastLog, KernelFits, ObservedEdges,
 };
 pub use recommendations::{calibrate, outcomes, Outcome, Prediction, RecCalibration};
 pub use rundir::{calibrate_dir, CalibrateReport};
@@ -40,11 +40,8 @@ use crate::plot::{EdgeMap, LineChart, MapLayer, Series};
 pub const DEFAULT_HORIZON: f64 = 300.0;
 /// Width of the edge-level bins, seconds.
 pub const BIN: f64 = 60.0;
-/// Seconds between samples of the idle taxis per edge.
-pub const SAMPLE_EVERY: f64 = 10.0;
 
 pub const PREDICTIONS_FILE: &str = "predictions.csv";
-pub const IDLE_FILE: &str = "idle.csv";
 pub const FORECAST_BINS_FILE: &str = "forecast-bins.csv";
 pub const REPORT_DIR: &str = "calibration";
 
@@ -87,12 +84,11 @@ impl RunCalibration {
         predictions: &[Prediction],
         horizon: f64,
         forecasts: Option<&ForecastLog>,
-        samples: Vec<IdleSample>,
         window: Window,
     ) -> (RunCalibration, Vec<Outcome>, Option<ObservedEdges>) {
         let (outs, early) = outcomes(predictions, events, window, horizon);
         let recs = calibrate(&outs, early, horizon);
-        let obs = (!samples.is_empty()).then(|| ObservedEdges::new(net, events, samples));
+        let obs = Some(ObservedEdges::new(net, events)).filter(ObservedEdges::has_idle);
         let edges = match (forecasts, &obs) {
             (Some(f), Some(o)) if !f.forecasts.is_empty() => Some(compare(f, o, window)),
             _ => None,
@@ -250,50 +246,6 @@ pub fn predictions_from_events(events: &[Event]) -> Vec<Prediction> {
             _ => None,
         })
         .collect()
-}
-
-const IDLE_HEADER: &str = "time,edge,idle";
-
-/// `idle.csv`: idle taxis per edge at each sample (edges with none left out).
-pub fn idle_csv(net: &Network, samples: &[IdleSample]) -> String {
-    let mut s = format!("{IDLE_HEADER}\n");
-    for x in samples {
-        // A sample with no idle taxi still marks the time as sampled.
-        if x.counts.is_empty() {
-            let _ = writeln!(s, "{},,0", x.time);
-        }
-        for &(e, c) in &x.counts {
-            let _ = writeln!(s, "{},{},{c}", x.time, net.edge(e).id);
-        }
-    }
-    s
-}
-
-pub fn read_idle(path: &Path, net: &Network) -> Result<Vec<IdleSample>, CalibrationError> {
-    let mut out: Vec<IdleSample> = Vec::new();
-    for (line, f) in rows(path, IDLE_HEADER)? {
-        let time: f64 = field(path, line, &f, 0, "time")?;
-        if out.last().map_or(true, |s| s.time != time) {
-            out.push(IdleSample {
-                time,
-                counts: Vec::new(),
-            });
-        }
-        let id = f.get(1).map_or("", String::as_str);
-        if id.is_empty() {
-            continue;
-        }
-        let e = net.edge_by_id(id).map_err(|_| CalibrationError::Parse {
-            path: path.to_path_buf(),
-            line,
-            message: format!("edge {id:?} is not in the network"),
-        })?;
-        let c: u32 = field(path, line, &f, 2, "idle")?;
-        if let Some(s) = out.last_mut() {
-            s.counts.push((e, c));
-        }
-    }
-    Ok(out)
 }
 
 const BINS_HEADER: &str = "t0,bin_seconds,bin,edge,q,d,a,tau,servable";

@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use super::{
-    predictions_from_events, read_forecast_bins, read_idle, read_predictions, write_report,
-    CalibrationError, RunCalibration, FORECAST_BINS_FILE, IDLE_FILE, PREDICTIONS_FILE,
+    predictions_from_events, read_forecast_bins, read_predictions, write_report, CalibrationError,
+    RunCalibration, FORECAST_BINS_FILE, PREDICTIONS_FILE,
 };
 use crate::metrics::Window;
 use crate::net::Network;
@@ -23,9 +23,8 @@ pub struct CalibrateReport {
 }
 
 /// Reads the run in `dir` (its `summary.json` for the window, `replay.sumocfg` for
-/// the network, `events.csv`, and `predictions.csv`, `idle.csv`,
-/// `forecast-bins.csv` when present), computes the calibration and writes the
-/// report into `out`. Without `predictions.csv` the events' E[T_alloc] are taken as
+/// the network, `events.csv`, and `predictions.csv` and `forecast-bins.csv` when
+/// present), computes the calibration and writes the report into `out`. Without `predictions.csv` the events' E[T_alloc] are taken as
 /// predictions of E[min(T, horizon)].
 pub fn calibrate_dir(
     dir: &Path,
@@ -84,12 +83,6 @@ pub fn calibrate_dir(
             dir: dir.to_path_buf(),
         });
     }
-    let idle_file = dir.join(IDLE_FILE);
-    let samples = if idle_file.exists() {
-        read_idle(&idle_file, &net)?
-    } else {
-        Vec::new()
-    };
     let bins_file = dir.join(FORECAST_BINS_FILE);
     let bins = if bins_file.exists() {
         Some(read_forecast_bins(&bins_file, &net)?)
@@ -100,15 +93,8 @@ pub fn calibrate_dir(
         from: warmup,
         to: end,
     };
-    let (calibration, outs, _) = RunCalibration::compute(
-        &net,
-        &events,
-        &preds,
-        horizon,
-        bins.as_ref(),
-        samples,
-        window,
-    );
+    let (calibration, outs, _) =
+        RunCalibration::compute(&net, &events, &preds, horizon, bins.as_ref(), window);
     let files = write_report(out, &net, &calibration, &outs, &strategy)?;
     Ok(CalibrateReport {
         dir: dir.to_path_buf(),
@@ -197,7 +183,7 @@ impl CalibrateReport {
                 }
             }
             None => wl(format!(
-                "  edges: not compared (the run has no {IDLE_FILE} and {FORECAST_BINS_FILE}: run with [run] log_forecast = true)"
+                "  edges: not compared (the run has no {FORECAST_BINS_FILE}: run with [run] log_forecast = true)"
             )),
         }
         if let Some(k) = &c.kernel {

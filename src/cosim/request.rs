@@ -28,6 +28,9 @@ pub struct RunRequest {
     pub sumo_dispatch: Option<String>,
     pub sumo_dispatch_period: Option<f64>,
     pub sumo_idle: Option<String>,
+    pub sumo_routing: Option<String>,
+    pub sumo_dispatch_params: Option<String>,
+    pub sumo_threads: Option<usize>,
     /// Default: `out/<sumocfg stem>-<strategy>-n<fleet>-s<seed>`.
     pub out: Option<PathBuf>,
     pub sumo_bin: Option<PathBuf>,
@@ -36,6 +39,10 @@ pub struct RunRequest {
     pub timeout: Option<f64>,
     pub backend: Backend,
     pub progress: bool,
+    /// Write SUMO's FCD output (`--fcd`).
+    pub fcd: bool,
+    /// Watch the run in sumo-gui (`--gui`).
+    pub gui: bool,
 }
 
 impl RunRequest {
@@ -52,11 +59,16 @@ impl RunRequest {
             sumo_dispatch: None,
             sumo_dispatch_period: None,
             sumo_idle: None,
+            sumo_routing: None,
+            sumo_dispatch_params: None,
+            sumo_threads: None,
             out: None,
             sumo_bin: None,
             timeout: None,
             backend: Backend::Traci,
             progress: false,
+            fcd: false,
+            gui: false,
         }
     }
 
@@ -83,6 +95,15 @@ impl RunRequest {
         }
         if let Some(i) = self.sumo_idle {
             s.sumo.idle_algorithm = i;
+        }
+        if let Some(r) = self.sumo_routing {
+            s.sumo.routing_algorithm = r;
+        }
+        if let Some(p) = self.sumo_dispatch_params {
+            s.sumo.dispatch_params = p;
+        }
+        if let Some(t) = self.sumo_threads {
+            s.sumo.routing_threads = t;
         }
         let strategy = self.strategy.unwrap_or(s.strategy.name);
         s.validate()?;
@@ -122,6 +143,8 @@ impl RunRequest {
             progress: self.progress,
             read_timeout: Duration::from_secs_f64(timeout),
             backend: self.backend,
+            fcd: self.fcd,
+            gui: self.gui,
         })
     }
 }

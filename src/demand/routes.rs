@@ -25,6 +25,9 @@ pub struct RouteFiles {
     pub persons: PathBuf,
     pub requests: PathBuf,
     pub replay: PathBuf,
+    /// sumo-gui's view for the replay (taxis coloured by state); `replay.sumocfg`
+    /// names it, and SUMO refuses a configuration whose settings file is missing.
+    pub gui_settings: PathBuf,
 }
 
 fn write(path: &Path, text: &str) -> Result<(), DemandError> {
@@ -124,7 +127,8 @@ pub fn requests_csv(net: &Network, requests: &[Request]) -> String {
 }
 
 /// A SUMO configuration that replays the run's demand under SUMO's own dispatch
-/// (the scenario's `[sumo]` settings) and writes `replay-tripinfo.xml`. The net is
+/// (the scenario's `[sumo]` settings) and writes `replay-tripinfo.xml`; sumo-gui
+/// colours its taxis by state with the run's `gui-settings.xml`. The net is
 /// named by absolute path, the route files relative to the configuration.
 pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
     let r = &scenario.run;
@@ -146,8 +150,14 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
     <taxi_device>
         <device.taxi.dispatch-algorithm value="{alg}"/>
         <device.taxi.dispatch-period value="{period}"/>
-        <device.taxi.idle-algorithm value="{idle}"/>
+        <device.taxi.idle-algorithm value="{idle}"/>{params}
     </taxi_device>
+    <routing>
+        <routing-algorithm value="{router}"/>{threads}
+    </routing>
+    <gui_only>
+        <gui-settings-file value="gui-settings.xml"/>
+    </gui_only>
     <output>
         <tripinfo-output value="replay-tripinfo.xml"/>
         <tripinfo-output.write-unfinished value="true"/>
@@ -163,11 +173,28 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
         alg = escape(d.dispatch_algorithm.as_str()),
         period = d.dispatch_period,
         idle = escape(d.idle_algorithm.as_str()),
+        params = if d.dispatch_params.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "\n        <device.taxi.dispatch-algorithm.params value=\"{}\"/>",
+                escape(d.dispatch_params.as_str())
+            )
+        },
+        router = escape(d.routing_algorithm.as_str()),
+        threads = if d.routing_threads == 0 {
+            String::new()
+        } else {
+            format!(
+                "\n        <device.rerouting.threads value=\"{}\"/>",
+                d.routing_threads
+            )
+        },
         seed = r.seed,
     )
 }
 
-/// Writes the four files into `dir` (created if missing). `net_path` is the network
+/// Writes the five files into `dir` (created if missing). `net_path` is the network
 /// file the run uses; it must exist.
 pub fn write_all(
     dir: &Path,
@@ -190,10 +217,15 @@ pub fn write_all(
         persons: dir.join(PERSONS_FILE),
         requests: dir.join(REQUESTS_FILE),
         replay: dir.join(REPLAY_FILE),
+        gui_settings: dir.join(crate::output::gui::GUI_SETTINGS_FILE),
     };
     write(&files.taxis, &taxis_xml(net, scenario, fleet))?;
     write(&files.persons, &persons_xml(net, requests))?;
     write(&files.requests, &requests_csv(net, requests))?;
     write(&files.replay, &replay_sumocfg(&abs_net, scenario))?;
+    write(
+        &files.gui_settings,
+        &crate::output::gui::gui_settings_xml(None),
+    )?;
     Ok(files)
 }

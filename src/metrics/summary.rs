@@ -4,6 +4,9 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 
 use serde::Serialize;
 
+use super::drivers::driver_rows;
+use super::fairness::Fairness;
+use super::requests::request_fates;
 use super::stats::{ser_f64, ser_opt_f64, Spread};
 use super::MetricsError;
 use crate::events::{Event, EventKind, FallbackKind};
@@ -29,6 +32,9 @@ pub struct Settings {
     #[serde(serialize_with = "ser_f64")]
     pub sumo_dispatch_period: f64,
     pub sumo_idle: String,
+    /// The hotspot edges of the demand (ids, sorted): the passengers' areas in
+    /// [`Fairness`].
+    pub hotspots: Vec<String>,
     /// Anything else worth recording (strategy parameters, ...), sorted by key.
     pub extra: BTreeMap<String, String>,
 }
@@ -42,6 +48,12 @@ pub struct DriverStats {
     pub time_to_allocation: Spread,
     /// Idle intervals open at the end, seconds (lower bounds).
     pub censored: Spread,
+    /// Idle seconds of all taxis (open spells to the end), and of them standing
+    /// still; equal to the sums over `drivers.csv`.
+    #[serde(serialize_with = "ser_f64")]
+    pub idle_total_s: f64,
+    #[serde(serialize_with = "ser_f64")]
+    pub idle_still_s: f64,
 }
 
 /// Where every request ended up. Each is in exactly one of delivered, in_vehicle,
@@ -215,6 +227,8 @@ pub struct Summary {
     pub recommendations: usize,
     /// Fallbacks in the whole run.
     pub fallbacks: FallbackStats,
+    /// Who gained: drivers' earnings and idle time, passengers by area.
+    pub fairness: Fairness,
     /// The demand bound in the same window (`crate::bound`), when it was computed.
     pub bound: Option<crate::bound::BoundStats>,
     /// With a warm-up: the same statistics over `[0, end - warmup]`, as a run of that
@@ -496,6 +510,7 @@ impl Summary {
                     let x = taxis.entry(taxi.clone()).or_default();
                     x.last_odometer = x.last_odometer.max(*odometer);
                 }
+                EventKind::IdleStill { .. } | EventKind::IdleOnEdge { .. } => {}
             }
         }
 
@@ -530,12 +545,17 @@ impl Summary {
         let [delivered, in_vehicle, assigned, waiting, abandoned] = counts;
         let served = delivered + in_vehicle;
         let empty_km = (total_m - occupied_m).max(0.0) / 1000.0;
+        let rows = driver_rows(events, end);
+        let fates = request_fates(events);
+        let fairness = Fairness::of(&rows, &fates, &settings.hotspots);
         Ok(Summary {
             settings,
             window,
             drivers: DriverStats {
                 time_to_allocation: Spread::of(alloc),
                 censored: Spread::of(censored),
+                idle_total_s: rows.iter().map(|r| r.idle_s).sum(),
+                idle_still_s: rows.iter().map(|r| r.idle_still_s).sum(),
             },
             passengers: PassengerStats {
                 requests: counted.len(),
@@ -561,6 +581,7 @@ impl Summary {
                 dispatch_attempts: matches + fallbacks.dispatch_refused,
                 ..fallbacks
             },
+            fairness,
             bound: None,
             no_warmup: None,
             calibration: None,

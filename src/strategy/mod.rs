@@ -12,27 +12,126 @@
 
 mod greedy;
 mod hotspot;
-mod kind;
 mod random;
 mod wgc;
 
 pub use greedy::Greedy;
 pub use hotspot::HotspotGuided;
-pub use kind::{StrategyKind, UnknownStrategy};
 pub use random::RandomWalk;
 pub use wgc::{
-    for_kind as wgc_for_kind, paper_strategy, servable_share, trip_end_support, Stops, Variant,
-    Wgc, TRIP_END_SUPPORT,
+    find_path, for_kind as wgc_for_kind, forecast_model, paper_strategy, path_params,
+    servable_share, trip_end_support, Stops, TripEndSupport, Variant, Wgc, TRIP_END_SUPPORT,
 };
+
+use std::fmt;
+use std::str::FromStr;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 use crate::cosim::TaxiIdx;
 use crate::demand::Demand;
 use crate::forecast::ForecastError;
 use crate::net::{EdgeIdx, Network, NodeIdx};
 use crate::scenario::{CruiseParams, Scenario};
+
+/// Who decides where idle taxis go (and, for `Sumo`, who matches them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "&'static str")]
+pub enum StrategyKind {
+    /// Wise Goose Chase, the improved model (docs/validity.md).
+    Wgc,
+    /// Wise Goose Chase as the paper states it (its kernel, hazard and Algorithm 1
+    /// with the documented minimal fixes, no claims).
+    WgcPaper,
+    /// A uniformly random turn at every junction.
+    Random,
+    /// The outgoing edge with the highest arrival rate.
+    Greedy,
+    /// The fastest way to the nearest hotspot, then circling through hotspots.
+    Hotspot,
+    /// SUMO's own taxi dispatch; the controller only watches.
+    Sumo,
+}
+
+impl StrategyKind {
+    /// Every strategy, in the order commands list them.
+    pub const ALL: [StrategyKind; 6] = [
+        StrategyKind::Wgc,
+        StrategyKind::WgcPaper,
+        StrategyKind::Random,
+        StrategyKind::Greedy,
+        StrategyKind::Hotspot,
+        StrategyKind::Sumo,
+    ];
+
+    /// The name on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            StrategyKind::Wgc => "wgc",
+            StrategyKind::WgcPaper => "wgc-paper",
+            StrategyKind::Random => "random",
+            StrategyKind::Greedy => "greedy",
+            StrategyKind::Hotspot => "hotspot",
+            StrategyKind::Sumo => "sumo",
+        }
+    }
+
+    /// `wgc, wgc-paper, random, greedy, hotspot, sumo`, for messages.
+    pub fn names() -> String {
+        let names: Vec<&str> = Self::ALL.iter().map(|k| k.name()).collect();
+        names.join(", ")
+    }
+
+    /// One of the two WGCs.
+    pub fn is_wgc(self) -> bool {
+        matches!(self, StrategyKind::Wgc | StrategyKind::WgcPaper)
+    }
+
+    /// SUMO dispatches (no cruising strategy, no en-route matching by the controller).
+    pub fn is_sumo_dispatch(self) -> bool {
+        self == StrategyKind::Sumo
+    }
+}
+
+impl fmt::Display for StrategyKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is not a strategy.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown strategy {name:?}; choose one of {}", StrategyKind::names())]
+pub struct UnknownStrategy {
+    pub name: String,
+}
+
+impl FromStr for StrategyKind {
+    type Err = UnknownStrategy;
+    fn from_str(s: &str) -> Result<Self, UnknownStrategy> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| UnknownStrategy {
+                name: s.to_string(),
+            })
+    }
+}
+
+impl TryFrom<String> for StrategyKind {
+    type Error = UnknownStrategy;
+    fn try_from(s: String) -> Result<Self, UnknownStrategy> {
+        s.parse()
+    }
+}
+
+impl From<StrategyKind> for &'static str {
+    fn from(k: StrategyKind) -> &'static str {
+        k.name()
+    }
+}
 
 /// What every strategy may read: the network, the demand model, and the
 /// controller's current travel time per edge (free flow until a snapshot has
@@ -83,7 +182,7 @@ pub struct IdleAt {
 
 /// What a strategy made of a [`Snapshot`].
 #[derive(Debug, Clone, PartialEq)]
-pub enum Observed {
+pub enum SnapshotUse {
     /// Taken in (a forecast made, or nothing to do).
     Used,
     /// It could not be used (a forecast failed); the strategy goes on with what it
@@ -169,7 +268,7 @@ pub struct StrategyCost {
 /// order: [`Strategy::wants_snapshot`] and [`Strategy::observe`] (when it wants
 /// one), [`Strategy::replan`], then [`Strategy::recommend`] once with every taxi
 /// that asks in the step. An `Err` ends the run; a fallback the strategy can
-/// survive is an [`Observed::KeptPrevious`] or an empty [`Recommendation`].
+/// survive is a [`SnapshotUse::KeptPrevious`] or an empty [`Recommendation`].
 pub trait Strategy {
     fn kind(&self) -> StrategyKind;
 
@@ -180,8 +279,12 @@ pub trait Strategy {
     }
 
     /// The estimated state, at the times the strategy asked for.
-    fn observe(&mut self, _ctx: &StrategyCtx, _snap: &Snapshot) -> Result<Observed, StrategyError> {
-        Ok(Observed::Used)
+    fn observe(
+        &mut self,
+        _ctx: &StrategyCtx,
+        _snap: &Snapshot,
+    ) -> Result<SnapshotUse, StrategyError> {
+        Ok(SnapshotUse::Used)
     }
 
     /// Whether idle taxis still on a path should ask again now.
@@ -375,4 +478,27 @@ pub fn is_valid_path(net: &Network, at: EdgeIdx, path: &[EdgeIdx]) -> bool {
         cur = e;
     }
     true
+}
+
+#[cfg(test)]
+mod kind_tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_unknown_ones_list_the_choices() {
+        for k in StrategyKind::ALL {
+            assert_eq!(k.name().parse::<StrategyKind>(), Ok(k));
+            assert_eq!(k.to_string(), k.name());
+            let json = serde_json::to_string(&k).unwrap();
+            assert_eq!(json, format!("\"{}\"", k.name()));
+            assert_eq!(serde_json::from_str::<StrategyKind>(&json).unwrap(), k);
+        }
+        let e = "teleport".parse::<StrategyKind>().unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "unknown strategy \"teleport\"; choose one of wgc, wgc-paper, random, greedy, hotspot, sumo"
+        );
+        let e = serde_json::from_str::<StrategyKind>("\"WGC\"").unwrap_err();
+        assert!(e.to_string().contains("unknown strategy \"WGC\""), "{e}");
+    }
 }

@@ -165,7 +165,7 @@ impl SweepRequest {
     }
 
     /// The note on `sumo`'s capped seeds, when the cap applied.
-    fn sumo_cap_note(&self, seeds: u64) -> String {
+    pub(crate) fn sumo_cap_note(&self, seeds: u64) -> String {
         let capped = self.strategies.iter().any(|s| s.is_sumo_dispatch())
             && self.sumo_large_seeds < seeds
             && self.fleets.iter().any(|&f| f >= self.sumo_large_fleet);
@@ -181,7 +181,7 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         }
     }
 
-    fn name(&self) -> String {
+    pub(crate) fn name(&self) -> String {
         self.sumocfg
             .file_stem()
             .and_then(|x| x.to_str())
@@ -218,8 +218,9 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
             },
         );
         body.push_str(&format!(
-            "## WGC's calibration\n\n{}\n",
-            table::calibration_markdown(rows, seeds)
+            "## WGC's calibration\n\n{}\n## Fairness\n\n{}\n",
+            table::calibration_markdown(rows, seeds),
+            table::fairness_markdown(rows)
         ));
         if warmup > 0.0 {
             let nw = table::aggregate_no_warmup(records, &self.strategies);
@@ -229,12 +230,13 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
             ));
         }
         let md = format!(
-            "# Sweep: {}, {} s per run, {} seeds\n\n{body}## Notes\n\n{}{}",
+            "# Sweep: {}, {} s per run, {} seeds\n\n{body}## Notes\n\n{}{}{}",
             self.name(),
             plan.end,
             plan.seeds,
             table::notes(plan.end, plan.seeds as usize),
-            self.sumo_cap_note(plan.seeds)
+            self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs),
+            table::FAIRNESS_NOTES
         );
         let shown = format!(
             "{}\n{}\n{}",
@@ -248,14 +250,16 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
     /// `table.md` of a comparison at one fleet; the table as printed too.
     pub fn compare_markdown(&self, plan: &SweepPlan, rows: &[Row]) -> (String, String) {
         let table = table::compare_markdown(rows);
+        let fair = table::fairness_markdown(rows);
         let md = format!(
-            "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Notes\n\n{}{}",
+            "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Fairness\n\n{fair}\n## Notes\n\n{}{}{}",
             self.name(),
             self.fleets.first().copied().unwrap_or(0),
             plan.end,
             plan.seeds,
             table::notes(plan.end, plan.seeds as usize),
-            self.sumo_cap_note(plan.seeds)
+            self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs),
+            table::FAIRNESS_NOTES
         );
         (md, table)
     }
@@ -304,6 +308,22 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
             &plots::compare_chart(rows, &self.strategies, fleet),
         )?;
         Ok((vec!["table.md".into(), "compare.svg".into()], shown))
+    }
+}
+
+/// The SUMO dispatch settings the `sumo` runs use (docs/sumo-dispatch.md).
+fn sumo_settings_note(specs: &[RunSpec]) -> String {
+    let mut seen: Vec<String> = Vec::new();
+    for s in specs.iter().filter(|s| s.strategy.is_sumo_dispatch()) {
+        let d = s.scenario.sumo.describe();
+        if !seen.contains(&d) {
+            seen.push(d);
+        }
+    }
+    if seen.is_empty() {
+        String::new()
+    } else {
+        format!("\n`sumo` ran SUMO's own dispatch: {}.\n", seen.join("; "))
     }
 }
 
@@ -361,5 +381,87 @@ impl SweepOutcome {
             );
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request() -> SweepRequest {
+        SweepRequest {
+            sumocfg: PathBuf::from("nets/grid10.sumocfg"),
+            backend: Backend::Traci,
+            scenario: Scenario::default(),
+            strategies: vec![StrategyKind::Wgc, StrategyKind::Sumo],
+            fleets: vec![100, 2000],
+            seeds: 3,
+            jobs: 2,
+            resume: false,
+            table_only: false,
+            end: Some(120.0),
+            dir: PathBuf::from("/sweep"),
+            sumo_large_fleet: 2000,
+            sumo_large_seeds: 1,
+            sumo_bin: None,
+            timeout: 60.0,
+            sumo_timeout: 3600.0,
+            progress: false,
+        }
+    }
+
+    #[test]
+    fn one_spec_per_fleet_seed_and_strategy_with_sumo_capped_at_large_fleets() {
+        let r = request();
+        let plan = r.plan().unwrap();
+        let ids: Vec<String> = plan.specs.iter().map(RunSpec::id).collect();
+        assert_eq!(
+            ids,
+            [
+                "wgc-n100-s1",
+                "sumo-n100-s1",
+                "wgc-n100-s2",
+                "sumo-n100-s2",
+                "wgc-n100-s3",
+                "sumo-n100-s3",
+                "wgc-n2000-s1",
+                "sumo-n2000-s1",
+                "wgc-n2000-s2",
+                "wgc-n2000-s3",
+            ]
+        );
+        for s in &plan.specs {
+            assert_eq!(s.end, 120.0);
+            assert_eq!(s.scenario.strategy.name, s.strategy);
+            assert_eq!(s.out_dir, PathBuf::from("/sweep/runs").join(s.id()));
+            let want = if s.strategy.is_sumo_dispatch() {
+                3600.0
+            } else {
+                60.0
+            };
+            assert_eq!(s.timeout, want);
+            assert!(s.sumocfg.is_absolute());
+        }
+        assert!(r
+            .sumo_cap_note(plan.seeds)
+            .contains("only 1 of the 3 seeds"));
+    }
+
+    #[test]
+    fn impossible_plans_name_the_flag() {
+        for (flag, change) in [
+            (
+                "--fleet",
+                (|r: &mut SweepRequest| r.fleets = vec![0]) as fn(&mut SweepRequest),
+            ),
+            ("--seeds", |r| r.seeds = 0),
+            ("-j", |r| r.jobs = 0),
+            ("--strategies", |r| r.strategies.clear()),
+        ] {
+            let mut r = request();
+            change(&mut r);
+            let e = r.plan().unwrap_err().to_string();
+            assert!(e.starts_with(flag), "{e}");
+        }
     }
 }
