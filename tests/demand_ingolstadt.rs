@@ -35,7 +35,7 @@ fn kerb_placement_keeps_requests_off_edges_where_no_pass_can_match() {
     );
     for r in &plan.requests {
         let e = net.edge(r.edge);
-        let (start, end) = kerb(e.length, e.speed, s.run.step_length, 10.0);
+        let (start, end) = kerb(e.length, e.speed, s.step_length(), 10.0);
         assert!(end - start >= s.demand.min_kerb, "{} has no kerb", e.id);
         assert!(
             r.pos >= start - 0.01 && r.pos <= end + 0.01,

@@ -143,7 +143,11 @@ impl<'a> Controller<'a> {
         }
         let mut changed = Vec::new();
         for t in &obs.taxis {
-            let i = self.book.taxi(&t.id);
+            // Only the run's own fleet: another taxi-device vehicle of the scenario
+            // is SUMO's business.
+            let Some(i) = self.book.taxi(&t.id) else {
+                continue;
+            };
             let road = self.edge(&t.road);
             let taxi = &mut self.book.taxis[i];
             taxi.road = road;

@@ -125,30 +125,33 @@ pub struct Book {
 }
 
 impl Book {
-    pub fn new(requests: &[Request]) -> Book {
+    /// The book of a run: its requests, and its own fleet (`fleet` ids). Taxis
+    /// SUMO reports that are not in `fleet` (a scenario's own taxi-class vehicles)
+    /// are never looked up, so never counted, matched or steered.
+    pub fn new(requests: &[Request], fleet: &[&str]) -> Book {
         let reqs: Vec<Req> = requests.iter().map(Req::from_plan).collect();
         let req_ix = reqs
             .iter()
             .enumerate()
             .map(|(i, r)| (r.id.clone(), i))
             .collect();
+        let taxis: Vec<Taxi> = fleet.iter().map(|id| Taxi::new(id.to_string())).collect();
+        let taxi_ix = fleet
+            .iter()
+            .enumerate()
+            .map(|(i, id)| (id.to_string(), i))
+            .collect();
         Book {
-            taxis: Vec::new(),
-            taxi_ix: HashMap::new(),
+            taxis,
+            taxi_ix,
             reqs,
             req_ix,
         }
     }
 
-    /// The taxi's index, adding it on first sight.
-    pub fn taxi(&mut self, id: &str) -> usize {
-        if let Some(&i) = self.taxi_ix.get(id) {
-            return i;
-        }
-        let i = self.taxis.len();
-        self.taxis.push(Taxi::new(id.to_string()));
-        self.taxi_ix.insert(id.to_string(), i);
-        i
+    /// The index of one of the run's own taxis; `None` for any other vehicle.
+    pub fn taxi(&self, id: &str) -> Option<usize> {
+        self.taxi_ix.get(id).copied()
     }
 
     /// Counts of taxis by state: (idle, picking up, occupied), departed taxis only.

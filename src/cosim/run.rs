@@ -9,10 +9,12 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::controller::{Controller, Mode};
 use super::fleet::Book;
-use super::sumocfg::SumoCfg;
+use super::sumocfg::{Merged, RunSettings, SumoCfg};
 use super::RunError;
 use crate::backend::{Backend, Simulation};
-use crate::demand::{write_all, Demand, Plan, RouteFiles, Scenario};
+use crate::demand::{
+    write_demand_files, Demand, Plan, RouteFiles, Scenario, PERSONS_FILE, TAXIS_FILE,
+};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
@@ -67,6 +69,37 @@ pub struct RunReport {
 pub const EVENTS_FILE: &str = "events.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
+/// The configuration SUMO runs: the sumocfg's options with the run's own.
+pub const RUN_CFG_FILE: &str = "run.sumocfg";
+
+/// What the summary says about the sumocfg: the route and additional files it
+/// brought, the options the run overrode, and the outputs it redirected.
+fn sumocfg_settings(settings: &mut Settings, cfg: &SumoCfg, merged: &Merged) {
+    let names = |files: &[PathBuf]| {
+        files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let extra = &mut settings.extra;
+    extra.insert("sumocfg".into(), cfg.path.display().to_string());
+    if !cfg.route_files.is_empty() {
+        extra.insert("sumocfg.route_files".into(), names(&cfg.route_files));
+    }
+    if !cfg.additional_files.is_empty() {
+        extra.insert(
+            "sumocfg.additional_files".into(),
+            names(&cfg.additional_files),
+        );
+    }
+    if !merged.overridden.is_empty() {
+        extra.insert("sumocfg.overridden".into(), merged.overridden.join("; "));
+    }
+    if !merged.outputs.is_empty() {
+        extra.insert("sumocfg.outputs".into(), merged.outputs.join("; "));
+    }
+}
 
 fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
     let sumo_mode = cfg.strategy == "sumo";
@@ -134,18 +167,64 @@ fn strategy_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode,
 pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let sumocfg = SumoCfg::read(&cfg.sumocfg)?;
+    // The sumocfg's step length unless the scenario sets one.
+    let mut scenario = cfg.scenario.clone();
+    if scenario.run.step_length.is_none() {
+        scenario.run.step_length = sumocfg.step_length;
+    }
+    let cfg = &RunConfig {
+        scenario,
+        ..cfg.clone()
+    };
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
     let net_name = sumocfg.net_file.display().to_string();
     let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
     let plan = Plan::generate(&cfg.scenario, &demand, &net);
-    let routes = write_all(
+    let routes = write_demand_files(
         &cfg.out_dir,
-        &sumocfg.net_file,
         &net,
         &cfg.scenario,
         &plan.fleet,
         &plan.requests,
     )?;
+    let sumo_mode = cfg.strategy == "sumo";
+    let s = &cfg.scenario;
+    let ours = vec![TAXIS_FILE.to_string(), PERSONS_FILE.to_string()];
+    let run_settings = RunSettings {
+        end: s.run.end,
+        step_length: s.step_length(),
+        seed: s.run.seed,
+        route_files: ours.clone(),
+        tripinfo: TRIPINFO_FILE.into(),
+        dispatch_algorithm: if sumo_mode {
+            s.sumo.dispatch_algorithm.clone()
+        } else {
+            "traci".into()
+        },
+        dispatch_period: sumo_mode.then_some(s.sumo.dispatch_period),
+        idle_algorithm: if sumo_mode {
+            s.sumo.idle_algorithm.clone()
+        } else {
+            "randomCircling".into()
+        },
+        output_prefix: String::new(),
+    };
+    let merged = sumocfg.merged(&run_settings);
+    let replay = sumocfg.merged(&RunSettings {
+        tripinfo: "replay-tripinfo.xml".into(),
+        dispatch_algorithm: s.sumo.dispatch_algorithm.clone(),
+        dispatch_period: Some(s.sumo.dispatch_period),
+        idle_algorithm: s.sumo.idle_algorithm.clone(),
+        output_prefix: "replay-".into(),
+        ..run_settings.clone()
+    });
+    let run_cfg_path = cfg.out_dir.join(RUN_CFG_FILE);
+    for (path, text) in [(&run_cfg_path, &merged.xml), (&routes.replay, &replay.xml)] {
+        std::fs::write(path, text).map_err(|source| RunError::Write {
+            path: path.clone(),
+            source,
+        })?;
+    }
     let files = OutputFiles {
         dir: cfg.out_dir.clone(),
         events: cfg.out_dir.join(EVENTS_FILE),
@@ -156,36 +235,15 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         routes,
     };
     let mode = strategy_for(cfg, &net, &demand)?;
-    let settings = settings(cfg, &sumocfg.net_file);
+    let mut settings = settings(cfg, &sumocfg.net_file);
+    sumocfg_settings(&mut settings, &sumocfg, &merged);
 
-    let sumo_mode = matches!(mode, Mode::SumoDispatch);
-    let s = &cfg.scenario;
+    // Everything SUMO needs is in run.sumocfg, so what ran can be read there.
     let sumo_cfg = SumoConfig {
         sumo_bin: cfg.sumo_bin.clone(),
-        net_file: Some(sumocfg.net_file.clone()),
-        route_files: vec![files.routes.taxis.clone(), files.routes.persons.clone()],
-        begin: Some(0.0),
-        step_length: Some(s.run.step_length),
-        seed: Some(s.run.seed),
-        tripinfo_output: Some(files.tripinfo.clone()),
-        dispatch_algorithm: Some(if sumo_mode {
-            s.sumo.dispatch_algorithm.clone()
-        } else {
-            "traci".into()
-        }),
-        idle_algorithm: Some(if sumo_mode {
-            s.sumo.idle_algorithm.clone()
-        } else {
-            "randomCircling".into()
-        }),
-        extra_args: if sumo_mode {
-            vec![
-                "--device.taxi.dispatch-period".into(),
-                s.sumo.dispatch_period.to_string(),
-            ]
-        } else {
-            Vec::new()
-        },
+        config_file: Some(run_cfg_path),
+        dispatch_algorithm: None,
+        idle_algorithm: None,
         read_timeout: cfg.read_timeout,
         ..SumoConfig::default()
     };
@@ -200,7 +258,8 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         route_and_speed: true,
     };
     let log = EventLog::create(&files.events)?;
-    let book = Book::new(&plan.requests);
+    let fleet: Vec<&str> = plan.fleet.iter().map(|t| t.id.as_str()).collect();
+    let book = Book::new(&plan.requests, &fleet);
     let ctl = Controller::new(&net, &demand, mode, book, log);
     let parts = Parts {
         ctl,
@@ -243,7 +302,8 @@ fn finish<S: Simulation>(
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
-        for t in &ctl.book.taxis {
+        // Taxis that never entered (a departure after the end) have no odometer.
+        for t in ctl.book.taxis.iter().filter(|t| t.state.is_some()) {
             ctl.log.log(
                 reached,
                 EventKind::TaxiEnd {

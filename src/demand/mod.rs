@@ -17,8 +17,8 @@ pub use rates::{kerb, Demand, PICKUP_MARGIN};
 pub use requests::{generate_requests, place_fleet, Request, TaxiStart};
 pub(crate) use routes::csv_field;
 pub use routes::{
-    persons_xml, replay_sumocfg, requests_csv, taxis_xml, write_all, RouteFiles, PERSONS_FILE,
-    REPLAY_FILE, REQUESTS_FILE, TAXIS_FILE,
+    persons_xml, replay_sumocfg, requests_csv, taxis_xml, write_all, write_demand_files,
+    RouteFiles, PERSONS_FILE, REPLAY_FILE, REQUESTS_FILE, TAXIS_FILE,
 };
 pub use scenario::Scenario;
 

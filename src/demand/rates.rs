@@ -146,7 +146,7 @@ impl Demand {
         }
         // Where passengers may stand, and which edges can carry requests: every
         // usable edge, or under kerb placement those with enough kerb.
-        let step = scenario.run.step_length;
+        let step = scenario.step_length();
         let pickup_span: Vec<(f64, f64)> = net
             .edges()
             .iter()

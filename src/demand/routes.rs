@@ -159,7 +159,7 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
 "#,
         net = escape(net_path.display().to_string().as_str()),
         end = r.end,
-        step = r.step_length,
+        step = scenario.step_length(),
         alg = escape(d.dispatch_algorithm.as_str()),
         period = d.dispatch_period,
         idle = escape(d.idle_algorithm.as_str()),
@@ -167,8 +167,33 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
     )
 }
 
-/// Writes the four files into `dir` (created if missing). `net_path` is the network
-/// file the run uses; it must exist.
+/// Writes the fleet, the passengers and `requests.csv` into `dir` (created if
+/// missing). `replay` in the result is where the caller writes its replay.
+pub fn write_demand_files(
+    dir: &Path,
+    net: &Network,
+    scenario: &Scenario,
+    fleet: &[TaxiStart],
+    requests: &[Request],
+) -> Result<RouteFiles, DemandError> {
+    fs::create_dir_all(dir).map_err(|source| DemandError::Write {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let files = RouteFiles {
+        taxis: dir.join(TAXIS_FILE),
+        persons: dir.join(PERSONS_FILE),
+        requests: dir.join(REQUESTS_FILE),
+        replay: dir.join(REPLAY_FILE),
+    };
+    write(&files.taxis, &taxis_xml(net, scenario, fleet))?;
+    write(&files.persons, &persons_xml(net, requests))?;
+    write(&files.requests, &requests_csv(net, requests))?;
+    Ok(files)
+}
+
+/// Writes the four files into `dir` (created if missing), the replay for a network
+/// alone. `net_path` is the network file the run uses; it must exist.
 pub fn write_all(
     dir: &Path,
     net_path: &Path,

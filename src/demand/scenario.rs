@@ -361,8 +361,9 @@ impl Default for SumoSettings {
 pub struct RunParams {
     /// Simulated seconds; requests arrive in `[0, end)`.
     pub end: f64,
-    /// SUMO's step length in seconds.
-    pub step_length: f64,
+    /// SUMO's step length in seconds; when absent, the sumocfg's `step-length`
+    /// (else 1 s).
+    pub step_length: Option<f64>,
     /// The seed every random draw derives from.
     pub seed: u64,
 }
@@ -371,7 +372,7 @@ impl Default for RunParams {
     fn default() -> Self {
         RunParams {
             end: 600.0,
-            step_length: 1.0,
+            step_length: None,
             seed: 1,
         }
     }
@@ -450,6 +451,12 @@ impl Scenario {
     /// The paper's abandonment rate mu = 1 / mean patience.
     pub fn mu(&self) -> f64 {
         1.0 / self.patience.mean
+    }
+
+    /// SUMO's step length: the scenario's, else 1 s (a run fills it in from the
+    /// sumocfg first).
+    pub fn step_length(&self) -> f64 {
+        self.run.step_length.unwrap_or(1.0)
     }
 
     /// The seed of the spatial layout.
@@ -574,7 +581,9 @@ impl Scenario {
         }
         positive("sumo.dispatch_period", self.sumo.dispatch_period)?;
         positive("run.end", self.run.end)?;
-        positive("run.step_length", self.run.step_length)?;
+        if let Some(s) = self.run.step_length {
+            positive("run.step_length", s)?;
+        }
         Ok(())
     }
 }
