@@ -10,6 +10,7 @@ pub mod cosim;
 pub mod demand;
 pub mod events;
 pub mod forecast;
+pub mod geo;
 pub mod libsumo;
 pub mod locate;
 pub mod metrics;

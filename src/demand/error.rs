@@ -48,6 +48,18 @@ pub enum DemandError {
     },
     #[error("network {network} has no strongly connected set of edges to put demand on")]
     NoUsableEdges { network: String },
+    #[error("trip file {file}, line {line}: {message}")]
+    Trips {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    #[error("route file {file}, line {line}: {message}")]
+    RouteFile {
+        file: String,
+        line: usize,
+        message: String,
+    },
     #[error("cannot write {path}")]
     Write {
         path: PathBuf,

@@ -7,13 +7,19 @@
 //! (route files, `requests.csv`, `replay.sumocfg`).
 
 mod error;
+pub mod estimate;
+mod knowledge;
 mod rates;
 mod requests;
+pub mod route_files;
 mod routes;
 pub mod scenario;
+pub mod trips;
 
 pub use error::DemandError;
-pub use rates::{kerb, Demand, PICKUP_MARGIN};
+pub use estimate::{Estimate, RateEstimator};
+pub use knowledge::Belief;
+pub use rates::{kerb, Demand, Profile, PICKUP_MARGIN};
 pub use requests::{generate_requests, place_fleet, Request, TaxiStart};
 pub(crate) use routes::csv_field;
 pub use routes::{

@@ -20,6 +20,8 @@ pub(crate) mod stream {
     pub const ARRIVALS: u64 = 2;
     pub const ATTRIBUTES: u64 = 3;
     pub const FLEET: u64 = 4;
+    /// Patience of the requests read from a trip file or from route files.
+    pub const TRIPS: u64 = 5;
 }
 
 pub(crate) fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -44,13 +46,89 @@ pub fn kerb(length: f64, speed: f64, step: f64, end_margin: f64) -> (f64, f64) {
     (start, length - end_margin.min(length / 4.0))
 }
 
+/// The time profile g(t) shared by all edges: lambda_e(t) = base_e g(t).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Profile {
+    /// The scenario's: 1 + a sin(2 pi t / P + phi).
+    Sinusoid(Sinusoid),
+    /// An estimate: `factors[k]` on `[k bin, (k + 1) bin)`, `after` beyond the last.
+    Binned {
+        bin: f64,
+        factors: Vec<f64>,
+        after: f64,
+    },
+}
+
+impl Profile {
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            Profile::Sinusoid(s) => {
+                1.0 + s.amplitude * (std::f64::consts::TAU * t / s.period + s.phase).sin()
+            }
+            Profile::Binned {
+                bin,
+                factors,
+                after,
+            } => {
+                let k = (t / bin).floor();
+                if k >= 0.0 && (k as usize) < factors.len() {
+                    factors[k as usize]
+                } else if k < 0.0 {
+                    factors.first().copied().unwrap_or(*after)
+                } else {
+                    *after
+                }
+            }
+        }
+    }
+
+    /// The largest g(t) over all t.
+    pub fn max(&self) -> f64 {
+        match self {
+            Profile::Sinusoid(s) => 1.0 + s.amplitude,
+            Profile::Binned { factors, after, .. } => {
+                factors.iter().copied().fold(*after, f64::max)
+            }
+        }
+    }
+
+    /// The integral of g over [0, end).
+    pub fn integral(&self, end: f64) -> f64 {
+        match self {
+            Profile::Sinusoid(s) => {
+                let w = std::f64::consts::TAU / s.period;
+                end + s.amplitude / w * (s.phase.cos() - (w * end + s.phase).cos())
+            }
+            Profile::Binned {
+                bin,
+                factors,
+                after,
+            } => {
+                let mut sum = 0.0;
+                for (k, f) in factors.iter().enumerate() {
+                    let a = k as f64 * bin;
+                    if a >= end {
+                        return sum;
+                    }
+                    sum += f * (end.min(a + bin) - a);
+                }
+                sum + after * (end - factors.len() as f64 * bin).max(0.0)
+            }
+        }
+    }
+}
+
 /// Arrival rates, hotspots and destinations on one network.
 #[derive(Debug, Clone)]
 pub struct Demand {
     network: String,
-    /// Per edge, requests per second before the sinusoid, `scale` included.
+    /// Per edge, requests per second before the time profile, `scale` included.
     base: Vec<f64>,
-    sinusoid: Sinusoid,
+    profile: Profile,
+    /// Per edge, the unit its rate is counted in: 1 per edge, or 100 m of kerb
+    /// under kerb placement (0 where no request may start).
+    unit: Vec<f64>,
     hotspots: Vec<EdgeIdx>,
     cold: Vec<EdgeIdx>,
     usable: Vec<bool>,
@@ -58,6 +136,9 @@ pub struct Demand {
     /// `placement = "kerb"`, else the edge less `position_margin` at each end.
     pickup_span: Vec<(f64, f64)>,
     placement: Placement,
+    /// Per edge, whether requests may start there (usable, and under kerb
+    /// placement with enough kerb); cold edges included.
+    eligible: Vec<bool>,
     /// Per node, the probability that a ride ends there (sums to 1).
     dest_prob: Vec<f64>,
     /// Per node, the usable edges into it: a ride to node u ends on one of them.
@@ -169,6 +250,7 @@ impl Demand {
             })
             .collect();
         let eligible: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
+        let unit = weight.clone();
         let eligible_edges: Vec<EdgeIdx> =
             net.edge_indices().filter(|e| eligible[e.ix()]).collect();
         if eligible_edges.is_empty() {
@@ -289,12 +371,14 @@ impl Demand {
         Ok(Demand {
             network: network.to_string(),
             base,
-            sinusoid: spec.sinusoid,
+            profile: Profile::Sinusoid(spec.sinusoid),
+            unit,
             hotspots,
             cold,
             usable,
             pickup_span,
             placement: spec.placement,
+            eligible,
             dest_prob,
             dest_edges,
             mean_patience: scenario.patience.mean,
@@ -307,11 +391,71 @@ impl Demand {
         &self.network
     }
 
-    /// The common time factor 1 + a sin(2 pi t / P + phi), in [0, 2].
+    /// The common time factor g(t): the scenario's 1 + a sin(2 pi t / P + phi), in
+    /// [0, 2], or an estimate's binned profile.
     #[inline]
     pub fn time_factor(&self, t: f64) -> f64 {
-        let s = &self.sinusoid;
-        1.0 + s.amplitude * (std::f64::consts::TAU * t / s.period + s.phase).sin()
+        self.profile.at(t)
+    }
+
+    /// The time profile.
+    pub fn profile(&self) -> &Profile {
+        &self.profile
+    }
+
+    /// Per edge, the unit rates are counted in (1, or 100 m of kerb; 0 where no
+    /// request may start).
+    pub fn units(&self) -> &[f64] {
+        &self.unit
+    }
+
+    /// The same network, destinations and patience with other rates: what a
+    /// strategy believes under `learned` or `history` knowledge. Hotspots are
+    /// replaced too (see [`Demand::hotspots_of`]).
+    pub fn with_rates(&self, base: Vec<f64>, profile: Profile, hotspots: Vec<EdgeIdx>) -> Demand {
+        debug_assert_eq!(base.len(), self.base.len());
+        Demand {
+            base,
+            profile,
+            hotspots,
+            cold: Vec::new(),
+            ..self.clone()
+        }
+    }
+
+    /// Replaces the rates in place (no allocation when the sizes match).
+    pub fn set_rates(&mut self, base: &[f64], profile: Profile, hotspots: &[EdgeIdx]) {
+        self.base.clear();
+        self.base.extend_from_slice(base);
+        self.profile = profile;
+        self.hotspots.clear();
+        self.hotspots.extend_from_slice(hotspots);
+        self.cold.clear();
+    }
+
+    /// The hotspots of a set of per-edge rates: edges at least `factor` times the
+    /// mean rate of the edges where requests may start, at most `max` of them,
+    /// highest first (ties to the lower index); sorted by index.
+    pub fn hotspots_of(&self, base: &[f64], factor: f64, max: usize) -> Vec<EdgeIdx> {
+        let n = self.eligible.iter().filter(|&&x| x).count().max(1);
+        let mean = base
+            .iter()
+            .zip(&self.eligible)
+            .filter(|(_, &ok)| ok)
+            .map(|(b, _)| b)
+            .sum::<f64>()
+            / n as f64;
+        if mean <= 0.0 {
+            return Vec::new();
+        }
+        let mut hot: Vec<EdgeIdx> = (0..base.len())
+            .filter(|&k| base[k] > 0.0 && base[k] >= factor * mean)
+            .map(|k| EdgeIdx(k as u32))
+            .collect();
+        hot.sort_by(|a, b| base[b.ix()].total_cmp(&base[a.ix()]).then(a.cmp(b)));
+        hot.truncate(max);
+        hot.sort_unstable();
+        hot
     }
 
     /// lambda_e(t): requests per second on edge `e` at time `t`.
@@ -323,6 +467,7 @@ impl Demand {
     /// Writes lambda_e(t) for every edge into `out` (indexed by `EdgeIdx`); one sine
     /// per call, so the forecast can call it every Euler step.
     pub fn fill_rates(&self, t: f64, out: &mut [f64]) {
+        // One profile evaluation per call.
         let f = self.time_factor(t);
         for (o, b) in out.iter_mut().zip(&self.base) {
             *o = b * f;
@@ -332,7 +477,7 @@ impl Demand {
     /// The largest lambda_e(t) over all t (the thinning bound).
     #[inline]
     pub fn max_rate(&self, e: EdgeIdx) -> f64 {
-        self.base[e.ix()] * (1.0 + self.sinusoid.amplitude)
+        self.base[e.ix()] * self.profile.max()
     }
 
     /// Per-edge rates before the time factor.
@@ -347,11 +492,7 @@ impl Demand {
 
     /// Expected number of requests in `[0, end)`: the integral of the total rate.
     pub fn expected_requests(&self, end: f64) -> f64 {
-        let s = &self.sinusoid;
-        let w = std::f64::consts::TAU / s.period;
-        // Integral of 1 + a sin(w t + phi) from 0 to end.
-        let integral = end + s.amplitude / w * (s.phase.cos() - (w * end + s.phase).cos());
-        self.base.iter().sum::<f64>() * integral
+        self.base.iter().sum::<f64>() * self.profile.integral(end)
     }
 
     pub fn hotspots(&self) -> &[EdgeIdx] {
@@ -394,6 +535,13 @@ impl Demand {
     /// (the kerb under `placement = "kerb"`).
     pub fn pickup_span(&self, e: EdgeIdx) -> (f64, f64) {
         self.pickup_span[e.ix()]
+    }
+
+    /// Whether a request may start on `e`: in the usable part of the network and,
+    /// under kerb placement, with enough kerb (cold edges are eligible).
+    #[inline]
+    pub fn can_originate(&self, e: EdgeIdx) -> bool {
+        self.eligible[e.ix()]
     }
 
     /// How requests are spread over edges.

@@ -8,7 +8,7 @@
 //! [`super::Demand`] binds it to a network.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +33,8 @@ pub struct Scenario {
     pub strategy: StrategyParams,
     /// SUMO's own taxi dispatch, used by the `sumo` strategy and by replays.
     pub sumo: SumoSettings,
+    /// Background traffic the run adds (for sumocfgs that bring none).
+    pub background: Background,
     /// Simulated time and the seed.
     pub run: RunParams,
 }
@@ -147,6 +149,117 @@ pub struct DemandSpec {
     /// With `placement = "kerb"`: edges with less kerb than this (metres) get no
     /// requests, and cannot be hotspots.
     pub min_kerb: f64,
+    /// Requests from a trip file (CSV, see `demand::trips`) instead of the rates
+    /// above; a relative path is relative to the scenario file.
+    pub requests: Option<PathBuf>,
+    /// Seconds subtracted from the trip file's times (28800 starts a run at 08:00).
+    pub time_offset: f64,
+    /// Metres a trip-file point (lon/lat or x/y) may lie from the nearest lane it
+    /// can be put on; farther rows are dropped.
+    pub max_snap: f64,
+    /// What the strategies know of lambda_e(t): `oracle` (the true rates),
+    /// `learned` (estimated from the requests seen so far in the run) or `history`
+    /// (fitted to the requests of `history`).
+    pub knowledge: Knowledge,
+    /// With `knowledge = "history"`: a run's `requests.csv` or a trip file; a
+    /// relative path is relative to the scenario file.
+    pub history: Option<PathBuf>,
+    /// The estimator behind `learned` and `history`.
+    pub estimate: EstimateParams,
+}
+
+/// What the strategies know of the arrival rates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Knowledge {
+    /// The true lambda_e(t) of the demand model (for a trip file: the file's own
+    /// requests, binned, i.e. hindsight).
+    #[default]
+    Oracle,
+    /// Estimated online from the requests seen so far.
+    Learned,
+    /// Fitted to another day's requests (`demand.history`).
+    History,
+}
+
+impl Knowledge {
+    pub fn name(self) -> &'static str {
+        match self {
+            Knowledge::Oracle => "oracle",
+            Knowledge::Learned => "learned",
+            Knowledge::History => "history",
+        }
+    }
+}
+
+/// The rate estimator (`demand::estimate`): lambda_e(t) = lambda_e * g(bin of t),
+/// each shrunk towards the network mean where little has been seen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimateParams {
+    /// Width of the time bins of the profile g, seconds.
+    pub bin: f64,
+    /// Prior strength, seconds of pseudo-observation: an edge's estimate is
+    /// (n_e + s m_e) / (T + s) for n_e requests seen in T seconds and prior rate
+    /// m_e (the network mean, per edge or per 100 m of kerb).
+    pub prior_seconds: f64,
+    /// Prior strength of each time bin's factor, in requests.
+    pub prior_requests: f64,
+    /// Hotspots of an estimate (for `hotspot`): the edges whose rate is at least
+    /// this many times the mean of the edges with demand...
+    pub hotspot_factor: f64,
+    /// ... at most this many, highest first.
+    pub max_hotspots: usize,
+}
+
+impl Default for EstimateParams {
+    fn default() -> Self {
+        EstimateParams {
+            bin: 300.0,
+            prior_seconds: 300.0,
+            prior_requests: 20.0,
+            hotspot_factor: 3.0,
+            max_hotspots: 12,
+        }
+    }
+}
+
+/// Background traffic a run adds to whatever its sumocfg brings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Background {
+    /// Vehicles entering per hour, spread over the run (0: none).
+    pub vehicles_per_hour: f64,
+    /// `uniform` (our trips: Poisson departures, origins and destinations drawn
+    /// from the edges in proportion to their length, routed by SUMO's `duarouter`)
+    /// or `random_trips` (SUMO's `randomTrips.py --validate`).
+    pub generator: BackgroundGenerator,
+    /// The background vehicles' vClass.
+    pub vclass: String,
+    /// Straight-line metres between a trip's origin and destination, at least.
+    pub min_distance: f64,
+    /// More arguments for `randomTrips.py` (e.g. `["--fringe-factor", "5"]`).
+    pub random_trips_args: Vec<String>,
+}
+
+impl Default for Background {
+    fn default() -> Self {
+        Background {
+            vehicles_per_hour: 0.0,
+            generator: BackgroundGenerator::Uniform,
+            vclass: "passenger".into(),
+            min_distance: 300.0,
+            random_trips_args: Vec::new(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BackgroundGenerator {
+    #[default]
+    Uniform,
+    RandomTrips,
 }
 
 /// How requests are spread over edges.
@@ -176,6 +289,12 @@ impl Default for DemandSpec {
             layout_seed: None,
             placement: Placement::Edge,
             min_kerb: 10.0,
+            requests: None,
+            time_offset: 0.0,
+            max_snap: 100.0,
+            knowledge: Knowledge::Oracle,
+            history: None,
+            estimate: EstimateParams::default(),
         }
     }
 }
@@ -433,13 +552,24 @@ impl Scenario {
         Ok(s)
     }
 
-    /// Reads, parses and validates a scenario file.
+    /// Reads, parses and validates a scenario file. The files it names are
+    /// relative to its folder.
     pub fn load(path: &Path) -> Result<Scenario, DemandError> {
         let text = std::fs::read_to_string(path).map_err(|source| DemandError::Read {
             path: path.to_path_buf(),
             source,
         })?;
-        Scenario::from_toml_str(&text, &path.display().to_string())
+        let mut s = Scenario::from_toml_str(&text, &path.display().to_string())?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        for f in [&mut s.demand.requests, &mut s.demand.history]
+            .into_iter()
+            .flatten()
+        {
+            if f.is_relative() {
+                *f = dir.join(&*f);
+            }
+        }
+        Ok(s)
     }
 
     /// The TOML text of this scenario (every field, defaults included).
@@ -501,6 +631,35 @@ impl Scenario {
         nonneg("demand.scale", d.scale)?;
         nonneg("demand.position_margin", d.position_margin)?;
         nonneg("demand.min_kerb", d.min_kerb)?;
+        nonneg("demand.max_snap", d.max_snap)?;
+        if !d.time_offset.is_finite() {
+            return Err(E::invalid(
+                "demand.time_offset",
+                d.time_offset,
+                "must be finite",
+            ));
+        }
+        if d.knowledge == Knowledge::History && d.history.is_none() {
+            return Err(E::invalid(
+                "demand.knowledge",
+                "history",
+                "needs demand.history, the requests to fit",
+            ));
+        }
+        positive("demand.estimate.bin", d.estimate.bin)?;
+        nonneg("demand.estimate.prior_seconds", d.estimate.prior_seconds)?;
+        nonneg("demand.estimate.prior_requests", d.estimate.prior_requests)?;
+        nonneg("demand.estimate.hotspot_factor", d.estimate.hotspot_factor)?;
+        let b = &self.background;
+        nonneg("background.vehicles_per_hour", b.vehicles_per_hour)?;
+        nonneg("background.min_distance", b.min_distance)?;
+        if b.vclass.trim().is_empty() || b.vclass.contains(char::is_whitespace) {
+            return Err(E::invalid(
+                "background.vclass",
+                &b.vclass,
+                "must be one SUMO vehicle class",
+            ));
+        }
         let a = d.sinusoid.amplitude;
         if !(0.0..=1.0).contains(&a) {
             return Err(E::invalid(

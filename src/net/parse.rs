@@ -48,7 +48,7 @@ pub(super) struct Parsed {
 /// SUMO's permission rule for one lane (`parseVehicleClasses` in SUMO): no
 /// `allow` and no `disallow` means every class; a non-empty `allow` wins over
 /// `disallow` (SUMO warns and ignores `disallow`); the keyword `all` means every class.
-pub(super) fn permits_taxi(allow: Option<&str>, disallow: Option<&str>) -> bool {
+pub(crate) fn permits_taxi(allow: Option<&str>, disallow: Option<&str>) -> bool {
     let names_taxi = |list: &str| {
         list.split_ascii_whitespace()
             .any(|c| c == "taxi" || c == "all")
