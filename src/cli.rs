@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 
 use wgc_sumo::backend::Backend;
 use wgc_sumo::cosim::{self, RunConfig, RunReport};
-use wgc_sumo::demand::scenario::{Search, STRATEGIES};
+use wgc_sumo::demand::scenario::{Knowledge, Search, STRATEGIES};
 use wgc_sumo::demand::{Demand, Scenario};
 use wgc_sumo::metrics::Spread;
 use wgc_sumo::net::Network;
@@ -56,6 +56,14 @@ pub struct ScenarioArgs {
     /// Seed for every random draw.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// What the strategies know of the arrival rates: oracle, learned or history
+    /// (`[demand] knowledge`).
+    #[arg(long)]
+    pub knowledge: Option<Knowledge>,
+    /// Background vehicles per hour added by the run (`[background]
+    /// vehicles_per_hour`; 0 for none).
+    #[arg(long)]
+    pub background: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -188,6 +196,13 @@ fn load_scenario(args: &ScenarioArgs, companion: Option<&Path>) -> Result<Scenar
     if let Some(seed) = args.seed {
         s.run.seed = seed;
     }
+    if let Some(k) = args.knowledge {
+        s.demand.knowledge = k;
+    }
+    if let Some(b) = args.background {
+        s.background.vehicles_per_hour = b;
+    }
+    s.validate()?;
     Ok(s)
 }
 
@@ -290,6 +305,17 @@ fn print_report(r: &RunReport) {
             "  SUMO dispatch: {} every {} s, idle taxis: {}",
             st.sumo_dispatch, st.sumo_dispatch_period, st.sumo_idle
         );
+    }
+    for (key, label) in [
+        ("demand", "requests from"),
+        ("demand.knowledge", "rates known"),
+        ("background", "background"),
+        ("sumocfg.route_files", "sumocfg routes"),
+        ("sumocfg.overridden", "sumocfg options overridden"),
+    ] {
+        if let Some(v) = st.extra.get(key) {
+            println!("  {label}: {v}");
+        }
     }
     println!(
         "  {:<28} {:>8} {:>8} {:>8} {:>8}",

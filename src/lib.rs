@@ -6,6 +6,7 @@
 //! the cruising path with the least expected time to allocation.
 
 pub mod backend;
+pub mod background;
 pub mod cosim;
 pub mod demand;
 pub mod events;

@@ -89,13 +89,13 @@ fn files_hold_the_plan() {
 
     let csv = std::fs::read_to_string(&files.requests).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "id,depart,edge,pos,dest,dest_pos,patience");
+    assert_eq!(lines[0], "id,depart,edge,pos,dest,dest_pos,patience,source");
     assert_eq!(lines.len(), p.requests.len() + 1);
     let r = &p.requests[0];
     assert_eq!(
         lines[1],
         format!(
-            "p0,{:.2},{},{:.2},{},{:.2},{:.3}",
+            "p0,{:.2},{},{:.2},{},{:.2},{:.3},model",
             r.depart,
             net.edge(r.edge).id,
             r.pos,

@@ -8,7 +8,7 @@ use super::fleet::{Book, ReqState};
 use super::matching::{match_en_route, IdleTaxi, Waiting};
 use super::RunError;
 use crate::backend::{Action, Observation, SimError, Simulation, TaxiState};
-use crate::demand::Demand;
+use crate::demand::{Belief, Demand};
 use crate::events::{EventKind, EventLog};
 use crate::net::paths::Dijkstra;
 use crate::net::{EdgeIdx, Network, NodeIdx};
@@ -49,6 +49,9 @@ pub struct Controller<'a> {
     travel_time: Vec<f64>,
     /// Requests that have departed and whose fate is still open.
     open: Vec<usize>,
+    /// What the strategies know of the rates when it is not the truth
+    /// (`demand.knowledge`); they read `demand` otherwise.
+    pub belief: Option<Belief>,
 }
 
 fn refused(r: &Result<(), SimError>) -> Option<String> {
@@ -77,6 +80,7 @@ impl<'a> Controller<'a> {
             dijkstra: Dijkstra::new(net),
             travel_time: net.edges().iter().map(|e| e.free_flow_time()).collect(),
             open: Vec::new(),
+            belief: None,
         }
     }
 
@@ -93,6 +97,9 @@ impl<'a> Controller<'a> {
             self.read_assignments(sim, &changed, now)?;
         }
         self.abandon(now)?;
+        if let Some(b) = &mut self.belief {
+            b.refresh(now);
+        }
         if let Mode::Cruise(_) = self.mode {
             self.match_waiting(now)?;
             self.estimate_and_forecast(sim, now)?;
@@ -115,6 +122,9 @@ impl<'a> Controller<'a> {
             if req.state == ReqState::Future {
                 req.state = ReqState::Waiting { since: now };
                 self.open.push(r);
+                if let Some(b) = &mut self.belief {
+                    b.observe(req.edge, now);
+                }
                 let dest = self.net.edge(req.dest).id.clone();
                 let edge = self.net.edge(req.edge).id.clone();
                 let patience = req.patience;
@@ -495,7 +505,7 @@ impl<'a> Controller<'a> {
         }
         let ctx = StrategyCtx {
             net: self.net,
-            demand: self.demand,
+            demand: self.belief.as_ref().map_or(self.demand, Belief::demand),
         };
         strategy.observe(&ctx, &obs);
         Ok(())
@@ -509,7 +519,7 @@ impl<'a> Controller<'a> {
         };
         let ctx = StrategyCtx {
             net: self.net,
-            demand: self.demand,
+            demand: self.belief.as_ref().map_or(self.demand, Belief::demand),
         };
         for i in 0..self.book.taxis.len() {
             let t = &mut self.book.taxis[i];

@@ -46,6 +46,8 @@ pub enum RunError {
     #[error(transparent)]
     Demand(#[from] crate::demand::DemandError),
     #[error(transparent)]
+    Background(#[from] crate::background::BackgroundError),
+    #[error(transparent)]
     Strategy(#[from] crate::strategy::StrategyError),
     #[error("WGC forecast")]
     Forecast(#[from] crate::forecast::ForecastError),

@@ -12,8 +12,10 @@ use super::fleet::Book;
 use super::sumocfg::{Merged, RunSettings, SumoCfg};
 use super::RunError;
 use crate::backend::{Backend, Simulation};
+use crate::background;
 use crate::demand::{
-    write_demand_files, Demand, Plan, RouteFiles, Scenario, PERSONS_FILE, TAXIS_FILE,
+    self, place_fleet, write_demand_files, Demand, Plan, RouteFiles, Scenario, PERSONS_FILE,
+    TAXIS_FILE,
 };
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
@@ -69,6 +71,8 @@ pub struct RunReport {
 pub const EVENTS_FILE: &str = "events.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
+/// Trip-file rows the run dropped, with line numbers and reasons.
+pub const REJECTED_FILE: &str = "rejected-requests.csv";
 /// The configuration SUMO runs: the sumocfg's options with the run's own.
 pub const RUN_CFG_FILE: &str = "run.sumocfg";
 
@@ -178,18 +182,49 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     };
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
     let net_name = sumocfg.net_file.display().to_string();
-    let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
-    let plan = Plan::generate(&cfg.scenario, &demand, &net);
-    let routes = write_demand_files(
-        &cfg.out_dir,
-        &net,
-        &cfg.scenario,
-        &plan.fleet,
-        &plan.requests,
-    )?;
-    let sumo_mode = cfg.strategy == "sumo";
     let s = &cfg.scenario;
-    let ours = vec![TAXIS_FILE.to_string(), PERSONS_FILE.to_string()];
+    let layout = Demand::resolve(s, &net, &net_name)?;
+    // Requests from the scenario's rates or its trip file, and the route files'
+    // taxi customers; `truth` is what the oracle knows.
+    let sources =
+        demand::sources::build(s, &layout, &net, &sumocfg.net_file, &sumocfg.route_files)?;
+    let demand = sources.truth.clone();
+    let fleet = place_fleet(
+        &demand,
+        &net,
+        s.run.seed,
+        s.fleet.size,
+        s.fleet.depart_spread,
+    );
+    demand::sources::check_fleet_ids(&fleet, &sources.route_files)?;
+    let plan = Plan {
+        fleet,
+        requests: sources.requests.clone(),
+    };
+    let routes = write_demand_files(&cfg.out_dir, &net, s, &plan.fleet, &plan.requests)?;
+    if let Some(t) = &sources.trips {
+        let path = cfg.out_dir.join(REJECTED_FILE);
+        std::fs::write(&path, t.rejected_csv())
+            .map_err(|source| RunError::Write { path, source })?;
+    }
+    let mut ours = Vec::new();
+    let background = if s.background.vehicles_per_hour > 0.0 {
+        let rep = background::generate(
+            &s.background,
+            &sumocfg.net_file,
+            &cfg.out_dir,
+            s.run.end,
+            s.run.seed,
+            cfg.sumo_bin.as_deref(),
+        )?;
+        ours.push(background::BACKGROUND_FILE.to_string());
+        Some(rep)
+    } else {
+        None
+    };
+    ours.extend([TAXIS_FILE.to_string(), PERSONS_FILE.to_string()]);
+    let belief = demand::sources::belief(s, &demand, &net, &sumocfg.net_file)?;
+    let sumo_mode = cfg.strategy == "sumo";
     let run_settings = RunSettings {
         end: s.run.end,
         step_length: s.step_length(),
@@ -237,6 +272,23 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let mode = strategy_for(cfg, &net, &demand)?;
     let mut settings = settings(cfg, &sumocfg.net_file);
     sumocfg_settings(&mut settings, &sumocfg, &merged);
+    let extra = &mut settings.extra;
+    extra.insert("demand".into(), sources.describe());
+    let not_taken = sources.not_taken();
+    if !not_taken.is_empty() {
+        extra.insert("demand.not_taken".into(), not_taken.join("; "));
+    }
+    if !matches!(mode, Mode::SumoDispatch) {
+        extra.insert(
+            "demand.knowledge".into(),
+            belief
+                .as_ref()
+                .map_or("oracle".to_string(), |b| b.describe().to_string()),
+        );
+    }
+    if let Some(b) = &background {
+        extra.insert("background".into(), b.describe());
+    }
 
     // Everything SUMO needs is in run.sumocfg, so what ran can be read there.
     let sumo_cfg = SumoConfig {
@@ -260,7 +312,8 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     let log = EventLog::create(&files.events)?;
     let fleet: Vec<&str> = plan.fleet.iter().map(|t| t.id.as_str()).collect();
     let book = Book::new(&plan.requests, &fleet);
-    let ctl = Controller::new(&net, &demand, mode, book, log);
+    let mut ctl = Controller::new(&net, &demand, mode, book, log);
+    ctl.belief = belief;
     let parts = Parts {
         ctl,
         files,

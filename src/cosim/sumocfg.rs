@@ -340,8 +340,16 @@ impl SumoCfg {
         for o in &self.options {
             let name = o.name.as_str();
             if RUN_OWNED.contains(&name) {
-                let ours = matches!(name, "net-file" | "route-files");
-                let same = name == "step-length" && self.step_length == Some(run.step_length);
+                let ours = matches!(name, "net-file" | "route-files" | "no-step-log");
+                // The run's own value; the same value is no override.
+                let mine = match name {
+                    "begin" => Some(0.0),
+                    "end" => Some(run.end),
+                    "step-length" => Some(run.step_length),
+                    "seed" => Some(run.seed as f64),
+                    _ => None,
+                };
+                let same = mine.is_some() && o.value.trim().parse::<f64>().ok() == mine;
                 if !ours && !same {
                     overridden.push(format!("{name} = {}", o.value));
                 }

@@ -60,6 +60,14 @@ pub enum DemandError {
         line: usize,
         message: String,
     },
+    #[error(transparent)]
+    Geo(Box<crate::geo::GeoError>),
+    #[error(
+        "the run's own {what} {id:?} has the id of a vehicle or person in the sumocfg's \
+         route files; rename theirs (the run names its taxis taxi0, taxi1, ... and its \
+         passengers p0, p1, ...)"
+    )]
+    IdClash { id: String, what: &'static str },
     #[error("cannot write {path}")]
     Write {
         path: PathBuf,

@@ -21,8 +21,6 @@ pub struct Belief {
     believed: Demand,
     learner: Option<RateEstimator>,
     scratch: Vec<f64>,
-    /// Requests seen since the last refresh.
-    fresh: bool,
     /// For the summary: what the belief was built from.
     what: String,
 }
@@ -35,7 +33,6 @@ impl Belief {
             believed: truth.clone(),
             learner: None,
             scratch: Vec::new(),
-            fresh: false,
             what: "oracle".into(),
         }
     }
@@ -50,7 +47,6 @@ impl Belief {
             believed,
             learner: Some(learner),
             scratch: Vec::new(),
-            fresh: false,
             what: format!(
                 "learned (bins of {} s, prior {} s per edge and {} requests per bin)",
                 params.bin, params.prior_seconds, params.prior_requests
@@ -75,7 +71,6 @@ impl Belief {
             believed,
             learner: None,
             scratch: Vec::new(),
-            fresh: false,
             what: format!(
                 "history ({} requests of {source} over {span} s, bins of {} s)",
                 requests.len(),
@@ -102,7 +97,6 @@ impl Belief {
     pub fn observe(&mut self, e: EdgeIdx, t: f64) {
         if let Some(l) = &mut self.learner {
             l.observe(e, t);
-            self.fresh = true;
         }
     }
 
@@ -112,7 +106,6 @@ impl Belief {
         if let Some(l) = &mut self.learner {
             l.advance(now);
             l.apply(&mut self.believed, &mut self.scratch);
-            self.fresh = false;
         }
     }
 }

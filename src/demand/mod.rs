@@ -14,13 +14,14 @@ mod requests;
 pub mod route_files;
 mod routes;
 pub mod scenario;
+pub mod sources;
 pub mod trips;
 
 pub use error::DemandError;
 pub use estimate::{Estimate, RateEstimator};
 pub use knowledge::Belief;
 pub use rates::{kerb, Demand, Profile, PICKUP_MARGIN};
-pub use requests::{generate_requests, place_fleet, Request, TaxiStart};
+pub use requests::{generate_requests, place_fleet, Request, Source, TaxiStart};
 pub(crate) use routes::csv_field;
 pub use routes::{
     persons_xml, replay_sumocfg, requests_csv, taxis_xml, write_all, write_demand_files,

@@ -22,6 +22,7 @@ pub(crate) mod stream {
     pub const FLEET: u64 = 4;
     /// Patience of the requests read from a trip file or from route files.
     pub const TRIPS: u64 = 5;
+    pub const ROUTE_PERSONS: u64 = 6;
 }
 
 pub(crate) fn rng(seed: u64, stream: u64) -> ChaCha8Rng {

@@ -28,6 +28,30 @@ pub struct Request {
     pub dest_pos: f64,
     /// Seconds from `depart` to abandonment, exponential with the scenario's mean.
     pub patience: f64,
+    /// Where the request comes from.
+    pub source: Source,
+}
+
+/// Where a request comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Source {
+    /// Drawn from the scenario's rates.
+    #[default]
+    Model,
+    /// A row of the trip file (`demand.requests`).
+    TripFile,
+    /// A person of the sumocfg's route files, which SUMO loads itself.
+    RouteFile,
+}
+
+impl Source {
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Model => "model",
+            Source::TripFile => "trip file",
+            Source::RouteFile => "route file",
+        }
+    }
 }
 
 /// One taxi: enters SUMO at `depart` on `edge` at `pos` metres.
@@ -131,6 +155,7 @@ pub fn generate_requests(demand: &Demand, net: &Network, seed: u64, end: f64) ->
             dest,
             dest_pos,
             patience: p,
+            source: Source::Model,
         });
     }
     out

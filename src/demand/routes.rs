@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use quick_xml::escape::escape;
 
-use super::requests::{Request, TaxiStart};
+use super::requests::{Request, Source, TaxiStart};
 use super::scenario::Scenario;
 use super::DemandError;
 use crate::net::Network;
@@ -70,9 +70,13 @@ pub fn taxis_xml(net: &Network, scenario: &Scenario, fleet: &[TaxiStart]) -> Str
 }
 
 /// The passengers, sorted by departure (SUMO ignores out-of-order ones): each rides
-/// from its edge to its destination with any taxi (`lines="taxi"`).
+/// from its edge to its destination with any taxi (`lines="taxi"`). Requests of the
+/// sumocfg's own route files are left out: SUMO loads them from there.
 pub fn persons_xml(net: &Network, requests: &[Request]) -> String {
-    let mut sorted: Vec<&Request> = requests.iter().collect();
+    let mut sorted: Vec<&Request> = requests
+        .iter()
+        .filter(|r| r.source != Source::RouteFile)
+        .collect();
     sorted.sort_by(|a, b| a.depart.total_cmp(&b.depart));
     let mut s = String::with_capacity(200 + 170 * requests.len());
     s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -104,20 +108,22 @@ pub(crate) fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
     }
 }
 
-/// `id,depart,edge,pos,dest,dest_pos,patience`, one row per request.
+/// `id,depart,edge,pos,dest,dest_pos,patience,source`, one row per request (a
+/// trip file, see `demand::trips`).
 pub fn requests_csv(net: &Network, requests: &[Request]) -> String {
-    let mut s = String::from("id,depart,edge,pos,dest,dest_pos,patience\n");
+    let mut s = String::from("id,depart,edge,pos,dest,dest_pos,patience,source\n");
     for r in requests {
         let _ = writeln!(
             s,
-            "{},{:.2},{},{:.2},{},{:.2},{:.3}",
+            "{},{:.2},{},{:.2},{},{:.2},{:.3},{}",
             csv_field(&r.id),
             r.depart,
             csv_field(&net.edge(r.edge).id),
             r.pos,
             csv_field(&net.edge(r.dest).id),
             r.dest_pos,
-            r.patience
+            r.patience,
+            r.source.name()
         );
     }
     s

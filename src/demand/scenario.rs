@@ -169,7 +169,7 @@ pub struct DemandSpec {
 }
 
 /// What the strategies know of the arrival rates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Knowledge {
     /// The true lambda_e(t) of the demand model (for a trip file: the file's own

@@ -155,7 +155,7 @@ fn columns(header: &csv::StringRecord, name: &str) -> Result<Columns, DemandErro
     })
 }
 
-fn cell<'a>(r: &'a csv::StringRecord, i: Option<usize>) -> Option<&'a str> {
+fn cell(r: &csv::StringRecord, i: Option<usize>) -> Option<&str> {
     i.and_then(|i| r.get(i))
         .map(str::trim)
         .filter(|s| !s.is_empty())
@@ -448,6 +448,7 @@ impl Placer<'_> {
                 dest: d,
                 dest_pos: dpos,
                 patience: r.patience.unwrap_or((drawn * 1000.0).round() / 1000.0),
+                source: super::Source::TripFile,
             });
         }
         rejected.sort_by_key(|r| r.line);

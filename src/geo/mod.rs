@@ -13,7 +13,7 @@ mod shapes;
 
 pub use index::{EdgeIndex, Snap};
 pub use location::Location;
-pub use shapes::{read_geometry, LaneShape, NetGeometry};
+pub use shapes::{read_class_edges, read_geometry, ClassEdge, LaneShape, NetGeometry};
 
 use std::path::PathBuf;
 

@@ -95,7 +95,7 @@ fn parse(input: impl Read, path: &Path, net: &Network) -> Result<NetGeometry, Ge
                 }
                 b"edge" => {
                     let v = attrs(&e, &[b"id", b"function"]).map_err(xml)?;
-                    let normal = v[1].as_deref().is_none_or(|f| f == "normal");
+                    let normal = v[1].as_deref().map_or(true, |f| f == "normal");
                     edge = v[0]
                         .as_deref()
                         .filter(|_| normal)
@@ -133,4 +133,81 @@ fn parse(input: impl Read, path: &Path, net: &Network) -> Result<NetGeometry, Ge
         buf.clear();
     }
     Ok(NetGeometry { location, lanes })
+}
+
+/// A normal edge some vehicle class may use, for drawing background trips.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClassEdge {
+    pub id: String,
+    /// The length of its first lane the class may use, metres.
+    pub length: f64,
+    /// The middle point of that lane's shape.
+    pub mid: [f64; 2],
+}
+
+/// Every normal edge of the network file with a lane `class` may use.
+pub fn read_class_edges(path: &Path, class: &str) -> Result<Vec<ClassEdge>, GeoError> {
+    let io = |source| GeoError::Read {
+        path: path.to_path_buf(),
+        source,
+    };
+    let xml = |message: String| GeoError::Xml {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut file = BufReader::with_capacity(1 << 16, std::fs::File::open(path).map_err(io)?);
+    let gzip = file.fill_buf().map_err(io)?.starts_with(&[0x1f, 0x8b]);
+    let input: Box<dyn BufRead> = if gzip {
+        Box::new(BufReader::new(flate2::bufread::MultiGzDecoder::new(file)))
+    } else {
+        Box::new(file)
+    };
+    let mut reader = Reader::from_reader(input);
+    let mut buf = Vec::new();
+    let mut out = Vec::new();
+    let mut edge: Option<String> = None;
+    let mut taken = false;
+    loop {
+        let ev = reader
+            .read_event_into(&mut buf)
+            .map_err(|e| xml(format!("at byte {}: {e}", reader.error_position())))?;
+        match ev {
+            Event::Start(e) | Event::Empty(e) => match e.name().as_ref() {
+                b"edge" => {
+                    let v = attrs(&e, &[b"id", b"function"]).map_err(xml)?;
+                    let normal = v[1].as_deref().map_or(true, |f| f == "normal");
+                    edge = v[0].clone().filter(|_| normal);
+                    taken = false;
+                }
+                b"lane" if !taken => {
+                    let Some(id) = &edge else { continue };
+                    let v =
+                        attrs(&e, &[b"allow", b"disallow", b"length", b"shape"]).map_err(xml)?;
+                    if !crate::net::permits(v[0].as_deref(), v[1].as_deref(), class) {
+                        continue;
+                    }
+                    let pts = v[3].as_deref().and_then(points).unwrap_or_default();
+                    let Some(length) = v[2].as_deref().and_then(|l| l.parse::<f64>().ok()) else {
+                        continue;
+                    };
+                    if pts.is_empty() {
+                        continue;
+                    }
+                    let mid = pts[pts.len() / 2];
+                    out.push(ClassEdge {
+                        id: id.clone(),
+                        length,
+                        mid,
+                    });
+                    taken = true;
+                }
+                _ => {}
+            },
+            Event::End(e) if e.name().as_ref() == b"edge" => edge = None,
+            Event::Eof => break,
+            _ => {}
+        }
+        buf.clear();
+    }
+    Ok(out)
 }

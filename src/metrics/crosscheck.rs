@@ -14,7 +14,7 @@ use crate::output::tripinfo::TripInfos;
 pub struct CrossCheck {
     /// Pickups in the events.
     pub served_events: usize,
-    /// Persons whose first ride has a vehicle in tripinfo.
+    /// The run's passengers whose first ride has a vehicle in tripinfo.
     pub served_tripinfo: usize,
     /// Picked up per the events, but with no vehicle (or no record) in tripinfo.
     pub missing_in_tripinfo: Vec<String>,
@@ -56,9 +56,11 @@ pub fn crosscheck(events: &[Event], trips: &TripInfos) -> CrossCheck {
         }
     }
     let persons: HashMap<&str, _> = trips.persons.iter().map(|p| (p.id.as_str(), p)).collect();
+    // Only the run's passengers: a scenario's own persons (bus riders) are not.
     let served_tripinfo = trips
         .persons
         .iter()
+        .filter(|p| requested.contains_key(p.id.as_str()))
         .filter(|p| p.rides.first().is_some_and(|r| r.vehicle.is_some()))
         .count();
     let (mut missing, mut mismatched) = (Vec::new(), Vec::new());

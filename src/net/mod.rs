@@ -19,5 +19,5 @@ pub mod reach;
 pub use error::NetError;
 pub use graph::{Edge, EdgeIdx, Network, Node, NodeIdx};
 pub use load::{DroppedEdges, LoadOptions, NetSummary};
-pub(crate) use parse::permits_taxi;
+pub(crate) use parse::{permits, permits_taxi};
 pub use reach::Components;

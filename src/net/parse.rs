@@ -49,16 +49,21 @@ pub(super) struct Parsed {
 /// `allow` and no `disallow` means every class; a non-empty `allow` wins over
 /// `disallow` (SUMO warns and ignores `disallow`); the keyword `all` means every class.
 pub(crate) fn permits_taxi(allow: Option<&str>, disallow: Option<&str>) -> bool {
-    let names_taxi = |list: &str| {
+    permits(allow, disallow, "taxi")
+}
+
+/// The same rule for any vehicle class.
+pub(crate) fn permits(allow: Option<&str>, disallow: Option<&str>, class: &str) -> bool {
+    let names = |list: &str| {
         list.split_ascii_whitespace()
-            .any(|c| c == "taxi" || c == "all")
+            .any(|c| c == class || c == "all")
     };
     match (
         allow.filter(|s| !s.is_empty()),
         disallow.filter(|s| !s.is_empty()),
     ) {
-        (Some(a), _) => names_taxi(a),
-        (None, Some(d)) => !names_taxi(d),
+        (Some(a), _) => names(a),
+        (None, Some(d)) => !names(d),
         (None, None) => true,
     }
 }

@@ -1,7 +1,8 @@
 //! The paper's Hotspot Guided baseline: head for the nearest hotspot edge along the
 //! fastest path, then keep circling through the hotspots (along an adjacent hotspot
-//! when there is one, else by the fastest loop back to one). The demand model names
-//! the hotspots; no real-time information is used.
+//! when there is one, else by the fastest loop back to one). The demand the strategy
+//! is given names the hotspots (the scenario's, or those of a learned estimate,
+//! which change as requests are seen: the distances are then recomputed).
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -19,6 +20,8 @@ pub struct HotspotGuided {
     /// Per edge, free-flow seconds from entering it to entering a hotspot (0 for a
     /// hotspot; infinite where none can be reached).
     to_hotspot: Vec<f64>,
+    /// The hotspots `to_hotspot` was computed for.
+    hotspots: Vec<EdgeIdx>,
     rng: ChaCha8Rng,
     scratch: Vec<EdgeIdx>,
 }
@@ -81,6 +84,7 @@ impl HotspotGuided {
         HotspotGuided {
             params: params.clone(),
             to_hotspot: cost_to_hotspots(net, params, demand.hotspots()),
+            hotspots: demand.hotspots().to_vec(),
             rng: strategy_rng(seed),
             scratch: Vec::new(),
         }
@@ -104,6 +108,10 @@ impl Strategy for HotspotGuided {
         at_edge: EdgeIdx,
         _now: f64,
     ) -> Recommendation {
+        if ctx.demand.hotspots() != self.hotspots.as_slice() {
+            self.hotspots = ctx.demand.hotspots().to_vec();
+            self.to_hotspot = cost_to_hotspots(ctx.net, &self.params, &self.hotspots);
+        }
         let mut path = Vec::with_capacity(self.params.path_len);
         let mut cur = at_edge;
         for _ in 0..self.params.path_len {
