@@ -56,7 +56,10 @@ fn lon_lat_lands_on_the_edge_located_by_hand() {
     // Ladestraße (edge 397584419): 2 m right of the middle of the third segment of
     // its lane shape, (6240.99, 5510.39); cs2cs gives 11.43148039, 48.77362056.
     let (x, y) = loc.to_xy(11.43148039, 48.77362056).unwrap();
-    assert!((x - 6240.99).abs() < 0.05 && (y - 5510.39).abs() < 0.05, "{x} {y}");
+    assert!(
+        (x - 6240.99).abs() < 0.05 && (y - 5510.39).abs() < 0.05,
+        "{x} {y}"
+    );
     let index = EdgeIndex::new(&geo.lanes);
     let s = index.nearest(x, y, 50.0, |_| true).unwrap();
     assert_eq!(net.edge(s.edge).id, "397584419");
@@ -110,7 +113,10 @@ time,from_lon,from_lat,to_lon,to_lat,from_edge,from_pos,to_x,to_y
     assert_eq!(reqs[0].depart, 5.0);
     assert!((reqs[0].pos - 165.65).abs() < 0.5);
     // An edge given by id is taken as given, even short of the kerb.
-    assert_eq!((reqs[1].edge, reqs[1].pos, reqs[1].dest), (lade, 20.0, harder));
+    assert_eq!(
+        (reqs[1].edge, reqs[1].pos, reqs[1].dest),
+        (lade, 20.0, harder)
+    );
     let t = built.trips.as_ref().unwrap();
     let got: Vec<(usize, &str)> = t.rejected.iter().map(|r| (r.line, r.kind)).collect();
     assert_eq!(
@@ -127,14 +133,21 @@ time,from_lon,from_lat,to_lon,to_lat,from_edge,from_pos,to_x,to_y
             (12, "bad origin"),
         ]
     );
-    assert!(t.rejected[2].reason.contains("no-such-edge"), "{:?}", t.rejected[2]);
+    assert!(
+        t.rejected[2].reason.contains("no-such-edge"),
+        "{:?}",
+        t.rejected[2]
+    );
     let line = t.summary_line();
     assert!(
         line.contains("11 rows, 2 requests, 9 dropped") && line.contains("2 outside the network"),
         "{line}"
     );
     let csv = t.rejected_csv();
-    assert!(csv.starts_with("line,kind,reason\n4,outside the network,"), "{csv}");
+    assert!(
+        csv.starts_with("line,kind,reason\n4,outside the network,"),
+        "{csv}"
+    );
 
     // A file where nothing maps is an error naming the file and the first reasons.
     let mut none = s.clone();
@@ -142,6 +155,8 @@ time,from_lon,from_lat,to_lon,to_lat,from_edge,from_pos,to_x,to_y
         dir.path(),
         "time,from_edge,to_edge\n08:00:01,nope,nada\n",
     ));
-    let e = sources::build(&none, &d, &net, &path, &[]).unwrap_err().to_string();
+    let e = sources::build(&none, &d, &net, &path, &[])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("trips.csv") && e.contains("nope"), "{e}");
 }

@@ -129,8 +129,14 @@ fn a_scenario_s_own_traffic_is_kept_and_never_touched() {
             assert!(ids.contains(&v), "{v} not in tripinfo");
         }
         let info = read(&out.join("tripinfo.xml"));
-        assert!(info.contains("vehicle=\"bus1\""), "the bus rider rode the bus");
-        assert!(info.contains("<personinfo id=\"walker\""), "the walker is there");
+        assert!(
+            info.contains("vehicle=\"bus1\""),
+            "the bus rider rode the bus"
+        );
+        assert!(
+            info.contains("<personinfo id=\"walker\""),
+            "the walker is there"
+        );
         // ... and nowhere in the run's events: never counted, matched or removed.
         let events = read(&out.join("events.csv"));
         for id in ["bgcar", "bus1", "cab7", "limo1", "walker", "busrider"] {
@@ -171,9 +177,16 @@ fn background_traffic_slows_the_taxis_on_ingolstadt_and_every_account_holds() {
         .into_iter()
         .filter(|t| t.0.starts_with("bg"))
         .collect();
-    assert!(bg.len() > 700, "{} background vehicles in tripinfo", bg.len());
+    assert!(
+        bg.len() > 700,
+        "{} background vehicles in tripinfo",
+        bg.len()
+    );
     let events = read(&busy.join("events.csv"));
-    assert!(!events.contains(",bg"), "a background vehicle in the events");
+    assert!(
+        !events.contains(",bg"),
+        "a background vehicle in the events"
+    );
     assert!(read(&busy.join("run.sumocfg")).contains("background.rou.xml,taxis.rou.xml"));
     let (v0, v1) = (taxi_speed(&quiet), taxi_speed(&busy));
     assert!(

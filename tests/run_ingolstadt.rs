@@ -88,3 +88,81 @@ fn wgc_and_random_run_on_ingolstadt_and_pass_the_accounting_checks() {
         );
     }
 }
+
+#[test]
+fn demand_from_the_trip_file_with_learned_then_historical_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = dir.path().join("learned");
+    let stdout = ok(&run(
+        &first,
+        &[
+            "--scenario",
+            "nets/ingolstadt-trips.wgc.toml",
+            "--strategy",
+            "hotspot",
+            "--knowledge",
+            "learned",
+            "--fleet",
+            "60",
+            "--end",
+            "240",
+        ],
+    ));
+    check_accounting(&first, &stdout, 60);
+    let s = summary(&first);
+    let extra = &s["settings"]["extra"];
+    assert!(
+        extra["demand.knowledge"]
+            .as_str()
+            .unwrap()
+            .starts_with("learned (bins of 300 s"),
+        "{s}"
+    );
+    let demand = extra["demand"].as_str().unwrap();
+    assert!(
+        demand.contains("ingolstadt-trips.csv: 569 rows") && demand.contains("outside the network"),
+        "{demand}"
+    );
+    assert!(stdout.contains("requests from: "), "{stdout}");
+    // Rows after 08:04 are after this run's end; every drop has its line.
+    let rejected = read(&first.join("rejected-requests.csv"));
+    assert!(rejected.lines().count() > 100, "{rejected}");
+    assert!(rejected.contains(",after the end,"), "{rejected}");
+
+    // Another seed, with the first run's requests as history.
+    let sc = dir.path().join("history.wgc.toml");
+    std::fs::write(
+        &sc,
+        format!(
+            "[demand]\nplacement = \"kerb\"\nposition_margin = 10.0\nknowledge = \"history\"\n\
+             history = {:?}\n[strategy.wgc]\nsearch = {{ beam = 16 }}\n",
+            first.join("requests.csv").display().to_string()
+        ),
+    )
+    .unwrap();
+    let second = dir.path().join("history");
+    let stdout = ok(&run(
+        &second,
+        &[
+            "--scenario",
+            sc.to_str().unwrap(),
+            "--strategy",
+            "greedy",
+            "--seed",
+            "2",
+            "--fleet",
+            "60",
+            "--end",
+            "240",
+        ],
+    ));
+    check_accounting(&second, &stdout, 60);
+    let k = summary(&second)["settings"]["extra"]["demand.knowledge"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        k.starts_with("history (") && k.contains("requests.csv"),
+        "{k}"
+    );
+}
