@@ -20,9 +20,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Exp};
 
-use crate::demand::scenario::{Background, BackgroundGenerator};
 use crate::geo::{read_class_edges, ClassEdge};
 use crate::locate::{locate, Located};
+use crate::scenario::{Background, BackgroundGenerator};
 
 pub const BACKGROUND_FILE: &str = "background.rou.xml";
 pub const BACKGROUND_TRIPS_FILE: &str = "background.trips.xml";

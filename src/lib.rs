@@ -20,6 +20,8 @@ pub mod offline;
 pub mod output;
 pub mod path;
 pub mod plot;
+pub mod scenario;
 pub mod strategy;
 pub mod sweep;
 pub mod traci;
+pub mod tripinfo;

@@ -5,8 +5,9 @@
 
 mod demand_support;
 
-use wgc_sumo::demand::scenario::{EstimateParams, Sinusoid};
-use wgc_sumo::demand::{generate_requests, Belief, Demand, RateEstimator, Scenario};
+use wgc_sumo::demand::{generate_requests, Belief, Demand, RateEstimator};
+use wgc_sumo::scenario::Scenario;
+use wgc_sumo::scenario::{EstimateParams, Sinusoid};
 
 fn stationary() -> (wgc_sumo::net::Network, Demand) {
     let net = demand_support::grid10();

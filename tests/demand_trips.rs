@@ -7,10 +7,11 @@ mod demand_support;
 
 use std::path::Path;
 
-use wgc_sumo::demand::scenario::Placement;
-use wgc_sumo::demand::{requests_csv, sources, Demand, Scenario, Source};
+use wgc_sumo::demand::{requests_csv, sources, Demand, Source};
 use wgc_sumo::geo::{read_geometry, EdgeIndex};
 use wgc_sumo::net::Network;
+use wgc_sumo::scenario::Placement;
+use wgc_sumo::scenario::Scenario;
 
 fn ingolstadt() -> (Network, std::path::PathBuf, Scenario) {
     let root = demand_support::root();

@@ -5,10 +5,17 @@
 
 mod demand_support;
 
-use wgc_sumo::demand::scenario::{EdgePick, EstimateParams};
-use wgc_sumo::demand::{Belief, Demand, Scenario};
+use wgc_sumo::demand::{Belief, Demand};
 use wgc_sumo::net::{EdgeIdx, Network};
-use wgc_sumo::strategy::{baseline, Observed, Strategy, StrategyCtx, Wgc};
+use wgc_sumo::scenario::Scenario;
+use wgc_sumo::scenario::{EdgePick, EstimateParams};
+use wgc_sumo::strategy::{build, Snapshot, Strategy, StrategyCtx, StrategyKind, Wgc};
+
+fn baseline(kind: StrategyKind, s: &Scenario, net: &Network, d: &Demand) -> Box<dyn Strategy> {
+    build(kind, s, net, d)
+        .unwrap()
+        .expect("a cruising strategy")
+}
 
 fn e(net: &Network, id: &str) -> EdgeIdx {
     net.edge_by_id(id).unwrap()
@@ -43,11 +50,11 @@ fn greedy_and_hotspot_follow_the_belief() {
         demand: b.demand(),
     };
     // Greedy, from the edge into E5: E5F5 has by far the highest believed rate.
-    let mut g = baseline("greedy", &s, &net, &truth).unwrap();
+    let mut g = baseline(StrategyKind::Greedy, &s, &net, &truth);
     let r = g.recommend(&believed, 0, e(&net, "D5E5"), 60.0);
     assert_eq!(r.path[0], hot, "{:?}", r.path);
     // Hotspot, built on the truth, re-aims at the believed hotspot.
-    let mut h = baseline("hotspot", &s, &net, &truth).unwrap();
+    let mut h = baseline(StrategyKind::Hotspot, &s, &net, &truth);
     let path = h.recommend(&believed, 0, e(&net, "C5D5"), 60.0).path;
     assert_eq!(&path[..2], &[e(&net, "D5E5"), hot], "{path:?}");
     // And with the truth it heads elsewhere.
@@ -64,7 +71,7 @@ fn wgc_forecasts_from_the_belief() {
     let (net, truth, _, s) = setup();
     // A belief that has seen nothing: no demand anywhere.
     let empty = Belief::learned(&truth, &EstimateParams::default());
-    let obs = Observed {
+    let obs = Snapshot {
         time: 0.0,
         idle_on_edge: vec![0; net.num_edges()],
         waiting_on_edge: vec![0; net.num_edges()],
@@ -73,7 +80,10 @@ fn wgc_forecasts_from_the_belief() {
         idle_exits: Vec::new(),
     };
     let alloc = |d: &Demand| {
-        let ctx = StrategyCtx { net: &net, demand: d };
+        let ctx = StrategyCtx {
+            net: &net,
+            demand: d,
+        };
         let mut w = Wgc::new(&s.strategy.wgc, &net, &truth).unwrap();
         w.observe(&ctx, &obs);
         w.recommend(&ctx, 0, e(&net, "E4E5"), 0.0)

@@ -12,28 +12,28 @@ use super::fleet::Book;
 use super::sumocfg::{Merged, RunSettings, SumoCfg};
 use super::RunError;
 use crate::backend::{Backend, Simulation};
+use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use crate::background;
 use crate::demand::{
-    self, place_fleet, write_demand_files, Demand, Plan, RouteFiles, Scenario, PERSONS_FILE,
-    TAXIS_FILE,
+    self, place_fleet, write_demand_files, Demand, Population, RouteFiles, PERSONS_FILE, TAXIS_FILE,
 };
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{crosscheck, CrossCheck, Settings, Summary};
 use crate::net::Network;
-use crate::output::tripinfo::TripInfos;
 use crate::output::write_summary_json;
 use crate::plot::{LineChart, Series};
-use crate::strategy::{baseline, Strategy, StrategyCost, Wgc};
-use crate::traci::{ObserveOptions, ReservationFilter, SumoConfig, TraciSimulation};
+use crate::scenario::Scenario;
+use crate::strategy::{StrategyCost, StrategyKind};
+use crate::traci::TraciSimulation;
+use crate::tripinfo::TripInfos;
 
 /// Everything one run needs; flags have already been applied to `scenario`.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
     pub sumocfg: PathBuf,
     pub scenario: Scenario,
-    /// `wgc`, `random`, `greedy`, `hotspot` or `sumo`.
-    pub strategy: String,
+    pub strategy: StrategyKind,
     pub out_dir: PathBuf,
     pub sumo_bin: Option<PathBuf>,
     /// Draw a progress bar on stderr.
@@ -106,37 +106,13 @@ fn sumocfg_settings(settings: &mut Settings, cfg: &SumoCfg, merged: &Merged) {
 }
 
 fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
-    let sumo_mode = cfg.strategy == "sumo";
+    let sumo_mode = cfg.strategy.is_sumo_dispatch();
     let s = &cfg.scenario;
-    let mut extra = BTreeMap::new();
-    if cfg.strategy == "wgc" {
-        let w = &s.strategy.wgc;
-        extra.insert("wgc.horizon".into(), w.horizon.to_string());
-        extra.insert("wgc.dt".into(), w.dt.to_string());
-        extra.insert("wgc.depth".into(), w.depth.to_string());
-        extra.insert(
-            "wgc.search".into(),
-            format!("{:?}", w.search).to_lowercase(),
-        );
-        extra.insert("wgc.forecast_period".into(), w.forecast_period.to_string());
-        extra.insert(
-            "wgc.hazard".into(),
-            format!("{:?}", w.hazard).to_lowercase(),
-        );
-        for (k, v) in [
-            ("wgc.tail", w.tail),
-            ("wgc.all_prefixes", w.all_prefixes),
-            ("wgc.claims", w.claims),
-            ("wgc.claim_passengers", w.claim_passengers),
-            ("wgc.carry_claims", w.carry_claims),
-            ("wgc.known_exits", w.known_exits),
-        ] {
-            extra.insert(k.into(), v.to_string());
-        }
-    }
+    let mut extra: BTreeMap<String, String> =
+        s.strategy.settings(cfg.strategy).into_iter().collect();
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
     Settings {
-        strategy: cfg.strategy.clone(),
+        strategy: cfg.strategy,
         fleet: s.fleet.size,
         seed: s.run.seed,
         end: s.run.end,
@@ -156,15 +132,13 @@ fn settings(cfg: &RunConfig, net_file: &Path) -> Settings {
     }
 }
 
-fn strategy_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
-    let s = &cfg.scenario;
-    Ok(match cfg.strategy.as_str() {
-        "sumo" => Mode::SumoDispatch,
-        "wgc" => {
-            Mode::Cruise(Box::new(Wgc::new(&s.strategy.wgc, net, demand)?) as Box<dyn Strategy>)
-        }
-        name => Mode::Cruise(baseline(name, s, net, demand)?),
-    })
+fn mode_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, RunError> {
+    Ok(
+        match crate::strategy::build(cfg.strategy, &cfg.scenario, net, demand)? {
+            Some(strategy) => Mode::Cruise(strategy),
+            None => Mode::SumoDispatch,
+        },
+    )
 }
 
 /// Runs one co-simulation to the scenario's end time.
@@ -197,7 +171,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         s.fleet.depart_spread,
     );
     demand::sources::check_fleet_ids(&fleet, &sources.route_files)?;
-    let plan = Plan {
+    let plan = Population {
         fleet,
         requests: sources.requests.clone(),
     };
@@ -224,7 +198,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     };
     ours.extend([TAXIS_FILE.to_string(), PERSONS_FILE.to_string()]);
     let belief = demand::sources::belief(s, &demand, &net, &sumocfg.net_file)?;
-    let sumo_mode = cfg.strategy == "sumo";
+    let sumo_mode = cfg.strategy.is_sumo_dispatch();
     let run_settings = RunSettings {
         end: s.run.end,
         step_length: s.step_length(),
@@ -269,7 +243,7 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         timeline_svg: cfg.out_dir.join("timeline.svg"),
         routes,
     };
-    let mode = strategy_for(cfg, &net, &demand)?;
+    let mode = mode_for(cfg, &net, &demand)?;
     let mut settings = settings(cfg, &sumocfg.net_file);
     sumocfg_settings(&mut settings, &sumocfg, &merged);
     let extra = &mut settings.extra;
@@ -321,8 +295,8 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         started,
     };
     match cfg.backend {
-        Backend::Traci => finish(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
-        Backend::Libsumo => finish(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Traci => simulate(cfg, parts, TraciSimulation::launch(&sumo_cfg, opts)?),
+        Backend::Libsumo => simulate(cfg, parts, LibsumoSimulation::launch(&sumo_cfg, opts)?),
     }
 }
 
@@ -334,8 +308,8 @@ struct Parts<'a> {
     started: Instant,
 }
 
-/// Drives `sim` to the end and writes the outputs; the same for every backend.
-fn finish<S: Simulation>(
+/// Steps `sim` to the end time and writes the outputs; the same for every backend.
+fn simulate<S: Simulation>(
     cfg: &RunConfig,
     parts: Parts<'_>,
     mut sim: S,
@@ -349,9 +323,10 @@ fn finish<S: Simulation>(
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
     let mut timeline = Timeline::default();
-    let outcome = drive(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
+    let outcome = step_to_end(&mut ctl, &mut sim, s.run.end, &bar, &mut timeline);
     bar.finish_and_clear();
-    let timeline_written = timeline.write(&files.timeline, &files.timeline_svg, &cfg.strategy);
+    let timeline_written =
+        timeline.write(&files.timeline, &files.timeline_svg, cfg.strategy.name());
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
@@ -463,7 +438,7 @@ impl Timeline {
 }
 
 /// Steps until the end time; the first error ends the run.
-fn drive<S: Simulation>(
+fn step_to_end<S: Simulation>(
     ctl: &mut Controller,
     sim: &mut S,
     end: f64,

@@ -321,16 +321,6 @@ impl SumoCfg {
         })
     }
 
-    /// The scenario beside the config: `grid10.sumocfg` -> `grid10.wgc.toml`.
-    pub fn companion_scenario(&self) -> PathBuf {
-        let stem = self
-            .path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("scenario");
-        self.path.with_file_name(format!("{stem}.wgc.toml"))
-    }
-
     /// The configuration SUMO runs: this file's options with the run's settings.
     /// Written into the run's folder, so the run's own files are named relative to it.
     pub fn merged(&self, run: &RunSettings) -> Merged {
@@ -452,6 +442,16 @@ impl SumoCfg {
     }
 }
 
+/// The network an input names: a `.sumocfg`'s net-file, or the input itself (a
+/// `.net.xml` or `.net.xml.gz`).
+pub fn network_file(input: &Path) -> Result<PathBuf, RunError> {
+    if input.extension().is_some_and(|e| e == "sumocfg") {
+        Ok(SumoCfg::read(input)?.net_file)
+    } else {
+        Ok(input.to_path_buf())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -495,7 +495,9 @@ mod tests {
         assert_eq!(c.additional_files, vec![dir.path().join("tls.add.xml")]);
         assert_eq!(c.step_length, Some(0.5));
         assert_eq!(c.end, Some(3600.0));
-        assert_eq!(c.companion_scenario(), dir.path().join("a.wgc.toml"));
+        assert_eq!(network_file(&cfg).unwrap(), dir.path().join("n.net.xml"));
+        let net = dir.path().join("x.net.xml.gz");
+        assert_eq!(network_file(&net).unwrap(), net);
 
         let m = c.merged(&settings());
         let x = &m.xml;

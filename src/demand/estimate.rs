@@ -21,8 +21,8 @@
 //! times the mean rate ([`Demand::hotspots_of`]).
 
 use super::rates::{Demand, Profile};
-use super::scenario::EstimateParams;
 use crate::net::EdgeIdx;
+use crate::scenario::EstimateParams;
 
 /// Counts of requests by edge and by time bin, and the estimate they give.
 #[derive(Debug, Clone)]

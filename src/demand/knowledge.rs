@@ -11,8 +11,8 @@
 
 use super::estimate::RateEstimator;
 use super::rates::Demand;
-use super::scenario::{EstimateParams, Knowledge};
 use crate::net::EdgeIdx;
+use crate::scenario::{EstimateParams, Knowledge};
 
 /// The rates strategies believe, and how they came by them.
 #[derive(Debug, Clone)]

@@ -12,8 +12,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Exp};
 
 use super::rates::{rng, stream, Demand};
-use super::scenario::Placement;
 use crate::net::{EdgeIdx, Network, NodeIdx};
+use crate::scenario::Placement;
 
 /// One passenger: asks for a ride at `depart` on `edge` at `pos` metres, to `dest`
 /// at `dest_pos`, and abandons `patience` seconds later unless matched by then.

@@ -19,11 +19,11 @@ use super::knowledge::Belief;
 use super::rates::{rng, stream, Demand};
 use super::requests::{generate_requests, Request, Source, TaxiStart};
 use super::route_files::{RouteFileDemand, Skipped};
-use super::scenario::{Knowledge, Scenario};
 use super::trips::{read_rows, Placer, Row, TripsReport};
 use super::DemandError;
 use crate::geo::{read_geometry, EdgeIndex, NetGeometry};
 use crate::net::{EdgeIdx, Network};
+use crate::scenario::{Knowledge, Scenario};
 
 /// Every request of a run, and where they came from.
 #[derive(Debug, Clone)]
@@ -272,11 +272,11 @@ pub fn belief(
         Knowledge::Learned => Ok(Some(Belief::learned(truth, &d.estimate))),
         Knowledge::History => {
             let Some(file) = &d.history else {
-                return Err(DemandError::invalid(
-                    "demand.knowledge",
-                    "history",
-                    "needs demand.history, the requests to fit",
-                ));
+                return Err(DemandError::Invalid {
+                    field: "demand.knowledge",
+                    value: "history".into(),
+                    reason: "needs demand.history, the requests to fit",
+                });
             };
             // The history's own day may run past this run's end.
             let (reqs, _) = trip_requests(file, scenario, truth, net, net_path, f64::INFINITY)?;

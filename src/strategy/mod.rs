@@ -9,20 +9,23 @@
 
 mod greedy;
 mod hotspot;
+mod kind;
 mod random;
 mod wgc;
 
 pub use greedy::Greedy;
 pub use hotspot::HotspotGuided;
+pub use kind::{StrategyKind, UnknownStrategy};
 pub use random::RandomWalk;
 pub use wgc::{trip_end_support, Wgc, TRIP_END_SUPPORT};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::demand::scenario::CruiseParams;
-use crate::demand::{Demand, Scenario};
+use crate::demand::Demand;
+use crate::forecast::ForecastError;
 use crate::net::{EdgeIdx, Network, NodeIdx};
+use crate::scenario::{CruiseParams, Scenario};
 
 /// What every strategy may read: the network and the demand model.
 #[derive(Debug, Clone, Copy)]
@@ -39,10 +42,12 @@ pub struct OccupiedTaxi {
     pub eta: f64,
 }
 
-/// The observed SUMO state a strategy may use (the paper's initial condition:
-/// D_e, Q_e, and the known returns of occupied drivers).
+/// The controller's estimate of the market at one time, from SUMO's observations:
+/// what a strategy forecasts from (the paper's initial condition: D_e, Q_e, and
+/// the known returns of occupied drivers). Not SUMO's raw
+/// [`crate::backend::Observation`].
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Observed {
+pub struct Snapshot {
     pub time: f64,
     /// Idle taxis per edge (indexed by `EdgeIdx`).
     pub idle_on_edge: Vec<u32>,
@@ -90,13 +95,13 @@ pub trait Strategy {
     fn name(&self) -> &str;
 
     /// Whether the strategy wants [`Strategy::observe`] called at `now`; the loop
-    /// builds an [`Observed`] only then. The baselines never do.
+    /// builds a [`Snapshot`] only then. The baselines never do.
     fn wants_observation(&self, _now: f64) -> bool {
         false
     }
 
     /// The observed state, at the times the strategy asked for.
-    fn observe(&mut self, _ctx: &StrategyCtx, _obs: &Observed) {}
+    fn observe(&mut self, _ctx: &StrategyCtx, _obs: &Snapshot) {}
 
     /// What the strategy's own computation cost so far, if it tracks it.
     fn cost(&self) -> Option<StrategyCost> {
@@ -116,8 +121,9 @@ pub trait Strategy {
 
 #[derive(Debug, thiserror::Error)]
 pub enum StrategyError {
-    #[error("unknown strategy {name:?} (known here: {known})")]
-    Unknown { name: String, known: &'static str },
+    /// WGC's forecast model could not be built from the network and the demand.
+    #[error("WGC forecast model")]
+    Model(#[from] ForecastError),
 }
 
 /// Random stream of the strategies' own draws (demand uses streams 1 to 4).
@@ -130,26 +136,23 @@ pub fn strategy_rng(seed: u64) -> ChaCha8Rng {
     r
 }
 
-/// Builds a baseline strategy by name with the scenario's parameters and seed.
-pub fn baseline(
-    name: &str,
+/// Builds the cruising strategy `kind` with the scenario's parameters and seed;
+/// `None` for [`StrategyKind::Sumo`], where SUMO dispatches and nobody cruises.
+pub fn build(
+    kind: StrategyKind,
     scenario: &Scenario,
     net: &Network,
     demand: &Demand,
-) -> Result<Box<dyn Strategy>, StrategyError> {
+) -> Result<Option<Box<dyn Strategy>>, StrategyError> {
     let seed = scenario.run.seed;
     let p = &scenario.strategy;
-    Ok(match name {
-        "random" => Box::new(RandomWalk::new(&p.random, seed)),
-        "greedy" => Box::new(Greedy::new(&p.greedy, seed)),
-        "hotspot" => Box::new(HotspotGuided::new(&p.hotspot, net, demand, seed)),
-        _ => {
-            return Err(StrategyError::Unknown {
-                name: name.to_string(),
-                known: "random, greedy, hotspot",
-            })
-        }
-    })
+    Ok(Some(match kind {
+        StrategyKind::Wgc => Box::new(Wgc::new(&p.wgc, net, demand)?),
+        StrategyKind::Random => Box::new(RandomWalk::new(&p.random, seed)),
+        StrategyKind::Greedy => Box::new(Greedy::new(&p.greedy, seed)),
+        StrategyKind::Hotspot => Box::new(HotspotGuided::new(&p.hotspot, net, demand, seed)),
+        StrategyKind::Sumo => return Ok(None),
+    }))
 }
 
 /// Whether turning from `from` into `to` goes straight back where it came from.
