@@ -202,3 +202,16 @@ fn background_traffic_slows_the_taxis_on_ingolstadt_and_every_account_holds() {
         "{s}"
     );
 }
+
+#[test]
+fn sumo_dispatch_refuses_a_scenario_with_its_own_taxis() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        "tests/fixtures/city/city.sumocfg",
+        &dir.path().join("sumo"),
+        &["--strategy", "sumo"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("cab7") && err.contains("taxi device"), "{err}");
+}

@@ -171,6 +171,9 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
         s.fleet.depart_spread,
     );
     demand::sources::check_fleet_ids(&fleet, &sources.route_files)?;
+    if cfg.strategy.is_sumo_dispatch() {
+        demand::sources::check_sumo_dispatch(&sources.route_files)?;
+    }
     let plan = Population {
         fleet,
         requests: sources.requests.clone(),

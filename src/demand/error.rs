@@ -61,6 +61,12 @@ pub enum DemandError {
          passengers p0, p1, ...)"
     )]
     IdClash { id: String, what: &'static str },
+    #[error(
+        "the sumocfg's route files have {count} vehicles with a taxi device of their own \
+         (e.g. {example:?}); under --strategy sumo SUMO's dispatcher would give them the \
+         run's passengers, so run a cruising strategy (their taxis are left alone there)"
+    )]
+    ForeignTaxis { count: usize, example: String },
     #[error("cannot write {path}")]
     Write {
         path: PathBuf,

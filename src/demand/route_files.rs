@@ -54,6 +54,11 @@ pub struct RouteFileDemand {
     pub flows: usize,
     pub vehicle_ids: HashSet<String>,
     pub person_ids: HashSet<String>,
+    /// Vehicles (or flows) with a taxi device of their own, by id: SUMO's own
+    /// dispatchers would hand them the run's passengers.
+    pub taxis: Vec<String>,
+    /// vTypes that carry the taxi device.
+    taxi_types: HashSet<String>,
 }
 
 /// A stage of a person's plan, as far as taxis go.
@@ -134,6 +139,9 @@ impl RouteFileDemand {
         };
         let mut reader = Reader::from_str(text);
         let mut person: Option<Person> = None;
+        // The vType or vehicle whose `<param>` children are being read.
+        let mut open_type: Option<String> = None;
+        let mut open_vehicle: Option<String> = None;
         loop {
             let at = reader.buffer_position() as usize;
             let ev = reader
@@ -144,6 +152,11 @@ impl RouteFileDemand {
                 Event::Empty(e) => (e, true),
                 Event::End(e) => {
                     let n = e.name();
+                    match n.as_ref() {
+                        b"vType" => open_type = None,
+                        b"vehicle" | b"trip" | b"flow" => open_vehicle = None,
+                        _ => {}
+                    }
                     if n.as_ref() == b"person" || n.as_ref() == b"personFlow" {
                         if let Some(p) = person.take() {
                             self.finish(p, name);
@@ -156,14 +169,36 @@ impl RouteFileDemand {
             };
             let get = |k: &[u8]| attr(&e, k).map_err(|m| bad(at, m));
             match e.name().as_ref() {
+                b"vType" => {
+                    open_type = get(b"id")?.filter(|_| !empty);
+                }
+                b"param" => {
+                    let taxi = get(b"key")?.as_deref() == Some("has.taxi.device")
+                        && get(b"value")?.as_deref() == Some("true");
+                    if taxi {
+                        if let Some(v) = &open_vehicle {
+                            if !self.taxis.contains(v) {
+                                self.taxis.push(v.clone());
+                            }
+                        } else if let Some(t) = &open_type {
+                            self.taxi_types.insert(t.clone());
+                        }
+                    }
+                }
                 b"vehicle" | b"trip" | b"flow" => {
                     self.vehicles += 1;
                     if e.name().as_ref() == b"flow" {
                         self.flows += 1;
                     }
-                    if let Some(id) = get(b"id")? {
-                        self.vehicle_ids.insert(id);
+                    let id = get(b"id")?.unwrap_or_default();
+                    let ty = get(b"type")?;
+                    if ty.is_some_and(|t| self.taxi_types.contains(&t)) {
+                        self.taxis.push(id.clone());
                     }
+                    if !empty {
+                        open_vehicle = Some(id.clone());
+                    }
+                    self.vehicle_ids.insert(id);
                 }
                 tag @ (b"person" | b"personFlow") => {
                     let id = get(b"id")?.ok_or_else(|| bad(at, "a person without id".into()))?;
@@ -308,6 +343,7 @@ mod tests {
         assert_eq!(d.other_persons, 1);
         assert_eq!((d.vehicles, d.flows), (4, 1));
         assert!(d.vehicle_ids.contains("cab7") && d.person_ids.contains("walker"));
+        assert_eq!(d.taxis, ["cab7"]);
     }
 
     #[test]

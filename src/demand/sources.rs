@@ -243,6 +243,20 @@ pub fn build(
     })
 }
 
+/// Under SUMO's own dispatch every taxi-device vehicle serves requests, the
+/// scenario's too, and the run could not tell who carried its passengers: such a
+/// scenario runs only with the cruising strategies (where nobody dispatches the
+/// scenario's taxis).
+pub fn check_sumo_dispatch(rf: &RouteFileDemand) -> Result<(), DemandError> {
+    match rf.taxis.first() {
+        Some(id) => Err(DemandError::ForeignTaxis {
+            count: rf.taxis.len(),
+            example: id.clone(),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Checks that the run's taxis do not reuse an id of the route files.
 pub fn check_fleet_ids(fleet: &[TaxiStart], rf: &RouteFileDemand) -> Result<(), DemandError> {
     match fleet
