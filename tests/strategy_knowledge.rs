@@ -5,6 +5,7 @@
 
 mod demand_support;
 
+use wgc_sumo::cosim::book::TaxiIdx;
 use wgc_sumo::demand::{Belief, Demand};
 use wgc_sumo::net::{EdgeIdx, Network};
 use wgc_sumo::scenario::Scenario;
@@ -45,24 +46,35 @@ fn greedy_and_hotspot_follow_the_belief() {
     let hot = e(&net, "E5F5");
     assert_eq!(b.demand().hotspots(), &[hot]);
     assert!(!truth.hotspots().contains(&hot));
+    let tt: Vec<f64> = net.edges().iter().map(|x| x.free_flow_time()).collect();
     let believed = StrategyCtx {
         net: &net,
         demand: b.demand(),
+        travel_time: &tt,
     };
     // Greedy, from the edge into E5: E5F5 has by far the highest believed rate.
     let mut g = baseline(StrategyKind::Greedy, &s, &net, &truth);
-    let r = g.recommend(&believed, 0, e(&net, "D5E5"), 60.0);
+    let r = g
+        .recommend_one(&believed, TaxiIdx(0), e(&net, "D5E5"), 60.0)
+        .unwrap();
     assert_eq!(r.path[0], hot, "{:?}", r.path);
     // Hotspot, built on the truth, re-aims at the believed hotspot.
     let mut h = baseline(StrategyKind::Hotspot, &s, &net, &truth);
-    let path = h.recommend(&believed, 0, e(&net, "C5D5"), 60.0).path;
+    let path = h
+        .recommend_one(&believed, TaxiIdx(0), e(&net, "C5D5"), 60.0)
+        .unwrap()
+        .path;
     assert_eq!(&path[..2], &[e(&net, "D5E5"), hot], "{path:?}");
     // And with the truth it heads elsewhere.
     let truthful = StrategyCtx {
         net: &net,
         demand: &truth,
+        travel_time: &tt,
     };
-    let path = h.recommend(&truthful, 0, e(&net, "C5D5"), 60.0).path;
+    let path = h
+        .recommend_one(&truthful, TaxiIdx(0), e(&net, "C5D5"), 60.0)
+        .unwrap()
+        .path;
     assert!(!path.contains(&hot), "{path:?}");
 }
 
@@ -83,10 +95,12 @@ fn wgc_forecasts_from_the_belief() {
         let ctx = StrategyCtx {
             net: &net,
             demand: d,
+            travel_time: &obs.travel_time,
         };
         let mut w = Wgc::new(&s.strategy.wgc, &net, &truth).unwrap();
-        w.observe(&ctx, &obs);
-        w.recommend(&ctx, 0, e(&net, "E4E5"), 0.0)
+        w.observe(&ctx, &obs).unwrap();
+        w.recommend_one(&ctx, TaxiIdx(0), e(&net, "E4E5"), 0.0)
+            .unwrap()
             .expected_alloc
             .expect("WGC predicts")
     };

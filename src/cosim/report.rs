@@ -37,10 +37,21 @@ impl RunReport {
             st.strategy, st.fleet, st.seed, st.end, self.wall_seconds
         ));
         if st.strategy.is_sumo_dispatch() {
-            line(format!(
-                "  SUMO dispatch: {} every {} s, idle taxis: {}",
-                st.sumo_dispatch, st.sumo_dispatch_period, st.sumo_idle
-            ));
+            let x = |k: &str| st.extra.get(k).map_or("?", String::as_str);
+            let mut l = format!(
+                "  SUMO dispatch: {} every {} s, idle taxis: {}, routing: {}",
+                st.sumo_dispatch,
+                st.sumo_dispatch_period,
+                st.sumo_idle,
+                x("sumo.routing_algorithm")
+            );
+            if !x("sumo.dispatch_params").is_empty() {
+                l.push_str(&format!(", params: {}", x("sumo.dispatch_params")));
+            }
+            if x("sumo.routing_threads") != "0" {
+                l.push_str(&format!(", routing threads: {}", x("sumo.routing_threads")));
+            }
+            line(l);
         }
         // Where the requests came from, what the strategies knew, what else drove.
         for (key, label) in [
@@ -84,6 +95,34 @@ impl RunReport {
                 1e3 * c.forecast_seconds / c.forecasts.max(1) as f64,
                 c.queries,
                 1e3 * c.query_seconds / c.queries.max(1) as f64
+            ));
+        }
+        let f = &s.fallbacks;
+        if f.total == 0 {
+            line("  fallbacks: none".into());
+        } else {
+            let kinds = [
+                ("no recommendation", f.no_recommendation),
+                ("route refused", f.route_refused),
+                ("route unreadable", f.route_unreadable),
+                ("route off the network", f.route_off_network),
+                ("route index unknown", f.route_index_unknown),
+                ("dispatch refused", f.dispatch_refused),
+                ("forecast failed", f.forecast_failed),
+                ("taxi off the road", f.taxi_off_road),
+                ("taxi off the network", f.taxi_off_network),
+            ];
+            let parts: Vec<String> = kinds
+                .iter()
+                .filter(|(_, n)| *n > 0)
+                .map(|(k, n)| format!("{k} {n}"))
+                .collect();
+            line(format!(
+                "  fallbacks: {} ({}; of {} recommendation attempts, {} dispatches)",
+                f.total,
+                parts.join(", "),
+                f.recommendation_attempts,
+                f.dispatch_attempts
             ));
         }
         if let Some(c) = &self.crosscheck {

@@ -30,6 +30,9 @@ pub struct RunRequest {
     pub sumo_dispatch: Option<String>,
     pub sumo_dispatch_period: Option<f64>,
     pub sumo_idle: Option<String>,
+    pub sumo_routing: Option<String>,
+    pub sumo_dispatch_params: Option<String>,
+    pub sumo_threads: Option<usize>,
     /// Default: `out/<sumocfg stem>-<strategy>-n<fleet>-s<seed>`.
     pub out: Option<PathBuf>,
     pub sumo_bin: Option<PathBuf>,
@@ -55,6 +58,9 @@ impl RunRequest {
             sumo_dispatch: None,
             sumo_dispatch_period: None,
             sumo_idle: None,
+            sumo_routing: None,
+            sumo_dispatch_params: None,
+            sumo_threads: None,
             out: None,
             sumo_bin: None,
             timeout: None,
@@ -89,6 +95,15 @@ impl RunRequest {
         }
         if let Some(i) = self.sumo_idle {
             s.sumo.idle_algorithm = i;
+        }
+        if let Some(r) = self.sumo_routing {
+            s.sumo.routing_algorithm = r;
+        }
+        if let Some(p) = self.sumo_dispatch_params {
+            s.sumo.dispatch_params = p;
+        }
+        if let Some(t) = self.sumo_threads {
+            s.sumo.routing_threads = t;
         }
         let strategy = self.strategy.unwrap_or(s.strategy.name);
         s.validate()?;

@@ -149,8 +149,9 @@ pub struct RunSettings {
     pub route_files: Vec<String>,
     pub tripinfo: String,
     pub dispatch_algorithm: String,
-    /// `None` leaves SUMO's default period.
-    pub dispatch_period: Option<f64>,
+    /// More options the run sets, as SUMO's command-line pairs (`--name`, value):
+    /// under SUMO's own dispatch, its period, router and their parameters.
+    pub options: Vec<String>,
     pub idle_algorithm: String,
     /// Put before the file names of the outputs the sumocfg asks for (`replay-`
     /// keeps a replay from overwriting the run's).
@@ -327,8 +328,20 @@ impl SumoCfg {
         let mut sections: BTreeMap<&str, Vec<(String, String)>> = BTreeMap::new();
         let mut overridden = Vec::new();
         let mut outputs = Vec::new();
+        let extra: Vec<(String, String)> = run
+            .options
+            .chunks(2)
+            .filter(|c| c.len() == 2)
+            .map(|c| (c[0].trim_start_matches('-').to_string(), c[1].clone()))
+            .collect();
         for o in &self.options {
             let name = o.name.as_str();
+            if let Some((_, v)) = extra.iter().find(|(k, _)| k == name) {
+                if *v != o.value {
+                    overridden.push(format!("{name} = {}", o.value));
+                }
+                continue;
+            }
             if RUN_OWNED.contains(&name) {
                 let ours = matches!(name, "net-file" | "route-files" | "no-step-log");
                 // The run's own value; the same value is no override.
@@ -395,13 +408,18 @@ impl SumoCfg {
             "device.taxi.dispatch-algorithm".into(),
             run.dispatch_algorithm.clone(),
         ));
-        if let Some(p) = run.dispatch_period {
-            taxi.push(("device.taxi.dispatch-period".into(), p.to_string()));
-        }
         taxi.push((
             "device.taxi.idle-algorithm".into(),
             run.idle_algorithm.clone(),
         ));
+        for (k, v) in extra {
+            let section = if k.starts_with("device.taxi") {
+                "taxi_device"
+            } else {
+                "routing"
+            };
+            sections.entry(section).or_default().push((k, v));
+        }
         sections
             .entry("random_number")
             .or_default()
@@ -464,7 +482,7 @@ mod tests {
             route_files: vec!["taxis.rou.xml".into(), "persons.rou.xml".into()],
             tripinfo: "tripinfo.xml".into(),
             dispatch_algorithm: "traci".into(),
-            dispatch_period: None,
+            options: Vec::new(),
             idle_algorithm: "randomCircling".into(),
             output_prefix: String::new(),
         }

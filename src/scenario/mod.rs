@@ -6,10 +6,12 @@
 //!   [`crate::demand::Demand`]);
 //! - [`strategy`]: each strategy's parameters;
 //! - [`run`]: SUMO's dispatch settings, simulated time, the seed;
+//! - [`controller`]: the matching margin, retry delays, the fallback threshold;
 //! - [`select`]: which scenario a command uses (`--preset`, `--scenario`, the
 //!   companion file beside the network, or the default).
 
 pub mod background;
+pub mod controller;
 pub mod demand;
 mod error;
 pub mod run;
@@ -21,6 +23,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use background::{Background, BackgroundGenerator};
+pub use controller::ControllerParams;
 pub use demand::{
     DemandSpec, Destinations, EdgePick, EstimateParams, Fleet, Knowledge, NodePick, Patience,
     Placement, Range, Sinusoid,
@@ -49,6 +52,8 @@ pub struct Scenario {
     pub sumo: SumoSettings,
     /// Background traffic the run adds (for sumocfgs that bring none).
     pub background: Background,
+    /// How the controller matches, retries and tolerates fallbacks.
+    pub controller: ControllerParams,
     /// Simulated time and the seed.
     pub run: RunParams,
 }
@@ -288,6 +293,40 @@ impl Scenario {
             }
         }
         positive("sumo.dispatch_period", self.sumo.dispatch_period)?;
+        if !run::ROUTING_ALGORITHMS.contains(&self.sumo.routing_algorithm.as_str()) {
+            return Err(E::invalid(
+                "sumo.routing_algorithm",
+                &self.sumo.routing_algorithm,
+                "must be one of dijkstra, astar, CH, CHWrapper, CCH",
+            ));
+        }
+        let p = &self.sumo.dispatch_params;
+        let pair = |kv: &str| {
+            kv.split_once(':')
+                .is_some_and(|(k, v)| !k.is_empty() && !v.is_empty())
+        };
+        if !p.is_empty() && (p.contains(char::is_whitespace) || !p.split(',').all(pair)) {
+            return Err(E::invalid(
+                "sumo.dispatch_params",
+                p,
+                "must be KEY:VALUE pairs separated by commas, without spaces",
+            ));
+        }
+        let c = &self.controller;
+        nonneg("controller.match_margin", c.match_margin)?;
+        nonneg("controller.retry_after_refusal", c.retry_after_refusal)?;
+        nonneg(
+            "controller.retry_after_foreign_route",
+            c.retry_after_foreign_route,
+        )?;
+        nonneg("controller.retry_after_no_path", c.retry_after_no_path)?;
+        if !(0.0..=1.0).contains(&c.max_fallback_share) {
+            return Err(E::invalid(
+                "controller.max_fallback_share",
+                c.max_fallback_share,
+                "a share must lie in [0, 1]",
+            ));
+        }
         positive("run.end", self.run.end)?;
         if let Some(s) = self.run.step_length {
             positive("run.step_length", s)?;

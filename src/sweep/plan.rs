@@ -202,7 +202,7 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
             plan.end,
             plan.seeds,
             table::notes(plan.end, plan.seeds as usize),
-            self.sumo_cap_note(plan.seeds)
+            self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs)
         );
         (md, format!("{t1}\n{pass}"))
     }
@@ -217,7 +217,7 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
             plan.end,
             plan.seeds,
             table::notes(plan.end, plan.seeds as usize),
-            self.sumo_cap_note(plan.seeds)
+            self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs)
         );
         (md, table)
     }
@@ -264,6 +264,22 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
             &plots::compare_chart(rows, &self.strategies, fleet),
         )?;
         Ok((vec!["table.md".into(), "compare.svg".into()], shown))
+    }
+}
+
+/// The SUMO dispatch settings the `sumo` runs use (docs/sumo-dispatch.md).
+fn sumo_settings_note(specs: &[RunSpec]) -> String {
+    let mut seen: Vec<String> = Vec::new();
+    for s in specs.iter().filter(|s| s.strategy.is_sumo_dispatch()) {
+        let d = s.scenario.sumo.describe();
+        if !seen.contains(&d) {
+            seen.push(d);
+        }
+    }
+    if seen.is_empty() {
+        String::new()
+    } else {
+        format!("\n`sumo` ran SUMO's own dispatch: {}.\n", seen.join("; "))
     }
 }
 
