@@ -27,11 +27,12 @@ fn config(out: &Path) -> RunConfig {
     }
 }
 
-/// Three steps with `taxis` idle on their own edges, each with a one-edge route.
+/// Three steps with `taxis` idle on their own edges, each with a one-edge route;
+/// the ids are the run's own fleet's (`taxi0`, ...), which the controller steers.
 fn script(taxis: usize) -> ScriptedSimulation {
     let mut sim = ScriptedSimulation::new();
     let roads = ["A0A1", "B1B2", "C2C3", "D3D4"];
-    let ids: Vec<String> = (0..taxis).map(|k| format!("x{k}")).collect();
+    let ids: Vec<String> = (0..taxis).map(|k| format!("taxi{k}")).collect();
     for (k, id) in ids.iter().enumerate() {
         sim.set_route(id, &[roads[k % roads.len()]]);
     }
@@ -104,13 +105,11 @@ fn too_many_fallbacks_fail_the_run_and_say_which() {
     let dir = tempfile::tempdir().unwrap();
     let mut sim = script(12);
     for k in 0..12 {
-        sim.refuse(Refuse::Route(format!("x{k}")), 1);
+        sim.refuse(Refuse::Route(format!("taxi{k}")), 1);
     }
-    let e = run_on(
-        &config(dir.path()),
-        launcher(sim, "<tripinfos>\n</tripinfos>\n"),
-    )
-    .unwrap_err();
+    let mut cfg = config(dir.path());
+    cfg.scenario.fleet.size = 12;
+    let e = run_on(&cfg, launcher(sim, "<tripinfos>\n</tripinfos>\n")).unwrap_err();
     let RunError::Fallbacks { excess } = &e else {
         panic!("expected too many fallbacks, got {e}");
     };

@@ -288,6 +288,8 @@ pub fn run_on<S: Simulation>(
     let sumo_cfg = SumoConfig {
         sumo_bin: cfg.sumo_bin.clone(),
         config_file: Some(run_cfg_path),
+        // Also in run.sumocfg; named here for the backends that read it.
+        tripinfo_output: Some(files.tripinfo.clone()),
         dispatch_algorithm: None,
         idle_algorithm: None,
         read_timeout: cfg.read_timeout,
