@@ -15,7 +15,7 @@ use wgc_sumo::net::Network;
 use wgc_sumo::offline::{self, Offline, SearchSpec};
 use wgc_sumo::output::offline::{ForecastOutput, RecommendReport};
 use wgc_sumo::path::Start;
-use wgc_sumo::scenario::{Scenario, ScenarioChoice, Search};
+use wgc_sumo::scenario::{Knowledge, Scenario, ScenarioChoice, Search};
 use wgc_sumo::strategy::StrategyKind;
 use wgc_sumo::sweep;
 
@@ -77,6 +77,14 @@ pub struct ScenarioArgs {
     /// Seed for every random draw.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// What the strategies know of the arrival rates: oracle, learned or history
+    /// (`[demand] knowledge`).
+    #[arg(long)]
+    pub knowledge: Option<Knowledge>,
+    /// Background vehicles per hour added by the run (`[background]
+    /// vehicles_per_hour`; 0 for none).
+    #[arg(long)]
+    pub background: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -246,6 +254,13 @@ impl ScenarioArgs {
         if let Some(seed) = self.seed {
             s.run.seed = seed;
         }
+        if let Some(k) = self.knowledge {
+            s.demand.knowledge = k;
+        }
+        if let Some(b) = self.background {
+            s.background.vehicles_per_hour = b;
+        }
+        s.validate()?;
         Ok(s)
     }
 }
@@ -257,6 +272,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     let req = RunRequest {
         scenario: ScenarioChoice::for_input(s.preset.as_deref(), s.scenario.as_deref(), &a.sumocfg),
         seed: s.seed,
+        knowledge: s.knowledge,
+        background: s.background,
         fleet: a.fleet,
         end: a.end,
         warmup: a.warmup,

@@ -6,12 +6,14 @@
 //! the cruising path with the least expected time to allocation.
 
 pub mod backend;
+pub mod background;
 pub mod bound;
 pub mod calibration;
 pub mod cosim;
 pub mod demand;
 pub mod events;
 pub mod forecast;
+pub mod geo;
 pub mod libsumo;
 pub mod locate;
 pub mod metrics;

@@ -9,7 +9,7 @@ use wgc_sumo::backend::scripted::{taxi, Refuse, ScriptedSimulation};
 use wgc_sumo::backend::{Action, Observation, Reservation, TaxiState};
 use wgc_sumo::cosim::controller::{Controller, Mode};
 use wgc_sumo::cosim::{Book, ReqState, TaxiIdx};
-use wgc_sumo::demand::{Demand, Request};
+use wgc_sumo::demand::{Demand, Request, Source};
 use wgc_sumo::events::{Event, EventKind, EventLog, FallbackKind};
 use wgc_sumo::metrics::{Settings, Summary};
 use wgc_sumo::net::Network;
@@ -150,6 +150,7 @@ impl Run {
             dest: self.edge("x3y3-x2y3"),
             dest_pos: 100.0,
             patience,
+            source: Source::Model,
         }
     }
 }

@@ -186,6 +186,9 @@ pub struct Book {
     /// Requests that have departed and whose fate is still open, in the order
     /// [`crate::cosim::abandon`] keeps them.
     pub open: Vec<ReqIdx>,
+    /// Only the taxis given to [`Book::with_fleet`] are the run's: any other taxi
+    /// SUMO reports (a scenario's own taxi-device vehicle) is never looked at.
+    fleet_only: bool,
 }
 
 impl Index<TaxiIdx> for Book {
@@ -228,6 +231,29 @@ impl Book {
             reqs,
             req_ix,
             open: Vec::new(),
+            fleet_only: false,
+        }
+    }
+
+    /// The book of a run: its requests and its own fleet (`fleet` ids, in order).
+    /// Taxis SUMO reports that are not in `fleet` are never counted, matched or
+    /// steered.
+    pub fn with_fleet(requests: &[Request], fleet: &[&str]) -> Book {
+        let mut b = Book::new(requests);
+        for id in fleet {
+            b.taxi_or_add(id);
+        }
+        b.fleet_only = true;
+        b
+    }
+
+    /// The index of a taxi SUMO reports: added on first sight, unless the book
+    /// holds only its own fleet and `id` is not of it.
+    pub fn taxi_seen(&mut self, id: &str) -> Option<TaxiIdx> {
+        if self.fleet_only {
+            self.taxi_by_id(id)
+        } else {
+            Some(self.taxi_or_add(id))
         }
     }
 

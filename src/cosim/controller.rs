@@ -19,7 +19,7 @@ use super::act::{act, Pending};
 use super::book::{Book, ReqIdx, TaxiIdx};
 use super::RunError;
 use crate::backend::Simulation;
-use crate::demand::Demand;
+use crate::demand::{Belief, Demand};
 use crate::events::{EventKind, EventLog, FallbackKind};
 use crate::net::paths::Dijkstra;
 use crate::net::Network;
@@ -48,6 +48,9 @@ pub struct Controller<'a> {
     dijkstra: Dijkstra,
     /// The current travel time per edge: free flow until SUMO's are read.
     travel_time: Vec<f64>,
+    /// What the strategies know of the rates when it is not the truth
+    /// (`demand.knowledge`); they read `demand` otherwise.
+    pub belief: Option<Belief>,
 }
 
 impl<'a> Controller<'a> {
@@ -71,6 +74,7 @@ impl<'a> Controller<'a> {
             pairs: Vec::new(),
             dijkstra: Dijkstra::new(net),
             travel_time: net.edges().iter().map(|e| e.free_flow_time()).collect(),
+            belief: None,
         }
     }
 
@@ -78,6 +82,14 @@ impl<'a> Controller<'a> {
     pub fn step<S: Simulation>(&mut self, sim: &mut S) -> Result<f64, RunError> {
         let obs = sim.step()?;
         let now = obs.time;
+        // A learning belief counts every request as it appears.
+        if let Some(b) = &mut self.belief {
+            for p in &obs.departed_persons {
+                if let Some(r) = self.book.req_by_id(p) {
+                    b.observe(self.book[r].edge, now);
+                }
+            }
+        }
         let changed = super::observe::observe(&mut self.book, self.net, obs, &mut self.log)?;
         if let Mode::SumoDispatch = self.mode {
             super::assign::read_assignments(
@@ -96,6 +108,9 @@ impl<'a> Controller<'a> {
             &mut self.log,
             &mut self.pending,
         )?;
+        if let Some(b) = &mut self.belief {
+            b.refresh(now);
+        }
         if let Mode::Cruise(_) = self.mode {
             super::matching::match_waiting(
                 &mut self.book,
@@ -140,7 +155,7 @@ impl<'a> Controller<'a> {
         );
         let ctx = StrategyCtx {
             net: self.net,
-            demand: self.demand,
+            demand: self.belief.as_ref().map_or(self.demand, Belief::demand),
             travel_time: &self.travel_time,
         };
         if let SnapshotUse::KeptPrevious { why } = strategy.observe(&ctx, &snap)? {
@@ -165,7 +180,7 @@ impl<'a> Controller<'a> {
         };
         let ctx = StrategyCtx {
             net: self.net,
-            demand: self.demand,
+            demand: self.belief.as_ref().map_or(self.demand, Belief::demand),
             travel_time: &self.travel_time,
         };
         super::recommend::recommend(

@@ -66,6 +66,8 @@ pub enum RunError {
     #[error(transparent)]
     Demand(#[from] crate::demand::DemandError),
     #[error(transparent)]
+    Background(#[from] crate::background::BackgroundError),
+    #[error(transparent)]
     Strategy(#[from] crate::strategy::StrategyError),
     #[error("strategy {strategy} answered {answered} of {asked} asks")]
     Answers {

@@ -51,7 +51,11 @@ pub fn observe(
     }
     let mut changed = Vec::new();
     for t in &obs.taxis {
-        let i = book.taxi_or_add(&t.id);
+        // Only the run's fleet: another taxi-device vehicle of the scenario is
+        // SUMO's business.
+        let Some(i) = book.taxi_seen(&t.id) else {
+            continue;
+        };
         for kind in place(&mut book[i], net, t) {
             log.log(now, kind)?;
         }

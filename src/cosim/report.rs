@@ -53,6 +53,18 @@ impl RunReport {
             }
             line(l);
         }
+        // Where the requests came from, what the strategies knew, what else drove.
+        for (key, label) in [
+            ("demand", "requests from"),
+            ("demand.knowledge", "rates known"),
+            ("background", "background"),
+            ("sumocfg.route_files", "sumocfg routes"),
+            ("sumocfg.overridden", "sumocfg options overridden"),
+        ] {
+            if let Some(v) = st.extra.get(key) {
+                line(format!("  {label}: {v}"));
+            }
+        }
         line(format!(
             "  {:<28} {:>8} {:>8} {:>8} {:>8}",
             "seconds", "mean", "p50", "p95", "worst"

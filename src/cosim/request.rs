@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use super::{RunConfig, RunError};
 use crate::backend::Backend;
-use crate::scenario::ScenarioChoice;
+use crate::scenario::{Knowledge, ScenarioChoice};
 use crate::strategy::StrategyKind;
 
 /// Seconds SUMO may take to answer one step: a minute, or an hour under SUMO's own
@@ -20,6 +20,10 @@ pub struct RunRequest {
     pub sumocfg: PathBuf,
     pub scenario: ScenarioChoice,
     pub seed: Option<u64>,
+    /// `[demand] knowledge`.
+    pub knowledge: Option<Knowledge>,
+    /// `[background] vehicles_per_hour`.
+    pub background: Option<f64>,
     pub fleet: Option<usize>,
     pub end: Option<f64>,
     /// Seconds excluded from every metric at the start.
@@ -52,6 +56,8 @@ impl RunRequest {
             scenario: ScenarioChoice::for_input(None, None, &sumocfg),
             sumocfg,
             seed: None,
+            knowledge: None,
+            background: None,
             fleet: None,
             end: None,
             warmup: None,
@@ -80,6 +86,12 @@ impl RunRequest {
         }
         if let Some(f) = self.fleet {
             s.fleet.size = f;
+        }
+        if let Some(k) = self.knowledge {
+            s.demand.knowledge = k;
+        }
+        if let Some(b) = self.background {
+            s.background.vehicles_per_hour = b;
         }
         if let Some(e) = self.end {
             s.run.end = e;

@@ -10,12 +10,16 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::book::Book;
 use super::controller::{Controller, Mode};
 use super::idle::IdleSampler;
-use super::sumocfg::SumoCfg;
+use super::sumocfg::{Merged, RunSettings, SumoCfg};
 use super::RunError;
 use crate::backend::{Backend, SimError, Simulation};
 use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
+use crate::background;
 use crate::calibration;
-use crate::demand::{write_all, Demand, Population, Request, RouteFiles};
+use crate::demand::{
+    self, place_fleet, write_demand_files, Demand, Population, Request, RouteFiles, PERSONS_FILE,
+    TAXIS_FILE,
+};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
 use crate::metrics::{
@@ -88,6 +92,39 @@ pub struct RunReport {
 pub const EVENTS_FILE: &str = "events.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
+/// Trip-file rows the run dropped, with line numbers and reasons.
+pub const REJECTED_FILE: &str = "rejected-requests.csv";
+/// The configuration SUMO runs: the sumocfg's options with the run's own.
+pub const RUN_CFG_FILE: &str = "run.sumocfg";
+
+/// What the summary says about the sumocfg: the route and additional files it
+/// brought, the options the run overrode, and the outputs it redirected.
+fn sumocfg_settings(settings: &mut Settings, cfg: &SumoCfg, merged: &Merged) {
+    let names = |files: &[PathBuf]| {
+        files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let extra = &mut settings.extra;
+    extra.insert("sumocfg".into(), cfg.path.display().to_string());
+    if !cfg.route_files.is_empty() {
+        extra.insert("sumocfg.route_files".into(), names(&cfg.route_files));
+    }
+    if !cfg.additional_files.is_empty() {
+        extra.insert(
+            "sumocfg.additional_files".into(),
+            names(&cfg.additional_files),
+        );
+    }
+    if !merged.overridden.is_empty() {
+        extra.insert("sumocfg.overridden".into(), merged.overridden.join("; "));
+    }
+    if !merged.outputs.is_empty() {
+        extra.insert("sumocfg.outputs".into(), merged.outputs.join("; "));
+    }
+}
 
 fn settings(cfg: &RunConfig, net_file: &Path, net: &Network, demand: &Demand) -> Settings {
     let sumo_mode = cfg.strategy.is_sumo_dispatch();
@@ -157,18 +194,100 @@ pub fn run_on<S: Simulation>(
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let sumocfg = SumoCfg::read(&cfg.sumocfg)?;
+    // The sumocfg's step length unless the scenario sets one.
+    let mut scenario = cfg.scenario.clone();
+    if scenario.run.step_length.is_none() {
+        scenario.run.step_length = sumocfg.step_length;
+    }
+    let cfg = &RunConfig {
+        scenario,
+        ..cfg.clone()
+    };
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
     let net_name = sumocfg.net_file.display().to_string();
-    let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
-    let plan = Population::draw(&cfg.scenario, &demand, &net);
-    let routes = write_all(
-        &cfg.out_dir,
-        &sumocfg.net_file,
+    let s = &cfg.scenario;
+    let layout = Demand::resolve(s, &net, &net_name)?;
+    // Requests from the scenario's rates or its trip file, and the route files'
+    // taxi customers; `truth` is what the oracle knows.
+    let sources =
+        demand::sources::build(s, &layout, &net, &sumocfg.net_file, &sumocfg.route_files)?;
+    let demand = sources.truth.clone();
+    let fleet = place_fleet(
+        &demand,
         &net,
-        &cfg.scenario,
-        &plan.fleet,
-        &plan.requests,
-    )?;
+        s.run.seed,
+        s.fleet.size,
+        s.fleet.depart_spread,
+    );
+    demand::sources::check_fleet_ids(&fleet, &sources.route_files)?;
+    if cfg.strategy.is_sumo_dispatch() {
+        demand::sources::check_sumo_dispatch(&sources.route_files)?;
+    }
+    let plan = Population {
+        fleet,
+        requests: sources.requests.clone(),
+    };
+    let routes = write_demand_files(&cfg.out_dir, &net, s, &plan.fleet, &plan.requests)?;
+    if let Some(t) = &sources.trips {
+        let path = cfg.out_dir.join(REJECTED_FILE);
+        std::fs::write(&path, t.rejected_csv())
+            .map_err(|source| RunError::Write { path, source })?;
+    }
+    let mut ours = Vec::new();
+    let background = if s.background.vehicles_per_hour > 0.0 {
+        let rep = background::generate(
+            &s.background,
+            &sumocfg.net_file,
+            &cfg.out_dir,
+            s.run.end,
+            s.run.seed,
+            cfg.sumo_bin.as_deref(),
+        )?;
+        ours.push(background::BACKGROUND_FILE.to_string());
+        Some(rep)
+    } else {
+        None
+    };
+    ours.extend([TAXIS_FILE.to_string(), PERSONS_FILE.to_string()]);
+    let belief = demand::sources::belief(s, &demand, &net, &sumocfg.net_file)?;
+    let sumo_mode = cfg.strategy.is_sumo_dispatch();
+    let run_settings = RunSettings {
+        end: s.run.end,
+        step_length: s.step_length(),
+        seed: s.run.seed,
+        route_files: ours.clone(),
+        tripinfo: TRIPINFO_FILE.into(),
+        dispatch_algorithm: if sumo_mode {
+            s.sumo.dispatch_algorithm.clone()
+        } else {
+            "traci".into()
+        },
+        options: if sumo_mode { s.sumo.args() } else { Vec::new() },
+        idle_algorithm: if sumo_mode {
+            s.sumo.idle_algorithm.clone()
+        } else {
+            "randomCircling".into()
+        },
+        output_prefix: String::new(),
+        gui_settings: None,
+    };
+    let merged = sumocfg.merged(&run_settings);
+    let replay = sumocfg.merged(&RunSettings {
+        tripinfo: "replay-tripinfo.xml".into(),
+        dispatch_algorithm: s.sumo.dispatch_algorithm.clone(),
+        options: s.sumo.args(),
+        idle_algorithm: s.sumo.idle_algorithm.clone(),
+        output_prefix: "replay-".into(),
+        gui_settings: Some(crate::output::gui::GUI_SETTINGS_FILE.into()),
+        ..run_settings.clone()
+    });
+    let run_cfg_path = cfg.out_dir.join(RUN_CFG_FILE);
+    for (path, text) in [(&run_cfg_path, &merged.xml), (&routes.replay, &replay.xml)] {
+        std::fs::write(path, text).map_err(|source| RunError::Write {
+            path: path.clone(),
+            source,
+        })?;
+    }
     let files = OutputFiles {
         dir: cfg.out_dir.clone(),
         events: cfg.out_dir.join(EVENTS_FILE),
@@ -189,31 +308,39 @@ pub fn run_on<S: Simulation>(
         });
     }
     let mode = mode_for(cfg, &net, &demand)?;
-    let settings = settings(cfg, &sumocfg.net_file, &net, &demand);
+    let mut settings = settings(cfg, &sumocfg.net_file, &net, &demand);
+    sumocfg_settings(&mut settings, &sumocfg, &merged);
+    let extra = &mut settings.extra;
+    extra.insert("demand".into(), sources.describe());
+    let not_taken = sources.not_taken();
+    if !not_taken.is_empty() {
+        extra.insert("demand.not_taken".into(), not_taken.join("; "));
+    }
+    if !matches!(mode, Mode::SumoDispatch) {
+        extra.insert(
+            "demand.knowledge".into(),
+            belief
+                .as_ref()
+                .map_or("oracle".to_string(), |b| b.describe().to_string()),
+        );
+    }
+    if let Some(b) = &background {
+        extra.insert("background".into(), b.describe());
+    }
     let planned = plan.requests.clone();
 
-    let sumo_mode = matches!(mode, Mode::SumoDispatch);
-    let s = &cfg.scenario;
+    // Everything SUMO needs is in run.sumocfg, so what ran can be read there.
     let sumo_cfg = SumoConfig {
         sumo_bin: cfg.sumo_bin.clone(),
-        net_file: Some(sumocfg.net_file.clone()),
-        route_files: vec![files.routes.taxis.clone(), files.routes.persons.clone()],
-        begin: Some(0.0),
-        step_length: Some(s.run.step_length),
-        seed: Some(s.run.seed),
+        config_file: Some(run_cfg_path),
+        // Also in run.sumocfg; named here for the backends that read it.
         tripinfo_output: Some(files.tripinfo.clone()),
-        dispatch_algorithm: Some(if sumo_mode {
-            s.sumo.dispatch_algorithm.clone()
-        } else {
-            "traci".into()
-        }),
-        idle_algorithm: Some(if sumo_mode {
-            s.sumo.idle_algorithm.clone()
-        } else {
-            "randomCircling".into()
-        }),
+        // SUMO's dispatch settings are in run.sumocfg; FCD and the GUI's view are
+        // per run, on the command line.
+        dispatch_algorithm: None,
+        idle_algorithm: None,
         extra_args: {
-            let mut a: Vec<String> = if sumo_mode { s.sumo.args() } else { Vec::new() };
+            let mut a: Vec<String> = Vec::new();
             if let Some(f) = &files.fcd {
                 a.push("--fcd-output".into());
                 a.push(f.display().to_string());
@@ -242,8 +369,9 @@ pub fn run_on<S: Simulation>(
         route_and_speed: true,
     };
     let log = EventLog::create(&files.events)?;
-    let book = Book::new(&plan.requests);
-    let ctl = Controller::new(
+    let fleet: Vec<&str> = plan.fleet.iter().map(|t| t.id.as_str()).collect();
+    let book = Book::with_fleet(&plan.requests, &fleet);
+    let mut ctl = Controller::new(
         &net,
         &demand,
         mode,
@@ -252,6 +380,7 @@ pub fn run_on<S: Simulation>(
         cfg.scenario.controller.clone(),
     );
     let sampler = IdleSampler::new(&net);
+    ctl.belief = belief;
     let parts = Parts {
         ctl,
         files,
@@ -312,7 +441,8 @@ fn simulate<S: Simulation>(
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
         sampler.finish(reached, &ctl.book, ctl.net, &mut ctl.log)?;
-        for (_, t) in ctl.book.taxis() {
+        // Taxis that never entered (a departure after the end) have no odometer.
+        for (_, t) in ctl.book.taxis().filter(|(_, t)| t.state.is_some()) {
             ctl.log.log(
                 reached,
                 EventKind::TaxiEnd {

@@ -41,6 +41,32 @@ pub enum DemandError {
     },
     #[error("network {network} has no strongly connected set of edges to put demand on")]
     NoUsableEdges { network: String },
+    #[error("trip file {file}, line {line}: {message}")]
+    Trips {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    #[error("route file {file}, line {line}: {message}")]
+    RouteFile {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    #[error(transparent)]
+    Geo(Box<crate::geo::GeoError>),
+    #[error(
+        "the run's own {what} {id:?} has the id of a vehicle or person in the sumocfg's \
+         route files; rename theirs (the run names its taxis taxi0, taxi1, ... and its \
+         passengers p0, p1, ...)"
+    )]
+    IdClash { id: String, what: &'static str },
+    #[error(
+        "the sumocfg's route files have {count} vehicles with a taxi device of their own \
+         (e.g. {example:?}); under --strategy sumo SUMO's dispatcher would give them the \
+         run's passengers, so run a cruising strategy (their taxis are left alone there)"
+    )]
+    ForeignTaxis { count: usize, example: String },
     #[error("cannot write {path}")]
     Write {
         path: PathBuf,

@@ -7,17 +7,24 @@
 //! (route files, `requests.csv`, `replay.sumocfg`).
 
 mod error;
+pub mod estimate;
+mod knowledge;
 mod rates;
 mod requests;
+pub mod route_files;
 mod routes;
+pub mod sources;
+pub mod trips;
 
 pub use error::DemandError;
-pub use rates::{kerb, Demand, PICKUP_MARGIN};
-pub use requests::{generate_requests, place_fleet, Request, TaxiStart};
+pub use estimate::{Estimate, RateEstimator};
+pub use knowledge::Belief;
+pub use rates::{kerb, Demand, Profile, PICKUP_MARGIN};
+pub use requests::{generate_requests, place_fleet, Request, Source, TaxiStart};
 pub(crate) use routes::csv_field;
 pub use routes::{
-    persons_xml, replay_sumocfg, requests_csv, taxis_xml, write_all, RouteFiles, PERSONS_FILE,
-    REPLAY_FILE, REQUESTS_FILE, TAXIS_FILE,
+    persons_xml, replay_sumocfg, requests_csv, taxis_xml, write_all, write_demand_files,
+    RouteFiles, PERSONS_FILE, REPLAY_FILE, REQUESTS_FILE, TAXIS_FILE,
 };
 
 use crate::net::Network;

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use quick_xml::escape::escape;
 
-use super::requests::{Request, TaxiStart};
+use super::requests::{Request, Source, TaxiStart};
 use super::DemandError;
 use crate::net::Network;
 use crate::scenario::Scenario;
@@ -73,9 +73,13 @@ pub fn taxis_xml(net: &Network, scenario: &Scenario, fleet: &[TaxiStart]) -> Str
 }
 
 /// The passengers, sorted by departure (SUMO ignores out-of-order ones): each rides
-/// from its edge to its destination with any taxi (`lines="taxi"`).
+/// from its edge to its destination with any taxi (`lines="taxi"`). Requests of the
+/// sumocfg's own route files are left out: SUMO loads them from there.
 pub fn persons_xml(net: &Network, requests: &[Request]) -> String {
-    let mut sorted: Vec<&Request> = requests.iter().collect();
+    let mut sorted: Vec<&Request> = requests
+        .iter()
+        .filter(|r| r.source != Source::RouteFile)
+        .collect();
     sorted.sort_by(|a, b| a.depart.total_cmp(&b.depart));
     let mut s = String::with_capacity(200 + 170 * requests.len());
     s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -107,20 +111,22 @@ pub(crate) fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
     }
 }
 
-/// `id,depart,edge,pos,dest,dest_pos,patience`, one row per request.
+/// `id,depart,edge,pos,dest,dest_pos,patience,source`, one row per request (a
+/// trip file, see `demand::trips`).
 pub fn requests_csv(net: &Network, requests: &[Request]) -> String {
-    let mut s = String::from("id,depart,edge,pos,dest,dest_pos,patience\n");
+    let mut s = String::from("id,depart,edge,pos,dest,dest_pos,patience,source\n");
     for r in requests {
         let _ = writeln!(
             s,
-            "{},{:.2},{},{:.2},{},{:.2},{:.3}",
+            "{},{:.2},{},{:.2},{},{:.2},{:.3},{}",
             csv_field(&r.id),
             r.depart,
             csv_field(&net.edge(r.edge).id),
             r.pos,
             csv_field(&net.edge(r.dest).id),
             r.dest_pos,
-            r.patience
+            r.patience,
+            r.source.name()
         );
     }
     s
@@ -169,7 +175,7 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
 "#,
         net = escape(net_path.display().to_string().as_str()),
         end = r.end,
-        step = r.step_length,
+        step = scenario.step_length(),
         alg = escape(d.dispatch_algorithm.as_str()),
         period = d.dispatch_period,
         idle = escape(d.idle_algorithm.as_str()),
@@ -194,8 +200,38 @@ pub fn replay_sumocfg(net_path: &Path, scenario: &Scenario) -> String {
     )
 }
 
-/// Writes the five files into `dir` (created if missing). `net_path` is the network
-/// file the run uses; it must exist.
+/// Writes the fleet, the passengers and `requests.csv` into `dir` (created if
+/// missing), with the sumo-gui settings. `replay` in the result is where the caller writes its replay.
+pub fn write_demand_files(
+    dir: &Path,
+    net: &Network,
+    scenario: &Scenario,
+    fleet: &[TaxiStart],
+    requests: &[Request],
+) -> Result<RouteFiles, DemandError> {
+    fs::create_dir_all(dir).map_err(|source| DemandError::Write {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let files = RouteFiles {
+        taxis: dir.join(TAXIS_FILE),
+        persons: dir.join(PERSONS_FILE),
+        requests: dir.join(REQUESTS_FILE),
+        replay: dir.join(REPLAY_FILE),
+        gui_settings: dir.join(crate::output::gui::GUI_SETTINGS_FILE),
+    };
+    write(&files.taxis, &taxis_xml(net, scenario, fleet))?;
+    write(&files.persons, &persons_xml(net, requests))?;
+    write(&files.requests, &requests_csv(net, requests))?;
+    write(
+        &files.gui_settings,
+        &crate::output::gui::gui_settings_xml(None),
+    )?;
+    Ok(files)
+}
+
+/// Writes the five files into `dir` (created if missing), the replay for a network
+/// alone. `net_path` is the network file the run uses; it must exist.
 pub fn write_all(
     dir: &Path,
     net_path: &Path,

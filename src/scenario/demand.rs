@@ -5,6 +5,7 @@
 //! perturbation on all of them. [`crate::demand::Demand`] binds it to a network.
 
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
@@ -118,6 +119,79 @@ pub struct DemandSpec {
     /// With `placement = "kerb"`: edges with less kerb than this (metres) get no
     /// requests, and cannot be hotspots.
     pub min_kerb: f64,
+    /// Requests from a trip file (CSV, see `demand::trips`) instead of the rates
+    /// above; a relative path is relative to the scenario file.
+    pub requests: Option<PathBuf>,
+    /// Seconds subtracted from the trip file's times (28800 starts a run at 08:00).
+    pub time_offset: f64,
+    /// Metres a trip-file point (lon/lat or x/y) may lie from the nearest lane it
+    /// can be put on; farther rows are dropped.
+    pub max_snap: f64,
+    /// What the strategies know of lambda_e(t): `oracle` (the true rates),
+    /// `learned` (estimated from the requests seen so far in the run) or `history`
+    /// (fitted to the requests of `history`).
+    pub knowledge: Knowledge,
+    /// With `knowledge = "history"`: a run's `requests.csv` or a trip file; a
+    /// relative path is relative to the scenario file.
+    pub history: Option<PathBuf>,
+    /// The estimator behind `learned` and `history`.
+    pub estimate: EstimateParams,
+}
+
+/// What the strategies know of the arrival rates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Knowledge {
+    /// The true lambda_e(t) of the demand model (for a trip file: the file's own
+    /// requests, binned, i.e. hindsight).
+    #[default]
+    Oracle,
+    /// Estimated online from the requests seen so far.
+    Learned,
+    /// Fitted to another day's requests (`demand.history`).
+    History,
+}
+
+impl Knowledge {
+    pub fn name(self) -> &'static str {
+        match self {
+            Knowledge::Oracle => "oracle",
+            Knowledge::Learned => "learned",
+            Knowledge::History => "history",
+        }
+    }
+}
+
+/// The rate estimator (`demand::estimate`): lambda_e(t) = lambda_e * g(bin of t),
+/// each shrunk towards the network mean where little has been seen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimateParams {
+    /// Width of the time bins of the profile g, seconds.
+    pub bin: f64,
+    /// Prior strength, seconds of pseudo-observation: an edge's estimate is
+    /// (n_e + s m_e) / (T + s) for n_e requests seen in T seconds and prior rate
+    /// m_e (the network mean, per edge or per 100 m of kerb).
+    pub prior_seconds: f64,
+    /// Prior strength of each time bin's factor, in requests.
+    pub prior_requests: f64,
+    /// Hotspots of an estimate (for `hotspot`): the edges whose rate is at least
+    /// this many times the mean of the edges with demand...
+    pub hotspot_factor: f64,
+    /// ... at most this many, highest first.
+    pub max_hotspots: usize,
+}
+
+impl Default for EstimateParams {
+    fn default() -> Self {
+        EstimateParams {
+            bin: 300.0,
+            prior_seconds: 300.0,
+            prior_requests: 20.0,
+            hotspot_factor: 3.0,
+            max_hotspots: 12,
+        }
+    }
 }
 
 /// How requests are spread over edges.
@@ -147,6 +221,12 @@ impl Default for DemandSpec {
             layout_seed: None,
             placement: Placement::Edge,
             min_kerb: 10.0,
+            requests: None,
+            time_offset: 0.0,
+            max_snap: 100.0,
+            knowledge: Knowledge::Oracle,
+            history: None,
+            estimate: EstimateParams::default(),
         }
     }
 }

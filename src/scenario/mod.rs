@@ -10,6 +10,7 @@
 //! - [`select`]: which scenario a command uses (`--preset`, `--scenario`, the
 //!   companion file beside the network, or the default).
 
+pub mod background;
 pub mod controller;
 pub mod demand;
 mod error;
@@ -21,9 +22,11 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+pub use background::{Background, BackgroundGenerator};
 pub use controller::ControllerParams;
 pub use demand::{
-    DemandSpec, Destinations, EdgePick, Fleet, NodePick, Patience, Placement, Range, Sinusoid,
+    DemandSpec, Destinations, EdgePick, EstimateParams, Fleet, Knowledge, NodePick, Patience,
+    Placement, Range, Sinusoid,
 };
 pub use error::ScenarioError;
 pub use run::{RunParams, SumoSettings};
@@ -47,6 +50,8 @@ pub struct Scenario {
     pub strategy: StrategyParams,
     /// SUMO's own taxi dispatch, used by the `sumo` strategy and by replays.
     pub sumo: SumoSettings,
+    /// Background traffic the run adds (for sumocfgs that bring none).
+    pub background: Background,
     /// How the controller matches, retries and tolerates fallbacks.
     pub controller: ControllerParams,
     /// Simulated time and the seed.
@@ -108,13 +113,24 @@ impl Scenario {
         Ok(s)
     }
 
-    /// Reads, parses and validates a scenario file.
+    /// Reads, parses and validates a scenario file. The files it names are
+    /// relative to its folder.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
             path: path.to_path_buf(),
             source,
         })?;
-        Scenario::from_toml_str(&text, &path.display().to_string())
+        let mut s = Scenario::from_toml_str(&text, &path.display().to_string())?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        for f in [&mut s.demand.requests, &mut s.demand.history]
+            .into_iter()
+            .flatten()
+        {
+            if f.is_relative() {
+                *f = dir.join(&*f);
+            }
+        }
+        Ok(s)
     }
 
     /// The TOML text of this scenario (every field, defaults included).
@@ -126,6 +142,12 @@ impl Scenario {
     /// The paper's abandonment rate mu = 1 / mean patience.
     pub fn mu(&self) -> f64 {
         1.0 / self.patience.mean
+    }
+
+    /// SUMO's step length: the scenario's, else 1 s (a run fills it in from the
+    /// sumocfg first).
+    pub fn step_length(&self) -> f64 {
+        self.run.step_length.unwrap_or(1.0)
     }
 
     /// The seed of the spatial layout.
@@ -170,6 +192,35 @@ impl Scenario {
         nonneg("demand.scale", d.scale)?;
         nonneg("demand.position_margin", d.position_margin)?;
         nonneg("demand.min_kerb", d.min_kerb)?;
+        nonneg("demand.max_snap", d.max_snap)?;
+        if !d.time_offset.is_finite() {
+            return Err(E::invalid(
+                "demand.time_offset",
+                d.time_offset,
+                "must be finite",
+            ));
+        }
+        if d.knowledge == Knowledge::History && d.history.is_none() {
+            return Err(E::invalid(
+                "demand.knowledge",
+                "history",
+                "needs demand.history, the requests to fit",
+            ));
+        }
+        positive("demand.estimate.bin", d.estimate.bin)?;
+        nonneg("demand.estimate.prior_seconds", d.estimate.prior_seconds)?;
+        nonneg("demand.estimate.prior_requests", d.estimate.prior_requests)?;
+        nonneg("demand.estimate.hotspot_factor", d.estimate.hotspot_factor)?;
+        let b = &self.background;
+        nonneg("background.vehicles_per_hour", b.vehicles_per_hour)?;
+        nonneg("background.min_distance", b.min_distance)?;
+        if b.vclass.trim().is_empty() || b.vclass.contains(char::is_whitespace) {
+            return Err(E::invalid(
+                "background.vclass",
+                &b.vclass,
+                "must be one SUMO vehicle class",
+            ));
+        }
         let a = d.sinusoid.amplitude;
         if !(0.0..=1.0).contains(&a) {
             return Err(E::invalid(
@@ -325,7 +376,9 @@ impl Scenario {
                 "must be shorter than run.end",
             ));
         }
-        positive("run.step_length", self.run.step_length)?;
+        if let Some(s) = self.run.step_length {
+            positive("run.step_length", s)?;
+        }
         Ok(())
     }
 }

@@ -94,8 +94,9 @@ pub struct RunParams {
     /// `forecast-bins.csv` (each forecast per edge and minute), so that `wgc-sumo
     /// calibrate` can redo the edge-level comparison (a few MB per run on grid10).
     pub log_forecast: bool,
-    /// SUMO's step length in seconds.
-    pub step_length: f64,
+    /// SUMO's step length in seconds; when absent, the sumocfg's `step-length`
+    /// (else 1 s).
+    pub step_length: Option<f64>,
     /// The seed every random draw derives from.
     pub seed: u64,
 }
@@ -106,7 +107,7 @@ impl Default for RunParams {
             end: 600.0,
             warmup: 0.0,
             log_forecast: false,
-            step_length: 1.0,
+            step_length: None,
             seed: 1,
         }
     }

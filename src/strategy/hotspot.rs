@@ -1,7 +1,8 @@
 //! The paper's Hotspot Guided baseline: head for the nearest hotspot edge along the
 //! fastest path, then keep circling through the hotspots (along an adjacent hotspot
-//! when there is one, else by the fastest loop back to one). The demand model names
-//! the hotspots; no real-time information is used.
+//! when there is one, else by the fastest loop back to one). The demand the strategy
+//! is given names the hotspots (the scenario's, or those of a learned estimate,
+//! which change as requests are seen: the distances are then recomputed).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -21,21 +22,30 @@ pub struct HotspotGuided {
     /// hotspot; infinite where none can be reached), over the turns a cruising
     /// taxi takes.
     to_hotspot: Vec<f64>,
+    /// The hotspots `to_hotspot` was computed for.
+    hotspots: Vec<EdgeIdx>,
     rng: ChaCha8Rng,
+}
+
+/// Per edge, free-flow seconds from entering it to entering the nearest of
+/// `hotspots` over the allowed turns.
+fn distances(net: &Network, params: &CruiseParams, hotspots: &[EdgeIdx]) -> Vec<f64> {
+    let mut allowed = Vec::new();
+    Dijkstra::new(net)
+        .to_edges(net, hotspots, free_flow(net), |p, s| {
+            turns(net, params, p, &mut allowed);
+            allowed.contains(&s)
+        })
+        .to_vec()
 }
 
 impl HotspotGuided {
     pub fn new(params: &CruiseParams, net: &Network, demand: &Demand, seed: u64) -> HotspotGuided {
-        let mut allowed = Vec::new();
-        let to_hotspot = Dijkstra::new(net)
-            .to_edges(net, demand.hotspots(), free_flow(net), |p, s| {
-                turns(net, params, p, &mut allowed);
-                allowed.contains(&s)
-            })
-            .to_vec();
+        let to_hotspot = distances(net, params, demand.hotspots());
         HotspotGuided {
             params: params.clone(),
             to_hotspot,
+            hotspots: demand.hotspots().to_vec(),
             rng: strategy_rng(seed),
         }
     }
@@ -56,6 +66,12 @@ impl Strategy for HotspotGuided {
         ctx: &StrategyCtx,
         asks: &[Ask],
     ) -> Result<Vec<Recommendation>, StrategyError> {
+        // The hotspots come from the demand in the context (the truth or a learned
+        // belief); when they change, so do the distances.
+        if ctx.demand.hotspots() != self.hotspots.as_slice() {
+            self.hotspots = ctx.demand.hotspots().to_vec();
+            self.to_hotspot = distances(ctx.net, &self.params, &self.hotspots);
+        }
         let (rng, g) = (&mut self.rng, &self.to_hotspot);
         one_by_one(ctx, asks, |ctx, _taxi, from, at| {
             let path = walk(ctx.net, &self.params, from, at, |turns, _t| {
