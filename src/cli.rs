@@ -67,13 +67,13 @@ pub struct RunArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Number of taxis.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub fleet: Option<usize>,
     /// wgc, random, greedy, hotspot, or sumo (SUMO's own dispatch).
     #[arg(long)]
     pub strategy: Option<StrategyKind>,
     /// Simulated seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub end: Option<f64>,
     /// Output directory. Default: out/<stem>-<strategy>-n<fleet>-s<seed>.
     #[arg(long)]
@@ -82,7 +82,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub sumo_dispatch: Option<String>,
     /// With `--strategy sumo`: seconds between SUMO's dispatches (default 60).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub sumo_dispatch_period: Option<f64>,
     /// With `--strategy sumo`: SUMO's idle algorithm (default stop).
     #[arg(long)]
@@ -93,7 +93,7 @@ pub struct RunArgs {
     /// Seconds SUMO may take to answer one step before it counts as hung (default
     /// 60, or 3600 with `--strategy sumo`: SUMO's own dispatcher can spend minutes
     /// in one dispatch step with thousands of taxis).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub timeout: Option<f64>,
     /// traci (SUMO as a child process) or libsumo (in this process; needs a build
     /// with `--features libsumo`).
@@ -117,10 +117,10 @@ pub struct ForecastInputs {
     #[arg(long, default_value_t = 1000)]
     pub drivers: usize,
     /// Forecast horizon T, seconds.
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
     pub horizon: f64,
     /// Euler step dt, seconds (forward Euler needs dt (mu + 1) <= 1).
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
     pub dt: f64,
 }
 
@@ -158,11 +158,17 @@ pub struct ForecastArgs {
     #[arg(long, default_value = "forecast.csv")]
     pub out: PathBuf,
     /// Seconds between rows of the per-edge CSV.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub every: f64,
     /// Time of the map picture, seconds (default: half the horizon).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub map_time: Option<f64>,
+}
+
+/// Writes a line to stderr; a closed stderr is ignored (the binary must not panic,
+/// and there is nobody left to tell).
+pub fn warn(text: std::fmt::Arguments<'_>) {
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
 /// Stdout was closed by its reader (`| head`): not a failure of the program.
@@ -228,13 +234,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         ..RunRequest::new(a.sumocfg.clone())
     };
     let cfg = req.resolve()?;
-    let report = cosim::run(&cfg).with_context(|| {
-        format!(
-            "run of {} failed; what was measured so far is in {}",
-            a.sumocfg.display(),
-            cfg.out_dir.display()
-        )
-    })?;
+    let began = std::time::SystemTime::now();
+    let report = cosim::run(&cfg).map_err(|e| failed_run(e, &a.sumocfg, &cfg.out_dir, began))?;
     if a.json {
         out(&report.summary.to_json())
     } else {
@@ -242,7 +243,42 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     }
 }
 
+/// A flag that must be a finite number of seconds above zero.
+fn positive_seconds(flag: &str, v: f64) -> Result<()> {
+    if !(v.is_finite() && v > 0.0) {
+        bail!("{flag} {v}: must be a finite number of seconds above zero");
+    }
+    Ok(())
+}
+
+/// A failed run's error; it points to the outputs when the run got far enough to
+/// write its (aborted) summary, which it does once it has begun.
+fn failed_run(
+    e: cosim::RunError,
+    what: &Path,
+    out_dir: &Path,
+    began: std::time::SystemTime,
+) -> anyhow::Error {
+    let summary = out_dir.join(cosim::run::SUMMARY_FILE);
+    let written = std::fs::metadata(&summary)
+        .and_then(|m| m.modified())
+        .is_ok_and(|t| t >= began);
+    let e = anyhow::Error::new(e);
+    if written {
+        e.context(format!(
+            "run of {} failed; what was measured so far is in {}",
+            what.display(),
+            out_dir.display()
+        ))
+    } else {
+        e.context(format!("run of {} failed before it began", what.display()))
+    }
+}
+
 fn offline_forecast(i: &ForecastInputs) -> Result<(Network, Scenario, Offline)> {
+    // A forecast over no time ranks every path alike: an answer that means nothing.
+    positive_seconds("--horizon", i.horizon)?;
+    positive_seconds("--dt", i.dt)?;
     let net_file = sumocfg::network_file(&i.net)?;
     let net = Network::load_for_taxis(&net_file)?;
     let s = i.scenario.load(&i.net)?;
@@ -252,8 +288,20 @@ fn offline_forecast(i: &ForecastInputs) -> Result<(Network, Scenario, Offline)> 
 }
 
 fn recommend_cmd(a: RecommendArgs) -> Result<()> {
+    if a.depth == 0 {
+        bail!("--depth 0: a path needs at least one edge");
+    }
+    if a.beam == Some(0) {
+        bail!("--beam 0: the beam needs width 1 or more");
+    }
     let (net, s, off) = offline_forecast(&a.inputs)?;
-    let from = net.node_by_id(&a.from)?;
+    let from = net.node_by_id(&a.from).with_context(|| {
+        format!(
+            "--from {}: not a junction of {}",
+            a.from,
+            a.inputs.net.display()
+        )
+    })?;
     let w = &s.strategy.wgc;
     let spec = SearchSpec {
         depth: a.depth,
@@ -291,6 +339,21 @@ fn recommend_cmd(a: RecommendArgs) -> Result<()> {
 }
 
 fn forecast_cmd(a: ForecastArgs) -> Result<()> {
+    positive_seconds("--every", a.every)?;
+    if let Some(t) = a.map_time {
+        if !(t.is_finite() && (0.0..=a.inputs.horizon).contains(&t)) {
+            bail!(
+                "--map-time {t}: must lie in [0, {}], the forecast's horizon",
+                a.inputs.horizon
+            );
+        }
+    }
+    if a.out.is_dir() {
+        bail!(
+            "--out {} is a directory; name the CSV file to write (the other files go beside it)",
+            a.out.display()
+        );
+    }
     let (net, _s, off) = offline_forecast(&a.inputs)?;
     let files = ForecastOutput {
         net: &net,
@@ -344,7 +407,7 @@ pub struct SweepCommon {
     #[arg(long)]
     pub table_only: bool,
     /// Simulated seconds per run (default: the scenario's, 600).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub end: Option<f64>,
     /// The sweep's directory.
     #[arg(long)]
@@ -360,11 +423,11 @@ pub struct SweepCommon {
     #[arg(long)]
     pub sumo_bin: Option<PathBuf>,
     /// Seconds SUMO may take to answer one step before it counts as hung.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, allow_negative_numbers = true)]
     pub timeout: f64,
     /// The same for the `sumo` strategy: one step of SUMO's greedy dispatch takes
     /// minutes with thousands of taxis.
-    #[arg(long, default_value_t = 3600.0)]
+    #[arg(long, default_value_t = 3600.0, allow_negative_numbers = true)]
     pub sumo_timeout: f64,
     /// No progress bar.
     #[arg(long)]
@@ -418,18 +481,16 @@ fn run_spec_cmd(a: RunSpecArgs) -> Result<()> {
     if a.exit_with_parent {
         std::thread::spawn(|| {
             let _ = std::io::copy(&mut std::io::stdin(), &mut std::io::sink());
-            eprintln!("wgc-sumo run-spec: the sweep is gone; stopping this run");
+            warn(format_args!(
+                "wgc-sumo run-spec: the sweep is gone; stopping this run"
+            ));
             std::process::exit(3);
         });
     }
     let spec = sweep::RunSpec::load(&a.file)?;
-    let report = cosim::run(&spec.run_config(a.sumo_bin, !a.quiet)).with_context(|| {
-        format!(
-            "run {} failed; what was measured so far is in {}",
-            spec.id(),
-            spec.out_dir.display()
-        )
-    })?;
+    let began = std::time::SystemTime::now();
+    let report = cosim::run(&spec.run_config(a.sumo_bin, !a.quiet))
+        .map_err(|e| failed_run(e, Path::new(&spec.id()), &spec.out_dir, began))?;
     let path = sweep::RunRecord::new(&spec, &report).save()?;
     out(&format!("{}    {}\n", report.to_text(), path.display()))
 }
@@ -482,19 +543,19 @@ impl SweepCommon {
 /// them and what ran; fails when a run failed.
 fn sweep_and_tabulate(req: &sweep::SweepRequest, tables: sweep::Tables) -> Result<()> {
     let plan = req.plan()?;
-    eprintln!(
+    warn(format_args!(
         "wgc-sumo: {} runs, {} at a time, in {}",
         plan.specs.len(),
         req.jobs,
         req.dir.display()
-    );
+    ));
     let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
     let (rows, outcome) = req.execute(&plan, exe)?;
     let (files, shown) = req.write_tables(tables, &plan, &rows)?;
     out(&format!("{shown}\n"))?;
     out(&outcome.report(&req.dir, &files))?;
     if !outcome.failed.is_empty() {
-        eprint!("{}", outcome.failures());
+        warn(format_args!("{}", outcome.failures().trim_end()));
         bail!(
             "{} of the runs failed; the table has the others; rerun with --resume to retry them",
             outcome.failed.len()

@@ -96,9 +96,11 @@ pub fn locate(name: &str, explicit: Option<&Path>) -> Result<Located, LocateErro
     })
 }
 
-/// `name` in the same directory as `binary` (or `binary` itself if it is `name`).
+/// `name` in the same directory as `binary`; for `sumo` itself, `binary` whatever
+/// its file name (a wrapper, `sumo-1.28`, a test's fake).
 fn sibling(binary: &Path, name: &str) -> PathBuf {
     match (binary.file_name(), binary.parent()) {
+        _ if name == "sumo" => binary.to_path_buf(),
         (Some(f), _) if f == name => binary.to_path_buf(),
         (_, Some(dir)) => dir.join(name),
         _ => binary.to_path_buf(),
@@ -155,6 +157,16 @@ mod tests {
     fn sibling_of_explicit_sumo_is_taken_for_other_tools() {
         let sumo = Path::new("/opt/sumo/bin/sumo");
         assert_eq!(sibling(sumo, "sumo"), sumo);
+        let wrapper = Path::new("/opt/wrap/sumo-1.28");
+        assert_eq!(
+            sibling(wrapper, "sumo"),
+            wrapper,
+            "the named binary is sumo"
+        );
+        assert_eq!(
+            sibling(wrapper, "duarouter"),
+            Path::new("/opt/wrap/duarouter")
+        );
         assert_eq!(
             sibling(sumo, "netconvert"),
             Path::new("/opt/sumo/bin/netconvert")

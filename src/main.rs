@@ -12,7 +12,7 @@ fn main() {
         if e.chain().any(|c| c.is::<cli::StdoutClosed>()) {
             std::process::exit(0);
         }
-        eprintln!("wgc-sumo: error: {e:#}");
+        cli::warn(format_args!("wgc-sumo: error: {e:#}"));
         std::process::exit(2);
     }
 }

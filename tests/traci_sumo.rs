@@ -223,10 +223,10 @@ fn sumo_refusing_to_start_reports_its_stderr() {
     let mut cfg = config(dir.path(), "<routes>");
     cfg.net_file = Some(dir.path().join("missing.net.xml"));
     match Client::launch(&cfg) {
-        Err(TraciError::SumoDied { stderr_tail, .. }) => {
+        Err(TraciError::ExitedAtStart { stderr_tail, .. }) => {
             assert!(stderr_tail.contains("missing.net.xml"), "{stderr_tail}")
         }
-        other => panic!("expected SumoDied, got {other:?}"),
+        other => panic!("expected ExitedAtStart, got {other:?}"),
     }
 }
 

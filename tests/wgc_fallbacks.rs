@@ -6,6 +6,7 @@ mod demand_support;
 
 use wgc_sumo::cosim::TaxiIdx;
 use wgc_sumo::demand::Demand;
+use wgc_sumo::forecast::ForecastError;
 use wgc_sumo::net::{EdgeIdx, Network};
 use wgc_sumo::scenario::Scenario;
 use wgc_sumo::strategy::{IdleAt, Observed, Snapshot, Strategy, StrategyCtx, StrategyError, Wgc};
@@ -41,16 +42,39 @@ fn a_failed_first_forecast_is_an_error() {
         travel_time: &tt,
     };
     let mut p = s.strategy.wgc.clone();
-    // Forward Euler is unstable at this step: the forecast refuses to run.
-    p.dt = 5.0;
+    p.horizon = 120.0;
+    p.known_exits = true;
     let mut wgc = Wgc::new(&p, &net, &demand).unwrap();
-    let e = wgc.observe(&ctx, &snapshot(&net, 1.0, 10.0)).unwrap_err();
+    // A taxi that leaves its edge at no known time: the forecast rejects it.
+    let e = wgc
+        .observe(&ctx, &snapshot(&net, 1.0, f64::NAN))
+        .unwrap_err();
     assert!(matches!(e, StrategyError::FirstForecast { .. }), "{e}");
     let r = wgc
         .recommend_one(&ctx, TaxiIdx(0), EdgeIdx(0), 1.0)
         .unwrap();
     assert!(r.path.is_empty());
     assert_eq!(r.none_because.as_deref(), Some("no forecast yet"));
+}
+
+#[test]
+fn an_euler_step_beyond_the_kernels_bound_is_refused_before_any_forecast() {
+    let net = demand_support::grid10();
+    let s = Scenario::default();
+    let demand = Demand::resolve(&s, &net, "grid10").unwrap();
+    let mut p = s.strategy.wgc.clone();
+    // Forward Euler needs dt * max(mu + 1, node_rate) <= 1.
+    p.dt = 5.0;
+    let e = Wgc::new(&p, &net, &demand)
+        .err()
+        .expect("dt = 5 s is refused");
+    assert!(matches!(e, ForecastError::Unstable { .. }), "{e}");
+    assert!(e.to_string().contains("use dt <="), "{e}");
+    p.dt = 0.9;
+    assert!(
+        Wgc::new(&p, &net, &demand).is_ok(),
+        "the default step is stable"
+    );
 }
 
 #[test]

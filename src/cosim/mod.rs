@@ -9,6 +9,7 @@ pub mod assign;
 pub mod book;
 pub mod controller;
 pub mod estimate;
+pub mod inputs;
 pub mod matching;
 pub mod observe;
 pub mod recommend;
@@ -58,6 +59,21 @@ pub enum RunError {
     Config { path: PathBuf, message: String },
     #[error("{flag} {message}")]
     Flag { flag: &'static str, message: String },
+    #[error(
+        "output directory {path} is a file; give --out a directory (it is created if missing)"
+    )]
+    OutDirIsFile { path: PathBuf },
+    /// A demand too large to generate (see [`run::MAX_REQUESTS`]).
+    #[error(
+        "the demand asks for about {expected:.3e} requests in {end} s (up to {candidates:.3e} drawn), more than the {max:.0e} a run can hold; lower demand.scale (now {scale}) or the rates",
+        max = run::MAX_REQUESTS
+    )]
+    TooManyRequests {
+        candidates: f64,
+        end: f64,
+        expected: f64,
+        scale: f64,
+    },
     #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
     #[error(transparent)]

@@ -119,10 +119,17 @@ pub fn run_on<S: Simulation>(
     launch: impl FnOnce(&SumoConfig, ObserveOptions) -> Result<S, SimError>,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
+    if cfg.out_dir.exists() && !cfg.out_dir.is_dir() {
+        return Err(RunError::OutDirIsFile {
+            path: cfg.out_dir.clone(),
+        });
+    }
     let sumocfg = SumoCfg::read(&cfg.sumocfg)?;
+    super::inputs::check_route_files(&sumocfg)?;
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
     let net_name = sumocfg.net_file.display().to_string();
     let demand = Demand::resolve(&cfg.scenario, &net, &net_name)?;
+    check_volume(&cfg.scenario, &demand)?;
     let plan = Population::draw(&cfg.scenario, &demand, &net);
     let routes = write_all(
         &cfg.out_dir,
@@ -173,6 +180,9 @@ pub fn run_on<S: Simulation>(
             Vec::new()
         },
         read_timeout: cfg.read_timeout,
+        // Loading the network comes before SUMO listens: as long as a step may
+        // take, and never under 10 s.
+        start_timeout: cfg.read_timeout.max(Duration::from_secs(10)),
         ..SumoConfig::default()
     };
     let opts = ObserveOptions {
@@ -195,13 +205,48 @@ pub fn run_on<S: Simulation>(
         log,
         cfg.scenario.controller.clone(),
     );
+    let sim = match launch(&sumo_cfg, opts) {
+        Ok(sim) => sim,
+        Err(e) => {
+            // Nothing was simulated, but the run had begun: say why it ended.
+            let e = RunError::from(e);
+            let mut settings = settings;
+            settings.extra.insert(
+                "status".into(),
+                format!("aborted at t = 0: {}", super::error_chain(&e)),
+            );
+            let summary = Summary::from_events(ctl.log.events(), settings)?;
+            write_summary_json(&files.summary, &summary)?;
+            return Err(e);
+        }
+    };
     let parts = Parts {
         ctl,
         files,
         settings,
         started,
     };
-    simulate(cfg, parts, launch(&sumo_cfg, opts)?)
+    simulate(cfg, parts, sim)
+}
+
+/// The most requests a run draws. The generator holds them all, and SUMO gets one
+/// person each; a scenario asking for more (`demand.scale = 1e9`) would take hours
+/// and all memory before failing, so it is refused at once.
+pub const MAX_REQUESTS: f64 = 1e6;
+
+/// Refuses a demand whose generation cannot finish: checked on the number of
+/// candidates the generator would draw (the peak rate times the run's length).
+fn check_volume(s: &Scenario, demand: &Demand) -> Result<(), RunError> {
+    let n = demand.candidate_requests(s.run.end);
+    if n.is_finite() && n <= MAX_REQUESTS {
+        return Ok(());
+    }
+    Err(RunError::TooManyRequests {
+        candidates: n,
+        end: s.run.end,
+        expected: demand.expected_requests(s.run.end),
+        scale: s.demand.scale,
+    })
 }
 
 /// What a run has set up before the simulator starts.

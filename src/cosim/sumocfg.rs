@@ -25,17 +25,48 @@ impl SumoCfg {
             path: path.to_path_buf(),
             source,
         })?;
+        let cfg = SumoCfg::parse(&text, path)?;
+        if !cfg.net_file.exists() {
+            return Err(RunError::Config {
+                path: path.to_path_buf(),
+                message: format!("its net-file {} does not exist", cfg.net_file.display()),
+            });
+        }
+        Ok(cfg)
+    }
+
+    /// Parses the text of the configuration at `path` (which only names it and
+    /// resolves its file names); no file is read.
+    pub fn parse(text: &str, path: &Path) -> Result<SumoCfg, RunError> {
         let dir = path.parent().unwrap_or(Path::new("."));
         let bad = |message: String| RunError::Config {
             path: path.to_path_buf(),
             message,
         };
-        let mut reader = Reader::from_str(&text);
+        let mut reader = Reader::from_str(text);
         let (mut net, mut routes) = (None, Vec::new());
+        let mut root_seen = false;
+        let mut depth = 0usize;
         loop {
-            match reader.read_event() {
+            let event = reader.read_event();
+            match &event {
+                Ok(Event::Start(_)) => depth += 1,
+                Ok(Event::End(_)) => depth = depth.saturating_sub(1),
+                _ => {}
+            }
+            match event {
                 Ok(Event::Start(e)) | Ok(Event::Empty(e)) => {
                     let name = e.name().as_ref().to_vec();
+                    if !root_seen {
+                        root_seen = true;
+                        // SUMO writes `<configuration>`; older files say `<sumoConfiguration>`.
+                        if name != b"configuration" && name != b"sumoConfiguration" {
+                            return Err(bad(format!(
+                                "is not a SUMO configuration: its root element is <{}>, not <configuration>",
+                                String::from_utf8_lossy(&name)
+                            )));
+                        }
+                    }
                     if name != b"net-file" && name != b"route-files" {
                         continue;
                     }
@@ -55,6 +86,9 @@ impl SumoCfg {
                         }
                     }
                 }
+                Ok(Event::Eof) if depth > 0 => return Err(bad(format!(
+                    "malformed XML: the file ends with {depth} element(s) still open (truncated?)"
+                ))),
                 Ok(Event::Eof) => break,
                 Ok(_) => {}
                 Err(err) => {
@@ -65,13 +99,12 @@ impl SumoCfg {
                 }
             }
         }
-        let net_file = net.ok_or_else(|| bad("names no <net-file value=\"...\"/>".into()))?;
-        if !net_file.exists() {
-            return Err(bad(format!(
-                "its net-file {} does not exist",
-                net_file.display()
-            )));
+        if !root_seen {
+            return Err(bad(
+                "is not a SUMO configuration: it holds no XML element (empty, or not XML)".into(),
+            ));
         }
+        let net_file = net.ok_or_else(|| bad("names no <net-file value=\"...\"/>".into()))?;
         Ok(SumoCfg {
             path: path.to_path_buf(),
             net_file,

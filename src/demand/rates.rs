@@ -361,6 +361,12 @@ impl Demand {
         self.base.iter().sum::<f64>() * integral
     }
 
+    /// Requests the generator draws before thinning in `[0, end)`: the peak total
+    /// rate times `end`, at least [`Demand::expected_requests`].
+    pub fn candidate_requests(&self, end: f64) -> f64 {
+        self.base.iter().sum::<f64>() * (1.0 + self.sinusoid.amplitude) * end
+    }
+
     pub fn hotspots(&self) -> &[EdgeIdx] {
         &self.hotspots
     }

@@ -38,6 +38,8 @@ pub enum NetError {
     },
     #[error("network {path} has no edge a taxi may use (no lane whose allow/disallow permits vClass taxi)")]
     NoUsableEdge { path: PathBuf },
+    #[error("{path} is not a SUMO network: {why}")]
+    NotANetwork { path: PathBuf, why: String },
     #[error("unknown edge id {0:?}")]
     UnknownEdge(String),
     #[error("unknown junction id {0:?}")]

@@ -106,7 +106,8 @@ impl Network {
                     with_xml_reader(path, |r| line_column(r, position)).unwrap_or((0, 0))
                 };
                 located(raw, path, locate)
-            })?;
+            })
+            .map_err(|e| gzip_hint(e, path))?;
         Ok(finish(parsed, options))
     }
 
@@ -147,6 +148,26 @@ fn finish(parsed: super::parse::Parsed, options: LoadOptions) -> (Network, NetSu
     summary.edges = restricted.num_edges();
     summary.turns = restricted.num_turns();
     (restricted, summary)
+}
+
+/// A `.gz` file that is not gzip-compressed says so in the error.
+fn gzip_hint(e: NetError, path: &Path) -> NetError {
+    let named_gz = path.extension().is_some_and(|x| x == "gz");
+    match e {
+        NetError::NotANetwork { path: p, why } if named_gz => {
+            let mut magic = [0u8; 2];
+            let gzip = File::open(&p)
+                .and_then(|mut f| f.read_exact(&mut magic))
+                .is_ok_and(|()| magic == [0x1f, 0x8b]);
+            let why = if gzip {
+                why
+            } else {
+                format!("{why}; its name ends in .gz but it is not gzip-compressed")
+            };
+            NetError::NotANetwork { path: p, why }
+        }
+        other => other,
+    }
 }
 
 /// Opens `path` and hands `f` a buffered reader of its XML, decompressing gzip.
@@ -223,6 +244,15 @@ fn located(raw: RawError, path: &Path, locate: impl Fn(u64) -> (u64, u64)) -> Ne
             line: locate(position).0,
         },
         RawError::NoUsableEdge => NetError::NoUsableEdge { path },
+        RawError::NotANetwork { root } => NetError::NotANetwork {
+            path,
+            why: match root {
+                Some(r) => format!("its root element is <{r}>, not <net>"),
+                None => {
+                    "it holds no XML element (empty, or neither XML nor gzip-compressed XML)".into()
+                }
+            },
+        },
         RawError::Invalid(message) => NetError::Invalid(format!("{}: {message}", path.display())),
     }
 }

@@ -34,6 +34,10 @@ pub(super) enum RawError {
         junction: String,
     },
     NoUsableEdge,
+    /// The XML's root element is not `<net>` (`None`: no element at all).
+    NotANetwork {
+        root: Option<String>,
+    },
     Invalid(String),
 }
 
@@ -111,6 +115,7 @@ pub(super) fn parse<R: BufRead>(input: R) -> Result<Parsed, RawError> {
     let mut buf = Vec::with_capacity(4096);
     let mut c = Collector::default();
     let mut depth: u64 = 0;
+    let mut root_seen = false;
     loop {
         let position = reader.buffer_position();
         let event = reader.read_event_into(&mut buf).map_err(|e| match e {
@@ -124,10 +129,14 @@ pub(super) fn parse<R: BufRead>(input: R) -> Result<Parsed, RawError> {
         })?;
         match event {
             Event::Start(e) => {
+                check_root(&mut root_seen, &e)?;
                 depth += 1;
                 c.element(&e, position, true)?;
             }
-            Event::Empty(e) => c.element(&e, position, false)?,
+            Event::Empty(e) => {
+                check_root(&mut root_seen, &e)?;
+                c.element(&e, position, false)?
+            }
             Event::End(e) => {
                 depth = depth.saturating_sub(1);
                 if e.name().as_ref() == b"edge" {
@@ -149,7 +158,20 @@ pub(super) fn parse<R: BufRead>(input: R) -> Result<Parsed, RawError> {
         }
         buf.clear();
     }
+    if !root_seen {
+        return Err(RawError::NotANetwork { root: None });
+    }
     c.build()
+}
+
+/// A SUMO network's root element is `<net>`: anything else is another file.
+fn check_root(seen: &mut bool, e: &BytesStart<'_>) -> Result<(), RawError> {
+    if !std::mem::replace(seen, true) && e.name().as_ref() != b"net" {
+        return Err(RawError::NotANetwork {
+            root: Some(String::from_utf8_lossy(e.name().as_ref()).into_owned()),
+        });
+    }
+    Ok(())
 }
 
 /// The values of the attributes named in `keys`, unescaped, in the same order.

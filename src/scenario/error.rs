@@ -16,6 +16,10 @@ pub enum ScenarioError {
         #[source]
         source: Box<toml::de::Error>,
     },
+    /// A file with nothing in it is more likely a failed copy than a wish for
+    /// the defaults, which a comment (or no `--scenario`) says plainly.
+    #[error("scenario file {path} is empty; for the defaults pass no --scenario (or --preset default), or write a comment in it")]
+    Empty { path: PathBuf },
     #[error("unknown scenario preset {name:?} (known: {known})")]
     UnknownPreset { name: String, known: String },
     #[error("scenario field {field} = {value}: {reason}")]

@@ -114,6 +114,11 @@ impl Scenario {
             path: path.to_path_buf(),
             source,
         })?;
+        if text.trim().is_empty() {
+            return Err(ScenarioError::Empty {
+                path: path.to_path_buf(),
+            });
+        }
         Scenario::from_toml_str(&text, &path.display().to_string())
     }
 

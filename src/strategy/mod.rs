@@ -258,6 +258,14 @@ pub enum StrategyError {
     /// WGC's forecast model could not be built from the network and the demand.
     #[error("WGC forecast model")]
     Model(#[source] ForecastError),
+    /// `strategy.wgc.dt` is beyond the stability bound of the forecast's kernel:
+    /// every forecast would fail, so the run is refused before SUMO starts.
+    #[error("scenario field strategy.wgc.dt = {dt} s")]
+    Step {
+        dt: f64,
+        #[source]
+        source: ForecastError,
+    },
     /// WGC's first forecast failed: with no forecast at all, WGC would only
     /// leave taxis to SUMO's random circling while the results say `wgc`.
     #[error("WGC's first forecast (t = {time} s) failed")]
@@ -297,7 +305,13 @@ pub fn build(
     let seed = scenario.run.seed;
     let p = &scenario.strategy;
     Ok(Some(match kind {
-        StrategyKind::Wgc => Box::new(Wgc::new(&p.wgc, net, demand).map_err(StrategyError::Model)?),
+        StrategyKind::Wgc => Box::new(Wgc::new(&p.wgc, net, demand).map_err(|e| match e {
+            e @ ForecastError::Unstable { .. } => StrategyError::Step {
+                dt: p.wgc.dt,
+                source: e,
+            },
+            e => StrategyError::Model(e),
+        })?),
         StrategyKind::Random => Box::new(RandomWalk::new(&p.random, seed)),
         StrategyKind::Greedy => Box::new(Greedy::new(&p.greedy, seed)),
         StrategyKind::Hotspot => Box::new(HotspotGuided::new(&p.hotspot, net, demand, seed)),

@@ -125,6 +125,13 @@ impl Wgc {
         let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
         let trip_ends = TripEnds::shortest_paths(net, &free, nodes.clone(), p.clone())?;
         let model = Model::new(net, demand.mu(), trip_ends);
+        // The forecast's own stability bound on this model, checked now: a step
+        // beyond it would fail every forecast once SUMO runs.
+        Params {
+            dt: params.dt,
+            horizon: params.horizon,
+        }
+        .validate(&model)?;
         Ok(Wgc {
             path_params: PathParams {
                 epsilon: params.epsilon,

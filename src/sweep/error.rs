@@ -3,13 +3,13 @@ use std::path::PathBuf;
 /// Why a sweep, or one of its runs, could not go on.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Read {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Write {
         path: PathBuf,
         #[source]
@@ -21,7 +21,7 @@ pub enum SweepError {
     BadSpec { id: String, message: String },
     #[error("two runs of the sweep would write to {dir} ({id})")]
     DuplicateRun { id: String, dir: PathBuf },
-    #[error("cannot start {exe} for run {id}: {source}")]
+    #[error("cannot start {exe} for run {id}")]
     Spawn {
         exe: PathBuf,
         id: String,

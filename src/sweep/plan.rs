@@ -68,6 +68,14 @@ fn bad(flag: &'static str, message: impl Into<String>) -> SweepError {
     }
 }
 
+/// The first value that `list` holds twice.
+fn first_repeat<T: PartialEq + Copy>(list: &[T]) -> Option<T> {
+    list.iter()
+        .enumerate()
+        .find(|(i, x)| list[..*i].contains(x))
+        .map(|(_, x)| *x)
+}
+
 impl SweepRequest {
     /// One spec per (fleet, seed, strategy), fleets outermost.
     pub fn plan(&self) -> Result<SweepPlan, SweepError> {
@@ -82,6 +90,12 @@ impl SweepRequest {
         }
         if self.strategies.is_empty() {
             return Err(bad("--strategies", "needs at least one strategy"));
+        }
+        if let Some(f) = first_repeat(&self.fleets) {
+            return Err(bad("--fleet", format!("lists fleet size {f} twice")));
+        }
+        if let Some(st) = first_repeat(&self.strategies) {
+            return Err(bad("--strategies", format!("lists {st} twice")));
         }
         if self.backend == Backend::Libsumo && !crate::libsumo::AVAILABLE {
             return Err(bad(

@@ -224,14 +224,11 @@ fn run_child(cfg: &SweepConfig, spec: &RunSpec, file: &Path) -> Result<RunRecord
         .stderr(err)
         .spawn()
         .map_err(|e| {
-            fail(
-                SweepError::Spawn {
-                    exe: cfg.exe.clone(),
-                    id: spec.id(),
-                    source: e,
-                }
-                .to_string(),
-            )
+            fail(crate::cosim::error_chain(&SweepError::Spawn {
+                exe: cfg.exe.clone(),
+                id: spec.id(),
+                source: e,
+            }))
         })?;
     // Held open while the child runs: its closing (this process gone) stops the child.
     let stdin = child.stdin.take();

@@ -56,7 +56,7 @@ impl Client {
                 Ok(s) => break s,
                 Err(_) => {
                     if let Some(exit) = child.wait_exit(Duration::ZERO) {
-                        return Err(TraciError::SumoDied {
+                        return Err(TraciError::ExitedAtStart {
                             exit,
                             stderr_tail: child.stderr_tail(),
                         });
@@ -202,7 +202,11 @@ impl Client {
             match wire::split_message(&self.recv) {
                 Ok((_, used)) => return Ok(used),
                 Err(WireError::Incomplete { .. }) => {}
-                Err(e) => return Err(TraciError::wire("a message length", e)),
+                Err(e) => {
+                    // Not TraCI: nothing after it can be read in step either.
+                    self.closed = true;
+                    return Err(TraciError::wire("a message length", e));
+                }
             }
             match self.stream.read(&mut chunk) {
                 Ok(0) => {

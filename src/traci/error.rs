@@ -28,6 +28,10 @@ pub enum TraciError {
     },
     #[error("SUMO is not running ({exit}); its stderr ends with:\n{stderr_tail}")]
     SumoDied { exit: String, stderr_tail: String },
+    #[error(
+        "SUMO ended before it opened its TraCI port ({exit}); its stderr ends with:\n{stderr_tail}"
+    )]
+    ExitedAtStart { exit: String, stderr_tail: String },
     #[error("SUMO did not listen on port {port} within {waited:?}; its stderr ends with:\n{stderr_tail}")]
     ConnectTimeout {
         port: u16,

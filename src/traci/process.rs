@@ -95,9 +95,10 @@ impl SumoProcess {
         }
     }
 
-    /// The kept end of SUMO's stderr.
+    /// The kept end of SUMO's stderr, fit for a terminal: control characters
+    /// (a program printing binary garbage) shown as `?`; `(nothing)` if empty.
     pub fn stderr_tail(&self) -> String {
-        match self.stderr.lock() {
+        let text = match self.stderr.lock() {
             Ok(buf) => {
                 let (a, b) = buf.as_slices();
                 let mut v = Vec::with_capacity(a.len() + b.len());
@@ -106,8 +107,26 @@ impl SumoProcess {
                 String::from_utf8_lossy(&v).into_owned()
             }
             Err(_) => String::new(),
-        }
+        };
+        printable(&text)
     }
+}
+
+/// `text` with control characters other than newline and tab as `?`, and
+/// `(nothing)` for blank text.
+fn printable(text: &str) -> String {
+    if text.trim().is_empty() {
+        return "(nothing)".into();
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() && c != '\n' && c != '\t' {
+                '?'
+            } else {
+                c
+            }
+        })
+        .collect()
 }
 
 impl Drop for SumoProcess {
@@ -119,5 +138,17 @@ impl Drop for SumoProcess {
         if let Some(h) = self.drain.take() {
             let _ = h.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::printable;
+
+    #[test]
+    fn a_stderr_tail_is_fit_for_a_terminal() {
+        assert_eq!(printable(""), "(nothing)");
+        assert_eq!(printable(" \n"), "(nothing)");
+        assert_eq!(printable("a\x1b[2Jb\n\tc\u{0}"), "a?[2Jb\n\tc?");
     }
 }

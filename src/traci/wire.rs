@@ -552,6 +552,12 @@ pub struct Command<'a> {
     pub payload: &'a [u8],
 }
 
+/// The longest message this client accepts (256 MiB). A step reply with every
+/// taxi of a 5000-taxi fleet is about 1 MB; a longer announced length is not
+/// TraCI (say, text on the socket, whose first four bytes read as a huge length),
+/// and waiting for it would hold the memory and then time out.
+pub const MAX_MESSAGE_LEN: usize = 256 << 20;
+
 /// If `buf` starts with a whole message, its body (without the length) and the
 /// number of bytes it took; `Incomplete` otherwise.
 pub fn split_message(buf: &[u8]) -> Result<(&[u8], usize), WireError> {
@@ -561,6 +567,15 @@ pub fn split_message(buf: &[u8]) -> Result<(&[u8], usize), WireError> {
         return Err(WireError::Malformed {
             offset: 0,
             what: format!("message length {total} is shorter than its header"),
+        });
+    }
+    if total > MAX_MESSAGE_LEN {
+        return Err(WireError::Malformed {
+            offset: 0,
+            what: format!(
+                "message length {total} exceeds {MAX_MESSAGE_LEN} bytes (the first bytes {:02x?} are not a TraCI message)",
+                &buf[..4]
+            ),
         });
     }
     let body = r.bytes(total - 4)?;
