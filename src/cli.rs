@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
-use wgc_sumo::backend::Backend;
+use wgc_sumo::backend::{Backend, Isolation, SocketOptions};
 use wgc_sumo::cosim::{self, sumocfg, RunRequest};
 use wgc_sumo::demand::Demand;
 use wgc_sumo::net::Network;
@@ -105,6 +105,18 @@ pub struct RunArgs {
     /// Print the summary as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Where SUMO's TraCI port is open: `auto` (a network namespace of SUMO's own
+    /// where the privileges allow, else the host's), `namespace` (or fail),
+    /// `host`. See docs/security.md.
+    #[arg(long, default_value_t = Isolation::Auto)]
+    pub traci_isolation: Isolation,
+    /// Testing: SUMO's TraCI port (with --traci-via).
+    #[arg(long, hide = true, requires = "traci_via")]
+    pub traci_port: Option<u16>,
+    /// Testing: connect to this address (a proxy in front of --traci-port)
+    /// instead of SUMO's port.
+    #[arg(long, hide = true, requires = "traci_port")]
+    pub traci_via: Option<std::net::SocketAddr>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -231,6 +243,11 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         timeout: a.timeout,
         backend: a.backend,
         progress: !a.quiet,
+        socket: SocketOptions {
+            isolation: a.traci_isolation,
+            remote_port: a.traci_port,
+            connect_via: a.traci_via,
+        },
         ..RunRequest::new(a.sumocfg.clone())
     };
     let cfg = req.resolve()?;

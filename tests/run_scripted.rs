@@ -24,6 +24,7 @@ fn config(out: &Path) -> RunConfig {
         progress: false,
         read_timeout: Duration::from_secs(60),
         backend: Backend::Traci,
+        socket: Default::default(),
     }
 }
 

@@ -209,9 +209,13 @@ fn sumo_killed_mid_run_is_an_error_within_the_timeout() {
         started.elapsed()
     );
     assert!(
-        matches!(err, TraciError::SumoDied { .. }),
-        "expected SumoDied, got {err}"
+        matches!(
+            err,
+            TraciError::ClosedByPeer { .. } | TraciError::SumoDied { .. }
+        ),
+        "expected the closed connection and SUMO's death, got {err}"
     );
+    assert!(err.to_string().contains("SUMO is not running"), "{err}");
     assert!(err.to_string().contains("signal: 9"), "{err}");
     // The connection is finished; it says so instead of hanging.
     assert!(matches!(client.sim_time(), Err(TraciError::Closed)));

@@ -2,6 +2,7 @@
 //! (and `--remote-port`), libsumo passes it to `libsumo.start`.
 
 use std::ffi::OsString;
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -35,6 +36,66 @@ pub struct SumoConfig {
     pub read_timeout: Duration,
     /// How long SUMO may take to start listening.
     pub start_timeout: Duration,
+    /// How the TraCI client reaches SUMO (TraCI only).
+    pub socket: SocketOptions,
+}
+
+/// How the TraCI client reaches SUMO's port (docs/security.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SocketOptions {
+    /// Where SUMO's TraCI port is open.
+    pub isolation: Isolation,
+    /// SUMO's TraCI port; a free one when `None`. For tests with `connect_via`.
+    pub remote_port: Option<u16>,
+    /// Connect here instead of SUMO's port: a test's fault-injecting proxy in
+    /// front of `remote_port`. SUMO then runs on the host's loopback and the
+    /// check that SUMO accepted this client is skipped (the proxy is its peer).
+    pub connect_via: Option<SocketAddr>,
+}
+
+/// Where SUMO's TraCI server listens. SUMO binds every interface, so on the
+/// host's network its port is open to other hosts until this client connects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Isolation {
+    /// A network namespace of SUMO's own where the privileges allow it
+    /// (CAP_SYS_ADMIN), else the host's network; either way the client checks
+    /// that the connection SUMO accepted is its own.
+    #[default]
+    Auto,
+    /// A network namespace of SUMO's own, or an error.
+    Namespace,
+    /// The host's network (with the check).
+    Host,
+}
+
+impl Isolation {
+    pub fn name(self) -> &'static str {
+        match self {
+            Isolation::Auto => "auto",
+            Isolation::Namespace => "namespace",
+            Isolation::Host => "host",
+        }
+    }
+}
+
+impl std::fmt::Display for Isolation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Isolation {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(Isolation::Auto),
+            "namespace" => Ok(Isolation::Namespace),
+            "host" => Ok(Isolation::Host),
+            other => Err(format!(
+                "unknown isolation {other:?}; choose auto, namespace or host"
+            )),
+        }
+    }
 }
 
 impl Default for SumoConfig {
@@ -55,6 +116,7 @@ impl Default for SumoConfig {
             extra_args: Vec::new(),
             read_timeout: Duration::from_secs(30),
             start_timeout: Duration::from_secs(30),
+            socket: SocketOptions::default(),
         }
     }
 }

@@ -22,7 +22,7 @@ pub mod observe;
 pub mod scripted;
 pub mod types;
 
-pub use config::SumoConfig;
+pub use config::{Isolation, SocketOptions, SumoConfig};
 pub use error::SimError;
 pub use observe::{ObserveOptions, Reading, ReservationFilter};
 pub use types::{Action, EdgeStats, Observation, PersonObs, Reservation, Stop, TaxiObs, TaxiState};

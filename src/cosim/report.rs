@@ -118,6 +118,9 @@ impl RunReport {
                 c.max_pickup_time_diff.map_or("-".into(), |d| format!("{d:.0}"))
             ));
         }
+        if let Some(reach) = &self.sumo_socket {
+            line(format!("  TraCI: {reach}"));
+        }
         let f = &self.files;
         line(format!("  outputs in {}:", f.dir.display()));
         for p in [

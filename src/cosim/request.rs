@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use super::{RunConfig, RunError};
-use crate::backend::Backend;
+use crate::backend::{Backend, SocketOptions};
 use crate::scenario::ScenarioChoice;
 use crate::strategy::StrategyKind;
 
@@ -34,6 +34,8 @@ pub struct RunRequest {
     pub timeout: Option<f64>,
     pub backend: Backend,
     pub progress: bool,
+    /// How the TraCI client reaches SUMO's port.
+    pub socket: SocketOptions,
 }
 
 impl RunRequest {
@@ -54,6 +56,7 @@ impl RunRequest {
             timeout: None,
             backend: Backend::Traci,
             progress: false,
+            socket: SocketOptions::default(),
         }
     }
 
@@ -116,6 +119,7 @@ impl RunRequest {
             progress: self.progress,
             read_timeout: Duration::from_secs_f64(timeout),
             backend: self.backend,
+            socket: self.socket,
         })
     }
 }

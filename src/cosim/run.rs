@@ -12,7 +12,7 @@ use super::controller::{Controller, Mode};
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, SimError, Simulation};
-use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
+use crate::backend::{ObserveOptions, ReservationFilter, SocketOptions, SumoConfig};
 use crate::demand::{write_all, Demand, Population, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
@@ -38,6 +38,8 @@ pub struct RunConfig {
     pub read_timeout: Duration,
     /// TraCI (SUMO as a child process) or libsumo (in this process).
     pub backend: Backend,
+    /// How the TraCI client reaches SUMO's port.
+    pub socket: SocketOptions,
 }
 
 /// The files a run writes.
@@ -62,6 +64,9 @@ pub struct RunReport {
     pub wall_seconds: f64,
     /// WGC's own cost: forecasts and path queries, with their wall time.
     pub strategy_cost: Option<StrategyCost>,
+    /// How the TraCI client reached SUMO's port (docs/security.md); `None` for
+    /// libsumo, which has no socket.
+    pub sumo_socket: Option<crate::traci::Reach>,
 }
 
 pub const EVENTS_FILE: &str = "events.csv";
@@ -107,7 +112,18 @@ fn mode_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, Run
 /// Runs one co-simulation to the scenario's end time, on the backend `cfg` names.
 pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     match cfg.backend {
-        Backend::Traci => run_on(cfg, TraciSimulation::launch),
+        Backend::Traci => {
+            let mut reach = None;
+            let report = run_on(cfg, |c, o| {
+                let mut sim = TraciSimulation::launch(c, o)?;
+                reach = Some(sim.client().reach());
+                Ok(sim)
+            })?;
+            Ok(RunReport {
+                sumo_socket: reach,
+                ..report
+            })
+        }
         Backend::Libsumo => run_on(cfg, LibsumoSimulation::launch),
     }
 }
@@ -183,6 +199,7 @@ pub fn run_on<S: Simulation>(
         // Loading the network comes before SUMO listens: as long as a step may
         // take, and never under 10 s.
         start_timeout: cfg.read_timeout.max(Duration::from_secs(10)),
+        socket: cfg.socket,
         ..SumoConfig::default()
     };
     let opts = ObserveOptions {
@@ -346,6 +363,7 @@ fn simulate<S: Simulation>(
         files,
         wall_seconds: started.elapsed().as_secs_f64(),
         strategy_cost,
+        sumo_socket: None,
     })
 }
 

@@ -86,9 +86,11 @@ impl SumoCfg {
                         }
                     }
                 }
-                Ok(Event::Eof) if depth > 0 => return Err(bad(format!(
+                Ok(Event::Eof) if depth > 0 => {
+                    return Err(bad(format!(
                     "malformed XML: the file ends with {depth} element(s) still open (truncated?)"
-                ))),
+                )))
+                }
                 Ok(Event::Eof) => break,
                 Ok(_) => {}
                 Err(err) => {

@@ -72,6 +72,7 @@ impl RunSpec {
             progress,
             read_timeout: Duration::from_secs_f64(self.timeout),
             backend: self.backend,
+            socket: Default::default(),
         }
     }
 

@@ -8,9 +8,11 @@ use std::time::{Duration, Instant};
 use super::batch::{Batch, FromReply, Handle, Replies};
 use super::constants::TRACI_VERSION;
 use super::error::TraciError;
+use super::netns::{self, Namespace};
+use super::peer::{self, Peer};
 use super::process::SumoProcess;
 use super::wire::{self, Version, WireError};
-use crate::backend::SumoConfig;
+use crate::backend::{Isolation, SumoConfig};
 
 /// A TraCI client.
 #[derive(Debug)]
@@ -23,6 +25,7 @@ pub struct Client {
     scratch: Batch,
     version: Version,
     closed: bool,
+    reach: Reach,
 }
 
 /// A port nobody listens on now: bind port 0 on loopback, read it, let it go.
@@ -39,40 +42,170 @@ fn free_loopback_port() -> Result<u16, TraciError> {
         })
 }
 
+/// How the client reached SUMO's TraCI port (docs/security.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reach {
+    /// SUMO ran in a network namespace of its own: no other host or process
+    /// could reach its port.
+    PrivateNamespace,
+    /// SUMO listened on the host's network (every interface); the connection it
+    /// accepted was checked to be this client's.
+    HostChecked,
+    /// As `HostChecked`, where the kernel cannot tell who holds a socket (no
+    /// `/proc`): unchecked.
+    HostUnchecked,
+    /// Through a given address (a test's proxy), unchecked.
+    Via(SocketAddr),
+    /// A SUMO started elsewhere ([`Client::connect`]).
+    Connected,
+}
+
+impl std::fmt::Display for Reach {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Reach::PrivateNamespace => f.write_str("SUMO in a network namespace of its own"),
+            Reach::HostChecked => f.write_str(
+                "SUMO on the host's network (its port open to other hosts until connected; the connection checked)",
+            ),
+            Reach::HostUnchecked => {
+                f.write_str("SUMO on the host's network (the connection not checkable here)")
+            }
+            Reach::Via(a) => write!(f, "through {a} (testing)"),
+            Reach::Connected => f.write_str("a SUMO started elsewhere"),
+        }
+    }
+}
+
+/// Tries to connect to `addr` until it works, SUMO exits, or `timeout` passes;
+/// every 2 ms, so the port is open to others for as short a time as may be.
+fn connect_loop(
+    child: &mut SumoProcess,
+    addr: SocketAddr,
+    port: u16,
+    timeout: Duration,
+) -> Result<TcpStream, TraciError> {
+    let started = Instant::now();
+    loop {
+        match TcpStream::connect_timeout(&addr, Duration::from_millis(500)) {
+            Ok(s) => return Ok(s),
+            Err(_) => {
+                if let Some(exit) = child.wait_exit(Duration::ZERO) {
+                    return Err(TraciError::ExitedAtStart {
+                        exit,
+                        stderr_tail: child.stderr_tail(),
+                    });
+                }
+                if started.elapsed() >= timeout {
+                    return Err(TraciError::ConnectTimeout {
+                        port,
+                        waited: timeout,
+                        stderr_tail: child.stderr_tail(),
+                    });
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            }
+        }
+    }
+}
+
+/// Waits until SUMO has accepted `stream`; an error if it accepted another
+/// connection, exits, or accepts nothing within `timeout`.
+fn check_peer(
+    child: &mut SumoProcess,
+    stream: &TcpStream,
+    port: u16,
+    timeout: Duration,
+) -> Result<Reach, TraciError> {
+    let ours = stream.local_addr().map_err(|source| TraciError::Io {
+        context: "reading the socket's address",
+        source,
+    })?;
+    let started = Instant::now();
+    loop {
+        match peer::check(child.pid(), port, ours) {
+            None => return Ok(Reach::HostUnchecked),
+            Some(Peer::Ours) => return Ok(Reach::HostChecked),
+            Some(Peer::Intruder(from)) => return Err(TraciError::Intruder { port, from }),
+            Some(Peer::NotYet) => {}
+        }
+        if let Some(exit) = child.wait_exit(Duration::ZERO) {
+            return Err(TraciError::ExitedAtStart {
+                exit,
+                stderr_tail: child.stderr_tail(),
+            });
+        }
+        if started.elapsed() >= timeout {
+            return Err(TraciError::NotAccepted {
+                port,
+                waited: timeout,
+            });
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
 impl Client {
-    /// Starts SUMO headless with `cfg` on a free loopback port, connects and
-    /// checks the API version.
+    /// Starts SUMO headless with `cfg` (in a network namespace of its own where
+    /// allowed, else on a free port of the host), connects, checks that SUMO
+    /// accepted this connection and that it speaks API 22.
     pub fn launch(cfg: &SumoConfig) -> Result<Client, TraciError> {
         let located = cfg.locate_sumo()?;
-        let port = free_loopback_port()?;
+        let port = match cfg.socket.remote_port {
+            Some(p) => p,
+            None => free_loopback_port()?,
+        };
+        let private = cfg.socket.connect_via.is_none() && cfg.socket.isolation != Isolation::Host;
+        let require = cfg.socket.isolation == Isolation::Namespace;
+        if require && cfg.socket.connect_via.is_some() {
+            return Err(TraciError::protocol(
+                "a namespace or a proxy",
+                "a proxy cannot reach SUMO in a namespace of its own",
+            ));
+        }
         let mut args = cfg.args();
         args.push("--remote-port".into());
         args.push(port.to_string().into());
-        let mut child = SumoProcess::spawn(&located, &args)?;
-        let addr = SocketAddr::from((Ipv4Addr::LOCALHOST, port));
+        let mut child = SumoProcess::spawn(&located, &args, private, require)?;
+        let pid = child.pid();
+        let isolated = private && netns::namespace_of(pid) == Namespace::Private;
+        let target = cfg
+            .socket
+            .connect_via
+            .unwrap_or(SocketAddr::from((Ipv4Addr::LOCALHOST, port)));
         let started = Instant::now();
-        let stream = loop {
-            match TcpStream::connect_timeout(&addr, Duration::from_millis(500)) {
-                Ok(s) => break s,
-                Err(_) => {
-                    if let Some(exit) = child.wait_exit(Duration::ZERO) {
-                        return Err(TraciError::ExitedAtStart {
-                            exit,
-                            stderr_tail: child.stderr_tail(),
-                        });
-                    }
-                    if started.elapsed() >= cfg.start_timeout {
-                        return Err(TraciError::ConnectTimeout {
-                            port,
-                            waited: cfg.start_timeout,
-                            stderr_tail: child.stderr_tail(),
-                        });
-                    }
-                    std::thread::sleep(Duration::from_millis(20));
+        let stream = if isolated {
+            netns::connect_inside(
+                pid,
+                || connect_loop(&mut child, target, port, cfg.start_timeout),
+                |source| TraciError::Io {
+                    context: "entering SUMO's network namespace",
+                    source,
+                },
+            )?
+        } else {
+            connect_loop(&mut child, target, port, cfg.start_timeout)?
+        };
+        let reach = match cfg.socket.connect_via {
+            Some(via) => Reach::Via(via),
+            None => {
+                let left = cfg.start_timeout.saturating_sub(started.elapsed());
+                let checked =
+                    check_peer(&mut child, &stream, port, left.max(Duration::from_secs(1)))?;
+                if isolated {
+                    Reach::PrivateNamespace
+                } else {
+                    checked
                 }
             }
         };
-        Client::handshake(stream, Some(child), cfg.read_timeout)
+        let mut client = Client::handshake(stream, Some(child), cfg.read_timeout)?;
+        client.reach = reach;
+        Ok(client)
+    }
+
+    /// How this client reached SUMO's port.
+    pub fn reach(&self) -> Reach {
+        self.reach
     }
 
     /// Connects to a SUMO already listening at `addr` (started with
@@ -108,6 +241,7 @@ impl Client {
                 software: String::new(),
             },
             closed: false,
+            reach: Reach::Connected,
         };
         let v = client.one(|b| b.get_version())?;
         if v.api != TRACI_VERSION {
@@ -211,14 +345,36 @@ impl Client {
             match self.stream.read(&mut chunk) {
                 Ok(0) => {
                     self.closed = true;
-                    let e = TraciError::Io {
-                        context: "reading",
-                        source: std::io::Error::new(
-                            ErrorKind::UnexpectedEof,
-                            "SUMO closed the connection",
-                        ),
+                    let got = self.recv.len();
+                    let at = if got == 0 {
+                        "between replies".to_string()
+                    } else {
+                        match wire::split_message(&self.recv) {
+                            Err(WireError::Incomplete { .. }) if got >= 4 => {
+                                let want = i32::from_be_bytes([
+                                    self.recv[0],
+                                    self.recv[1],
+                                    self.recv[2],
+                                    self.recv[3],
+                                ]);
+                                format!("in the middle of a reply ({got} of its {want} bytes)")
+                            }
+                            _ => format!("in the middle of a reply ({got} bytes of it)"),
+                        }
                     };
-                    return Err(self.dead_or(e));
+                    // Whether SUMO died (and its last words) or lives on tells who
+                    // closed it: SUMO itself, or something between.
+                    let sumo = match self.child.as_mut() {
+                        Some(child) => match child.wait_exit(Duration::from_millis(500)) {
+                            Some(exit) => format!(
+                                "SUMO is not running ({exit}); its stderr ends with:\n{}",
+                                child.stderr_tail()
+                            ),
+                            None => "SUMO is still running".into(),
+                        },
+                        None => "SUMO was not started here".into(),
+                    };
+                    return Err(TraciError::ClosedByPeer { at, sumo });
                 }
                 Ok(n) => self.recv.extend_from_slice(&chunk[..n]),
                 Err(e) if e.kind() == ErrorKind::Interrupted => {}

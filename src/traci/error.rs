@@ -56,6 +56,20 @@ pub enum TraciError {
     },
     #[error("the TraCI connection is closed")]
     Closed,
+    /// The other end (SUMO, or something between) closed the connection.
+    #[error("the TraCI connection was closed from SUMO's side {at}; {sumo}")]
+    ClosedByPeer { at: String, sumo: String },
+    /// Another program connected to SUMO's port before this client: SUMO serves
+    /// only the first, so the run cannot go on (docs/security.md).
+    #[error("another program ({from}) connected to SUMO's TraCI port {port} before this client; SUMO serves only the first connection, so this run stops (see docs/security.md: use --backend libsumo on a shared network)")]
+    Intruder {
+        port: u16,
+        from: std::net::SocketAddr,
+    },
+    #[error("SUMO listens on port {port} but has not accepted this client within {waited:?}; another program may hold its connection (see docs/security.md)")]
+    NotAccepted { port: u16, waited: Duration },
+    #[error("cannot give SUMO a network namespace of its own (--traci-isolation namespace needs CAP_SYS_ADMIN: root, or root in a container)")]
+    Namespace(#[source] std::io::Error),
 }
 
 impl TraciError {

@@ -9,6 +9,8 @@ pub mod client;
 pub mod commands;
 pub mod constants;
 mod error;
+pub mod netns;
+pub mod peer;
 pub mod process;
 pub mod scenario;
 pub mod sim;
@@ -16,7 +18,7 @@ pub mod types;
 pub mod wire;
 
 pub use batch::{Batch, Handle, Replies};
-pub use client::Client;
+pub use client::{Client, Reach};
 pub use commands::StopRequest;
 pub use error::TraciError;
 pub use process::SumoProcess;

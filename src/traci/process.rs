@@ -11,7 +11,11 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use super::error::TraciError;
+use super::netns;
 use crate::locate::Located;
+
+/// `EPERM`, what `unshare` answers without the privilege.
+const EPERM: i32 = 1;
 
 /// How much of SUMO's stderr is kept (the tail).
 const STDERR_KEEP: usize = 16 * 1024;
@@ -25,8 +29,16 @@ pub struct SumoProcess {
 }
 
 impl SumoProcess {
-    /// Starts `located` with `args`; stdout is discarded, stderr kept.
-    pub fn spawn(located: &Located, args: &[OsString]) -> Result<Self, TraciError> {
+    /// Starts `located` with `args` (never through a shell); stdout is discarded,
+    /// stderr kept. It dies with the thread that started it; with `private` it
+    /// gets a network namespace of its own where the privileges allow (required
+    /// with `require`): see [`netns`].
+    pub fn spawn(
+        located: &Located,
+        args: &[OsString],
+        private: bool,
+        require: bool,
+    ) -> Result<Self, TraciError> {
         let mut cmd = Command::new(&located.binary);
         cmd.args(args)
             .stdin(Stdio::null())
@@ -35,9 +47,16 @@ impl SumoProcess {
         if let Some(home) = &located.sumo_home {
             cmd.env("SUMO_HOME", home);
         }
-        let mut child = cmd.spawn().map_err(|source| TraciError::Spawn {
-            binary: located.binary.clone(),
-            source,
+        netns::prepare(&mut cmd, private, require);
+        let mut child = cmd.spawn().map_err(|source| {
+            if require && source.raw_os_error() == Some(EPERM) {
+                TraciError::Namespace(source)
+            } else {
+                TraciError::Spawn {
+                    binary: located.binary.clone(),
+                    source,
+                }
+            }
         })?;
         let stderr = Arc::new(Mutex::new(VecDeque::with_capacity(STDERR_KEEP)));
         let drain = child.stderr.take().map(|mut pipe| {
