@@ -247,6 +247,25 @@ impl Scenario {
             }
         }
         positive("sumo.dispatch_period", self.sumo.dispatch_period)?;
+        if !run::ROUTING_ALGORITHMS.contains(&self.sumo.routing_algorithm.as_str()) {
+            return Err(E::invalid(
+                "sumo.routing_algorithm",
+                &self.sumo.routing_algorithm,
+                "must be one of dijkstra, astar, CH, CHWrapper, CCH",
+            ));
+        }
+        let p = &self.sumo.dispatch_params;
+        let pair = |kv: &str| {
+            kv.split_once(':')
+                .is_some_and(|(k, v)| !k.is_empty() && !v.is_empty())
+        };
+        if !p.is_empty() && (p.contains(char::is_whitespace) || !p.split(',').all(pair)) {
+            return Err(E::invalid(
+                "sumo.dispatch_params",
+                p,
+                "must be KEY:VALUE pairs separated by commas, without spaces",
+            ));
+        }
         let c = &self.controller;
         nonneg("controller.match_margin", c.match_margin)?;
         nonneg("controller.retry_after_refusal", c.retry_after_refusal)?;
