@@ -32,6 +32,10 @@ pub enum LibsumoError {
         found: String,
         version: String,
     },
+    /// libsumo came from somewhere else than the places searched for it (say, a
+    /// `libsumo.py` on `PYTHONPATH`): refused, as it is not the SUMO asked for.
+    #[error("libsumo was imported from {got}, not from {expected}; remove it or fix PYTHONPATH")]
+    Foreign { got: PathBuf, expected: String },
     #[error(transparent)]
     Locate(#[from] crate::locate::LocateError),
     #[error("Python error while {context}: {message}")]

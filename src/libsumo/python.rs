@@ -104,6 +104,27 @@ pub(super) fn import_libsumo(py: Python<'_>) -> Result<Bound<'_, PyModule>, Libs
     let sys_path = sys_path
         .downcast_into::<PyList>()
         .map_err(|e| python_error(py, "reading sys.path", e.into()))?;
+    // The working directory is no place to import SUMO from: a `libsumo.py` (or
+    // `traci.py`, which libsumo imports) lying there would run in this process.
+    // CPython's embedded path has no such entry, but `PYTHONPATH=:...` adds one.
+    let cwd = std::env::current_dir()
+        .ok()
+        .and_then(|c| c.canonicalize().ok());
+    let searched: Vec<PathBuf> = dirs.iter().filter_map(|d| d.canonicalize().ok()).collect();
+    let entries: Vec<String> = sys_path
+        .extract()
+        .map_err(|e| python_error(py, "reading sys.path", e))?;
+    for (i, entry) in entries.iter().enumerate().rev() {
+        let resolved = Path::new(if entry.is_empty() { "." } else { entry })
+            .canonicalize()
+            .ok();
+        let is_cwd = resolved.is_some() && resolved == cwd;
+        if is_cwd && !resolved.as_ref().is_some_and(|r| searched.contains(r)) {
+            sys_path
+                .del_item(i)
+                .map_err(|e| python_error(py, "trimming sys.path", e))?;
+        }
+    }
     for d in dirs.iter().rev() {
         let s = d.display().to_string();
         let present = sys_path
@@ -115,7 +136,7 @@ pub(super) fn import_libsumo(py: Python<'_>) -> Result<Bound<'_, PyModule>, Libs
                 .map_err(|e| python_error(py, "extending sys.path", e))?;
         }
     }
-    py.import("libsumo").map_err(|e| match mismatch {
+    let module = py.import("libsumo").map_err(|e| match mismatch {
         Some((venv, found)) => LibsumoError::VersionMismatch {
             venv,
             found,
@@ -126,7 +147,36 @@ pub(super) fn import_libsumo(py: Python<'_>) -> Result<Bound<'_, PyModule>, Libs
             cause: e.value(py).to_string(),
             looked,
         },
-    })
+    })?;
+    check_origin(py, &module, &searched)?;
+    Ok(module)
+}
+
+/// libsumo must come from the first place searched that holds it.
+fn check_origin(
+    py: Python<'_>,
+    module: &Bound<'_, PyModule>,
+    searched: &[PathBuf],
+) -> Result<(), LibsumoError> {
+    let Some(first) = searched.first() else {
+        // Found on the interpreter's own path: nothing of ours to compare with.
+        return Ok(());
+    };
+    let file: String = module
+        .getattr("__file__")
+        .and_then(|f| f.extract())
+        .map_err(|e| python_error(py, "reading libsumo.__file__", e))?;
+    let got = Path::new(&file)
+        .canonicalize()
+        .unwrap_or_else(|_| PathBuf::from(&file));
+    if got.starts_with(first) {
+        Ok(())
+    } else {
+        Err(LibsumoError::Foreign {
+            got,
+            expected: first.display().to_string(),
+        })
+    }
 }
 
 #[cfg(test)]
