@@ -838,3 +838,17 @@ time.sleep(60)",
         },
     );
 }
+
+#[test]
+fn an_error_with_stderr_closed_still_exits_with_its_code_not_a_panic() {
+    // `wgc-sumo ... 2>&1 | head -0`: the error message cannot be written.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"))
+        .args(["run", "no-such.sumocfg"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(2), "{status}");
+}

@@ -113,7 +113,12 @@ impl RunSpec {
             path: path.to_path_buf(),
             source,
         })?;
-        let spec: RunSpec = serde_json::from_str(&text).map_err(|e| SweepError::Parse {
+        RunSpec::parse(&text, path)
+    }
+
+    /// Parses and validates the text of the spec file `path` (which only names it).
+    pub fn parse(text: &str, path: &Path) -> Result<RunSpec, SweepError> {
+        let spec: RunSpec = serde_json::from_str(text).map_err(|e| SweepError::Parse {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
