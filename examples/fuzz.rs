@@ -822,7 +822,7 @@ fn fuzz(
     };
     let empty = Vec::new();
     while r.inputs < args.inputs {
-        if r.inputs % 1024 == 0 && deadline.is_some_and(|d| started.elapsed() >= d) {
+        if r.inputs % 16 == 0 && deadline.is_some_and(|d| started.elapsed() >= d) {
             break;
         }
         let base = if !c.nets.is_empty() {

@@ -243,6 +243,7 @@ fn run_with(fault: Fault, after: usize) -> String {
         !alive
     });
     assert!(gone, "{fault:?}: SUMO (pid {pid}) outlived the run");
+    eprintln!("{fault:?} after {after} replies, {took:?} to the error: {err}");
     err
 }
 
