@@ -12,7 +12,7 @@ fn files(dir: &Path, ext: Option<&str>, out: &mut Vec<PathBuf>) {
         let path = entry.unwrap().path();
         if path.is_dir() {
             files(&path, ext, out);
-        } else if ext.is_none_or(|e| path.extension().is_some_and(|x| x == e)) {
+        } else if ext.map_or(true, |e| path.extension().is_some_and(|x| x == e)) {
             out.push(path);
         }
     }

@@ -30,14 +30,15 @@ fn config(dir: &Path, isolation: Isolation) -> SumoConfig {
     }
 }
 
-/// Whether this process may make namespaces: CAP_SYS_ADMIN (bit 21) in CapEff.
-fn has_cap_sys_admin() -> bool {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("CapEff:"))
-        .and_then(|h| u64::from_str_radix(h.trim(), 16).ok())
-        .is_some_and(|caps| caps & (1 << 21) != 0)
+/// Whether this process may make network namespaces (CAP_SYS_ADMIN, and no
+/// seccomp filter against it): tried on a thread of its own, which then ends.
+fn may_make_namespaces() -> bool {
+    std::thread::spawn(|| {
+        // SAFETY: unshare changes only this short-lived thread's namespace.
+        unsafe { libc::unshare(libc::CLONE_NEWNET) == 0 }
+    })
+    .join()
+    .unwrap()
 }
 
 /// SUMO's `--remote-port`, from its command line.
@@ -64,8 +65,8 @@ fn host_listeners(port: u16) -> usize {
 fn sumo_gets_a_network_namespace_of_its_own_where_the_privileges_allow() {
     let dir = tempfile::tempdir().unwrap();
     let demanded = Client::launch(&config(dir.path(), Isolation::Namespace));
-    if has_cap_sys_admin() {
-        let mut client = demanded.expect("with CAP_SYS_ADMIN SUMO gets its own namespace");
+    if may_make_namespaces() {
+        let mut client = demanded.expect("where namespaces may be made, SUMO gets its own");
         assert_eq!(client.reach(), Reach::PrivateNamespace);
         let pid = client.child_pid().unwrap();
         assert_eq!(namespace_of(pid), Namespace::Private);
@@ -86,12 +87,12 @@ fn sumo_gets_a_network_namespace_of_its_own_where_the_privileges_allow() {
             Err(e @ TraciError::Namespace(_)) => {
                 assert!(e.to_string().contains("CAP_SYS_ADMIN"), "{e}")
             }
-            other => panic!("without CAP_SYS_ADMIN: expected the namespace error, got {other:?}"),
+            other => panic!("without the privilege: expected the namespace error, got {other:?}"),
         }
     }
     // `auto` takes the namespace when it can, and the host's network otherwise.
     let client = Client::launch(&config(dir.path(), Isolation::Auto)).unwrap();
-    let expected = if has_cap_sys_admin() {
+    let expected = if may_make_namespaces() {
         Reach::PrivateNamespace
     } else {
         Reach::HostChecked
