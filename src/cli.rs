@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
-use wgc_sumo::backend::Backend;
+use wgc_sumo::backend::{Backend, Isolation, SocketOptions};
 use wgc_sumo::cosim::{self, sumocfg, RunRequest};
 use wgc_sumo::demand::Demand;
 use wgc_sumo::net::Network;
@@ -94,13 +94,13 @@ pub struct RunArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Number of taxis.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub fleet: Option<usize>,
     /// wgc, wgc-paper, random, greedy, hotspot, or sumo (SUMO's own dispatch).
     #[arg(long)]
     pub strategy: Option<StrategyKind>,
     /// Simulated seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub end: Option<f64>,
     /// Seconds at the start excluded from every metric; the summary also reports
     /// the window [0, end - warmup] without it.
@@ -113,7 +113,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub sumo_dispatch: Option<String>,
     /// With `--strategy sumo`: seconds between SUMO's dispatches (default 60).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub sumo_dispatch_period: Option<f64>,
     /// With `--strategy sumo`: SUMO's idle algorithm (default stop).
     #[arg(long)]
@@ -135,7 +135,7 @@ pub struct RunArgs {
     /// Seconds SUMO may take to answer one step before it counts as hung (default
     /// 60, or 3600 with `--strategy sumo`: SUMO's own dispatcher can spend minutes
     /// in one dispatch step with thousands of taxis).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub timeout: Option<f64>,
     /// traci (SUMO as a child process) or libsumo (in this process; needs a build
     /// with `--features libsumo`).
@@ -155,6 +155,18 @@ pub struct RunArgs {
     /// same seed gives the same events as without it (needs a display).
     #[arg(long)]
     pub gui: bool,
+    /// Where SUMO's TraCI port is open: `auto` (a network namespace of SUMO's own
+    /// where the privileges allow, else the host's), `namespace` (or fail),
+    /// `host`. See docs/security.md.
+    #[arg(long, default_value_t = Isolation::Auto)]
+    pub traci_isolation: Isolation,
+    /// Testing: SUMO's TraCI port (with --traci-via).
+    #[arg(long, hide = true, requires = "traci_via")]
+    pub traci_port: Option<u16>,
+    /// Testing: connect to this address (a proxy in front of --traci-port)
+    /// instead of SUMO's port.
+    #[arg(long, hide = true, requires = "traci_port")]
+    pub traci_via: Option<std::net::SocketAddr>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -167,10 +179,10 @@ pub struct ForecastInputs {
     #[arg(long, default_value_t = 1000)]
     pub drivers: usize,
     /// Forecast horizon T, seconds.
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
     pub horizon: f64,
     /// Euler step dt, seconds (forward Euler needs dt (mu + 1) <= 1).
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
     pub dt: f64,
 }
 
@@ -208,11 +220,17 @@ pub struct ForecastArgs {
     #[arg(long, default_value = "forecast.csv")]
     pub out: PathBuf,
     /// Seconds between rows of the per-edge CSV.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub every: f64,
     /// Time of the map picture, seconds (default: half the horizon).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub map_time: Option<f64>,
+}
+
+/// Writes a line to stderr; a closed stderr is ignored (the binary must not panic,
+/// and there is nobody left to tell).
+pub fn warn(text: std::fmt::Arguments<'_>) {
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
 /// Stdout was closed by its reader (`| head`): not a failure of the program.
@@ -291,16 +309,16 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         progress: !a.quiet,
         fcd: a.fcd,
         gui: a.gui,
+        socket: SocketOptions {
+            isolation: a.traci_isolation,
+            remote_port: a.traci_port,
+            connect_via: a.traci_via,
+        },
         ..RunRequest::new(a.sumocfg.clone())
     };
     let cfg = req.resolve()?;
-    let report = cosim::run(&cfg).with_context(|| {
-        format!(
-            "run of {} failed; what was measured so far is in {}",
-            a.sumocfg.display(),
-            cfg.out_dir.display()
-        )
-    })?;
+    let began = std::time::SystemTime::now();
+    let report = cosim::run(&cfg).map_err(|e| failed_run(e, &a.sumocfg, &cfg.out_dir, began))?;
     if a.json {
         out(&report.summary.to_json())
     } else {
@@ -308,7 +326,42 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     }
 }
 
+/// A flag that must be a finite number of seconds above zero.
+fn positive_seconds(flag: &str, v: f64) -> Result<()> {
+    if !(v.is_finite() && v > 0.0) {
+        bail!("{flag} {v}: must be a finite number of seconds above zero");
+    }
+    Ok(())
+}
+
+/// A failed run's error; it points to the outputs when the run got far enough to
+/// write its (aborted) summary, which it does once it has begun.
+fn failed_run(
+    e: cosim::RunError,
+    what: &Path,
+    out_dir: &Path,
+    began: std::time::SystemTime,
+) -> anyhow::Error {
+    let summary = out_dir.join(cosim::run::SUMMARY_FILE);
+    let written = std::fs::metadata(&summary)
+        .and_then(|m| m.modified())
+        .is_ok_and(|t| t >= began);
+    let e = anyhow::Error::new(e);
+    if written {
+        e.context(format!(
+            "run of {} failed; what was measured so far is in {}",
+            what.display(),
+            out_dir.display()
+        ))
+    } else {
+        e.context(format!("run of {} failed before it began", what.display()))
+    }
+}
+
 fn offline_forecast(i: &ForecastInputs) -> Result<(Network, Scenario, Offline)> {
+    // A forecast over no time ranks every path alike: an answer that means nothing.
+    positive_seconds("--horizon", i.horizon)?;
+    positive_seconds("--dt", i.dt)?;
     let net_file = sumocfg::network_file(&i.net)?;
     let net = Network::load_for_taxis(&net_file)?;
     let s = i.scenario.load(&i.net)?;
@@ -318,8 +371,20 @@ fn offline_forecast(i: &ForecastInputs) -> Result<(Network, Scenario, Offline)> 
 }
 
 fn recommend_cmd(a: RecommendArgs) -> Result<()> {
+    if a.depth == 0 {
+        bail!("--depth 0: a path needs at least one edge");
+    }
+    if a.beam == Some(0) {
+        bail!("--beam 0: the beam needs width 1 or more");
+    }
     let (net, s, off) = offline_forecast(&a.inputs)?;
-    let from = net.node_by_id(&a.from)?;
+    let from = net.node_by_id(&a.from).with_context(|| {
+        format!(
+            "--from {}: not a junction of {}",
+            a.from,
+            a.inputs.net.display()
+        )
+    })?;
     let w = &s.strategy.wgc;
     let spec = SearchSpec {
         depth: a.depth,
@@ -357,6 +422,21 @@ fn recommend_cmd(a: RecommendArgs) -> Result<()> {
 }
 
 fn forecast_cmd(a: ForecastArgs) -> Result<()> {
+    positive_seconds("--every", a.every)?;
+    if let Some(t) = a.map_time {
+        if !(t.is_finite() && (0.0..=a.inputs.horizon).contains(&t)) {
+            bail!(
+                "--map-time {t}: must lie in [0, {}], the forecast's horizon",
+                a.inputs.horizon
+            );
+        }
+    }
+    if a.out.is_dir() {
+        bail!(
+            "--out {} is a directory; name the CSV file to write (the other files go beside it)",
+            a.out.display()
+        );
+    }
     let (net, _s, off) = offline_forecast(&a.inputs)?;
     let files = ForecastOutput {
         net: &net,
@@ -411,7 +491,7 @@ pub struct SweepCommon {
     #[arg(long)]
     pub table_only: bool,
     /// Simulated seconds per run (default: the scenario's, 600).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub end: Option<f64>,
     /// Seconds at the start of each run excluded from every metric (default: the
     /// scenario's, 0); the tables then also show the window [0, end - warmup].
@@ -431,11 +511,11 @@ pub struct SweepCommon {
     #[arg(long)]
     pub sumo_bin: Option<PathBuf>,
     /// Seconds SUMO may take to answer one step before it counts as hung.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, allow_negative_numbers = true)]
     pub timeout: f64,
     /// The same for the `sumo` strategy: one step of SUMO's greedy dispatch takes
     /// minutes with thousands of taxis.
-    #[arg(long, default_value_t = 3600.0)]
+    #[arg(long, default_value_t = 3600.0, allow_negative_numbers = true)]
     pub sumo_timeout: f64,
     /// No progress bar.
     #[arg(long)]
@@ -534,18 +614,16 @@ fn run_spec_cmd(a: RunSpecArgs) -> Result<()> {
     if a.exit_with_parent {
         std::thread::spawn(|| {
             let _ = std::io::copy(&mut std::io::stdin(), &mut std::io::sink());
-            eprintln!("wgc-sumo run-spec: the sweep is gone; stopping this run");
+            warn(format_args!(
+                "wgc-sumo run-spec: the sweep is gone; stopping this run"
+            ));
             std::process::exit(3);
         });
     }
     let spec = sweep::RunSpec::load(&a.file)?;
-    let report = cosim::run(&spec.run_config(a.sumo_bin, !a.quiet)).with_context(|| {
-        format!(
-            "run {} failed; what was measured so far is in {}",
-            spec.id(),
-            spec.out_dir.display()
-        )
-    })?;
+    let began = std::time::SystemTime::now();
+    let report = cosim::run(&spec.run_config(a.sumo_bin, !a.quiet))
+        .map_err(|e| failed_run(e, Path::new(&spec.id()), &spec.out_dir, began))?;
     let path = sweep::RunRecord::new(&spec, &report).save()?;
     out(&format!("{}    {}\n", report.to_text(), path.display()))
 }
@@ -628,12 +706,12 @@ fn sweep_and_tabulate(
     plan: &sweep::SweepPlan,
     tables: sweep::Tables,
 ) -> Result<()> {
-    eprintln!(
+    warn(format_args!(
         "wgc-sumo: {} runs, {} at a time, in {}",
         plan.specs.len(),
         req.jobs,
         req.dir.display()
-    );
+    ));
     let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
     let (rows, outcome) = req.execute(plan, exe)?;
     let (mut files, shown) = req.write_tables(tables, plan, &rows, &outcome)?;
@@ -641,7 +719,7 @@ fn sweep_and_tabulate(
     out(&format!("{shown}\n"))?;
     out(&outcome.report(&req.dir, &files))?;
     if !outcome.failed.is_empty() {
-        eprint!("{}", outcome.failures());
+        warn(format_args!("{}", outcome.failures().trim_end()));
         bail!(
             "{} of the runs failed; the table has the others; rerun with --resume to retry them",
             outcome.failed.len()
@@ -720,7 +798,7 @@ fn collect_cmd(dir: &Path) -> Result<()> {
     if got.missing.is_empty() {
         return Ok(());
     }
-    eprint!("{}", got.missing_report());
+    warn(format_args!("{}", got.missing_report().trim_end()));
     bail!("{}", got.retry_hint())
 }
 

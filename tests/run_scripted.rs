@@ -26,6 +26,7 @@ fn config(out: &Path) -> RunConfig {
         backend: Backend::Traci,
         fcd: false,
         gui: false,
+        socket: Default::default(),
     }
 }
 

@@ -209,9 +209,13 @@ fn sumo_killed_mid_run_is_an_error_within_the_timeout() {
         started.elapsed()
     );
     assert!(
-        matches!(err, TraciError::SumoDied { .. }),
-        "expected SumoDied, got {err}"
+        matches!(
+            err,
+            TraciError::ClosedByPeer { .. } | TraciError::SumoDied { .. }
+        ),
+        "expected the closed connection and SUMO's death, got {err}"
     );
+    assert!(err.to_string().contains("SUMO is not running"), "{err}");
     assert!(err.to_string().contains("signal: 9"), "{err}");
     // The connection is finished; it says so instead of hanging.
     assert!(matches!(client.sim_time(), Err(TraciError::Closed)));
@@ -223,10 +227,10 @@ fn sumo_refusing_to_start_reports_its_stderr() {
     let mut cfg = config(dir.path(), "<routes>");
     cfg.net_file = Some(dir.path().join("missing.net.xml"));
     match Client::launch(&cfg) {
-        Err(TraciError::SumoDied { stderr_tail, .. }) => {
+        Err(TraciError::ExitedAtStart { stderr_tail, .. }) => {
             assert!(stderr_tail.contains("missing.net.xml"), "{stderr_tail}")
         }
-        other => panic!("expected SumoDied, got {other:?}"),
+        other => panic!("expected ExitedAtStart, got {other:?}"),
     }
 }
 

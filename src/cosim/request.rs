@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use super::{RunConfig, RunError};
-use crate::backend::Backend;
+use crate::backend::{Backend, SocketOptions};
 use crate::scenario::{Knowledge, ScenarioChoice};
 use crate::strategy::StrategyKind;
 
@@ -47,6 +47,8 @@ pub struct RunRequest {
     pub fcd: bool,
     /// Watch the run in sumo-gui (`--gui`).
     pub gui: bool,
+    /// How the TraCI client reaches SUMO's port.
+    pub socket: SocketOptions,
 }
 
 impl RunRequest {
@@ -75,6 +77,7 @@ impl RunRequest {
             progress: false,
             fcd: false,
             gui: false,
+            socket: SocketOptions::default(),
         }
     }
 
@@ -157,6 +160,7 @@ impl RunRequest {
             backend: self.backend,
             fcd: self.fcd,
             gui: self.gui,
+            socket: self.socket,
         })
     }
 }

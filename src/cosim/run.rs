@@ -13,7 +13,7 @@ use super::idle::IdleSampler;
 use super::sumocfg::{Merged, RunSettings, SumoCfg};
 use super::RunError;
 use crate::backend::{Backend, SimError, Simulation};
-use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
+use crate::backend::{ObserveOptions, ReservationFilter, SocketOptions, SumoConfig};
 use crate::background;
 use crate::calibration;
 use crate::demand::{
@@ -55,6 +55,8 @@ pub struct RunConfig {
     /// Drive `sumo-gui` (with `gui-settings.xml`) instead of `sumo`, to watch the
     /// run; the results are the same (TraCI only).
     pub gui: bool,
+    /// How the TraCI client reaches SUMO's port.
+    pub socket: SocketOptions,
 }
 
 /// The files a run writes.
@@ -87,6 +89,9 @@ pub struct RunReport {
     pub wall_seconds: f64,
     /// WGC's own cost: forecasts and path queries, with their wall time.
     pub strategy_cost: Option<StrategyCost>,
+    /// How the TraCI client reached SUMO's port (docs/security.md); `None` for
+    /// libsumo, which has no socket.
+    pub sumo_socket: Option<crate::traci::Reach>,
 }
 
 pub const EVENTS_FILE: &str = "events.csv";
@@ -181,7 +186,18 @@ fn mode_for(cfg: &RunConfig, net: &Network, demand: &Demand) -> Result<Mode, Run
 /// Runs one co-simulation to the scenario's end time, on the backend `cfg` names.
 pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     match cfg.backend {
-        Backend::Traci => run_on(cfg, TraciSimulation::launch),
+        Backend::Traci => {
+            let mut reach = None;
+            let report = run_on(cfg, |c, o| {
+                let mut sim = TraciSimulation::launch(c, o)?;
+                reach = Some(sim.client().reach());
+                Ok(sim)
+            })?;
+            Ok(RunReport {
+                sumo_socket: reach,
+                ..report
+            })
+        }
         Backend::Libsumo => run_on(cfg, LibsumoSimulation::launch),
     }
 }
@@ -193,7 +209,13 @@ pub fn run_on<S: Simulation>(
     launch: impl FnOnce(&SumoConfig, ObserveOptions) -> Result<S, SimError>,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
+    if cfg.out_dir.exists() && !cfg.out_dir.is_dir() {
+        return Err(RunError::OutDirIsFile {
+            path: cfg.out_dir.clone(),
+        });
+    }
     let sumocfg = SumoCfg::read(&cfg.sumocfg)?;
+    super::inputs::check_route_files(&sumocfg)?;
     // The sumocfg's step length unless the scenario sets one.
     let mut scenario = cfg.scenario.clone();
     if scenario.run.step_length.is_none() {
@@ -207,6 +229,8 @@ pub fn run_on<S: Simulation>(
     let net_name = sumocfg.net_file.display().to_string();
     let s = &cfg.scenario;
     let layout = Demand::resolve(s, &net, &net_name)?;
+    // A demand too large to generate is refused before anything is drawn.
+    check_volume(s, &layout)?;
     // Requests from the scenario's rates or its trip file, and the route files'
     // taxi customers; `truth` is what the oracle knows.
     let sources =
@@ -356,6 +380,10 @@ pub fn run_on<S: Simulation>(
         },
         gui: cfg.gui,
         read_timeout: cfg.read_timeout,
+        // Loading the network comes before SUMO listens: as long as a step may
+        // take, and never under 10 s.
+        start_timeout: cfg.read_timeout.max(Duration::from_secs(10)),
+        socket: cfg.socket,
         ..SumoConfig::default()
     };
     let opts = ObserveOptions {
@@ -381,6 +409,21 @@ pub fn run_on<S: Simulation>(
     );
     let sampler = IdleSampler::new(&net);
     ctl.belief = belief;
+    let sim = match launch(&sumo_cfg, opts) {
+        Ok(sim) => sim,
+        Err(e) => {
+            // Nothing was simulated, but the run had begun: say why it ended.
+            let e = RunError::from(e);
+            let mut settings = settings;
+            settings.extra.insert(
+                "status".into(),
+                format!("aborted at t = 0: {}", super::error_chain(&e)),
+            );
+            let summary = Summary::from_events(ctl.log.events(), settings)?;
+            write_summary_json(&files.summary, &summary)?;
+            return Err(e);
+        }
+    };
     let parts = Parts {
         ctl,
         files,
@@ -391,7 +434,27 @@ pub fn run_on<S: Simulation>(
         plan: &plan,
         net: &net,
     };
-    simulate(cfg, parts, launch(&sumo_cfg, opts)?)
+    simulate(cfg, parts, sim)
+}
+
+/// The most requests a run draws. The generator holds them all, and SUMO gets one
+/// person each; a scenario asking for more (`demand.scale = 1e9`) would take hours
+/// and all memory before failing, so it is refused at once.
+pub const MAX_REQUESTS: f64 = 1e6;
+
+/// Refuses a demand whose generation cannot finish: checked on the number of
+/// candidates the generator would draw (the peak rate times the run's length).
+fn check_volume(s: &Scenario, demand: &Demand) -> Result<(), RunError> {
+    let n = demand.candidate_requests(s.run.end);
+    if n.is_finite() && n <= MAX_REQUESTS {
+        return Ok(());
+    }
+    Err(RunError::TooManyRequests {
+        candidates: n,
+        end: s.run.end,
+        expected: demand.expected_requests(s.run.end),
+        scale: s.demand.scale,
+    })
 }
 
 /// What a run has set up before the simulator starts.
@@ -550,6 +613,7 @@ fn simulate<S: Simulation>(
         files,
         wall_seconds: started.elapsed().as_secs_f64(),
         strategy_cost,
+        sumo_socket: None,
     })
 }
 

@@ -183,6 +183,19 @@ impl SumoCfg {
             path: path.to_path_buf(),
             source,
         })?;
+        let cfg = SumoCfg::parse(&text, path)?;
+        if !cfg.net_file.exists() {
+            return Err(RunError::Config {
+                path: path.to_path_buf(),
+                message: format!("its net-file {} does not exist", cfg.net_file.display()),
+            });
+        }
+        Ok(cfg)
+    }
+
+    /// Parses the text of the configuration at `path` (which only names it and
+    /// resolves its file names); no file is read.
+    pub fn parse(text: &str, path: &Path) -> Result<SumoCfg, RunError> {
         let dir = path.parent().unwrap_or(Path::new("."));
         let bad = |message: String| RunError::Config {
             path: path.to_path_buf(),
@@ -190,7 +203,13 @@ impl SumoCfg {
         };
         // The merged configuration lives elsewhere: its options name files by
         // absolute path; the fields below keep the path as the user gave it.
-        let abs_dir = std::path::absolute(dir).map_err(|source| RunError::Io {
+        // `g.sumocfg` has the empty folder as its parent: the working directory.
+        let abs_dir = if dir.as_os_str().is_empty() {
+            std::env::current_dir()
+        } else {
+            std::path::absolute(dir)
+        };
+        let abs_dir = abs_dir.map_err(|source| RunError::Io {
             what: "the folder of SUMO configuration",
             path: path.to_path_buf(),
             source,
@@ -198,6 +217,7 @@ impl SumoCfg {
         let mut reader = Reader::from_str(&text);
         let mut stack: Vec<String> = Vec::new();
         let mut options = Vec::new();
+        let mut root_seen = false;
         loop {
             let ev = reader.read_event().map_err(|err| {
                 bad(format!(
@@ -212,10 +232,25 @@ impl SumoCfg {
                     stack.pop();
                     continue;
                 }
+                Event::Eof if !stack.is_empty() => {
+                    return Err(bad(format!(
+                        "malformed XML: the file ends with {} element(s) still open (truncated?)",
+                        stack.len()
+                    )))
+                }
                 Event::Eof => break,
                 _ => continue,
             };
             let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+            if !root_seen {
+                root_seen = true;
+                // SUMO writes `<configuration>`; older files say `<sumoConfiguration>`.
+                if name != "configuration" && name != "sumoConfiguration" {
+                    return Err(bad(format!(
+                        "is not a SUMO configuration: its root element is <{name}>, not <configuration>"
+                    )));
+                }
+            }
             let mut value = None;
             for a in e.attributes() {
                 let a = a.map_err(|err| bad(format!("bad attribute in <{name}>: {err}")))?;
@@ -246,6 +281,11 @@ impl SumoCfg {
             if !empty {
                 stack.push(name);
             }
+        }
+        if !root_seen {
+            return Err(bad(
+                "is not a SUMO configuration: it holds no XML element (empty, or not XML)".into(),
+            ));
         }
         let files = |key: &str| -> Vec<PathBuf> {
             options
@@ -285,7 +325,8 @@ impl SumoCfg {
         }
         let route_files = files("route-files");
         let additional_files = files("additional-files");
-        for f in route_files.iter().chain(&additional_files) {
+        // Route files are read and checked before SUMO starts (`inputs`).
+        for f in &additional_files {
             if !f.exists() {
                 return Err(bad(format!(
                     "it names {}, which does not exist",

@@ -503,6 +503,12 @@ impl Demand {
         self.base.iter().sum::<f64>() * self.profile.integral(end)
     }
 
+    /// Requests the generator draws before thinning in `[0, end)`: the peak total
+    /// rate times `end`, at least [`Demand::expected_requests`].
+    pub fn candidate_requests(&self, end: f64) -> f64 {
+        self.base.iter().sum::<f64>() * self.profile.max() * end
+    }
+
     pub fn hotspots(&self) -> &[EdgeIdx] {
         &self.hotspots
     }

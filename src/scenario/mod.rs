@@ -120,6 +120,11 @@ impl Scenario {
             path: path.to_path_buf(),
             source,
         })?;
+        if text.trim().is_empty() {
+            return Err(ScenarioError::Empty {
+                path: path.to_path_buf(),
+            });
+        }
         let mut s = Scenario::from_toml_str(&text, &path.display().to_string())?;
         let dir = path.parent().unwrap_or(Path::new(""));
         for f in [&mut s.demand.requests, &mut s.demand.history]

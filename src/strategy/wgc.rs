@@ -318,6 +318,13 @@ impl Wgc {
         }
         let horizon = (params.objective_horizon > 0.0).then_some(params.objective_horizon);
         let servable = model.servable.clone();
+        // The forecast's own stability bound on this model, checked now: a step
+        // beyond it would fail every forecast once SUMO runs.
+        Params {
+            dt: params.dt,
+            horizon: params.horizon,
+        }
+        .validate(&model)?;
         Ok(Wgc {
             variant,
             stops: extra,
