@@ -1,7 +1,8 @@
 //! The TraCI benchmark's Rust side (run by `scripts/bench-traci`): writes the
 //! scenario, prints the SUMO arguments every contender uses, and runs the
 //! observation workload through this crate's client: every step, every taxi's
-//! edge, lane position and taxi state, and every reservation.
+//! edge, route index and taxi state (nobody dispatches, so every taxi stays idle),
+//! and every reservation.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -122,8 +123,9 @@ fn main() -> anyhow::Result<()> {
             let opts = ObserveOptions {
                 reservations: Some(ReservationFilter::ALL),
                 persons: false,
-                // The workload is edge, position and state.
-                route_and_speed: false,
+                // The workload is edge, route index and state: what the
+                // co-simulation reads of an idle taxi every step.
+                detail: wgc_sumo::backend::Detail::AsNeeded,
             };
             let mut sim = TraciSimulation::launch(&config(&r), opts)?;
             let (mut steps, mut taxi_obs, mut res_obs, mut empty) = (0u64, 0u64, 0u64, 0u64);

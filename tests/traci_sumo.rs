@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use wgc_sumo::backend::{Action, Simulation, TaxiState};
+use wgc_sumo::backend::{Action, Detail, Readings, Simulation, TaxiState};
 use wgc_sumo::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use wgc_sumo::traci::constants::*;
 use wgc_sumo::traci::scenario::{junction, GridScenario};
@@ -57,7 +57,12 @@ fn handshake_then_100_steps_observes_taxis_but_not_cars() {
             for t in &obs.taxis {
                 assert_eq!(t.state, TaxiState::Empty);
                 assert!(!t.road.is_empty());
-                assert!(t.lane_pos >= 0.0 && t.speed >= 0.0);
+                assert!(t.lane_pos >= 0.0 && t.distance >= 0.0);
+                assert_eq!(
+                    t.read,
+                    Readings::All,
+                    "every step reads everything by default"
+                );
                 assert!(t.route_index >= 0);
             }
         }
@@ -68,7 +73,7 @@ fn handshake_then_100_steps_observes_taxis_but_not_cars() {
         .observation()
         .taxis
         .iter()
-        .all(|t| t.road != "A0A1" || t.speed > 0.0));
+        .all(|t| t.road != "A0A1" || t.distance > 0.0));
     assert_eq!(sim.time(), 100.0);
     sim.close().unwrap();
 }
@@ -244,6 +249,92 @@ fn next_edge(from: &str, to: &str) -> String {
         }
     }
     unreachable!("every grid junction has a way on")
+}
+
+/// Under `Detail::AsNeeded` an idle taxi's road and route index come every step,
+/// a busy taxi's nothing but its state, and a taxi whose state changed comes in
+/// full; `read_taxis` reads any taxi in full, with what an every-step reading
+/// would give.
+#[test]
+fn as_needed_reads_idle_taxis_every_step_and_busy_ones_when_they_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}
+        <vehicle id="taxi0" type="taxi" depart="0"><route edges="B1B2"/></vehicle>
+        <vehicle id="taxi1" type="taxi" depart="0"><route edges="F5F6"/></vehicle>
+        <person id="p0" depart="5" departPos="60"><ride from="C3C4" to="E4E5" lines="taxi"/></person>
+        </routes>"#
+    );
+    let cfg = config(dir.path(), &routes);
+    let opts = ObserveOptions {
+        detail: Detail::AsNeeded,
+        ..ObserveOptions::default()
+    };
+    let mut sim = TraciSimulation::launch(&cfg, opts).unwrap();
+    let mut twin = TraciSimulation::launch(&cfg, ObserveOptions::default()).unwrap();
+    let (mut dispatched, mut busy_steps, mut arrived) = (false, 0, false);
+    let mut last = None;
+    while sim.time() < 600.0 && !arrived {
+        let obs = sim.step().unwrap().clone();
+        let full = twin.step().unwrap().clone();
+        assert_eq!(obs.time, full.time);
+        for (t, f) in obs.taxis.iter().zip(&full.taxis) {
+            assert_eq!((&t.id, t.state), (&f.id, f.state), "t = {}", obs.time);
+            let changed = last.as_ref().is_some_and(|l: &Vec<TaxiState>| {
+                l.get(obs.taxis.iter().position(|o| o.id == t.id).unwrap()) != Some(&t.state)
+            });
+            match (t.state, changed) {
+                (_, true) => assert_eq!(t.read, Readings::All, "a change is read in full"),
+                (TaxiState::Empty, false) => assert!(t.read != Readings::StateOnly),
+                (_, false) => {
+                    assert_eq!(t.read, Readings::StateOnly, "a busy taxi is not read");
+                    busy_steps += 1;
+                }
+            }
+            if t.read != Readings::StateOnly {
+                assert_eq!((&t.road, t.route_index), (&f.road, f.route_index));
+            }
+            if t.read == Readings::All {
+                assert_eq!((t.lane_pos, t.distance), (f.lane_pos, f.distance));
+            }
+        }
+        if obs.taxis.len() == 2 && obs.time >= 3.0 {
+            let read = sim.read_taxis(&["taxi1", "taxi0"]).unwrap();
+            assert_eq!(read[0].id, "taxi1");
+            for r in &read {
+                let f = full.taxis.iter().find(|f| f.id == r.id).unwrap();
+                assert_eq!(r.read, Readings::All);
+                assert_eq!(
+                    (&r.road, r.lane_pos, r.route_index, r.distance),
+                    (&f.road, f.lane_pos, f.route_index, f.distance)
+                );
+            }
+        }
+        last = Some(obs.taxis.iter().map(|t| t.state).collect());
+        if !dispatched {
+            if let Some(r) = obs.reservations.first() {
+                for s in [&mut sim, &mut twin] {
+                    let res = s
+                        .apply(&[Action::DispatchTaxi {
+                            veh: "taxi0".into(),
+                            reservations: vec![r.id.clone()],
+                        }])
+                        .unwrap();
+                    assert!(res[0].is_ok(), "{:?}", res[0]);
+                }
+                dispatched = true;
+            }
+        }
+        arrived = obs.arrived_persons.iter().any(|p| p == "p0");
+    }
+    assert!(arrived, "p0 was delivered");
+    assert!(
+        busy_steps > 30,
+        "taxi0 was busy unread for {busy_steps} steps"
+    );
+    assert!(sim.read_taxis(&["nobody"]).is_err());
+    sim.close().unwrap();
+    twin.close().unwrap();
 }
 
 #[test]

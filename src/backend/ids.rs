@@ -39,6 +39,8 @@ pub const VAR_DEPARTED_VEHICLES_IDS: u8 = 0x74;
 pub const VAR_ARRIVED_VEHICLES_IDS: u8 = 0x7a;
 pub const VAR_DEPARTED_PERSONS_IDS: u8 = 0x25;
 pub const VAR_ARRIVED_PERSONS_IDS: u8 = 0x27;
+pub const VAR_TELEPORT_STARTING_VEHICLES_IDS: u8 = 0x76;
+pub const VAR_TELEPORT_ENDING_VEHICLES_IDS: u8 = 0x78;
 pub const VAR_MIN_EXPECTED_VEHICLES: u8 = 0x7d;
 
 // Stop flags (setStop) and removal reasons.

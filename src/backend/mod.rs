@@ -24,8 +24,10 @@ pub mod types;
 
 pub use config::SumoConfig;
 pub use error::SimError;
-pub use observe::{ObserveOptions, Reading, ReservationFilter};
-pub use types::{Action, EdgeStats, Observation, PersonObs, Reservation, Stop, TaxiObs, TaxiState};
+pub use observe::{Detail, ObserveOptions, Reading, ReservationFilter};
+pub use types::{
+    Action, EdgeStats, Observation, PersonObs, Readings, Reservation, Stop, TaxiObs, TaxiState,
+};
 
 /// Which simulator implementation a run drives (`--backend`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -74,6 +76,12 @@ pub trait Simulation {
 
     /// The observation of the last step.
     fn observation(&self) -> &Observation;
+
+    /// Reads these taxis in full now (road, lane position, route index,
+    /// odometer; one batch), updates them in [`Simulation::observation`] and
+    /// returns them in the order asked. For what a step did not read
+    /// ([`TaxiObs::read`]); a taxi that is not observed is an error.
+    fn read_taxis(&mut self, ids: &[&str]) -> Result<Vec<TaxiObs>, SimError>;
 
     /// Applies all of a step's actions together. The outer error is fatal; each
     /// inner one says why that action was refused.

@@ -1,13 +1,34 @@
 //! What each step observes, shared by both backends: the options, the variables
-//! subscribed, what each variable's value becomes in an [`Observation`], and how
-//! taxi states come from SUMO's fleet lists. A backend only fetches values and
-//! hands them here as [`Reading`]s, so both fill observations the same way.
+//! subscribed, what each variable's value becomes in an [`Observation`], how taxi
+//! states come from SUMO's fleet lists, and which taxis need what read when
+//! ([`Roster`]). A backend only fetches values and hands them here as
+//! [`Reading`]s, so both fill observations the same way.
+//!
+//! Under [`Detail::AsNeeded`] (what the co-simulation uses) SUMO is asked for
+//! little: SUMO's cost per subscribed variable and taxi dominates a run
+//! (docs/BENCHMARKS.md), so only an idle taxi is subscribed, to its road and route
+//! index (what en-route matching and the path-ending check read every step); a
+//! busy taxi is not subscribed at all, its state coming from the fleet lists. A
+//! taxi is read in full (also lane position and odometer) in the step its state
+//! changes, it begins or ends a teleport, or it is first seen, and whenever the
+//! controller asks ([`crate::backend::Simulation::read_taxis`]).
 
-use std::collections::HashSet;
+use std::collections::HashMap;
 
 use super::ids::*;
-use super::types::{Observation, PersonObs, TaxiObs, TaxiState};
+use super::types::{Observation, PersonObs, Readings, TaxiObs, TaxiState};
 use super::SimError;
+
+/// How much of every taxi is read each step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Detail {
+    /// Every taxi's road, lane position, route index and odometer, every step
+    /// (four subscribed variables per taxi).
+    #[default]
+    EveryStep,
+    /// Idle taxis' road and route index every step; the rest as the module says.
+    AsNeeded,
+}
 
 /// What each step observes.
 #[derive(Debug, Clone, Copy)]
@@ -17,8 +38,8 @@ pub struct ObserveOptions {
     pub reservations: Option<ReservationFilter>,
     /// Also subscribe every person (road, lane position, waiting time).
     pub persons: bool,
-    /// Subscribe taxis' route index, speed and odometer too (else -1, 0 and 0).
-    pub route_and_speed: bool,
+    /// How much of each taxi is read every step.
+    pub detail: Detail,
 }
 
 impl Default for ObserveOptions {
@@ -26,7 +47,7 @@ impl Default for ObserveOptions {
         ObserveOptions {
             reservations: Some(ReservationFilter::WAITING),
             persons: false,
-            route_and_speed: true,
+            detail: Detail::EveryStep,
         }
     }
 }
@@ -37,6 +58,7 @@ pub struct ReservationFilter(pub i32);
 
 impl ReservationFilter {
     pub const ALL: Self = ReservationFilter(0);
+    /// Not yet returned by an earlier getTaxiReservations: each reservation once.
     pub const NEW: Self = ReservationFilter(1);
     pub const RETRIEVED: Self = ReservationFilter(2);
     pub const ASSIGNED: Self = ReservationFilter(4);
@@ -68,7 +90,7 @@ const fn var(id: u8, kind: ValueKind, name: &'static str) -> Var {
 }
 
 /// The simulation's variables read every step.
-pub const SIM_VARS: [Var; 5] = [
+pub const SIM_VARS: [Var; 7] = [
     var(VAR_TIME, ValueKind::Double, "time"),
     var(
         VAR_DEPARTED_VEHICLES_IDS,
@@ -90,20 +112,28 @@ pub const SIM_VARS: [Var; 5] = [
         ValueKind::StrList,
         "arrived persons",
     ),
+    var(
+        VAR_TELEPORT_STARTING_VEHICLES_IDS,
+        ValueKind::StrList,
+        "vehicles starting to teleport",
+    ),
+    var(
+        VAR_TELEPORT_ENDING_VEHICLES_IDS,
+        ValueKind::StrList,
+        "vehicles ending a teleport",
+    ),
 ];
 
-/// Every taxi's position, always read.
-const TAXI_PLACE_VARS: [Var; 2] = [
+/// Every variable of a taxi, in the order a full read asks for them.
+pub const TAXI_VARS: [Var; 4] = [
     var(VAR_ROAD_ID, ValueKind::Str, "road"),
     var(VAR_LANEPOSITION, ValueKind::Double, "lane position"),
-];
-
-/// With [`ObserveOptions::route_and_speed`].
-const TAXI_MOTION_VARS: [Var; 3] = [
     var(VAR_ROUTE_INDEX, ValueKind::Int, "route index"),
-    var(VAR_SPEED, ValueKind::Double, "speed"),
     var(VAR_DISTANCE, ValueKind::Double, "distance driven"),
 ];
+
+/// Where a taxi is: an idle taxi's subscription under [`Detail::AsNeeded`].
+const TAXI_WHERE_VARS: [Var; 2] = [TAXI_VARS[0], TAXI_VARS[2]];
 
 /// Every person's, with [`ObserveOptions::persons`].
 pub const PERSON_VARS: [Var; 3] = [
@@ -112,25 +142,35 @@ pub const PERSON_VARS: [Var; 3] = [
     var(VAR_WAITING_TIME, ValueKind::Double, "waiting time"),
 ];
 
-/// The variables subscribed for each taxi.
-pub fn taxi_vars(opts: &ObserveOptions) -> Vec<Var> {
-    let mut v = TAXI_PLACE_VARS.to_vec();
-    if opts.route_and_speed {
-        v.extend(TAXI_MOTION_VARS);
+impl Detail {
+    /// The variables a subscribed taxi gets.
+    pub fn subscribed_vars(self) -> &'static [Var] {
+        match self {
+            Detail::EveryStep => &TAXI_VARS,
+            Detail::AsNeeded => &TAXI_WHERE_VARS,
+        }
     }
-    v
+
+    /// What a subscribed taxi's results give.
+    pub fn subscribed_readings(self) -> Readings {
+        match self {
+            Detail::EveryStep => Readings::All,
+            Detail::AsNeeded => Readings::Where,
+        }
+    }
 }
 
-/// A variable's value as a backend read it.
+/// A variable's value as a backend read it; strings are borrowed where the
+/// backend has them in place, so reading a taxi allocates nothing.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Reading {
-    Str(String),
+pub enum Reading<'a> {
+    Str(&'a str),
     Double(f64),
     Int(i32),
     StrList(Vec<String>),
 }
 
-impl Reading {
+impl Reading<'_> {
     fn kind(&self) -> &'static str {
         match self {
             Reading::Str(_) => "string",
@@ -153,31 +193,37 @@ pub fn set_sim_var(obs: &mut Observation, var: u8, r: Reading) -> Result<(), Sim
         (VAR_ARRIVED_VEHICLES_IDS, Reading::StrList(l)) => obs.arrived_vehicles = l,
         (VAR_DEPARTED_PERSONS_IDS, Reading::StrList(l)) => obs.departed_persons = l,
         (VAR_ARRIVED_PERSONS_IDS, Reading::StrList(l)) => obs.arrived_persons = l,
+        (VAR_TELEPORT_STARTING_VEHICLES_IDS, Reading::StrList(l)) => obs.teleport_started = l,
+        (VAR_TELEPORT_ENDING_VEHICLES_IDS, Reading::StrList(l)) => obs.teleport_ended = l,
         (var, r) => return Err(unexpected("simulation subscription values", var, &r)),
     }
     Ok(())
 }
 
-/// A taxi before any variable is read: what an unsubscribed variable reads as.
+/// A taxi before any variable is read.
 pub fn unread_taxi(id: String) -> TaxiObs {
     TaxiObs {
         id,
         state: TaxiState::Empty,
+        read: Readings::StateOnly,
         road: String::new(),
         lane_pos: 0.0,
         route_index: -1,
-        speed: 0.0,
         distance: 0.0,
     }
 }
 
-/// Puts one of [`taxi_vars`] into `t`.
+/// Puts one of [`TAXI_VARS`] into `t`, reusing its road's buffer.
 pub fn set_taxi_var(t: &mut TaxiObs, var: u8, r: Reading) -> Result<(), SimError> {
     match (var, r) {
-        (VAR_ROAD_ID, Reading::Str(s)) => t.road = s,
+        (VAR_ROAD_ID, Reading::Str(s)) => {
+            if t.road != s {
+                t.road.clear();
+                t.road.push_str(s);
+            }
+        }
         (VAR_LANEPOSITION, Reading::Double(x)) => t.lane_pos = x,
         (VAR_ROUTE_INDEX, Reading::Int(i)) => t.route_index = i,
-        (VAR_SPEED, Reading::Double(x)) => t.speed = x,
         (VAR_DISTANCE, Reading::Double(x)) => t.distance = x,
         (var, r) => return Err(unexpected("taxi subscription values", var, &r)),
     }
@@ -197,7 +243,7 @@ pub fn unread_person(id: String) -> PersonObs {
 /// Puts one of [`PERSON_VARS`] into `p`.
 pub fn set_person_var(p: &mut PersonObs, var: u8, r: Reading) -> Result<(), SimError> {
     match (var, r) {
-        (VAR_ROAD_ID, Reading::Str(s)) => p.road = s,
+        (VAR_ROAD_ID, Reading::Str(s)) => p.road = s.to_string(),
         (VAR_LANEPOSITION, Reading::Double(x)) => p.lane_pos = x,
         (VAR_WAITING_TIME, Reading::Double(x)) => p.waiting_time = x,
         (var, r) => return Err(unexpected("person subscription values", var, &r)),
@@ -206,29 +252,31 @@ pub fn set_person_var(p: &mut PersonObs, var: u8, r: Reading) -> Result<(), SimE
 }
 
 /// One subscribed variable as read: its id, and its value or SUMO's error.
-pub type VarReading = (u8, Result<Reading, String>);
+pub type VarReading<'a> = (u8, Result<Reading<'a>, String>);
 
-/// Fills `target` from one object's subscription `readings` (variable id, value or
-/// SUMO's error), each put by `set`. Every variable of `specs` must be there and
-/// readable; an error or a gap is [`SimError::Unevaluated`], a variable not in
-/// `specs` is garbled.
-pub fn fill<T>(
+/// Fills `target` from one object's `readings` (variable id, value or SUMO's
+/// error; or the backend's own error reading it), each put by `set`. Every
+/// variable of `specs` must be there and readable; an error or a gap is
+/// [`SimError::Unevaluated`], a variable not in `specs` is garbled. `object` names
+/// the object, for errors only.
+pub fn fill<'a, T>(
     target: &mut T,
-    object: &str,
-    readings: impl IntoIterator<Item = VarReading>,
+    object: impl Fn() -> String,
+    readings: impl IntoIterator<Item = Result<VarReading<'a>, SimError>>,
     specs: &[Var],
     set: fn(&mut T, u8, Reading) -> Result<(), SimError>,
 ) -> Result<(), SimError> {
     let mut seen = 0usize;
-    for (var, r) in readings {
+    for reading in readings {
+        let (var, r) = reading?;
         let Some(k) = specs.iter().position(|s| s.id == var) else {
             return Err(SimError::garbled(
-                format!("subscription values of {object}"),
+                format!("subscription values of {}", object()),
                 format!("variable 0x{var:02x} was not subscribed"),
             ));
         };
         let value = r.map_err(|message| SimError::Unevaluated {
-            object: object.to_string(),
+            object: object(),
             var: specs[k].name,
             message,
         })?;
@@ -237,7 +285,7 @@ pub fn fill<T>(
     }
     if let Some(missing) = (0..specs.len()).find(|k| seen & (1 << k) == 0) {
         return Err(SimError::Unevaluated {
-            object: object.to_string(),
+            object: object(),
             var: specs[missing].name,
             message: "no value in the subscription results".into(),
         });
@@ -245,63 +293,235 @@ pub fn fill<T>(
     Ok(())
 }
 
-/// Sets each taxi's state from SUMO's fleet lists (`getTaxiFleet(1)` and `(2)`): a
-/// taxi in both is picking up while occupied. Both backends read states this way,
-/// since one list per state is far cheaper than a parameter per taxi.
-pub fn set_fleet_states(taxis: &mut [TaxiObs], pickup: &[String], occupied: &[String]) {
-    if pickup.is_empty() && occupied.is_empty() {
-        return;
+/// The taxis a backend observes, in the order they were first subscribed (the
+/// order SUMO's TraCI server answers subscriptions in, kept when a taxi's
+/// subscription is dropped and made again), with what each needs read. Both
+/// backends keep one beside their [`Observation::taxis`], so they observe alike.
+#[derive(Debug, Default)]
+pub struct Roster {
+    detail: Detail,
+    slots: HashMap<String, usize>,
+    /// Per slot: the state after the previous step (`None` before its first).
+    prev: Vec<Option<TaxiState>>,
+    /// Per slot: whether it has a live subscription.
+    subscribed: Vec<bool>,
+}
+
+impl Roster {
+    pub fn new(detail: Detail) -> Roster {
+        Roster {
+            detail,
+            ..Roster::default()
+        }
     }
-    let pickup: HashSet<&str> = pickup.iter().map(String::as_str).collect();
-    let occupied: HashSet<&str> = occupied.iter().map(String::as_str).collect();
-    for t in taxis {
-        let bits = i32::from(pickup.contains(t.id.as_str()))
-            | (i32::from(occupied.contains(t.id.as_str())) << 1);
-        t.state = TaxiState::from_bits(bits).unwrap_or(TaxiState::Empty);
+
+    pub fn detail(&self) -> Detail {
+        self.detail
+    }
+
+    /// The slot of taxi `id` in [`Observation::taxis`].
+    pub fn slot(&self, id: &str) -> Option<usize> {
+        self.slots.get(id).copied()
+    }
+
+    pub fn contains(&self, id: &str) -> bool {
+        self.slots.contains_key(id)
+    }
+
+    /// A taxi just subscribed, appended to `taxis`.
+    pub fn add(&mut self, taxis: &mut Vec<TaxiObs>, id: String) {
+        self.slots.insert(id.clone(), taxis.len());
+        taxis.push(unread_taxi(id));
+        self.prev.push(None);
+        self.subscribed.push(true);
+    }
+
+    /// Starts a step: nothing of any taxi read yet.
+    pub fn begin_step(&self, taxis: &mut [TaxiObs]) {
+        for t in taxis {
+            t.read = Readings::StateOnly;
+        }
+    }
+
+    /// Records a subscription made (`true`) or dropped.
+    pub fn set_subscribed(&mut self, slot: usize, on: bool) {
+        self.subscribed[slot] = on;
+    }
+
+    pub fn is_subscribed(&self, slot: usize) -> bool {
+        self.subscribed[slot]
+    }
+
+    /// Drops the taxis that left the simulation in this step (`arrived`) and the
+    /// subscribed ones whose subscription gave nothing (SUMO ends a subscription
+    /// whose vehicle is gone), as a fresh observation would not list them.
+    pub fn drop_gone(&mut self, taxis: &mut Vec<TaxiObs>, arrived: &[String]) {
+        let gone = |k: usize, t: &TaxiObs| {
+            (self.subscribed[k] && t.read == Readings::StateOnly) || arrived.contains(&t.id)
+        };
+        if !taxis.iter().enumerate().any(|(k, t)| gone(k, t)) {
+            return;
+        }
+        let keep: Vec<bool> = taxis.iter().enumerate().map(|(k, t)| !gone(k, t)).collect();
+        let mut k = 0;
+        taxis.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+        let mut k = 0;
+        self.prev.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+        let mut k = 0;
+        self.subscribed.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+        self.slots = taxis
+            .iter()
+            .enumerate()
+            .map(|(k, t)| (t.id.clone(), k))
+            .collect();
+    }
+
+    /// Sets every taxi's state from SUMO's fleet lists (`getTaxiFleet(1)` and
+    /// `(2)`): a taxi in both is picking up while occupied; in neither, empty. One
+    /// list per state is far cheaper for SUMO than a parameter per taxi.
+    pub fn set_states<'a>(
+        &self,
+        taxis: &mut [TaxiObs],
+        pickup: impl IntoIterator<Item = &'a str>,
+        occupied: impl IntoIterator<Item = &'a str>,
+    ) {
+        let mut bits = vec![0u8; taxis.len()];
+        for id in pickup {
+            if let Some(k) = self.slot(id) {
+                bits[k] |= 1;
+            }
+        }
+        for id in occupied {
+            if let Some(k) = self.slot(id) {
+                bits[k] |= 2;
+            }
+        }
+        for (t, b) in taxis.iter_mut().zip(bits) {
+            t.state = TaxiState::from_bits(i32::from(b)).unwrap_or(TaxiState::Empty);
+        }
+    }
+
+    /// The slots to read in full now: seen for the first time, changed state since
+    /// the last step, or began or ended a teleport in it; none already read in full.
+    pub fn to_read(&self, obs: &Observation) -> Vec<usize> {
+        let teleported =
+            |id: &String| obs.teleport_started.contains(id) || obs.teleport_ended.contains(id);
+        obs.taxis
+            .iter()
+            .enumerate()
+            .filter(|(k, t)| {
+                t.read != Readings::All && (self.prev[*k] != Some(t.state) || teleported(&t.id))
+            })
+            .map(|(k, _)| k)
+            .collect()
+    }
+
+    /// Ends the step: remembers each taxi's state.
+    pub fn end_step(&mut self, taxis: &[TaxiObs]) {
+        for (p, t) in self.prev.iter_mut().zip(taxis) {
+            *p = Some(t.state);
+        }
+    }
+
+    /// The taxis whose subscription should change before the next step: (slot,
+    /// subscribe) for each. Under [`Detail::AsNeeded`] only idle taxis are
+    /// subscribed; under [`Detail::EveryStep`], every taxi.
+    pub fn subscription_changes<'t>(
+        &'t self,
+        taxis: &'t [TaxiObs],
+    ) -> impl Iterator<Item = (usize, bool)> + 't {
+        taxis.iter().enumerate().filter_map(move |(k, t)| {
+            let want = self.detail == Detail::EveryStep || t.state == TaxiState::Empty;
+            (want != self.subscribed[k]).then_some((k, want))
+        })
     }
 }
 
-/// The taxis of `fleet` (SUMO's whole taxi fleet, read after every step by both
-/// backends) that are not subscribed yet: they get subscribed before the next step.
-pub fn new_taxis(fleet: Vec<String>, known: &HashSet<String>) -> impl Iterator<Item = String> + '_ {
-    fleet.into_iter().filter(move |t| !known.contains(t))
+/// The taxis of `fleet` (SUMO's whole taxi fleet, read after a step with
+/// departures by both backends) that are not observed yet: they get subscribed
+/// before the next step.
+pub fn new_taxis<'a>(
+    fleet: impl IntoIterator<Item = &'a str>,
+    roster: &Roster,
+    pending: &mut Vec<String>,
+) {
+    for t in fleet {
+        if !roster.contains(t) && !pending.iter().any(|p| p == t) {
+            pending.push(t.to_string());
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn taxi_readings() -> Vec<VarReading> {
+    fn ok(
+        r: Vec<VarReading<'static>>,
+    ) -> impl Iterator<Item = Result<VarReading<'static>, SimError>> {
+        r.into_iter().map(Ok)
+    }
+
+    fn taxi_readings() -> Vec<VarReading<'static>> {
         vec![
-            (VAR_ROAD_ID, Ok(Reading::Str("A0A1".into()))),
+            (VAR_ROAD_ID, Ok(Reading::Str("A0A1"))),
             (VAR_LANEPOSITION, Ok(Reading::Double(12.5))),
             (VAR_ROUTE_INDEX, Ok(Reading::Int(2))),
-            (VAR_SPEED, Ok(Reading::Double(3.0))),
             (VAR_DISTANCE, Ok(Reading::Double(99.0))),
         ]
     }
 
+    fn name() -> String {
+        "taxi t0".into()
+    }
+
     #[test]
     fn every_subscribed_variable_lands_in_its_field() {
-        let specs = taxi_vars(&ObserveOptions::default());
         let mut t = unread_taxi("t0".into());
-        fill(&mut t, "taxi t0", taxi_readings(), &specs, set_taxi_var).unwrap();
+        fill(&mut t, name, ok(taxi_readings()), &TAXI_VARS, set_taxi_var).unwrap();
         assert_eq!(
-            (t.road.as_str(), t.lane_pos, t.route_index),
-            ("A0A1", 12.5, 2)
+            (t.road.as_str(), t.lane_pos, t.route_index, t.distance),
+            ("A0A1", 12.5, 2, 99.0)
         );
-        assert_eq!((t.speed, t.distance), (3.0, 99.0));
+        let where_only = taxi_readings().into_iter().filter(|(v, _)| {
+            Detail::AsNeeded
+                .subscribed_vars()
+                .iter()
+                .any(|s| s.id == *v)
+        });
+        let mut t = unread_taxi("t0".into());
+        fill(
+            &mut t,
+            name,
+            where_only.map(Ok),
+            Detail::AsNeeded.subscribed_vars(),
+            set_taxi_var,
+        )
+        .unwrap();
+        assert_eq!(
+            (t.road.as_str(), t.route_index, t.lane_pos),
+            ("A0A1", 2, 0.0)
+        );
     }
 
     #[test]
     fn a_variable_sumo_could_not_evaluate_or_left_out_is_an_error() {
-        let specs = taxi_vars(&ObserveOptions::default());
+        let specs = TAXI_VARS;
         let mut r = taxi_readings();
         r[1].1 = Err("vehicle is not on a lane".into());
         let e = fill(
             &mut unread_taxi("t0".into()),
-            "taxi t0",
-            r,
+            name,
+            ok(r),
             &specs,
             set_taxi_var,
         )
@@ -321,8 +541,8 @@ mod tests {
         r.pop();
         let e = fill(
             &mut unread_taxi("t0".into()),
-            "taxi t0",
-            r,
+            name,
+            ok(r),
             &specs,
             set_taxi_var,
         )
@@ -341,8 +561,8 @@ mod tests {
         r.push((VAR_WAITING_TIME, Ok(Reading::Double(1.0))));
         let e = fill(
             &mut unread_taxi("t0".into()),
-            "taxi t0",
-            r,
+            name,
+            ok(r),
             &specs,
             set_taxi_var,
         )
@@ -352,12 +572,108 @@ mod tests {
         r[0].1 = Ok(Reading::Double(1.0));
         let e = fill(
             &mut unread_taxi("t0".into()),
-            "taxi t0",
-            r,
+            name,
+            ok(r),
             &specs,
             set_taxi_var,
         )
         .unwrap_err();
         assert!(matches!(e, SimError::Garbled { .. }), "{e}");
+    }
+
+    fn roster(ids: &[&str], detail: Detail) -> (Roster, Observation) {
+        let mut r = Roster::new(detail);
+        let mut obs = Observation::default();
+        for id in ids {
+            r.add(&mut obs.taxis, id.to_string());
+        }
+        (r, obs)
+    }
+
+    #[test]
+    fn states_come_from_the_two_fleet_lists() {
+        let (r, mut obs) = roster(&["a", "b", "c", "d"], Detail::AsNeeded);
+        r.set_states(&mut obs.taxis, ["b", "d", "nobody"], ["c", "d"]);
+        let states: Vec<TaxiState> = obs.taxis.iter().map(|t| t.state).collect();
+        assert_eq!(
+            states,
+            [
+                TaxiState::Empty,
+                TaxiState::Pickup,
+                TaxiState::Occupied,
+                TaxiState::PickupAndOccupied
+            ]
+        );
+    }
+
+    #[test]
+    fn a_taxi_is_read_in_full_when_new_changed_or_teleporting_and_subscribed_only_while_idle() {
+        let (mut r, mut obs) = roster(&["a", "b", "c"], Detail::AsNeeded);
+        r.begin_step(&mut obs.taxis);
+        r.set_states(&mut obs.taxis, [], []);
+        assert_eq!(r.to_read(&obs), [0, 1, 2], "first seen");
+        for t in &mut obs.taxis {
+            t.read = Readings::All;
+        }
+        r.end_step(&obs.taxis);
+        assert_eq!(r.subscription_changes(&obs.taxis).count(), 0);
+        // b is dispatched, c starts teleporting, a drives on.
+        r.begin_step(&mut obs.taxis);
+        r.set_states(&mut obs.taxis, ["b"], []);
+        for t in &mut obs.taxis {
+            t.read = Readings::Where;
+        }
+        obs.teleport_started = vec!["c".into()];
+        assert_eq!(r.to_read(&obs), [1, 2]);
+        r.end_step(&obs.taxis);
+        let changes: Vec<_> = r.subscription_changes(&obs.taxis).collect();
+        assert_eq!(changes, [(1, false)], "a busy taxi is not subscribed");
+        r.set_subscribed(1, false);
+        // Nothing changes: nothing to read; b was not subscribed, so it reads nothing
+        // and is not taken for gone.
+        r.begin_step(&mut obs.taxis);
+        obs.teleport_started.clear();
+        r.set_states(&mut obs.taxis, ["b"], []);
+        obs.taxis[0].read = Readings::Where;
+        obs.taxis[2].read = Readings::Where;
+        assert!(r.to_read(&obs).is_empty());
+        r.drop_gone(&mut obs.taxis, &[]);
+        assert_eq!(obs.taxis.len(), 3);
+        // Empty again: read in full, and subscribed again.
+        r.end_step(&obs.taxis);
+        r.begin_step(&mut obs.taxis);
+        r.set_states(&mut obs.taxis, [], []);
+        obs.taxis[0].read = Readings::Where;
+        obs.taxis[2].read = Readings::Where;
+        assert_eq!(r.to_read(&obs), [1]);
+        r.end_step(&obs.taxis);
+        let changes: Vec<_> = r.subscription_changes(&obs.taxis).collect();
+        assert_eq!(changes, [(1, true)]);
+        // Under EveryStep every taxi stays subscribed.
+        let (r, mut obs) = roster(&["a"], Detail::EveryStep);
+        r.set_states(&mut obs.taxis, [], ["a"]);
+        assert_eq!(r.subscription_changes(&obs.taxis).count(), 0);
+    }
+
+    #[test]
+    fn arrived_taxis_and_silent_subscriptions_leave_the_roster() {
+        let (mut r, mut obs) = roster(&["a", "b", "c", "d"], Detail::AsNeeded);
+        r.set_subscribed(3, false);
+        for t in &mut obs.taxis {
+            t.read = Readings::Where;
+        }
+        obs.taxis[1].read = Readings::StateOnly;
+        obs.taxis[3].read = Readings::StateOnly;
+        r.drop_gone(&mut obs.taxis, &["c".to_string()]);
+        let ids: Vec<&str> = obs.taxis.iter().map(|t| t.id.as_str()).collect();
+        assert_eq!(ids, ["a", "d"]);
+        assert_eq!(
+            (r.slot("a"), r.slot("d"), r.slot("b")),
+            (Some(0), Some(1), None)
+        );
+        assert!(!r.is_subscribed(1));
+        let mut pending = Vec::new();
+        new_taxis(["a", "e", "e", "f"], &r, &mut pending);
+        assert_eq!(pending, ["e", "f"]);
     }
 }

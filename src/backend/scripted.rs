@@ -3,11 +3,17 @@
 //! actions is recorded, and the actions or queries a test names are refused as
 //! SUMO refuses them. Accepted routes are remembered, so `vehicle_route` answers
 //! with the last route set (or one the test gave).
+//!
+//! [`ScriptedSimulation::reading_as_needed`] makes it observe as the SUMO backends
+//! do under [`crate::backend::Detail::AsNeeded`]: a step gives an idle taxi's road
+//! and route index only, a busy taxi's state only (the fields it does not read
+//! are poisoned, so a controller that used them would go wrong), and
+//! `read_taxis` gives the script's full values.
 
 use std::collections::{HashMap, VecDeque};
 
 use super::observe::unread_taxi;
-use super::{Action, EdgeStats, Observation, SimError, Simulation, TaxiObs, TaxiState};
+use super::{Action, EdgeStats, Observation, Readings, SimError, Simulation, TaxiObs, TaxiState};
 
 /// What a test has SUMO refuse.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -46,16 +52,42 @@ pub struct ScriptedSimulation {
     /// `edge_stats` calls made.
     pub edge_stats_calls: usize,
     pub closed: bool,
+    /// Observe as the backends do under `Detail::AsNeeded`.
+    as_needed: bool,
+    /// The script's full observation of the step, for `read_taxis`.
+    full: Observation,
+    /// Each taxi's state in the previous step.
+    last_states: HashMap<String, TaxiState>,
+    /// Taxis `read_taxis` was asked for, in order.
+    pub read_requests: Vec<String>,
 }
 
-/// A taxi as observed: on `road` at `lane_pos` metres, in `state`, route index 0.
+/// A taxi as observed in full: on `road` at `lane_pos` metres, in `state`, route
+/// index 0.
 pub fn taxi(id: &str, road: &str, lane_pos: f64, state: TaxiState) -> TaxiObs {
     TaxiObs {
         road: road.to_string(),
         lane_pos,
         state,
         route_index: 0,
+        read: Readings::All,
         ..unread_taxi(id.to_string())
+    }
+}
+
+/// What a step of a backend reading as needed leaves out of `t`, poisoned.
+fn leave_out(t: &mut TaxiObs, changed: bool) {
+    if changed {
+        return;
+    }
+    t.lane_pos = f64::NAN;
+    t.distance = f64::NAN;
+    if t.state == TaxiState::Empty {
+        t.read = Readings::Where;
+    } else {
+        t.read = Readings::StateOnly;
+        t.road = "(not read)".into();
+        t.route_index = i32::MIN;
     }
 }
 
@@ -67,6 +99,12 @@ impl ScriptedSimulation {
     /// Appends a step; its observation is what `step` returns then.
     pub fn then(&mut self, obs: Observation) -> &mut Self {
         self.script.push_back(obs);
+        self
+    }
+
+    /// Observes as the SUMO backends do under `Detail::AsNeeded` (see the module).
+    pub fn reading_as_needed(&mut self) -> &mut Self {
+        self.as_needed = true;
         self
     }
 
@@ -123,11 +161,46 @@ impl Simulation for ScriptedSimulation {
             .script
             .pop_front()
             .ok_or_else(|| SimError::garbled("scripted step", "the script has ended"))?;
+        if self.as_needed {
+            self.full = self.obs.clone();
+            let obs = &mut self.obs;
+            for t in &mut obs.taxis {
+                let changed = self.last_states.get(&t.id) != Some(&t.state)
+                    || obs.teleport_started.contains(&t.id)
+                    || obs.teleport_ended.contains(&t.id);
+                self.last_states.insert(t.id.clone(), t.state);
+                leave_out(t, changed);
+            }
+        }
         Ok(&self.obs)
     }
 
     fn observation(&self) -> &Observation {
         &self.obs
+    }
+
+    fn read_taxis(&mut self, ids: &[&str]) -> Result<Vec<TaxiObs>, SimError> {
+        let source = if self.as_needed {
+            &self.full
+        } else {
+            &self.obs
+        };
+        let mut out = Vec::with_capacity(ids.len());
+        for id in ids {
+            let t = source.taxis.iter().find(|t| t.id == *id).ok_or_else(|| {
+                SimError::garbled("read_taxis", format!("taxi {id:?} is not observed"))
+            })?;
+            let mut t = t.clone();
+            t.read = Readings::All;
+            out.push(t);
+            self.read_requests.push(id.to_string());
+        }
+        for t in &out {
+            if let Some(o) = self.obs.taxis.iter_mut().find(|o| o.id == t.id) {
+                *o = t.clone();
+            }
+        }
+        Ok(out)
     }
 
     fn apply(&mut self, actions: &[Action]) -> Result<Vec<Result<(), SimError>>, SimError> {

@@ -54,19 +54,34 @@ pub struct Reservation {
     pub state: i32,
 }
 
+/// Which of a taxi's fields an observation read in its step
+/// ([`crate::backend::Detail::AsNeeded`] reads less than everything every step).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Readings {
+    /// Only its state (from SUMO's fleet lists); the other fields hold the values
+    /// last read.
+    StateOnly,
+    /// Also where it is: its road and route index (what an idle taxi's
+    /// subscription gives); lane position and odometer are the values last read.
+    Where,
+    /// Every field.
+    #[default]
+    All,
+}
+
 /// One taxi as seen after a step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TaxiObs {
     pub id: String,
     pub state: TaxiState,
+    /// Which fields below are from this step.
+    pub read: Readings,
     /// The edge it is on; an internal edge (`:J_n`) while on a junction.
     pub road: String,
     /// Metres from the start of its lane.
     pub lane_pos: f64,
     /// Index of its current edge in its route (on a junction, the incoming edge).
     pub route_index: i32,
-    /// m/s.
-    pub speed: f64,
     /// Metres driven since departure (SUMO's `getDistance`).
     pub distance: f64,
 }
@@ -94,6 +109,10 @@ pub struct Observation {
     pub arrived_vehicles: Vec<String>,
     pub departed_persons: Vec<String>,
     pub arrived_persons: Vec<String>,
+    /// Vehicles that began or ended a teleport in the step (SUMO shows no road
+    /// while one lasts).
+    pub teleport_started: Vec<String>,
+    pub teleport_ended: Vec<String>,
 }
 
 /// A stop to add to a vehicle's schedule.

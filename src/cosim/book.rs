@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 use std::ops::{Index, IndexMut};
 
-use crate::backend::TaxiState;
+use crate::backend::{Readings, TaxiState};
 use crate::demand::Request;
 use crate::net::EdgeIdx;
 
@@ -124,6 +124,9 @@ pub struct Taxi {
     pub route_index: Option<usize>,
     /// SUMO's distance driven, metres (the last valid reading).
     pub odometer: f64,
+    /// What this step's observation read of it (the rest is from earlier steps:
+    /// [`crate::cosim::controller::Controller::read_fully`] reads it now).
+    pub read: Readings,
     pub gone: bool,
 }
 
@@ -144,6 +147,7 @@ impl Taxi {
             pos: 0.0,
             route_index: None,
             odometer: 0.0,
+            read: Readings::StateOnly,
             gone: false,
         }
     }

@@ -78,6 +78,16 @@ impl<'a> Controller<'a> {
     pub fn step<S: Simulation>(&mut self, sim: &mut S) -> Result<f64, RunError> {
         let obs = sim.step()?;
         let now = obs.time;
+        // A drop-off's event carries the odometer of now.
+        let ids: Vec<String> = super::observe::dropoffs_to_read(&self.book, obs)
+            .into_iter()
+            .map(String::from)
+            .collect();
+        if !ids.is_empty() {
+            let refs: Vec<&str> = ids.iter().map(String::as_str).collect();
+            sim.read_taxis(&refs)?;
+        }
+        let obs = sim.observation();
         let changed = super::observe::observe(&mut self.book, self.net, obs, &mut self.log)?;
         if let Mode::SumoDispatch = self.mode {
             super::assign::read_assignments(
@@ -97,6 +107,9 @@ impl<'a> Controller<'a> {
             &mut self.pending,
         )?;
         if let Mode::Cruise(_) = self.mode {
+            // Who may be matched: their lane position and odometer of now.
+            let candidates = super::matching::candidates(&self.book);
+            self.read_fully(sim, now, candidates)?;
             super::matching::match_waiting(
                 &mut self.book,
                 self.net,
@@ -129,6 +142,11 @@ impl<'a> Controller<'a> {
         if !seen || !strategy.wants_snapshot(now) {
             return Ok(());
         }
+        let all: Vec<TaxiIdx> = self.book.taxi_indices().collect();
+        self.read_fully(sim, now, all)?;
+        let Mode::Cruise(strategy) = &mut self.mode else {
+            return Ok(());
+        };
         let stats = sim.edge_stats(&self.edge_ids)?;
         super::estimate::travel_times(self.net, &stats, &mut self.travel_time);
         let snap = super::estimate::snapshot(
@@ -156,6 +174,16 @@ impl<'a> Controller<'a> {
             )?;
         }
         Ok(())
+    }
+
+    /// Reads `taxis` in full where this step did not ([`super::observe::read_fully`]).
+    pub fn read_fully<S: Simulation>(
+        &mut self,
+        sim: &mut S,
+        now: f64,
+        taxis: impl IntoIterator<Item = TaxiIdx>,
+    ) -> Result<(), RunError> {
+        super::observe::read_fully(&mut self.book, self.net, sim, now, &mut self.log, taxis)
     }
 
     /// Step 6: paths for the idle taxis that ask.

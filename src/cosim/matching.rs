@@ -77,6 +77,30 @@ pub fn match_en_route(
     }
 }
 
+/// The idle taxis on an edge where a passenger with a reservation waits: the only
+/// ones [`match_waiting`] reads the lane position and odometer of.
+pub fn candidates(book: &Book) -> Vec<TaxiIdx> {
+    let mut waiting: Vec<EdgeIdx> = book
+        .open
+        .iter()
+        .filter(|&&r| {
+            let req = &book[r];
+            matches!(req.state, ReqState::Waiting { .. }) && req.reservation.is_some()
+        })
+        .map(|&r| book[r].edge)
+        .collect();
+    if waiting.is_empty() {
+        return Vec::new();
+    }
+    waiting.sort();
+    waiting.dedup();
+    book.taxis()
+        .filter(|(_, t)| t.is_idle())
+        .filter(|(_, t)| t.road.is_some_and(|e| waiting.binary_search(&e).is_ok()))
+        .map(|(i, _)| i)
+        .collect()
+}
+
 /// Pairs waiting passengers that have a reservation with idle taxis on their edge
 /// (at least `margin` metres behind them) and queues a dispatch for each pair;
 /// the book shows them matched until SUMO refuses ([`super::act`]).

@@ -24,7 +24,7 @@ pub use route::MIN_AHEAD;
 use std::path::PathBuf;
 
 pub use request::{RunRequest, DEFAULT_SUMO_DISPATCH_TIMEOUT, DEFAULT_TIMEOUT};
-pub use run::{run, run_on, OutputFiles, RunConfig, RunReport};
+pub use run::{run, run_on, CpuUse, OutputFiles, RunConfig, RunReport};
 
 /// An error and its causes on one line, as `anyhow`'s `{:#}` prints them.
 pub fn error_chain(e: &dyn std::error::Error) -> String {

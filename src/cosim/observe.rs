@@ -3,7 +3,8 @@
 //! drop-offs and arrivals; each change of state is logged as it is seen.
 
 use super::book::{Book, ReqState, Taxi, TaxiIdx};
-use crate::backend::{Observation, TaxiObs, TaxiState};
+use super::RunError;
+use crate::backend::{Observation, Readings, Simulation, TaxiObs, TaxiState};
 use crate::events::{EventKind, EventLog, EventsError, FallbackKind};
 use crate::net::Network;
 
@@ -96,13 +97,67 @@ pub fn observe(
     Ok(changed)
 }
 
+/// Reads `taxis` in full where this step did not (one batch), so the book has
+/// their lane position and odometer of now; for the taxis a step is about to
+/// match, route or count (`backend::observe` says why a step reads less).
+pub fn read_fully<S: Simulation>(
+    book: &mut Book,
+    net: &Network,
+    sim: &mut S,
+    now: f64,
+    log: &mut EventLog,
+    taxis: impl IntoIterator<Item = TaxiIdx>,
+) -> Result<(), RunError> {
+    let want: Vec<TaxiIdx> = taxis
+        .into_iter()
+        .filter(|&i| !book[i].gone && book[i].read != Readings::All)
+        .collect();
+    if want.is_empty() {
+        return Ok(());
+    }
+    let ids: Vec<String> = want.iter().map(|&i| book[i].id.clone()).collect();
+    let refs: Vec<&str> = ids.iter().map(String::as_str).collect();
+    let got = sim.read_taxis(&refs)?;
+    for (i, t) in want.into_iter().zip(got) {
+        for kind in place(&mut book[i], net, &t) {
+            log.log(now, kind)?;
+        }
+    }
+    Ok(())
+}
+
+/// The taxis whose drop-off `obs` reports (a passenger on board arrived) but whose
+/// odometer it did not read: to read in full before [`observe`].
+pub fn dropoffs_to_read<'o>(book: &Book, obs: &'o Observation) -> Vec<&'o str> {
+    let mut out = Vec::new();
+    for p in &obs.arrived_persons {
+        let Some(r) = book.req_by_id(p) else {
+            continue;
+        };
+        if let ReqState::OnBoard { taxi } = book[r].state {
+            let id = &book[taxi].id;
+            if let Some(t) = obs.taxis.iter().find(|t| &t.id == id) {
+                if t.read != Readings::All && !out.contains(&t.id.as_str()) {
+                    out.push(t.id.as_str());
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Where a taxi is, from SUMO's reading: on an edge, on a junction (an internal
 /// edge, `:J_0`), on no road (an empty road id: SUMO is teleporting it), or on an
 /// edge the taxi network lacks; its route index (`None` when SUMO gives a negative
 /// one) and odometer (SUMO's "no value" while off the road keeps the last one).
 /// Each spell off the road, off the network or without a route index starts with
-/// a fallback event.
+/// a fallback event. Only what `t` read in its step is taken
+/// ([`TaxiObs::read`]): a busy taxi's place is kept from its last reading.
 pub fn place(taxi: &mut Taxi, net: &Network, t: &TaxiObs) -> Vec<EventKind> {
+    taxi.read = t.read;
+    if t.read == Readings::StateOnly {
+        return Vec::new();
+    }
     // A taxi seen for the first time starts every spell it is in.
     let seen = taxi.state.is_some();
     let was = (
@@ -119,10 +174,12 @@ pub fn place(taxi: &mut Taxi, net: &Network, t: &TaxiObs) -> Vec<EventKind> {
             Err(_) => taxi.off_network = true,
         }
     }
-    taxi.pos = t.lane_pos;
     taxi.route_index = usize::try_from(t.route_index).ok();
-    if t.distance >= 0.0 {
-        taxi.odometer = t.distance;
+    if t.read == Readings::All {
+        taxi.pos = t.lane_pos;
+        if t.distance >= 0.0 {
+            taxi.odometer = t.distance;
+        }
     }
     let mut out = Vec::new();
     let mut spell = |kind, now_on: bool, was_on: bool, note: String| {

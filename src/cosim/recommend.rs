@@ -37,7 +37,7 @@ pub fn collect_asks<S: Simulation>(
     now: f64,
     log: &mut EventLog,
 ) -> Result<Vec<(Ask, Committed)>, RunError> {
-    let mut asks = Vec::new();
+    let mut askers = Vec::new();
     for i in book.taxi_indices() {
         let t = &mut book[i];
         if !t.is_idle() || t.waits_to_retry(now) {
@@ -93,6 +93,16 @@ pub fn collect_asks<S: Simulation>(
         } else if let Some(k) = replan {
             (AskReason::Replan, Keep::More(k))
         } else {
+            continue;
+        };
+        askers.push((i, why, keep));
+    }
+    // When they leave their committed edges depends on where on the edge they are.
+    super::observe::read_fully(book, net, sim, now, log, askers.iter().map(|a| a.0))?;
+    let mut asks = Vec::with_capacity(askers.len());
+    for (i, why, keep) in askers {
+        let t = &book[i];
+        let (Some(ri), Some(route)) = (t.position_in_route(), t.route.as_deref()) else {
             continue;
         };
         let c = route::committed(net, t, ri, route, keep, travel_time, now);

@@ -85,6 +85,20 @@ impl RunReport {
                 1e3 * c.query_seconds / c.queries.max(1) as f64
             ));
         }
+        if let Some(c) = &self.cpu {
+            // The children's share is SUMO's only when it ran as a child.
+            line(match self.backend {
+                crate::backend::Backend::Traci => format!(
+                    "  CPU: controller {:.1} s, SUMO {:.1} s (controller {:.0}%)",
+                    c.own,
+                    c.children,
+                    100.0 * c.own / (c.own + c.children).max(1e-9)
+                ),
+                crate::backend::Backend::Libsumo => {
+                    format!("  CPU: {:.1} s (controller and SUMO in one process)", c.own)
+                }
+            });
+        }
         let f = &s.fallbacks;
         if f.total == 0 {
             line("  fallbacks: none".into());

@@ -12,7 +12,7 @@ use super::controller::{Controller, Mode};
 use super::sumocfg::SumoCfg;
 use super::RunError;
 use crate::backend::{Backend, SimError, Simulation};
-use crate::backend::{ObserveOptions, ReservationFilter, SumoConfig};
+use crate::backend::{Detail, ObserveOptions, ReservationFilter, SumoConfig};
 use crate::demand::{write_all, Demand, Population, RouteFiles};
 use crate::events::{EventKind, EventLog};
 use crate::libsumo::LibsumoSimulation;
@@ -62,6 +62,41 @@ pub struct RunReport {
     pub wall_seconds: f64,
     /// WGC's own cost: forecasts and path queries, with their wall time.
     pub strategy_cost: Option<StrategyCost>,
+    /// CPU seconds of this process and of its finished children (over TraCI, the
+    /// SUMO it ran), where the system tells (Linux).
+    pub cpu: Option<CpuUse>,
+    /// The backend the run used: under libsumo SUMO's CPU is this process's.
+    pub backend: Backend,
+}
+
+/// CPU seconds, user and system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CpuUse {
+    /// This process.
+    pub own: f64,
+    /// Its children that have ended (SUMO, under TraCI).
+    pub children: f64,
+}
+
+impl CpuUse {
+    /// This process's CPU use so far, from `/proc/self/stat` (Linux; `None`
+    /// elsewhere).
+    pub fn now() -> Option<CpuUse> {
+        let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+        // After the parenthesised name: utime, stime, cutime, cstime are fields
+        // 14 to 17, in clock ticks of 1/100 s (USER_HZ).
+        let rest = stat.get(stat.rfind(')')? + 2..)?;
+        let f: Vec<f64> = rest
+            .split(' ')
+            .skip(11)
+            .take(4)
+            .map(|x| x.parse().ok())
+            .collect::<Option<_>>()?;
+        (f.len() == 4).then(|| CpuUse {
+            own: (f[0] + f[1]) / 100.0,
+            children: (f[2] + f[3]) / 100.0,
+        })
+    }
 }
 
 pub const EVENTS_FILE: &str = "events.csv";
@@ -182,7 +217,8 @@ pub fn run_on<S: Simulation>(
             Some(ReservationFilter::WAITING)
         },
         persons: false,
-        route_and_speed: true,
+        // Ask SUMO only for what each taxi's state needs (backend::observe).
+        detail: Detail::AsNeeded,
     };
     let log = EventLog::create(&files.events)?;
     let book = Book::new(&plan.requests);
@@ -233,6 +269,10 @@ fn simulate<S: Simulation>(
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
+        if outcome.is_ok() {
+            let all: Vec<_> = ctl.book.taxi_indices().collect();
+            ctl.read_fully(&mut sim, reached, all)?;
+        }
         for (_, t) in ctl.book.taxis() {
             ctl.log.log(
                 reached,
@@ -300,6 +340,8 @@ fn simulate<S: Simulation>(
         files,
         wall_seconds: started.elapsed().as_secs_f64(),
         strategy_cost,
+        cpu: CpuUse::now(),
+        backend: cfg.backend,
     })
 }
 

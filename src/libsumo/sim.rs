@@ -2,15 +2,14 @@
 //! order and at the same moments as [`crate::traci::TraciSimulation`], so a run
 //! gives the same result through either backend.
 //!
-//! Per step, a fixed number of Python calls whatever the fleet size: subscribe the
-//! taxis that departed in the previous step, `simulationStep`, then the
-//! simulation's and all vehicles' subscription results (`getAllSubscriptionResults`,
-//! one dict for the whole fleet), the waiting reservations, and the pick-up,
-//! occupied and whole fleet lists (`getTaxiFleet`). Taxis are listed in the order
-//! they were subscribed, as SUMO's TraCI server answers them; libsumo's dict is
-//! sorted by id instead.
-
-use std::collections::HashSet;
+//! Per step, a few Python calls besides those for taxis whose subscription changes
+//! or that are read in full ([`crate::backend::observe`] says which): subscribe
+//! the taxis that departed in the previous step, `simulationStep`, then the
+//! simulation's and all subscribed taxis' results (`getAllSubscriptionResults`,
+//! one dict), the waiting reservations, the pick-up and occupied fleet lists
+//! (`getTaxiFleet`), and after departures the whole fleet. Taxis are listed in the
+//! order they were first subscribed, as over TraCI ([`Roster`]); libsumo's dict
+//! is sorted by id instead.
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -19,10 +18,12 @@ use super::error::LibsumoError;
 use super::python::import_libsumo;
 use super::slot::Slot;
 use crate::backend::ids::*;
-use crate::backend::observe::{self, Reading, ValueKind, Var, PERSON_VARS, SIM_VARS};
+use crate::backend::observe::{
+    self, Reading, Roster, ValueKind, Var, PERSON_VARS, SIM_VARS, TAXI_VARS,
+};
 use crate::backend::{
-    Action, EdgeStats, Observation, ObserveOptions, PersonObs, Reservation, SimError, Simulation,
-    SumoConfig, TaxiObs, TaxiState,
+    Action, EdgeStats, Observation, ObserveOptions, PersonObs, Readings, Reservation, SimError,
+    Simulation, SumoConfig, TaxiObs, TaxiState,
 };
 
 /// SUMO driven through libsumo in this process.
@@ -33,14 +34,11 @@ pub struct LibsumoSimulation {
     refused: Py<PyAny>,
     opts: ObserveOptions,
     obs: Observation,
-    /// Taxis with a live subscription, and the order they were subscribed in
-    /// (with their Python id, whose hash Python keeps for the dict lookups).
-    taxis: HashSet<String>,
-    order: Vec<(String, Py<PyString>)>,
+    /// The observed taxis: slots in `obs.taxis`, subscriptions, last states.
+    roster: Roster,
     persons: Vec<String>,
     pending_taxis: Vec<String>,
     pending_persons: Vec<String>,
-    taxi_vars: Vec<Var>,
     /// Until `close`; `Drop` closes SUMO otherwise.
     open: bool,
     /// Declared last: released after `Drop` has closed SUMO.
@@ -84,12 +82,10 @@ impl LibsumoSimulation {
                 refused: refused.unbind(),
                 opts,
                 obs: Observation::default(),
-                taxis: HashSet::new(),
-                order: Vec::new(),
+                roster: Roster::new(opts.detail),
                 persons: Vec::new(),
                 pending_taxis: Vec::new(),
                 pending_persons: Vec::new(),
-                taxi_vars: observe::taxi_vars(&opts),
                 open: true,
                 _slot: slot,
             };
@@ -126,16 +122,32 @@ impl LibsumoSimulation {
 
     fn step_in(&mut self, py: Python<'_>) -> Result<(), SimError> {
         let m = self.libsumo.bind(py).clone();
-        let taxi_vars: Vec<i32> = self.taxi_vars.iter().map(|v| i32::from(v.id)).collect();
+        let ids = |vars: &[Var]| vars.iter().map(|v| i32::from(v.id)).collect::<Vec<i32>>();
+        let taxi_vars = ids(self.roster.detail().subscribed_vars());
+        self.roster.begin_step(&mut self.obs.taxis);
         for t in std::mem::take(&mut self.pending_taxis) {
             match call(&m, "vehicle", "subscribe", (&t, &taxi_vars)) {
-                Ok(_) => {
-                    self.taxis.insert(t.clone());
-                    let key = PyString::new(py, &t).unbind();
-                    self.order.push((t, key));
-                }
+                Ok(_) => self.roster.add(&mut self.obs.taxis, t),
                 // Arrived already (a taxi that ends within a step).
                 Err(e) if e.is_instance(py, self.refused.bind(py)) => {}
+                Err(e) => return Err(fatal(py, "vehicle.subscribe", e)),
+            }
+        }
+        let changes: Vec<(usize, bool)> =
+            self.roster.subscription_changes(&self.obs.taxis).collect();
+        for (k, on) in changes {
+            let id = &self.obs.taxis[k].id;
+            let r = if on {
+                call(&m, "vehicle", "subscribe", (id, &taxi_vars))
+            } else {
+                call(&m, "vehicle", "unsubscribe", (id,))
+            };
+            match r {
+                Ok(_) => self.roster.set_subscribed(k, on),
+                // Gone (its arrival is in this step's list).
+                Err(e) if e.is_instance(py, self.refused.bind(py)) => {
+                    self.roster.set_subscribed(k, false)
+                }
                 Err(e) => return Err(fatal(py, "vehicle.subscribe", e)),
             }
         }
@@ -157,7 +169,7 @@ impl LibsumoSimulation {
         self.read_after_step(&m)
     }
 
-    /// Time and the departed/arrived lists.
+    /// Time and the departed, arrived and teleporting lists.
     fn read_sim(&mut self, m: &Bound<'_, PyModule>) -> Result<(), SimError> {
         let py = m.py();
         let what = "simulation.getSubscriptionResults";
@@ -175,7 +187,7 @@ impl LibsumoSimulation {
         )
     }
 
-    /// Every subscribed taxi, in subscription order; arrived ones drop out.
+    /// Every subscribed taxi's results into its slot; arrived ones drop out.
     fn read_taxis(&mut self, m: &Bound<'_, PyModule>) -> Result<(), SimError> {
         let py = m.py();
         let what = "vehicle.getAllSubscriptionResults";
@@ -184,24 +196,65 @@ impl LibsumoSimulation {
         let all = all
             .downcast_into::<PyDict>()
             .map_err(|e| garbled(what, e))?;
-        self.obs.taxis.clear();
-        let mut kept = Vec::with_capacity(self.order.len());
-        for (id, key) in std::mem::take(&mut self.order) {
-            let Some(vars) = all.get_item(key.bind(py)).map_err(|e| fatal(py, what, e))? else {
-                continue;
+        let detail = self.roster.detail();
+        for (key, vars) in all.iter() {
+            let key = key
+                .downcast_into::<PyString>()
+                .map_err(|e| garbled(what, e))?;
+            let id = key.to_str().map_err(|e| garbled(what, e))?;
+            let Some(k) = self.roster.slot(id) else {
+                return Err(garbled(what, format!("vehicle {id:?}, never subscribed")));
             };
             let vars = vars
                 .downcast_into::<PyDict>()
                 .map_err(|e| garbled(what, e))?;
-            self.obs
-                .taxis
-                .push(taxi_from(id.clone(), &vars, &self.taxi_vars)?);
-            kept.push((id, key));
+            let t = &mut self.obs.taxis[k];
+            read_vars(
+                t,
+                &format!("taxi {id}"),
+                &vars,
+                detail.subscribed_vars(),
+                observe::set_taxi_var,
+            )?;
+            t.read = detail.subscribed_readings();
         }
-        self.order = kept;
-        for a in &self.obs.arrived_vehicles {
-            self.taxis.remove(a);
+        self.roster
+            .drop_gone(&mut self.obs.taxis, &self.obs.arrived_vehicles);
+        Ok(())
+    }
+
+    /// `slot`'s four variables by direct getters; SUMO's refusal of one is
+    /// [`SimError::Unevaluated`].
+    fn read_full(&mut self, m: &Bound<'_, PyModule>, slot: usize) -> Result<(), SimError> {
+        let py = m.py();
+        let id = self.obs.taxis[slot].id.clone();
+        let mut vals: Vec<(u8, Result<Owned, String>)> = Vec::with_capacity(TAXI_VARS.len());
+        for spec in &TAXI_VARS {
+            let getter = match spec.id {
+                VAR_ROAD_ID => "getRoadID",
+                VAR_LANEPOSITION => "getLanePosition",
+                VAR_ROUTE_INDEX => "getRouteIndex",
+                _ => "getDistance",
+            };
+            let v = match call(m, "vehicle", getter, (&id,)) {
+                Ok(v) => Ok(owned(&v, spec, "vehicle getter")?),
+                Err(e) if e.is_instance(py, self.refused.bind(py)) => Err(e.value(py).to_string()),
+                Err(e) => return Err(fatal(py, getter, e)),
+            };
+            vals.push((spec.id, v));
         }
+        let t = &mut self.obs.taxis[slot];
+        let readings = vals
+            .iter()
+            .map(|(var, v)| Ok((*var, v.as_ref().map(Owned::reading).map_err(Clone::clone))));
+        observe::fill(
+            t,
+            || format!("taxi {id}"),
+            readings,
+            &TAXI_VARS,
+            observe::set_taxi_var,
+        )?;
+        t.read = Readings::All;
         Ok(())
     }
 
@@ -231,7 +284,8 @@ impl LibsumoSimulation {
         Ok(())
     }
 
-    /// Reservations, taxi states, and new taxis to subscribe next step.
+    /// Reservations, taxi states, the taxis to read in full, and after departures
+    /// new taxis to subscribe next step.
     fn read_after_step(&mut self, m: &Bound<'_, PyModule>) -> Result<(), SimError> {
         let py = m.py();
         self.obs.reservations = match self.opts.reservations {
@@ -254,9 +308,23 @@ impl LibsumoSimulation {
         };
         let pickup = fleet(TaxiState::Pickup.bits())?;
         let occupied = fleet(TaxiState::Occupied.bits())?;
-        self.pending_taxis
-            .extend(observe::new_taxis(fleet(-1)?, &self.taxis));
-        observe::set_fleet_states(&mut self.obs.taxis, &pickup, &occupied);
+        self.roster.set_states(
+            &mut self.obs.taxis,
+            pickup.iter().map(String::as_str),
+            occupied.iter().map(String::as_str),
+        );
+        for k in self.roster.to_read(&self.obs) {
+            self.read_full(m, k)?;
+        }
+        if !self.obs.departed_vehicles.is_empty() {
+            let all = fleet(-1)?;
+            observe::new_taxis(
+                all.iter().map(String::as_str),
+                &self.roster,
+                &mut self.pending_taxis,
+            );
+        }
+        self.roster.end_step(&self.obs.taxis);
         Ok(())
     }
 
@@ -325,8 +393,27 @@ fn call<'py>(
     m.getattr(domain)?.call_method1(function, args)
 }
 
-/// A Python value as the reading `spec` says it is.
-fn reading(v: &Bound<'_, PyAny>, spec: &Var, what: &str) -> Result<Reading, SimError> {
+/// A value taken out of Python, before it is lent to [`observe::fill`].
+enum Owned {
+    Str(String),
+    Double(f64),
+    Int(i32),
+    StrList(Vec<String>),
+}
+
+impl Owned {
+    fn reading(&self) -> Reading<'_> {
+        match self {
+            Owned::Str(s) => Reading::Str(s),
+            Owned::Double(x) => Reading::Double(*x),
+            Owned::Int(i) => Reading::Int(*i),
+            Owned::StrList(l) => Reading::StrList(l.clone()),
+        }
+    }
+}
+
+/// A Python value as the type `spec` says it is.
+fn owned(v: &Bound<'_, PyAny>, spec: &Var, what: &str) -> Result<Owned, SimError> {
     let bad = |e: PyErr| {
         garbled(
             what,
@@ -334,10 +421,10 @@ fn reading(v: &Bound<'_, PyAny>, spec: &Var, what: &str) -> Result<Reading, SimE
         )
     };
     Ok(match spec.kind {
-        ValueKind::Str => Reading::Str(v.extract().map_err(bad)?),
-        ValueKind::Double => Reading::Double(v.extract().map_err(bad)?),
-        ValueKind::Int => Reading::Int(v.extract().map_err(bad)?),
-        ValueKind::StrList => Reading::StrList(v.extract().map_err(bad)?),
+        ValueKind::Str => Owned::Str(v.extract().map_err(bad)?),
+        ValueKind::Double => Owned::Double(v.extract().map_err(bad)?),
+        ValueKind::Int => Owned::Int(v.extract().map_err(bad)?),
+        ValueKind::StrList => Owned::StrList(v.extract().map_err(bad)?),
     })
 }
 
@@ -351,23 +438,17 @@ fn read_vars<T>(
     set: fn(&mut T, u8, Reading) -> Result<(), SimError>,
 ) -> Result<(), SimError> {
     let what = "subscription values";
-    let mut readings = Vec::with_capacity(specs.len());
+    let mut values = Vec::with_capacity(specs.len());
     for (k, v) in vars.iter() {
         let var: u8 = k.extract().map_err(|e| garbled(what, e))?;
         let spec = specs
             .iter()
             .find(|s| s.id == var)
             .ok_or_else(|| garbled(what, format!("{object}: variable 0x{var:02x}")))?;
-        readings.push((var, Ok(reading(&v, spec, what)?)));
+        values.push((var, owned(&v, spec, what)?));
     }
-    observe::fill(target, object, readings, specs, set)
-}
-
-fn taxi_from(id: String, vars: &Bound<'_, PyDict>, specs: &[Var]) -> Result<TaxiObs, SimError> {
-    let object = format!("taxi {id}");
-    let mut t = observe::unread_taxi(id);
-    read_vars(&mut t, &object, vars, specs, observe::set_taxi_var)?;
-    Ok(t)
+    let readings = values.iter().map(|(var, v)| Ok((*var, Ok(v.reading()))));
+    observe::fill(target, || object.to_string(), readings, specs, set)
 }
 
 fn person_from(id: String, vars: &Bound<'_, PyDict>) -> Result<PersonObs, SimError> {
@@ -406,6 +487,22 @@ impl Simulation for LibsumoSimulation {
 
     fn observation(&self) -> &Observation {
         &self.obs
+    }
+
+    fn read_taxis(&mut self, ids: &[&str]) -> Result<Vec<TaxiObs>, SimError> {
+        Python::with_gil(|py| {
+            let m = self.libsumo.bind(py).clone();
+            let mut out = Vec::with_capacity(ids.len());
+            for id in ids {
+                let k = self
+                    .roster
+                    .slot(id)
+                    .ok_or_else(|| garbled("read_taxis", format!("taxi {id:?} is not observed")))?;
+                self.read_full(&m, k)?;
+                out.push(self.obs.taxis[k].clone());
+            }
+            Ok(out)
+        })
     }
 
     fn apply(&mut self, actions: &[Action]) -> Result<Vec<Result<(), SimError>>, SimError> {

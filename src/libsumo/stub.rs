@@ -5,7 +5,7 @@ use std::convert::Infallible;
 
 use super::error::LibsumoError;
 use crate::backend::{
-    Action, EdgeStats, Observation, ObserveOptions, SimError, Simulation, SumoConfig,
+    Action, EdgeStats, Observation, ObserveOptions, SimError, Simulation, SumoConfig, TaxiObs,
 };
 
 /// Stands in for the libsumo simulation; it cannot be made.
@@ -26,6 +26,9 @@ impl Simulation for LibsumoSimulation {
         match self.never {}
     }
     fn observation(&self) -> &Observation {
+        match self.never {}
+    }
+    fn read_taxis(&mut self, _: &[&str]) -> Result<Vec<TaxiObs>, SimError> {
         match self.never {}
     }
     fn apply(&mut self, _: &[Action]) -> Result<Vec<Result<(), SimError>>, SimError> {

@@ -36,6 +36,13 @@ pub(crate) enum Expect {
     },
     /// The step reply: subscription results.
     Step,
+    /// The step reply, its framing checked and its bytes kept undecoded.
+    RawStep,
+    /// A get reply whose value bytes are kept undecoded.
+    RawGet {
+        cmd: u8,
+        var: u8,
+    },
     Version,
     /// A subscribe reply: the current values of the new subscription.
     Subscribe {
@@ -49,8 +56,9 @@ impl Expect {
             Expect::Status { cmd, .. }
             | Expect::Get { cmd, .. }
             | Expect::GetStops { cmd, .. }
+            | Expect::RawGet { cmd, .. }
             | Expect::Subscribe { cmd } => cmd,
-            Expect::Step => CMD_SIMSTEP,
+            Expect::Step | Expect::RawStep => CMD_SIMSTEP,
             Expect::Version => CMD_GETVERSION,
         }
     }
@@ -67,10 +75,10 @@ impl Expect {
         match self {
             Expect::Status { cmd, var } if cmd >= 0xc0 => command_name(domain(cmd), "set", var),
             Expect::Status { cmd, .. } => format!("command 0x{cmd:02x}"),
-            Expect::Get { cmd, var } | Expect::GetStops { cmd, var } => {
-                command_name(domain(cmd), "get", var)
-            }
-            Expect::Step => "simulation step".into(),
+            Expect::Get { cmd, var }
+            | Expect::GetStops { cmd, var }
+            | Expect::RawGet { cmd, var } => command_name(domain(cmd), "get", var),
+            Expect::Step | Expect::RawStep => "simulation step".into(),
             Expect::Version => "getVersion".into(),
             Expect::Subscribe { cmd } => format!("{} subscribe", domain(cmd)),
         }
@@ -235,6 +243,26 @@ impl Batch {
         }
     }
 
+    /// [`Batch::step`], with the subscription results left as bytes for a
+    /// reader that copies nothing ([`wire::step_refs`]).
+    pub fn step_raw(&mut self, target_time: f64) -> Handle<RawStep> {
+        let h = self.step(target_time);
+        self.expects[h.index] = Expect::RawStep;
+        Handle::new(h.index)
+    }
+
+    /// [`Batch::get`], with the value left as bytes (type byte first).
+    pub fn get_raw(
+        &mut self,
+        cmd: u8,
+        var: u8,
+        object: &str,
+        param: Option<&Value>,
+    ) -> Handle<RawValue> {
+        wire::put_get(&mut self.buf, cmd, var, object, param);
+        self.push(Expect::RawGet { cmd, var })
+    }
+
     pub fn close(&mut self) -> Handle<()> {
         wire::put_close(&mut self.buf);
         self.push(Expect::Status {
@@ -292,6 +320,8 @@ pub enum Reply {
     Step(Vec<SubscriptionResult>),
     Version(Version),
     Subscribed(Option<SubscriptionResult>),
+    /// Bytes kept undecoded ([`Batch::step_raw`], [`Batch::get_raw`]).
+    Raw(Vec<u8>),
     Failed(Status),
     /// Already taken by [`Replies::take`].
     Taken,
@@ -324,6 +354,49 @@ impl FromReply for Vec<SubscriptionResult> {
         match reply {
             Reply::Step(s) => Ok(s),
             other => Err(format!("a step reply, got {other:?}")),
+        }
+    }
+}
+
+/// A step reply's payload, undecoded: read it with [`wire::step_refs`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RawStep(pub Vec<u8>);
+
+/// A get reply's value, undecoded (type byte first).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RawValue(pub Vec<u8>);
+
+impl RawValue {
+    /// The value as a string list, in place.
+    pub fn str_list(&self) -> Result<wire::StrListRef<'_>, TraciError> {
+        let (t, rest) = self
+            .0
+            .split_first()
+            .ok_or_else(|| TraciError::protocol("a string list", "no value"))?;
+        if *t != TYPE_STRINGLIST {
+            return Err(TraciError::protocol(
+                "a string list",
+                format!("a value of type 0x{t:02x}"),
+            ));
+        }
+        wire::StrListRef::parse(rest).map_err(|e| TraciError::wire("a string list", e))
+    }
+}
+
+impl FromReply for RawStep {
+    fn from_reply(reply: Reply) -> Result<Self, String> {
+        match reply {
+            Reply::Raw(b) => Ok(RawStep(b)),
+            other => Err(format!("a step reply, got {other:?}")),
+        }
+    }
+}
+
+impl FromReply for RawValue {
+    fn from_reply(reply: Reply) -> Result<Self, String> {
+        match reply {
+            Reply::Raw(b) => Ok(RawValue(b)),
+            other => Err(format!("a value, got {other:?}")),
         }
     }
 }
@@ -411,7 +484,10 @@ pub(crate) fn decode_replies(body: &[u8], batch: &Batch) -> Result<Replies, Trac
             // request ids, so a peek tells.
             if matches!(
                 e,
-                Expect::Subscribe { .. } | Expect::Get { .. } | Expect::GetStops { .. }
+                Expect::Subscribe { .. }
+                    | Expect::Get { .. }
+                    | Expect::GetStops { .. }
+                    | Expect::RawGet { .. }
             ) {
                 let mut peek = r.clone();
                 if let Ok(next) = peek.command() {
@@ -430,6 +506,22 @@ pub(crate) fn decode_replies(body: &[u8], batch: &Batch) -> Result<Replies, Trac
             ),
             Expect::Step => {
                 Reply::Step(wire::read_step(&mut r).map_err(|err| TraciError::wire(&what, err))?)
+            }
+            Expect::RawStep => {
+                let start = r.position();
+                wire::skip_step(&mut r).map_err(|err| TraciError::wire(&what, err))?;
+                Reply::Raw(r.since(start).to_vec())
+            }
+            Expect::RawGet { cmd, var } => {
+                let (response, got, value) =
+                    wire::read_get_raw(&mut r).map_err(|err| TraciError::wire(&what, err))?;
+                if response != cmd.wrapping_add(RESPONSE_OFFSET) || got != var {
+                    return Err(TraciError::protocol(
+                        format!("reply to {what}"),
+                        format!("got response 0x{response:02x} variable 0x{got:02x}"),
+                    ));
+                }
+                Reply::Raw(value.to_vec())
             }
             Expect::Get { cmd, var } | Expect::GetStops { cmd, var } => {
                 let g = if matches!(e, Expect::GetStops { .. }) {

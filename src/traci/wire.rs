@@ -410,6 +410,59 @@ impl<'a> Reader<'a> {
         })
     }
 
+    /// An untyped string, borrowed from the input.
+    pub fn str_ref(&mut self) -> Result<&'a str, WireError> {
+        let n = self.count()?;
+        let at = self.pos;
+        let bytes = self.bytes(n)?;
+        std::str::from_utf8(bytes).map_err(|_| WireError::Malformed {
+            offset: at,
+            what: "string is not UTF-8".into(),
+        })
+    }
+
+    /// An untyped string list, checked and left in place.
+    pub fn str_list_ref(&mut self) -> Result<StrListRef<'a>, WireError> {
+        let n = self.count()?;
+        let start = self.pos;
+        for _ in 0..n {
+            self.str_ref()?;
+        }
+        Ok(StrListRef {
+            n,
+            bytes: &self.buf[start..self.pos],
+        })
+    }
+
+    /// Any typed value, borrowed where it is a string or a string list.
+    pub fn value_ref(&mut self) -> Result<ValueRef<'a>, WireError> {
+        let mut peek = self.clone();
+        Ok(match peek.u8()? {
+            TYPE_INTEGER => {
+                *self = peek;
+                ValueRef::Int(self.i32()?)
+            }
+            TYPE_DOUBLE => {
+                *self = peek;
+                ValueRef::Double(self.f64()?)
+            }
+            TYPE_STRING => {
+                *self = peek;
+                ValueRef::Str(self.str_ref()?)
+            }
+            TYPE_STRINGLIST => {
+                *self = peek;
+                ValueRef::StrList(self.str_list_ref()?)
+            }
+            _ => ValueRef::Other(self.value()?),
+        })
+    }
+
+    /// The bytes from `start` (an earlier [`Reader::position`]) to here.
+    pub fn since(&self, start: usize) -> &'a [u8] {
+        &self.buf[start.min(self.pos)..self.pos]
+    }
+
     pub fn string_list(&mut self) -> Result<Vec<String>, WireError> {
         let n = self.count()?;
         // Each string takes at least 4 bytes: never trust a count for capacity.
@@ -781,6 +834,156 @@ pub fn read_subscription(r: &mut Reader<'_>) -> Result<SubscriptionResult, WireE
         })
     };
     parse(&mut p).map_err(|e| inside(e, at))
+}
+
+// ------------------------------------------------------ borrowed, no copies
+
+/// A string list left in the reply's bytes, already checked: its items are read
+/// without allocating.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StrListRef<'a> {
+    n: usize,
+    bytes: &'a [u8],
+}
+
+impl<'a> StrListRef<'a> {
+    /// Checks `bytes` as an untyped string list (`i32` count, then the strings).
+    pub fn parse(bytes: &'a [u8]) -> Result<StrListRef<'a>, WireError> {
+        let mut r = Reader::new(bytes);
+        let l = r.str_list_ref()?;
+        if !r.is_empty() {
+            return Err(r.malformed(format!("{} bytes after a string list", r.remaining())));
+        }
+        Ok(l)
+    }
+
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = &'a str> + 'a {
+        let mut r = Reader::new(self.bytes);
+        // Checked when made: every read succeeds.
+        (0..self.n).map_while(move |_| r.str_ref().ok())
+    }
+
+    pub fn to_vec(&self) -> Vec<String> {
+        self.iter().map(str::to_string).collect()
+    }
+}
+
+/// A typed value seen in place: strings and string lists are borrowed, other
+/// types decoded as [`Value`]s.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ValueRef<'a> {
+    Int(i32),
+    Double(f64),
+    Str(&'a str),
+    StrList(StrListRef<'a>),
+    Other(Value),
+}
+
+/// One variable of a subscription result in place: its value, or SUMO's error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VarRef<'a> {
+    pub var: u8,
+    pub value: Result<ValueRef<'a>, &'a str>,
+}
+
+/// One subscription result seen in place (a step reply read without copying).
+#[derive(Debug, Clone)]
+pub struct SubscriptionRef<'a> {
+    /// The subscribe command + 0x10.
+    pub response: u8,
+    pub object: &'a str,
+    /// For a context subscription, its domain; its objects are not read here.
+    pub context: Option<u8>,
+    n: usize,
+    vars: Reader<'a>,
+}
+
+impl<'a> SubscriptionRef<'a> {
+    /// A variable subscription's variables, in SUMO's order.
+    pub fn vars(&self) -> impl Iterator<Item = Result<VarRef<'a>, WireError>> + 'a {
+        let mut p = self.vars.clone();
+        let n = if self.context.is_some() { 0 } else { self.n };
+        (0..n).map(move |_| {
+            let var = p.u8()?;
+            let status = p.u8()?;
+            let value = if status == RTYPE_OK {
+                Ok(p.value_ref()?)
+            } else {
+                p.expect_type(TYPE_STRING, "string")?;
+                Err(p.str_ref()?)
+            };
+            Ok(VarRef { var, value })
+        })
+    }
+}
+
+/// Reads one subscription result command in place.
+pub fn read_subscription_ref<'a>(r: &mut Reader<'a>) -> Result<SubscriptionRef<'a>, WireError> {
+    let at = r.position();
+    let cmd = r.command()?;
+    let mut p = Reader::new(cmd.payload);
+    let parse = |p: &mut Reader<'a>| -> Result<SubscriptionRef<'a>, WireError> {
+        let object = p.str_ref()?;
+        let context = match cmd.id {
+            0xe0..=0xef => None,
+            0x90..=0x9f => Some(p.u8()?),
+            other => {
+                return Err(WireError::Malformed {
+                    offset: 0,
+                    what: format!("0x{other:02x} is not a subscription response"),
+                })
+            }
+        };
+        let n = p.u8()? as usize;
+        Ok(SubscriptionRef {
+            response: cmd.id,
+            object,
+            context,
+            n,
+            vars: p.clone(),
+        })
+    };
+    parse(&mut p).map_err(|e| inside(e, at))
+}
+
+/// The subscription results of a step payload (as [`read_step`] reads it), in
+/// place. The framing of every result was checked when the reply was taken raw;
+/// each result's contents are checked as it is read.
+pub fn step_refs(
+    payload: &[u8],
+) -> Result<impl Iterator<Item = Result<SubscriptionRef<'_>, WireError>> + '_, WireError> {
+    let mut r = Reader::new(payload);
+    let n = r.count()?;
+    Ok((0..n).map(move |_| read_subscription_ref(&mut r)))
+}
+
+/// Skips a step payload (`i32` count, then that many commands) without decoding
+/// the results.
+pub fn skip_step(r: &mut Reader<'_>) -> Result<(), WireError> {
+    let n = r.count()?;
+    for _ in 0..n {
+        r.command()?;
+    }
+    Ok(())
+}
+
+/// Reads a get reply command (after its status) and returns its response id,
+/// variable and the value's bytes (type byte included), left undecoded.
+pub fn read_get_raw<'a>(r: &mut Reader<'a>) -> Result<(u8, u8, &'a [u8]), WireError> {
+    let at = r.position();
+    let cmd = r.command()?;
+    let mut p = Reader::new(cmd.payload);
+    let var = p.u8().map_err(|e| inside(e, at))?;
+    p.str_ref().map_err(|e| inside(e, at))?;
+    Ok((cmd.id, var, &cmd.payload[p.position()..]))
 }
 
 /// Reads the step payload (after its status): `i32` count, then the subscription
