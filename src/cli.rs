@@ -116,6 +116,14 @@ pub struct RunArgs {
     /// Print the summary as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also write SUMO's FCD output (`fcd.xml`: every vehicle every step, with each
+    /// taxi's state); large (about 16 MB for 80 taxis over 240 s).
+    #[arg(long)]
+    pub fcd: bool,
+    /// Watch the run in sumo-gui, taxis coloured by state (`gui-settings.xml`); the
+    /// same seed gives the same events as without it (needs a display).
+    #[arg(long)]
+    pub gui: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -239,6 +247,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         timeout: a.timeout,
         backend: a.backend,
         progress: !a.quiet,
+        fcd: a.fcd,
+        gui: a.gui,
         ..RunRequest::new(a.sumocfg.clone())
     };
     let cfg = req.resolve()?;
@@ -577,7 +587,8 @@ fn sweep_and_tabulate(
     );
     let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
     let (rows, outcome) = req.execute(plan, exe)?;
-    let (files, shown) = req.write_tables(tables, plan, &rows)?;
+    let (mut files, shown) = req.write_tables(tables, plan, &rows)?;
+    files.insert(0, req.write_report(tables, plan, &rows, &outcome)?);
     out(&format!("{shown}\n"))?;
     out(&outcome.report(&req.dir, &files))?;
     if !outcome.failed.is_empty() {
@@ -650,9 +661,12 @@ fn collect_cmd(dir: &Path) -> Result<()> {
     let (req, plan) = got.manifest.tabulation(&dir, &got.specs);
     let exe = std::env::current_exe().context("cannot find this program")?;
     // Table-only: runs nothing, reads back the finished runs.
-    let (rows, _) = req.execute(&plan, exe)?;
+    let (rows, outcome) = req.execute(&plan, exe)?;
     sweep::collect::write_index(&dir, &got.records)?;
-    let (files, shown) = req.write_tables(got.manifest.kind.into(), &plan, &rows)?;
+    let kind = got.manifest.kind.into();
+    let (mut files, shown) = req.write_tables(kind, &plan, &rows)?;
+    // The same page as a local sweep's: made from the same result files.
+    files.insert(0, req.write_report(kind, &plan, &rows, &outcome)?);
     out(&format!("{shown}\n{}", got.report(&dir, &files)))?;
     if got.missing.is_empty() {
         return Ok(());

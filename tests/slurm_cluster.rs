@@ -200,6 +200,7 @@ fn a_sweep_run_by_slurm_gives_the_tables_of_a_local_sweep() {
     let out = ok(run(bin().arg("sweep").arg("--collect").arg(&dir)));
     assert!(out.contains("collected 8 of 8 runs"), "{out}");
     for f in [
+        "report.html",
         "table.md",
         "table.csv",
         "alloc_mean_vs_fleet.svg",

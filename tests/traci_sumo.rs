@@ -57,7 +57,7 @@ fn handshake_then_100_steps_observes_taxis_but_not_cars() {
             for t in &obs.taxis {
                 assert_eq!(t.state, TaxiState::Empty);
                 assert!(!t.road.is_empty());
-                assert!(t.lane_pos >= 0.0 && t.distance >= 0.0);
+                assert!(t.lane_pos >= 0.0 && t.speed >= 0.0 && t.distance >= 0.0);
                 assert_eq!(
                     t.read,
                     Readings::All,
@@ -292,7 +292,10 @@ fn as_needed_reads_idle_taxis_every_step_and_busy_ones_when_they_change() {
                 }
             }
             if t.read != Readings::StateOnly {
-                assert_eq!((&t.road, t.route_index), (&f.road, f.route_index));
+                assert_eq!(
+                    (&t.road, t.route_index, t.speed),
+                    (&f.road, f.route_index, f.speed)
+                );
             }
             if t.read == Readings::All {
                 assert_eq!((t.lane_pos, t.distance), (f.lane_pos, f.distance));

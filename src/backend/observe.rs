@@ -6,10 +6,11 @@
 //!
 //! Under [`Detail::AsNeeded`] (what the co-simulation uses) SUMO is asked for
 //! little: SUMO's cost per subscribed variable and taxi dominates a run
-//! (docs/BENCHMARKS.md), so only an idle taxi is subscribed, to its road and route
-//! index (what en-route matching and the path-ending check read every step); a
-//! busy taxi is not subscribed at all, its state coming from the fleet lists. A
-//! taxi is read in full (also lane position and odometer) in the step its state
+//! (docs/BENCHMARKS.md), so only an idle taxi is subscribed, to its road, route
+//! index and speed (what en-route matching, the path-ending check and the idle
+//! sampler read every step); a busy taxi is not subscribed at all, its state
+//! coming from the fleet lists. A taxi is read in full (also lane position and
+//! odometer) in the step its state
 //! changes, it begins or ends a teleport, or it is first seen, and whenever the
 //! controller asks ([`crate::backend::Simulation::read_taxis`]).
 
@@ -22,11 +23,12 @@ use super::SimError;
 /// How much of every taxi is read each step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Detail {
-    /// Every taxi's road, lane position, route index and odometer, every step
-    /// (four subscribed variables per taxi).
+    /// Every taxi's road, lane position, route index, speed and odometer, every
+    /// step (five subscribed variables per taxi).
     #[default]
     EveryStep,
-    /// Idle taxis' road and route index every step; the rest as the module says.
+    /// Idle taxis' road, route index and speed every step; the rest as the
+    /// module says.
     AsNeeded,
 }
 
@@ -125,15 +127,17 @@ pub const SIM_VARS: [Var; 7] = [
 ];
 
 /// Every variable of a taxi, in the order a full read asks for them.
-pub const TAXI_VARS: [Var; 4] = [
+pub const TAXI_VARS: [Var; 5] = [
     var(VAR_ROAD_ID, ValueKind::Str, "road"),
     var(VAR_LANEPOSITION, ValueKind::Double, "lane position"),
     var(VAR_ROUTE_INDEX, ValueKind::Int, "route index"),
+    var(VAR_SPEED, ValueKind::Double, "speed"),
     var(VAR_DISTANCE, ValueKind::Double, "distance driven"),
 ];
 
-/// Where a taxi is: an idle taxi's subscription under [`Detail::AsNeeded`].
-const TAXI_WHERE_VARS: [Var; 2] = [TAXI_VARS[0], TAXI_VARS[2]];
+/// Where a taxi is and how fast: an idle taxi's subscription under
+/// [`Detail::AsNeeded`].
+const TAXI_WHERE_VARS: [Var; 3] = [TAXI_VARS[0], TAXI_VARS[2], TAXI_VARS[3]];
 
 /// Every person's, with [`ObserveOptions::persons`].
 pub const PERSON_VARS: [Var; 3] = [
@@ -209,6 +213,7 @@ pub fn unread_taxi(id: String) -> TaxiObs {
         road: String::new(),
         lane_pos: 0.0,
         route_index: -1,
+        speed: 0.0,
         distance: 0.0,
     }
 }
@@ -224,6 +229,7 @@ pub fn set_taxi_var(t: &mut TaxiObs, var: u8, r: Reading) -> Result<(), SimError
         }
         (VAR_LANEPOSITION, Reading::Double(x)) => t.lane_pos = x,
         (VAR_ROUTE_INDEX, Reading::Int(i)) => t.route_index = i,
+        (VAR_SPEED, Reading::Double(x)) => t.speed = x,
         (VAR_DISTANCE, Reading::Double(x)) => t.distance = x,
         (var, r) => return Err(unexpected("taxi subscription values", var, &r)),
     }
@@ -476,6 +482,7 @@ mod tests {
             (VAR_ROAD_ID, Ok(Reading::Str("A0A1"))),
             (VAR_LANEPOSITION, Ok(Reading::Double(12.5))),
             (VAR_ROUTE_INDEX, Ok(Reading::Int(2))),
+            (VAR_SPEED, Ok(Reading::Double(3.0))),
             (VAR_DISTANCE, Ok(Reading::Double(99.0))),
         ]
     }
@@ -492,6 +499,7 @@ mod tests {
             (t.road.as_str(), t.lane_pos, t.route_index, t.distance),
             ("A0A1", 12.5, 2, 99.0)
         );
+        assert_eq!(t.speed, 3.0);
         let where_only = taxi_readings().into_iter().filter(|(v, _)| {
             Detail::AsNeeded
                 .subscribed_vars()

@@ -5,8 +5,8 @@
 //! with the last route set (or one the test gave).
 //!
 //! [`ScriptedSimulation::reading_as_needed`] makes it observe as the SUMO backends
-//! do under [`crate::backend::Detail::AsNeeded`]: a step gives an idle taxi's road
-//! and route index only, a busy taxi's state only (the fields it does not read
+//! do under [`crate::backend::Detail::AsNeeded`]: a step gives an idle taxi's road,
+//! route index and speed only, a busy taxi's state only (the fields it does not read
 //! are poisoned, so a controller that used them would go wrong), and
 //! `read_taxis` gives the script's full values.
 
@@ -88,6 +88,7 @@ fn leave_out(t: &mut TaxiObs, changed: bool) {
         t.read = Readings::StateOnly;
         t.road = "(not read)".into();
         t.route_index = i32::MIN;
+        t.speed = f64::NAN;
     }
 }
 

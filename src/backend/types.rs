@@ -61,8 +61,9 @@ pub enum Readings {
     /// Only its state (from SUMO's fleet lists); the other fields hold the values
     /// last read.
     StateOnly,
-    /// Also where it is: its road and route index (what an idle taxi's
-    /// subscription gives); lane position and odometer are the values last read.
+    /// Also where it is and how fast: its road, route index and speed (what an
+    /// idle taxi's subscription gives); lane position and odometer are the values
+    /// last read.
     Where,
     /// Every field.
     #[default]
@@ -82,6 +83,8 @@ pub struct TaxiObs {
     pub lane_pos: f64,
     /// Index of its current edge in its route (on a junction, the incoming edge).
     pub route_index: i32,
+    /// m/s.
+    pub speed: f64,
     /// Metres driven since departure (SUMO's `getDistance`).
     pub distance: f64,
 }

@@ -37,6 +37,10 @@ pub struct RunRequest {
     pub timeout: Option<f64>,
     pub backend: Backend,
     pub progress: bool,
+    /// Write SUMO's FCD output (`--fcd`).
+    pub fcd: bool,
+    /// Watch the run in sumo-gui (`--gui`).
+    pub gui: bool,
 }
 
 impl RunRequest {
@@ -60,6 +64,8 @@ impl RunRequest {
             timeout: None,
             backend: Backend::Traci,
             progress: false,
+            fcd: false,
+            gui: false,
         }
     }
 
@@ -131,6 +137,8 @@ impl RunRequest {
             progress: self.progress,
             read_timeout: Duration::from_secs_f64(timeout),
             backend: self.backend,
+            fcd: self.fcd,
+            gui: self.gui,
         })
     }
 }

@@ -234,6 +234,7 @@ impl LibsumoSimulation {
                 VAR_ROAD_ID => "getRoadID",
                 VAR_LANEPOSITION => "getLanePosition",
                 VAR_ROUTE_INDEX => "getRouteIndex",
+                VAR_SPEED => "getSpeed",
                 _ => "getDistance",
             };
             let v = match call(m, "vehicle", getter, (&id,)) {

@@ -9,12 +9,16 @@ use std::path::{Path, PathBuf};
 use crate::events::{csv_row, Event, EVENTS_HEADER};
 use crate::metrics::Summary;
 
+pub mod gui;
 pub mod offline;
 
 pub const EVENTS_FILE: &str = "events.csv";
 pub const SUMMARY_JSON: &str = "summary.json";
 pub const SUMMARY_CSV: &str = "summary.csv";
 pub const TRIPINFO_FILE: &str = "tripinfo.xml";
+pub const DRIVERS_FILE: &str = "drivers.csv";
+pub const REPORT_FILE: &str = "report.html";
+pub const FCD_FILE: &str = "fcd.xml";
 
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
@@ -26,7 +30,8 @@ pub enum OutputError {
     },
 }
 
-fn write(path: &Path, text: &str) -> Result<(), OutputError> {
+/// Writes `text` to `path`, naming the file in the error.
+pub fn write(path: &Path, text: &str) -> Result<(), OutputError> {
     fs::write(path, text).map_err(|source| OutputError::Write {
         path: path.to_path_buf(),
         source,
@@ -68,6 +73,17 @@ pub fn summary_csv(summary: &Summary) -> String {
                 }
             }
             serde_json::Value::Null => out.push((prefix.to_string(), String::new())),
+            // Lists (the hotspot edges) as one space-separated cell.
+            serde_json::Value::Array(items) => {
+                let words: Vec<String> = items
+                    .iter()
+                    .map(|x| x.as_str().map_or_else(|| x.to_string(), str::to_string))
+                    .collect();
+                out.push((
+                    prefix.to_string(),
+                    crate::demand::csv_field(&words.join(" ")).into_owned(),
+                ))
+            }
             serde_json::Value::String(s) => {
                 out.push((prefix.to_string(), crate::demand::csv_field(s).into_owned()))
             }

@@ -129,8 +129,8 @@ struct AfterStep {
     occupied: Handle<RawValue>,
 }
 
-/// The four gets of a full read of one taxi, in [`TAXI_VARS`] order.
-type FullRead = [Handle<Value>; 4];
+/// The gets of a full read of one taxi, in [`TAXI_VARS`] order.
+type FullRead = [Handle<Value>; TAXI_VARS.len()];
 
 fn queue_full_read(b: &mut Batch, id: &str) -> FullRead {
     TAXI_VARS.map(|v| b.get(CMD_GET_VEHICLE_VARIABLE, v.id, id, None))
@@ -582,6 +582,7 @@ mod tests {
         vec![
             (VAR_ROAD_ID, Ok(Value::Str("A0A1".into()))),
             (VAR_ROUTE_INDEX, Ok(Value::Int(3))),
+            (VAR_SPEED, Ok(Value::Double(2.5))),
         ]
     }
 
