@@ -9,8 +9,8 @@ use std::time::Duration;
 
 use cpu_time::CpuTime;
 use criterion::{criterion_group, criterion_main, Criterion};
-use wgc_sumo::backend::observe::set_fleet_states;
-use wgc_sumo::backend::{Observation, TaxiObs, TaxiState};
+use wgc_sumo::backend::observe::{Detail, Roster};
+use wgc_sumo::backend::{Observation, Readings, TaxiObs, TaxiState};
 use wgc_sumo::cosim::book::Book;
 use wgc_sumo::cosim::idle::IdleSampler;
 use wgc_sumo::events::EventLog;
@@ -23,15 +23,20 @@ fn bench(c: &mut Criterion<CpuTime>) {
     let ne = net.num_edges() as u32;
     let mut book = Book::new(&[]);
     let mut obs = Observation::default();
+    // The roster maps ids to slots, as the backends keep it.
+    let mut roster = Roster::new(Detail::AsNeeded);
+    let mut slots = Vec::new();
     for i in 0..TAXIS {
         let id = format!("taxi{i}");
         let k = book.taxi_or_add(&id);
         let t = &mut book[k];
         t.state = Some(TaxiState::Empty);
         t.road = Some(EdgeIdx(i as u32 % ne));
+        roster.add(&mut slots, id.clone());
         obs.taxis.push(TaxiObs {
             id,
             state: TaxiState::Empty,
+            read: Readings::Where,
             road: net.edges()[i % ne as usize].id.clone(),
             lane_pos: 10.0,
             route_index: 0,
@@ -59,7 +64,13 @@ fn bench(c: &mut Criterion<CpuTime>) {
     });
     let mut taxis = obs.taxis.clone();
     g.bench_function("peer_fleet_states", |b| {
-        b.iter(|| set_fleet_states(&mut taxis, &pickup, &occupied))
+        b.iter(|| {
+            roster.set_states(
+                &mut taxis,
+                pickup.iter().map(String::as_str),
+                occupied.iter().map(String::as_str),
+            )
+        })
     });
     g.finish();
 }

@@ -82,6 +82,16 @@ impl<'a> Controller<'a> {
     pub fn step<S: Simulation>(&mut self, sim: &mut S) -> Result<f64, RunError> {
         let obs = sim.step()?;
         let now = obs.time;
+        // A drop-off's event carries the odometer of now.
+        let ids: Vec<String> = super::observe::dropoffs_to_read(&self.book, obs)
+            .into_iter()
+            .map(String::from)
+            .collect();
+        if !ids.is_empty() {
+            let refs: Vec<&str> = ids.iter().map(String::as_str).collect();
+            sim.read_taxis(&refs)?;
+        }
+        let obs = sim.observation();
         // A learning belief counts every request as it appears.
         if let Some(b) = &mut self.belief {
             for p in &obs.departed_persons {
@@ -112,6 +122,9 @@ impl<'a> Controller<'a> {
             b.refresh(now);
         }
         if let Mode::Cruise(_) = self.mode {
+            // Who may be matched: their lane position and odometer of now.
+            let candidates = super::matching::candidates(&self.book);
+            self.read_fully(sim, now, candidates)?;
             super::matching::match_waiting(
                 &mut self.book,
                 self.net,
@@ -144,6 +157,11 @@ impl<'a> Controller<'a> {
         if !seen || !strategy.wants_snapshot(now) {
             return Ok(());
         }
+        let all: Vec<TaxiIdx> = self.book.taxi_indices().collect();
+        self.read_fully(sim, now, all)?;
+        let Mode::Cruise(strategy) = &mut self.mode else {
+            return Ok(());
+        };
         let stats = sim.edge_stats(&self.edge_ids)?;
         super::estimate::travel_times(self.net, &stats, &mut self.travel_time);
         let snap = super::estimate::snapshot(
@@ -171,6 +189,16 @@ impl<'a> Controller<'a> {
             )?;
         }
         Ok(())
+    }
+
+    /// Reads `taxis` in full where this step did not ([`super::observe::read_fully`]).
+    pub fn read_fully<S: Simulation>(
+        &mut self,
+        sim: &mut S,
+        now: f64,
+        taxis: impl IntoIterator<Item = TaxiIdx>,
+    ) -> Result<(), RunError> {
+        super::observe::read_fully(&mut self.book, self.net, sim, now, &mut self.log, taxis)
     }
 
     /// Step 6: paths for the idle taxis that ask.

@@ -13,7 +13,7 @@ use super::idle::IdleSampler;
 use super::sumocfg::{Merged, RunSettings, SumoCfg};
 use super::RunError;
 use crate::backend::{Backend, SimError, Simulation};
-use crate::backend::{ObserveOptions, ReservationFilter, SocketOptions, SumoConfig};
+use crate::backend::{Detail, ObserveOptions, ReservationFilter, SocketOptions, SumoConfig};
 use crate::background;
 use crate::calibration;
 use crate::demand::{
@@ -92,6 +92,41 @@ pub struct RunReport {
     /// How the TraCI client reached SUMO's port (docs/security.md); `None` for
     /// libsumo, which has no socket.
     pub sumo_socket: Option<crate::traci::Reach>,
+    /// CPU seconds of this process and of its finished children (over TraCI, the
+    /// SUMO it ran), where the system tells (Linux).
+    pub cpu: Option<CpuUse>,
+    /// The backend the run used: under libsumo SUMO's CPU is this process's.
+    pub backend: Backend,
+}
+
+/// CPU seconds, user and system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CpuUse {
+    /// This process.
+    pub own: f64,
+    /// Its children that have ended (SUMO, under TraCI).
+    pub children: f64,
+}
+
+impl CpuUse {
+    /// This process's CPU use so far, from `/proc/self/stat` (Linux; `None`
+    /// elsewhere).
+    pub fn now() -> Option<CpuUse> {
+        let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+        // After the parenthesised name: utime, stime, cutime, cstime are fields
+        // 14 to 17, in clock ticks of 1/100 s (USER_HZ).
+        let rest = stat.get(stat.rfind(')')? + 2..)?;
+        let f: Vec<f64> = rest
+            .split(' ')
+            .skip(11)
+            .take(4)
+            .map(|x| x.parse().ok())
+            .collect::<Option<_>>()?;
+        (f.len() == 4).then(|| CpuUse {
+            own: (f[0] + f[1]) / 100.0,
+            children: (f[2] + f[3]) / 100.0,
+        })
+    }
 }
 
 pub const EVENTS_FILE: &str = "events.csv";
@@ -394,7 +429,8 @@ pub fn run_on<S: Simulation>(
             Some(ReservationFilter::WAITING)
         },
         persons: false,
-        route_and_speed: true,
+        // Ask SUMO only for what each taxi's state needs (backend::observe).
+        detail: Detail::AsNeeded,
     };
     let log = EventLog::create(&files.events)?;
     let fleet: Vec<&str> = plan.fleet.iter().map(|t| t.id.as_str()).collect();
@@ -503,6 +539,10 @@ fn simulate<S: Simulation>(
     // Close the taxis' odometers at the time reached, then let SUMO write tripinfo.
     let reached = sim.time();
     let ended: Result<(), RunError> = (|| {
+        if outcome.is_ok() {
+            let all: Vec<_> = ctl.book.taxi_indices().collect();
+            ctl.read_fully(&mut sim, reached, all)?;
+        }
         sampler.finish(reached, &ctl.book, ctl.net, &mut ctl.log)?;
         // Taxis that never entered (a departure after the end) have no odometer.
         for (_, t) in ctl.book.taxis().filter(|(_, t)| t.state.is_some()) {
@@ -614,6 +654,8 @@ fn simulate<S: Simulation>(
         wall_seconds: started.elapsed().as_secs_f64(),
         strategy_cost,
         sumo_socket: None,
+        cpu: CpuUse::now(),
+        backend: cfg.backend,
     })
 }
 
