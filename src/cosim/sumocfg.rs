@@ -214,7 +214,7 @@ impl SumoCfg {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut reader = Reader::from_str(&text);
+        let mut reader = Reader::from_str(text);
         let mut stack: Vec<String> = Vec::new();
         let mut options = Vec::new();
         let mut root_seen = false;
