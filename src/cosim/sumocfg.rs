@@ -325,11 +325,14 @@ impl SumoCfg {
         }
         let route_files = files("route-files");
         let additional_files = files("additional-files");
-        // Route files are read and checked before SUMO starts (`inputs`).
-        for f in &additional_files {
-            if !f.exists() {
+        // Their contents are checked before SUMO starts (`inputs`).
+        for (kind, list) in [
+            ("route file", &route_files),
+            ("additional file", &additional_files),
+        ] {
+            if let Some(f) = list.iter().find(|f| !f.exists()) {
                 return Err(bad(format!(
-                    "it names {}, which does not exist",
+                    "{kind} {}: cannot open it: it does not exist",
                     f.display()
                 )));
             }

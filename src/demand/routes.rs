@@ -240,28 +240,12 @@ pub fn write_all(
     fleet: &[TaxiStart],
     requests: &[Request],
 ) -> Result<RouteFiles, DemandError> {
-    fs::create_dir_all(dir).map_err(|source| DemandError::Write {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    // The network is checked before anything is written.
     let abs_net = fs::canonicalize(net_path).map_err(|source| DemandError::Read {
         path: net_path.to_path_buf(),
         source,
     })?;
-    let files = RouteFiles {
-        taxis: dir.join(TAXIS_FILE),
-        persons: dir.join(PERSONS_FILE),
-        requests: dir.join(REQUESTS_FILE),
-        replay: dir.join(REPLAY_FILE),
-        gui_settings: dir.join(crate::output::gui::GUI_SETTINGS_FILE),
-    };
-    write(&files.taxis, &taxis_xml(net, scenario, fleet))?;
-    write(&files.persons, &persons_xml(net, requests))?;
-    write(&files.requests, &requests_csv(net, requests))?;
+    let files = write_demand_files(dir, net, scenario, fleet, requests)?;
     write(&files.replay, &replay_sumocfg(&abs_net, scenario))?;
-    write(
-        &files.gui_settings,
-        &crate::output::gui::gui_settings_xml(None),
-    )?;
     Ok(files)
 }
