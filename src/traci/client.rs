@@ -243,7 +243,22 @@ impl Client {
             closed: false,
             reach: Reach::Connected,
         };
-        let v = client.one(|b| b.get_version())?;
+        let v = match client.one(|b| b.get_version()) {
+            Ok(v) => v,
+            // SUMO may open its port before it has read its inputs: one that
+            // quits on a bad input then closes our connection unanswered.
+            Err(e) => {
+                if let Some(child) = client.child.as_mut() {
+                    if let Some(exit) = child.wait_exit(Duration::from_secs(1)) {
+                        return Err(TraciError::ExitedAtStart {
+                            exit,
+                            stderr_tail: child.stderr_tail(),
+                        });
+                    }
+                }
+                return Err(e);
+            }
+        };
         if v.api != TRACI_VERSION {
             return Err(TraciError::Version {
                 expected: TRACI_VERSION,
