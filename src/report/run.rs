@@ -76,8 +76,11 @@ fn fallbacks_table(json: &serde_json::Value) -> String {
 }
 
 fn settings_section(json: &serde_json::Value) -> String {
-    let mut s =
-        String::from("<table><tr><th class=\"l\">setting</th><th class=\"l\">value</th></tr>\n");
+    let head = "<table><tr><th class=\"l\">setting</th><th class=\"l\">value</th></tr>\n";
+    let mut s = String::from(head);
+    // The strategy's parameters, the demand's sources and the sumocfg's options run
+    // to dozens of rows: folded, so that the results come first.
+    let mut more = String::from(head);
     if let Some(obj) = json.get("settings").and_then(|v| v.as_object()) {
         for (k, v) in obj {
             match (k.as_str(), v) {
@@ -85,7 +88,7 @@ fn settings_section(json: &serde_json::Value) -> String {
                     for (ek, ev) in m {
                         let text = ev.as_str().map_or(ev.to_string(), str::to_string);
                         let _ = writeln!(
-                            s,
+                            more,
                             "<tr><td class=\"l\">{}</td><td class=\"l\" data-key=\"settings.extra.{}\">{}</td></tr>",
                             esc(ek),
                             esc(ek),
@@ -116,6 +119,14 @@ fn settings_section(json: &serde_json::Value) -> String {
         }
     }
     s.push_str("</table>\n");
+    let n = more.matches("<tr>").count() - 1;
+    if n > 0 {
+        let _ = writeln!(
+            s,
+            "<details><summary>{n} more settings (strategy parameters, demand, SUMO configuration)</summary>\n{more}</table>\n</details>"
+        );
+    }
+
     s
 }
 
