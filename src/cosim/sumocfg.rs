@@ -184,11 +184,27 @@ impl SumoCfg {
             source,
         })?;
         let cfg = SumoCfg::parse(&text, path)?;
+        let bad = |message: String| RunError::Config {
+            path: path.to_path_buf(),
+            message,
+        };
         if !cfg.net_file.exists() {
-            return Err(RunError::Config {
-                path: path.to_path_buf(),
-                message: format!("its net-file {} does not exist", cfg.net_file.display()),
-            });
+            return Err(bad(format!(
+                "its net-file {} does not exist",
+                cfg.net_file.display()
+            )));
+        }
+        // Their contents are checked before SUMO starts (`inputs`).
+        for (kind, list) in [
+            ("route file", &cfg.route_files),
+            ("additional file", &cfg.additional_files),
+        ] {
+            if let Some(f) = list.iter().find(|f| !f.exists()) {
+                return Err(bad(format!(
+                    "{kind} {}: cannot open it: it does not exist",
+                    f.display()
+                )));
+            }
         }
         Ok(cfg)
     }
@@ -317,26 +333,8 @@ impl SumoCfg {
             .into_iter()
             .next()
             .ok_or_else(|| bad("names no <net-file value=\"...\"/>".into()))?;
-        if !net_file.exists() {
-            return Err(bad(format!(
-                "its net-file {} does not exist",
-                net_file.display()
-            )));
-        }
         let route_files = files("route-files");
         let additional_files = files("additional-files");
-        // Their contents are checked before SUMO starts (`inputs`).
-        for (kind, list) in [
-            ("route file", &route_files),
-            ("additional file", &additional_files),
-        ] {
-            if let Some(f) = list.iter().find(|f| !f.exists()) {
-                return Err(bad(format!(
-                    "{kind} {}: cannot open it: it does not exist",
-                    f.display()
-                )));
-            }
-        }
         if let Some(b) = number("begin")? {
             if b != 0.0 {
                 return Err(bad(format!(
