@@ -132,21 +132,28 @@ fn main() {
             continue;
         };
         while next < cuts.len() && ev.time > cuts[next] {
-            report(cuts[next], log.len(), base);
+            report(cuts[next], log.len(), log.capacity(), base);
             next += 1;
         }
         log.push(ev);
     }
     for &t in &cuts[next..] {
-        report(t, log.len(), base);
+        report(t, log.len(), log.capacity(), base);
     }
 }
 
-fn report(t: f64, n: usize, base: usize) {
-    let bytes = LIVE.load(Ordering::Relaxed).saturating_sub(base);
+/// Prints what the log holds after the events up to `t`: all its allocations, and
+/// those less the `Vec`'s spare capacity (never written, so not resident: the
+/// figure to set beside an RSS).
+fn report(t: f64, n: usize, capacity: usize, base: usize) {
+    let held = LIVE.load(Ordering::Relaxed).saturating_sub(base);
+    let spare = (capacity - n) * std::mem::size_of::<Event>();
+    let mib = |b: usize| b as f64 / (1 << 20) as f64;
     println!(
-        "t = {t:.0} s: {n} events, {:.1} MiB held by the event log ({:.0} bytes each)",
-        bytes as f64 / (1 << 20) as f64,
-        bytes as f64 / n.max(1) as f64
+        "t = {t:.0} s: {n} events, {:.1} MiB held by the event log ({:.0} bytes each), \
+         {:.1} MiB of it written (less the Vec's spare capacity)",
+        mib(held),
+        held as f64 / n.max(1) as f64,
+        mib(held.saturating_sub(spare))
     );
 }
