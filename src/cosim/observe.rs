@@ -114,7 +114,8 @@ pub fn read_fully<S: Simulation>(
 ) -> Result<(), RunError> {
     let want: Vec<TaxiIdx> = taxis
         .into_iter()
-        .filter(|&i| !book[i].gone && book[i].read != Readings::All)
+        // A taxi SUMO has not inserted yet (state None) has nothing to read.
+        .filter(|&i| !book[i].gone && book[i].state.is_some() && book[i].read != Readings::All)
         .collect();
     if want.is_empty() {
         return Ok(());
