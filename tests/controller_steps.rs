@@ -688,3 +688,33 @@ fn a_route_set_mid_route_is_indexed_as_sumo_indexes_it() {
     assert_eq!(r.seen.borrow().batches.len(), 1);
     assert_eq!(routes_sent(&sim).len(), 1);
 }
+
+#[test]
+fn a_forecast_reads_only_the_taxis_sumo_has_inserted() {
+    // SUMO may insert a taxi of the fleet steps late (its departure edge was full):
+    // the snapshot's full read must skip it, not ask SUMO for a vehicle it lacks.
+    let r = Run::new();
+    let strategy = Scripted {
+        seen: Rc::clone(&r.seen),
+        len: 3,
+        replan_at: Vec::new(),
+        failing_forecast: true,
+    };
+    let mut ctl = Controller::new(
+        &r.net,
+        &r.demand,
+        Mode::Cruise(Box::new(strategy)),
+        Book::with_fleet(&[], &["t0", "t1"]),
+        EventLog::in_memory(),
+        ControllerParams::default(),
+    );
+    let mut sim = ScriptedSimulation::new();
+    sim.set_route("t0", &["x0y0-x1y0"]);
+    sim.then(at(
+        1.0,
+        vec![taxi("t0", "x0y0-x1y0", 10.0, TaxiState::Empty)],
+    ));
+    ctl.step(&mut sim).unwrap();
+    assert_eq!(r.seen.borrow().snapshots.len(), 1, "the forecast ran");
+    assert_eq!(ctl.book[TaxiIdx(1)].state, None, "t1 is not in SUMO yet");
+}
