@@ -240,3 +240,42 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
     assert_eq!(m.wait_mean, Some(6.0));
     assert_eq!(m.percent_of_requests(m.abandoned), Some(62.5));
 }
+
+#[test]
+fn the_no_warmup_chart_plots_each_strategy_and_the_bound_from_the_no_warmup_block() {
+    use wgc_sumo::sweep::plots::no_warmup_chart;
+    use wgc_sumo::sweep::table::aggregate_no_warmup;
+    let with_nw = |strategy: &str, fleet: usize, seed: u64, nw_mean: f64| {
+        let mut m = metrics(Some(10.0), Some(30.0), 4);
+        let mut nw = metrics(Some(nw_mean), Some(90.0), 7);
+        nw.bound_mean = Some(5.0 * fleet as f64 / 100.0);
+        m.no_warmup = Some(Box::new(nw));
+        record(strategy, fleet, seed, m)
+    };
+    let records = vec![
+        with_nw("wgc", 100, 1, 40.0),
+        with_nw("wgc", 100, 2, 42.0),
+        with_nw("wgc", 500, 1, 80.0),
+        with_nw("random", 100, 1, 60.0),
+        with_nw("random", 500, 1, 120.0),
+    ];
+    let order = [StrategyKind::Wgc, StrategyKind::Random];
+    let rows = aggregate_no_warmup(&records, &order);
+    let (name, svg) = no_warmup_chart(&rows, &order);
+    assert_eq!(name, "alloc_mean_incl_open_no_warmup_vs_fleet.svg");
+    for label in ["wgc", "random", "demand bound", "without warm-up"] {
+        assert!(svg.contains(label), "{label} missing from the chart");
+    }
+    // The plotted means are the no-warm-up block's (incl. open = mean + 1 in
+    // `metrics`), not the warm-up window's 11 s.
+    let wgc100 = rows
+        .iter()
+        .find(|r| r.strategy == StrategyKind::Wgc && r.fleet == 100)
+        .unwrap();
+    assert!(close(
+        wgc100.get(Metric::AllocMeanInclCensored).unwrap().mean,
+        42.0
+    ));
+    assert!(close(wgc100.get(Metric::Bound).unwrap().mean, 5.0));
+    assert!(svg.contains("stroke-dasharray"), "the bound is dashed");
+}

@@ -325,6 +325,14 @@ pub fn sweep_report(m: &ManyInputs<'_>) -> String {
             &format!("{name}: mean over seeds, bars 95% CI."),
         ));
     }
+    if m.records.iter().any(|r| r.metrics.no_warmup.is_some()) {
+        let nw = crate::sweep::table::aggregate_no_warmup(m.records, m.strategies);
+        let (name, svg) = plots::no_warmup_chart(&nw, m.strategies);
+        plots_html.push_str(&figure(
+            &svg,
+            &format!("{name}: mean over seeds, bars 95% CI; dashed: the demand bound."),
+        ));
+    }
     for svg in fairness_vs_fleet(m.rows, m.strategies) {
         plots_html.push_str(&figure(
             &svg,

@@ -302,7 +302,12 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         let (md, shown) = self.sweep_markdown(plan, rows, records);
         write_atomic(&self.dir.join("table.md"), &md)?;
         let mut files = vec!["table.md".to_string()];
-        for (name, svg) in plots::fleet_charts(rows, &self.strategies) {
+        let mut charts = plots::fleet_charts(rows, &self.strategies);
+        if records.iter().any(|r| r.metrics.no_warmup.is_some()) {
+            let nw = table::aggregate_no_warmup(records, &self.strategies);
+            charts.push(plots::no_warmup_chart(&nw, &self.strategies));
+        }
+        for (name, svg) in charts {
             write_atomic(&self.dir.join(&name), &svg)?;
             files.push(name);
         }

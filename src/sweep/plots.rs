@@ -28,25 +28,61 @@ pub fn fleet_charts(rows: &[Row], strategies: &[StrategyKind]) -> Vec<(String, S
     .map(|(m, file, title)| {
         let mut chart = LineChart::new(title, "fleet size (taxis)", "seconds");
         chart.markers = true;
-        for st in strategies {
-            let mine: Vec<&Row> = rows.iter().filter(|r| r.strategy == *st).collect();
-            let est: Vec<(f64, f64, f64)> = mine
-                .iter()
-                .filter_map(|r| {
-                    r.get(m)
-                        .map(|e| (r.fleet as f64, e.mean, e.half_width.unwrap_or(0.0)))
-                })
-                .collect();
-            if est.is_empty() {
-                continue;
-            }
-            let mut s = Series::new(st.name(), est.iter().map(|p| (p.0, p.1)).collect());
-            s.errors = Some(est.iter().map(|p| p.2).collect());
-            chart.series.push(s);
-        }
+        chart.series = strategy_series(rows, strategies, m);
         (file.to_string(), chart.to_svg())
     })
     .collect()
+}
+
+/// With a warm-up: the mean incl. open spells over `[0, end - warmup]` (what a run
+/// from all taxis idle reports), with the demand bound dashed: (file name, SVG).
+pub fn no_warmup_chart(rows: &[Row], strategies: &[StrategyKind]) -> (String, String) {
+    let mut chart = LineChart::new(
+        "Mean time to allocation incl. open spells, without warm-up",
+        "fleet size (taxis)",
+        "seconds",
+    );
+    chart.markers = true;
+    chart.series = strategy_series(rows, strategies, Metric::AllocMeanInclCensored);
+    // The bound depends on the demand and fleet only: the first strategy's rows.
+    if let Some(first) = strategies.first() {
+        let bound: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.strategy == *first)
+            .filter_map(|r| r.get(Metric::Bound).map(|e| (r.fleet as f64, e.mean)))
+            .collect();
+        if !bound.is_empty() {
+            let mut s = Series::new("demand bound", bound);
+            s.dashed = true;
+            chart.series.push(s);
+        }
+    }
+    (
+        "alloc_mean_incl_open_no_warmup_vs_fleet.svg".to_string(),
+        chart.to_svg(),
+    )
+}
+
+/// One series per strategy: metric `m` against fleet size, with its 95% intervals.
+fn strategy_series(rows: &[Row], strategies: &[StrategyKind], m: Metric) -> Vec<Series> {
+    let mut out = Vec::new();
+    for st in strategies {
+        let est: Vec<(f64, f64, f64)> = rows
+            .iter()
+            .filter(|r| r.strategy == *st)
+            .filter_map(|r| {
+                r.get(m)
+                    .map(|e| (r.fleet as f64, e.mean, e.half_width.unwrap_or(0.0)))
+            })
+            .collect();
+        if est.is_empty() {
+            continue;
+        }
+        let mut s = Series::new(st.name(), est.iter().map(|p| (p.0, p.1)).collect());
+        s.errors = Some(est.iter().map(|p| p.2).collect());
+        out.push(s);
+    }
+    out
 }
 
 /// Grouped bars at one fleet size: the time metrics (seconds) per strategy.
