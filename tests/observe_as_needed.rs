@@ -163,7 +163,9 @@ struct Outcome {
     reads: Vec<String>,
 }
 
-fn run(as_needed: bool) -> Outcome {
+/// The run on the script; with `fleet`, the book holds that fleet (as a real run's
+/// does) instead of adding taxis as SUMO shows them.
+fn run(as_needed: bool, fleet: Option<&[&str]>) -> Outcome {
     let net = Network::grid(4, 200.0, 10.0, false).unwrap();
     let mut s = Scenario::default();
     s.demand.hotspots = EdgePick::Count(2);
@@ -187,7 +189,10 @@ fn run(as_needed: bool) -> Outcome {
         &net,
         &demand,
         Mode::Cruise(Box::new(strategy)),
-        Book::new(&[request]),
+        match fleet {
+            Some(ids) => Book::with_fleet(std::slice::from_ref(&request), ids),
+            None => Book::new(std::slice::from_ref(&request)),
+        },
         EventLog::in_memory(),
         ControllerParams::default(),
     );
@@ -207,7 +212,8 @@ fn run(as_needed: bool) -> Outcome {
     let all: Vec<_> = ctl.book.taxi_indices().collect();
     ctl.read_fully(&mut sim, 12.0, all).unwrap();
     sampler.finish(12.0, &ctl.book, &net, &mut ctl.log).unwrap();
-    for (_, t) in ctl.book.taxis() {
+    // As a run does: a taxi that never entered has no odometer to close.
+    for (_, t) in ctl.book.taxis().filter(|(_, t)| t.state.is_some()) {
         ctl.log
             .log(
                 12.0,
@@ -237,8 +243,8 @@ fn run(as_needed: bool) -> Outcome {
 
 #[test]
 fn reading_as_needed_gives_the_same_run_as_reading_everything() {
-    let full = run(false);
-    let less = run(true);
+    let full = run(false, None);
+    let less = run(true, None);
     let names: Vec<&str> = full.events.iter().map(|(_, k)| k.name()).collect();
     for kind in [
         "match",
@@ -276,4 +282,22 @@ fn reading_as_needed_gives_the_same_run_as_reading_everything() {
         full.reads.is_empty(),
         "reading everything, nothing is read again"
     );
+}
+
+/// A fleet member SUMO has not inserted yet (a network that cannot take the whole
+/// fleet in the first step, as Ingolstadt at 1000 taxis) is never read: the
+/// snapshots' full reads and the end's skip it, and the run is the same.
+#[test]
+fn a_taxi_not_yet_in_sumo_is_not_read() {
+    let fleet = ["t0", "t1", "t2", "t3", "t4"];
+    let with_late = run(true, Some(&fleet));
+    let plain = run(true, None);
+    assert!(
+        !with_late.reads.iter().any(|r| r == "t4"),
+        "{:?}",
+        with_late.reads
+    );
+    assert_eq!(with_late.events, plain.events);
+    assert_eq!(with_late.actions, plain.actions);
+    assert_eq!(with_late.asks, plain.asks);
 }

@@ -114,7 +114,9 @@ pub fn read_fully<S: Simulation>(
 ) -> Result<(), RunError> {
     let want: Vec<TaxiIdx> = taxis
         .into_iter()
-        .filter(|&i| !book[i].gone && book[i].read != Readings::All)
+        // Only taxis SUMO has shown: one that has not entered yet (a network that
+        // cannot insert the whole fleet at once) has nothing to read.
+        .filter(|&i| !book[i].gone && book[i].state.is_some() && book[i].read != Readings::All)
         .collect();
     if want.is_empty() {
         return Ok(());
