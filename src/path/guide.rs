@@ -29,6 +29,9 @@ pub struct CostToGo {
     cross: Vec<f64>,
     survive: Vec<f64>,
     lam: Vec<f64>,
+    /// The mean-hazard tail per step (the same for every edge), when that is the
+    /// tail: computed once per step instead of once per edge and step.
+    tail: Vec<f64>,
 }
 
 impl CostToGo {
@@ -87,11 +90,25 @@ impl CostToGo {
                 self.cross[row + k] = a.max(0.0);
             }
         }
-        self.j.clear();
+        self.tail.clear();
+        let shared_tail = params.tail == Tail::MeanHazard;
+        if shared_tail {
+            self.tail
+                .extend((0..stride).map(|k| residual(table, params, EdgeIdx(0), k)));
+        }
+        let tail = &self.tail;
+        let res = |e: EdgeIdx, k: usize| {
+            if shared_tail {
+                tail[k]
+            } else {
+                residual(table, params, e, k)
+            }
+        };
+        // Every cell of every layer is written below: no need to zero them first.
         self.j.resize(depth * ne * stride, 0.0);
         for e in 0..ne {
             for k in 0..stride {
-                self.j[e * stride + k] = residual(table, params, EdgeIdx(e as u32), k);
+                self.j[e * stride + k] = res(EdgeIdx(e as u32), k);
             }
         }
         let layer = ne * stride;
@@ -102,7 +119,7 @@ impl CostToGo {
                 let stop_allowed = succ.is_empty() || params.candidates == Candidates::AllPrefixes;
                 for k in 0..stride {
                     let mut best = if stop_allowed {
-                        prev[e.ix() * stride + k].min(residual(table, params, e, k))
+                        prev[e.ix() * stride + k].min(res(e, k))
                     } else {
                         f64::INFINITY
                     };
