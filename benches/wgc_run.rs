@@ -182,13 +182,19 @@ fn bench(c: &mut Criterion<CpuTime>) {
     let only = std::env::args()
         .skip(1)
         .rfind(|a| !a.starts_with('-') && a.parse::<f64>().is_err());
-    for ((net, scenario), fleet, search, label) in cases {
+    // Under `cargo test` (no `--bench`) criterion runs each benchmark once, in a
+    // debug build: the first case is enough to check that the bench still runs.
+    let measuring = std::env::args().any(|a| a == "--bench");
+    for (i, ((net, scenario), fleet, search, label)) in cases.into_iter().enumerate() {
         // Building a case costs a forecast and a burst of queries: skip the ones
         // criterion's filter leaves out.
         if only
             .as_deref()
             .is_some_and(|f| !label.contains(f) && !f.contains(label))
         {
+            continue;
+        }
+        if !measuring && i > 0 {
             continue;
         }
         let mut k = case(net, scenario, fleet, search, label);
