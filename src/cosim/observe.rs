@@ -114,7 +114,8 @@ pub fn read_fully<S: Simulation>(
 ) -> Result<(), RunError> {
     let want: Vec<TaxiIdx> = taxis
         .into_iter()
-        // A taxi SUMO has not inserted yet (state None) has nothing to read.
+        // Only taxis SUMO has shown: one that has not entered yet (a network that
+        // cannot insert the whole fleet at once) has nothing to read.
         .filter(|&i| !book[i].gone && book[i].state.is_some() && book[i].read != Readings::All)
         .collect();
     if want.is_empty() {
