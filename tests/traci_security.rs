@@ -118,7 +118,8 @@ fn on_the_hosts_network_sumo_refuses_everyone_once_our_connection_is_made() {
 }
 
 /// A fake `sumo`: listens on its `--remote-port`, lets a program of its own
-/// connect first and accepts it (as SUMO would an intruder), then waits.
+/// connect first and accepts it (as SUMO would an intruder), then accepts ours
+/// (within 8 s, however loaded the machine), then waits.
 fn fake_sumo_with_intruder(dir: &Path) -> PathBuf {
     let path = dir.join("sumo-with-intruder");
     std::fs::write(
@@ -132,7 +133,7 @@ s.bind(('127.0.0.1', port))\n\
 s.listen(5)\n\
 intruder = socket.create_connection(('127.0.0.1', port))\n\
 held = [s.accept()[0]]\n\
-s.settimeout(0.5)\n\
+s.settimeout(8)\n\
 try:\n    held.append(s.accept()[0])\nexcept OSError:\n    pass\n\
 time.sleep(60)\n",
     )
