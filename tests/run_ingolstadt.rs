@@ -66,6 +66,12 @@ fn check_accounting(dir: &Path, stdout: &str, fleet: usize) {
         stdout.contains("tripinfo cross-check: agrees"),
         "cross-check: {stdout}"
     );
+    // Every planned taxi is accounted for: all of these small fleets get in.
+    let e = &s["entry"];
+    assert_eq!(e["planned"].as_u64(), Some(fleet as u64), "{e}");
+    assert_eq!(e["entered"].as_u64(), Some(fleet as u64), "{e}");
+    assert_eq!(e["never_entered"].as_u64(), Some(0), "{e}");
+    assert!(!stdout.contains("taxis entered"), "{stdout}");
 }
 
 #[test]

@@ -150,6 +150,17 @@ impl RunReport {
                 }
             });
         }
+        if let Some(e) = s.entry.filter(|e| e.incomplete()) {
+            line(format!(
+                "  fleet: {} of {} taxis entered ({} never, {} more than {} s late, up to {} s); the statistics count only those that entered",
+                e.entered,
+                e.planned,
+                e.never_entered,
+                e.late,
+                crate::metrics::LATE_AFTER_S,
+                e.delay_max_s.map_or("-".into(), |d| format!("{d:.0}"))
+            ));
+        }
         let f = &s.fallbacks;
         if f.total == 0 {
             line("  fallbacks: none".into());

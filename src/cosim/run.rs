@@ -588,6 +588,10 @@ fn simulate<S: Simulation>(
         )
     };
     summary.bound = Some(bound_in(summary.window));
+    summary.entry = Some(crate::metrics::EntryStats::of(
+        plan.fleet.iter().map(|t| (t.id.as_str(), t.depart)),
+        ctl.log.events(),
+    ));
     if let Some(nw) = summary.no_warmup.as_mut() {
         nw.bound = Some(bound_in(nw.window));
     }

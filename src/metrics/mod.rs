@@ -6,6 +6,7 @@
 mod crosscheck;
 pub mod drivers;
 pub mod edges;
+mod entry;
 mod error;
 pub mod fairness;
 pub mod requests;
@@ -16,6 +17,7 @@ mod timeline;
 pub use crosscheck::{crosscheck, CrossCheck};
 pub use drivers::{driver_rows, drivers_csv, DriverRow, EARNINGS_PROXY};
 pub use edges::{edge_totals, EdgeTotals};
+pub use entry::{EntryStats, LATE_AFTER_S};
 pub use error::MetricsError;
 pub use fairness::{gini, AreaFairness, Distribution, DriverFairness, Fairness};
 pub use requests::{request_fates, Fate, Planned, RequestFate};

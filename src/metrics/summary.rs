@@ -236,6 +236,9 @@ pub struct Summary {
     pub no_warmup: Option<WindowStats>,
     /// WGC's predictions against what happened (`crate::calibration`).
     pub calibration: Option<crate::calibration::RunCalibration>,
+    /// How many of the planned taxis entered, and how late (set by the run, which
+    /// knows the plan).
+    pub entry: Option<super::EntryStats>,
 }
 
 /// The drivers and passengers blocks of another window.
@@ -585,6 +588,7 @@ impl Summary {
             bound: None,
             no_warmup: None,
             calibration: None,
+            entry: None,
         })
     }
 

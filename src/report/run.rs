@@ -237,6 +237,9 @@ pub fn run_report(r: &RunInputs<'_>) -> String {
             ("idle taxi-seconds", "drivers.idle_total_s", 0),
             ("  standing still", "drivers.idle_still_s", 0),
             ("recommendations", "recommendations", 0),
+            ("taxis planned", "entry.planned", 0),
+            ("  never entered", "entry.never_entered", 0),
+            ("  entered late", "entry.late", 0),
         ],
     ));
     summary.push_str(&fallbacks_table(&json));

@@ -183,6 +183,10 @@ pub struct RunMetrics {
     /// Fairness (summary.json's `fairness`); absent in records written before it.
     #[serde(default)]
     pub fairness: FairnessMetrics,
+    /// Planned taxis that never entered the network (summary.json's `entry`);
+    /// absent in records written before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub never_entered: Option<usize>,
 }
 
 /// The fairness numbers of one run that the sweep tables aggregate: driver earnings
@@ -251,6 +255,7 @@ impl RunMetrics {
             m.calib_ratio = c.recommendations.mean_ratio.map(round3);
         }
         m.fairness = FairnessMetrics::from_summary(s);
+        m.never_entered = s.entry.map(|e| e.never_entered);
         m.no_warmup = s.no_warmup.as_ref().map(|w| {
             Box::new(RunMetrics::of_window(
                 &w.drivers,
@@ -291,6 +296,7 @@ impl RunMetrics {
             calib_ratio: None,
             no_warmup: None,
             fairness: FairnessMetrics::default(),
+            never_entered: None,
         }
     }
 
