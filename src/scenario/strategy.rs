@@ -80,7 +80,9 @@ pub struct WgcParams {
     pub carry_survival: bool,
     /// After each forecast every idle taxi on a path is replanned (keeping the edge
     /// it is on and `replan_keep` more), served longest idle first; otherwise a taxi
-    /// asks again only near the end of its path, in the controller's order.
+    /// asks again only near the end of its path, in the controller's order. 0 by
+    /// default: measured on grid10 and the held-out network, each edge kept beyond
+    /// the current one cost 7 to 10 s of mean time to allocation (docs/validity.md).
     pub replan: bool,
     pub replan_keep: usize,
     /// Coverage: seconds of the objective that one passenger is worth whom the
@@ -120,7 +122,7 @@ impl Default for WgcParams {
             objective_horizon: 300.0,
             carry_survival: true,
             replan: true,
-            replan_keep: 1,
+            replan_keep: 0,
             coverage: 0.0,
         }
     }
