@@ -92,3 +92,37 @@ fn bad_values_are_refused_with_the_run_named() {
     s.scenario.patience.mean = -5.0;
     assert!(s.validate().is_err());
 }
+
+#[test]
+fn other_strategies_settings_do_not_make_another_run() {
+    use wgc_sumo::strategy::StrategyKind;
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let mut random = spec(tmp.path());
+    random.strategy = StrategyKind::Random;
+    let wgc = spec(tmp.path());
+    // A change to WGC's settings: the same random run, another wgc run.
+    let mut random2 = random.clone();
+    random2.scenario.strategy.wgc.replan_keep += 1;
+    let mut wgc2 = wgc.clone();
+    wgc2.scenario.strategy.wgc.replan_keep += 1;
+    assert!(random.same_run(&random2) && random2.same_run(&random));
+    assert!(!wgc.same_run(&wgc2) && !wgc2.same_run(&wgc));
+    // A change to random's own settings is another random run, the same wgc run.
+    let mut random3 = random.clone();
+    random3.scenario.strategy.random.path_len += 1;
+    let mut wgc3 = wgc.clone();
+    wgc3.scenario.strategy.random.path_len += 1;
+    assert!(!random.same_run(&random3));
+    assert!(wgc.same_run(&wgc3));
+    // wgc-paper reads only its own block; the demand is everyone's.
+    let mut paper = spec(tmp.path());
+    paper.strategy = StrategyKind::WgcPaper;
+    let mut paper2 = paper.clone();
+    paper2.scenario.strategy.wgc.depth += 1;
+    assert!(paper.same_run(&paper2));
+    paper2.scenario.strategy.wgc_paper.depth += 1;
+    assert!(!paper.same_run(&paper2));
+    let mut random4 = random.clone();
+    random4.scenario.demand.scale = 2.0;
+    assert!(!random.same_run(&random4));
+}

@@ -101,13 +101,18 @@ impl RunSpec {
             .map_err(|e| bad(format!("scenario: {e}")))
     }
 
-    /// Two specs describe the same run, wherever their outputs go and however long
-    /// SUMO may take per step (neither changes what the run computes).
+    /// Two specs describe the same run, wherever their outputs go, however long
+    /// SUMO may take per step, and whatever the parameters of strategies the run
+    /// does not use (none of these changes what the run computes), so that a sweep
+    /// resumed after a change to WGC's settings reruns only the WGC runs.
     pub fn same_run(&self, other: &RunSpec) -> bool {
         let mut a = self.clone();
         a.out_dir = other.out_dir.clone();
         a.timeout = other.timeout;
-        a == *other
+        a.scenario.strategy = unused_reset(&a.scenario.strategy, a.strategy);
+        let mut b = other.clone();
+        b.scenario.strategy = unused_reset(&b.scenario.strategy, b.strategy);
+        a == b
     }
 
     pub fn load(path: &Path) -> Result<RunSpec, SweepError> {
@@ -361,4 +366,41 @@ pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), SweepError> {
     let tmp = PathBuf::from(tmp);
     std::fs::write(&tmp, text).map_err(err)?;
     std::fs::rename(&tmp, path).map_err(err)
+}
+
+/// `p` with the parameters of every strategy but `used` at their defaults: what a
+/// run of `used` reads of them (`strategy::build` reads only its own block).
+fn unused_reset(
+    p: &crate::scenario::StrategyParams,
+    used: StrategyKind,
+) -> crate::scenario::StrategyParams {
+    let d = crate::scenario::StrategyParams::default();
+    crate::scenario::StrategyParams {
+        name: p.name,
+        wgc: if used == StrategyKind::Wgc {
+            p.wgc.clone()
+        } else {
+            d.wgc
+        },
+        wgc_paper: if used == StrategyKind::WgcPaper {
+            p.wgc_paper.clone()
+        } else {
+            d.wgc_paper
+        },
+        random: if used == StrategyKind::Random {
+            p.random.clone()
+        } else {
+            d.random
+        },
+        greedy: if used == StrategyKind::Greedy {
+            p.greedy.clone()
+        } else {
+            d.greedy
+        },
+        hotspot: if used == StrategyKind::Hotspot {
+            p.hotspot.clone()
+        } else {
+            d.hotspot
+        },
+    }
 }
