@@ -61,6 +61,7 @@ fn finish(s: &RunSpec) {
             calib_ratio: None,
             no_warmup: None,
             fairness: Default::default(),
+            never_entered: None,
         },
         wall_seconds: 1.0,
         spec: s.clone(),
