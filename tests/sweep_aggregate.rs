@@ -227,6 +227,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
         bound: None,
         no_warmup: None,
         calibration: None,
+        entry: None,
         fallbacks: Default::default(),
         fairness: Fairness::of(&[], &[], &[]),
     };
