@@ -222,26 +222,31 @@ pub fn run_report(r: &RunInputs<'_>) -> String {
             ("  of them unmatched", "passengers.waiting", 0),
         ],
     ));
-    summary.push_str(&pair_table(
-        &json,
-        "taxis",
+    // How the fleet entered is known only for runs that reached their end.
+    let entry: &[(&str, &str, usize)] = if json["entry"].is_object() {
         &[
-            ("km driven", "distance.total_km", 1),
-            ("km occupied", "distance.occupied_km", 1),
-            ("km empty", "distance.empty_km", 1),
-            (
-                "empty km per served trip",
-                "distance.empty_km_per_served",
-                2,
-            ),
-            ("idle taxi-seconds", "drivers.idle_total_s", 0),
-            ("  standing still", "drivers.idle_still_s", 0),
-            ("recommendations", "recommendations", 0),
             ("taxis planned", "entry.planned", 0),
             ("  never entered", "entry.never_entered", 0),
             ("  entered late", "entry.late", 0),
-        ],
-    ));
+        ]
+    } else {
+        &[]
+    };
+    let taxi_rows = [
+        ("km driven", "distance.total_km", 1),
+        ("km occupied", "distance.occupied_km", 1),
+        ("km empty", "distance.empty_km", 1),
+        (
+            "empty km per served trip",
+            "distance.empty_km_per_served",
+            2,
+        ),
+        ("idle taxi-seconds", "drivers.idle_total_s", 0),
+        ("  standing still", "drivers.idle_still_s", 0),
+        ("recommendations", "recommendations", 0),
+    ];
+    let rows: Vec<(&str, &str, usize)> = taxi_rows.iter().chain(entry).copied().collect();
+    summary.push_str(&pair_table(&json, "taxis", &rows));
     summary.push_str(&fallbacks_table(&json));
     summary.push_str("</div>\n");
     for n in &r.notes {
