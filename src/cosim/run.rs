@@ -127,6 +127,20 @@ impl CpuUse {
             children: (f[2] + f[3]) / 100.0,
         })
     }
+
+    /// The use since `start`: what the run itself cost, not what the process (or a
+    /// wrapper script that `exec`s it, whose `cargo build` counts as a child) did
+    /// before.
+    pub fn since(self, start: Option<CpuUse>) -> CpuUse {
+        let s = start.unwrap_or(CpuUse {
+            own: 0.0,
+            children: 0.0,
+        });
+        CpuUse {
+            own: (self.own - s.own).max(0.0),
+            children: (self.children - s.children).max(0.0),
+        }
+    }
 }
 
 pub const EVENTS_FILE: &str = "events.csv";
@@ -244,6 +258,7 @@ pub fn run_on<S: Simulation>(
     launch: impl FnOnce(&SumoConfig, ObserveOptions) -> Result<S, SimError>,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
+    let cpu_start = CpuUse::now();
     if cfg.out_dir.exists() && !cfg.out_dir.is_dir() {
         return Err(RunError::OutDirIsFile {
             path: cfg.out_dir.clone(),
@@ -465,6 +480,7 @@ pub fn run_on<S: Simulation>(
         files,
         settings,
         started,
+        cpu_start,
         sampler,
         planned,
         plan: &plan,
@@ -499,6 +515,7 @@ struct Parts<'a> {
     files: OutputFiles,
     settings: Settings,
     started: Instant,
+    cpu_start: Option<CpuUse>,
     sampler: IdleSampler,
     planned: Vec<Request>,
     plan: &'a Population,
@@ -516,6 +533,7 @@ fn simulate<S: Simulation>(
         files,
         settings,
         started,
+        cpu_start,
         mut sampler,
         planned,
         plan,
@@ -658,7 +676,7 @@ fn simulate<S: Simulation>(
         wall_seconds: started.elapsed().as_secs_f64(),
         strategy_cost,
         sumo_socket: None,
-        cpu: CpuUse::now(),
+        cpu: CpuUse::now().map(|c| c.since(cpu_start)),
         backend: cfg.backend,
     })
 }
@@ -880,5 +898,32 @@ fn step_to_end<S: Simulation>(
         if now + 1e-9 >= end {
             return Ok(());
         }
+    }
+}
+
+#[cfg(test)]
+mod cpu_tests {
+    use super::CpuUse;
+
+    #[test]
+    fn cpu_use_since_the_start_leaves_out_what_came_before() {
+        let start = CpuUse {
+            own: 1.0,
+            children: 60.0,
+        };
+        let end = CpuUse {
+            own: 4.0,
+            children: 66.5,
+        };
+        assert_eq!(
+            end.since(Some(start)),
+            CpuUse {
+                own: 3.0,
+                children: 6.5
+            }
+        );
+        assert_eq!(end.since(None), end);
+        // A clock that went nowhere is 0, never negative.
+        assert_eq!(start.since(Some(end)).own, 0.0);
     }
 }
