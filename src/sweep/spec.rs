@@ -374,33 +374,17 @@ fn unused_reset(
     p: &crate::scenario::StrategyParams,
     used: StrategyKind,
 ) -> crate::scenario::StrategyParams {
-    let d = crate::scenario::StrategyParams::default();
-    crate::scenario::StrategyParams {
+    let mut out = crate::scenario::StrategyParams {
         name: p.name,
-        wgc: if used == StrategyKind::Wgc {
-            p.wgc.clone()
-        } else {
-            d.wgc
-        },
-        wgc_paper: if used == StrategyKind::WgcPaper {
-            p.wgc_paper.clone()
-        } else {
-            d.wgc_paper
-        },
-        random: if used == StrategyKind::Random {
-            p.random.clone()
-        } else {
-            d.random
-        },
-        greedy: if used == StrategyKind::Greedy {
-            p.greedy.clone()
-        } else {
-            d.greedy
-        },
-        hotspot: if used == StrategyKind::Hotspot {
-            p.hotspot.clone()
-        } else {
-            d.hotspot
-        },
+        ..Default::default()
+    };
+    match used {
+        StrategyKind::Wgc => out.wgc = p.wgc.clone(),
+        StrategyKind::WgcPaper => out.wgc_paper = p.wgc_paper.clone(),
+        StrategyKind::Random => out.random = p.random.clone(),
+        StrategyKind::Greedy => out.greedy = p.greedy.clone(),
+        StrategyKind::Hotspot => out.hotspot = p.hotspot.clone(),
+        StrategyKind::Sumo => {}
     }
+    out
 }
