@@ -3,7 +3,10 @@
 //! `result.json` is torn or missing is never counted but run again; nothing is
 //! left running after a kill. Kills alternate between the sweep process alone
 //! (its runs notice and stop) and its whole process group (the sweep, its runs
-//! and their SUMOs at once, as when a node dies). Seeded, so the moments repeat.
+//! and their SUMOs at once, as when a node dies). Each kill lands at a seeded
+//! fraction (5 to 30 %) of the time the uninterrupted sweep took, so at least two
+//! kills land however fast the machine is (CI's is faster than ours: a fixed
+//! 0.3 to 2.5 s let the sweep finish after one kill).
 //! `scripts/kill-sweep` does the same on a larger sweep with more kills. Needs
 //! SUMO (scripts/test installs it); fails, never skips, without it.
 
@@ -120,7 +123,9 @@ fn with_results(dir: &Path) -> Vec<String> {
 fn a_sweep_killed_at_random_moments_and_resumed_gives_the_uninterrupted_table() {
     let tmp = tempfile::tempdir().unwrap();
     let whole = tmp.path().join("whole");
+    let started = Instant::now();
     let o = sweep(&whole, false).output().unwrap();
+    let took = started.elapsed();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (md, csv) = (
         read(&whole.join("table.md")),
@@ -138,7 +143,9 @@ fn a_sweep_killed_at_random_moments_and_resumed_gives_the_uninterrupted_table() 
             .process_group(0)
             .spawn()
             .unwrap();
-        let after = Duration::from_millis(rng.random_range(300..2500));
+        // Two kills at most 30 % each leave 40 % of the sweep to run: round 1
+        // cannot have finished when its kill lands.
+        let after = took.mul_f64(rng.random_range(0.05..0.30));
         std::thread::sleep(after);
         if child.try_wait().unwrap().is_some() {
             break; // It finished before this kill.
@@ -157,7 +164,7 @@ fn a_sweep_killed_at_random_moments_and_resumed_gives_the_uninterrupted_table() 
     }
     assert!(
         kills >= 2,
-        "only {kills} kills landed before the sweep finished"
+        "only {kills} kills landed before the sweep finished (uninterrupted: {took:?})"
     );
 
     // A torn result (as a crash of the disk could leave) and a stray temporary
