@@ -67,7 +67,10 @@ impl Strategy for Scripted {
     }
 
     fn replan(&mut self, now: f64) -> Option<Replan> {
-        self.replan_at.contains(&now).then_some(Replan { keep: 1 })
+        self.replan_at.contains(&now).then_some(Replan {
+            keep: 1,
+            turn_room: 0.0,
+        })
     }
 
     fn recommend(

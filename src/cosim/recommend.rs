@@ -32,7 +32,7 @@ pub fn collect_asks<S: Simulation>(
     net: &Network,
     sim: &mut S,
     params: &ControllerParams,
-    replan: Option<usize>,
+    replan: Option<crate::strategy::Replan>,
     travel_time: &[f64],
     now: f64,
     log: &mut EventLog,
@@ -90,8 +90,9 @@ pub fn collect_asks<S: Simulation>(
             (AskReason::BecameIdle, Keep::Current)
         } else if route::ahead(ri, route) < MIN_AHEAD {
             (AskReason::PathEnding, Keep::Rest)
-        } else if let Some(k) = replan {
-            (AskReason::Replan, Keep::More(k))
+        } else if let Some(r) = replan {
+            let (edges, turn_room) = (r.keep, r.turn_room);
+            (AskReason::Replan, Keep::More { edges, turn_room })
         } else {
             continue;
         };
@@ -132,7 +133,7 @@ pub fn recommend<S: Simulation>(
     log: &mut EventLog,
     pending: &mut Pending,
 ) -> Result<(), RunError> {
-    let replan = strategy.replan(now).map(|r| r.keep);
+    let replan = strategy.replan(now);
     let asked = collect_asks(book, net, sim, params, replan, ctx.travel_time, now, log)?;
     if asked.is_empty() {
         return Ok(());

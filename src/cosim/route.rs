@@ -10,15 +10,18 @@ use crate::net::{EdgeIdx, Network};
 pub const MIN_AHEAD: usize = 3;
 
 /// How much of its route an asking taxi keeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Keep {
     /// Only the edge it is on (on a junction, the edge it is turning into): a
     /// fresh path.
     Current,
     /// Its whole remaining route: the path is appended (it nears the end).
     Rest,
-    /// The current edge and this many more (a replan).
-    More(usize),
+    /// The current edge and `edges` more (a replan); one more still when the
+    /// taxi is within `turn_room` metres of its edge's end (see [`Replan`]).
+    ///
+    /// [`Replan`]: crate::strategy::Replan
+    More { edges: usize, turn_room: f64 },
 }
 
 /// The committed edges, the first being the taxi's current one.
@@ -82,7 +85,12 @@ pub fn committed(
     let end = match keep {
         Keep::Current => current_end,
         Keep::Rest => last,
-        Keep::More(k) => (current_end + k).min(last),
+        Keep::More { edges, turn_room } => {
+            let near_end = taxi
+                .road
+                .is_some_and(|cur| net.edge(cur).length - taxi.pos < turn_room);
+            (current_end + edges + usize::from(near_end)).min(last)
+        }
     };
     let edges = route[ri..=end].to_vec();
     let mut leaves_at = now;
@@ -137,10 +145,22 @@ mod tests {
         assert_eq!(ahead(3, &route), 2);
         assert_eq!(c.leaves_at, 20.0);
         assert_eq!(c.then(&[route[0]]).len(), 4);
-        let c = committed(&net, &t, 3, &route, Keep::More(1), &tt, 0.0);
+        let more = |edges, turn_room| Keep::More { edges, turn_room };
+        let c = committed(&net, &t, 3, &route, more(1, 0.0), &tt, 0.0);
         assert_eq!(c.edges, route[3..5].to_vec());
-        let c = committed(&net, &t, 3, &route, Keep::More(9), &tt, 0.0);
+        let c = committed(&net, &t, 3, &route, more(9, 0.0), &tt, 0.0);
         assert_eq!(c.edges, route[3..].to_vec());
+        // Turn room: 30 m short of the end it keeps the next edge too, 60 m short
+        // it does not (room 50 m); on a junction there is no edge to measure.
+        t.pos = 70.0;
+        let c = committed(&net, &t, 3, &route, more(0, 50.0), &tt, 0.0);
+        assert_eq!(c.edges, route[3..5].to_vec());
+        t.pos = 40.0;
+        let c = committed(&net, &t, 3, &route, more(0, 50.0), &tt, 0.0);
+        assert_eq!(c.edges, route[3..4].to_vec());
+        t.road = None;
+        let c = committed(&net, &t, 3, &route, more(0, 50.0), &tt, 0.0);
+        assert_eq!(c.edges, route[3..5].to_vec(), "turning into the next edge");
         // A route index past the end (SUMO changed the route) is clamped.
         assert_eq!(position(99, &route), 5);
     }

@@ -136,10 +136,18 @@ impl Progress {
     /// is reached. Returns true when the integration has stopped.
     #[inline]
     pub fn advance(&mut self, table: &HazardTable, e: EdgeIdx, epsilon: f64) -> bool {
+        let queued = table.queue_steps(e, self.step);
         let m = table
             .edge_steps(e)
             .min(self.limit.saturating_sub(self.step));
         let dt = table.dt;
+        if queued > 0 && table.queue_behind() {
+            // Behind the drivers already over capacity there: time, no passenger.
+            let waited = (m + queued).min(self.limit.saturating_sub(self.step));
+            self.t_alloc += self.survival * dt * waited as f64;
+            self.step += waited;
+            return self.survival < epsilon || self.step >= self.limit;
+        }
         let (mut t, mut s, mut g) = (self.t_alloc, self.survival, self.gain);
         let f = table.factors_from(e, self.step);
         let gains = table.gains_from(e, self.step);
@@ -165,10 +173,17 @@ impl Progress {
                 done += 1;
             }
         }
+        self.step += done;
+        // Then the queue at the edge's end (HazardTable::set_outflow): time passes,
+        // no passenger is met.
+        if s >= epsilon && done == m {
+            let waited = queued.min(self.limit.saturating_sub(self.step));
+            t += s * dt * waited as f64;
+            self.step += waited;
+        }
         self.t_alloc = t;
         self.survival = s;
         self.gain = g;
-        self.step += done;
         s < epsilon || self.step >= self.limit
     }
 

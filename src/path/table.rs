@@ -102,6 +102,12 @@ pub struct HazardTable {
     /// ([`Self::unclaim`]); `recording` while a recorded claim runs.
     rec: Vec<(u32, f64, f64)>,
     recording: bool,
+    /// Per edge, the vehicles per second its end lets through ([`Self::set_outflow`]);
+    /// empty: no queues.
+    outflow: Vec<f64>,
+    /// With `outflow`: a driver entering an edge that is over capacity (it has to
+    /// queue) meets none of its passengers either: those ahead take them.
+    behind: bool,
 }
 
 /// A recorded claim: its cells in the table's record, until the next rebuild.
@@ -314,6 +320,14 @@ impl HazardTable {
                 }
             };
             let row = e.ix() * stride;
+            // Read before this claim adds to the edge, as the path evaluation did.
+            let queued = if i < skip { 0 } else { self.queue_steps(e, k) };
+            // Behind drivers over capacity it meets nobody: all of it is queueing.
+            let (m, queued) = if queued > 0 && self.behind {
+                (0, m + queued)
+            } else {
+                (m, queued)
+            };
             // Passengers this driver took earlier on this edge.
             let mut taken = 0.0;
             let mut stopped = false;
@@ -340,6 +354,21 @@ impl HazardTable {
                 s *= x;
                 k += 1;
             }
+            // In the queue at the edge's end: present, meeting nobody new.
+            for _ in 0..queued {
+                if stopped || s < epsilon || k > self.steps {
+                    break;
+                }
+                let cell = row + k;
+                if self.recording {
+                    self.rec.push((cell as u32, s, 0.0));
+                }
+                self.claim_d[cell] += s;
+                self.refresh(cell);
+                out.cells += 1;
+                out.presence += s * self.dt;
+                k += 1;
+            }
             if let Some(mu) = consume {
                 out.consumed += taken;
                 self.carry_taken(row, k, taken, mu);
@@ -350,6 +379,38 @@ impl HazardTable {
         }
         self.claims += 1;
         out
+    }
+
+    /// Queues (issue 9, congestion): `outflow[e]` vehicles per second leave edge e
+    /// (its junction's share of green times its lanes' saturation flow). A driver
+    /// entering e at step k, with D_e + claims there, then needs
+    /// `max(tau_e, (D_e + claims) / outflow)`: the steps beyond tau_e it waits at
+    /// the edge's end, where it meets no new passenger. Kept across rebuilds;
+    /// empty switches queues off.
+    pub fn set_outflow(&mut self, outflow: Vec<f64>, behind: bool) {
+        self.outflow = outflow;
+        self.behind = behind;
+    }
+
+    /// Whether a driver that has to queue on an edge also meets nobody there.
+    #[inline]
+    pub fn queue_behind(&self) -> bool {
+        self.behind
+    }
+
+    /// The steps a driver entering `e` at step `k` waits at its end (0 without
+    /// [`Self::set_outflow`]); past the horizon the last state holds.
+    #[inline]
+    pub fn queue_steps(&self, e: EdgeIdx, k: usize) -> usize {
+        let Some(&out) = self.outflow.get(e.ix()) else {
+            return 0;
+        };
+        if out <= 0.0 {
+            return 0;
+        }
+        let cell = e.ix() * (self.steps + 1) + k.min(self.steps);
+        let need = (self.d[cell] + self.claim_d[cell]) / out / self.dt;
+        (need.ceil() as usize).saturating_sub(self.tau_steps[e.ix()] as usize)
     }
 
     /// Passengers that `s` more drivers take in one step on edge `e` with `d`

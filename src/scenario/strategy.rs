@@ -85,6 +85,17 @@ pub struct WgcParams {
     /// the current one cost 7 to 10 s of mean time to allocation (docs/validity.md).
     pub replan: bool,
     pub replan_keep: usize,
+    /// With `replan`: a taxi within this many metres of its edge's end keeps the
+    /// next edge as well (the lane change a new turn needs); 0 for none.
+    pub replan_turn_room: f64,
+    /// Congestion: vehicles per second one lane lets out of an edge (0: off). A
+    /// path then waits at an edge's end for `(D_e + claims) / outflow - tau_e`
+    /// when its expected idle drivers exceed what the junction passes in tau_e, so
+    /// that claims stop piling taxis onto a few edges (docs/validity.md).
+    pub outflow_per_lane: f64,
+    /// With `outflow_per_lane`: a driver that has to queue on an edge meets none of
+    /// its passengers either (the drivers ahead of it take them).
+    pub outflow_behind: bool,
     /// Coverage: seconds of the objective that one passenger is worth whom the
     /// driver would take and who would otherwise abandon (the objective becomes
     /// E[min(T, H)] - coverage x those passengers); 0 for the driver's own time only.
@@ -123,6 +134,9 @@ impl Default for WgcParams {
             carry_survival: true,
             replan: true,
             replan_keep: 0,
+            replan_turn_room: 0.0,
+            outflow_per_lane: 0.0,
+            outflow_behind: false,
             coverage: 0.0,
         }
     }
@@ -185,6 +199,9 @@ impl WgcPaperParams {
             carry_survival: false,
             replan: false,
             replan_keep: 1,
+            replan_turn_room: 0.0,
+            outflow_per_lane: 0.0,
+            outflow_behind: false,
             coverage: 0.0,
         }
     }
@@ -251,11 +268,19 @@ impl WgcParams {
             ("objective_horizon", self.objective_horizon.to_string()),
             ("coverage", self.coverage.to_string()),
         ];
+        // Listed when on, so that runs from before they existed keep their names.
+        if self.outflow_per_lane > 0.0 {
+            out.push(("outflow_per_lane", self.outflow_per_lane.to_string()));
+            out.push(("outflow_behind", self.outflow_behind.to_string()));
+        }
         if self.kernel == KernelChoice::Pass {
             out.push(("pass_rate", self.pass_rate.to_string()));
         }
         if self.replan {
             out.push(("replan_keep", self.replan_keep.to_string()));
+            if self.replan_turn_room > 0.0 {
+                out.push(("replan_turn_room", self.replan_turn_room.to_string()));
+            }
         }
         for (k, v) in [
             ("tail", self.tail),

@@ -249,10 +249,13 @@ impl Recommendation {
 
 /// A strategy's request to replan, at the step it is made: every idle taxi still
 /// following a path asks again ([`AskReason::Replan`]), keeping the edge it is on
-/// and `keep` more edges of its path.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// and `keep` more edges of its path, and one more when it is within `turn_room`
+/// metres of its edge's end: a taxi told to turn elsewhere that late may find no
+/// gap into the lane the new turn needs, and SUMO then halts it at the lane's end.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Replan {
     pub keep: usize,
+    pub turn_room: f64,
 }
 
 /// Work a strategy did in a run, for the run's report and the benchmarks.

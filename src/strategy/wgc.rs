@@ -318,6 +318,12 @@ impl Wgc {
         }
         let horizon = (params.objective_horizon > 0.0).then_some(params.objective_horizon);
         let servable = model.servable.clone();
+        let mut table = HazardTable::default();
+        if params.outflow_per_lane > 0.0 {
+            let per_lane = params.outflow_per_lane;
+            let outflow = net.edges().iter().map(|e| per_lane * e.lanes.max(1) as f64);
+            table.set_outflow(outflow.collect(), params.outflow_behind);
+        }
         // The forecast's own stability bound on this model, checked now: a step
         // beyond it would fail every forecast once SUMO runs.
         Params {
@@ -350,7 +356,7 @@ impl Wgc {
             params: params.clone(),
             model,
             forecaster: Forecaster::new(),
-            table: HazardTable::default(),
+            table,
             guide: CostToGo::default(),
             search: PathSearch::new(),
             t0: None,
@@ -774,6 +780,7 @@ impl Strategy for Wgc {
             self.replanned_at = self.t0.unwrap_or(now);
             Some(Replan {
                 keep: self.params.replan_keep,
+                turn_room: self.params.replan_turn_room,
             })
         } else {
             None
