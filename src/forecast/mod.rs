@@ -33,8 +33,8 @@ mod stepper;
 
 pub use error::ForecastError;
 pub use model::{
-    default_turning, pass_step, ConstantRates, EdgeExit, InitialState, Kernel, KnownReturn, Model,
-    Params, PerEdgeRates, Rates, TripEnds,
+    default_turning, pass_matched_pair, pass_step, ConstantRates, EdgeExit, InitialState, Kernel,
+    KnownReturn, Model, Params, PerEdgeRates, Rates, TripEnds,
 };
 pub use output::{allocation, Forecast};
 pub use stepper::Forecaster;

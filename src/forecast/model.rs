@@ -210,6 +210,27 @@ pub fn pass_step(d: f64, q: f64, r: f64, mu: f64, dt: f64) -> (f64, f64) {
     (matched.min(cap), gone * (mu / leave))
 }
 
+/// The passengers [`pass_step`] matches with `d` drivers and with `d + s`, as two
+/// calls would give them bit for bit, the cap's `exp_m1` (a function of Q alone)
+/// computed once for both: a claim compares the two in every cell it crosses.
+pub fn pass_matched_pair(d: f64, s: f64, q: f64, r: f64, mu: f64, dt: f64) -> (f64, f64) {
+    if q <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let unit = -(-r * q * dt).exp_m1();
+    let matched = |d: f64| {
+        let match_rate = if d > 0.0 { r * d } else { 0.0 };
+        let leave = mu + match_rate;
+        if leave <= 0.0 {
+            return 0.0;
+        }
+        let gone = q * -(-leave * dt).exp_m1();
+        let cap = if d > 0.0 { d * unit } else { 0.0 };
+        (gone * (match_rate / leave)).min(cap)
+    };
+    (matched(d), matched(d + s))
+}
+
 /// The slowly changing part of the model, built once per network and reused.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -519,5 +540,28 @@ fn check_positive_all(what: &'static str, v: &[f64]) -> Result<(), ForecastError
             value: v[index],
         }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pass_matched_pair_is_two_pass_steps_bit_for_bit() {
+        let values = [-1.0, -0.0, 0.0, 1e-9, 0.3, 1.0, 2.5, 40.0];
+        for &d in &values {
+            for &s in &[0.0, 1e-6, 0.5, 1.0] {
+                for &q in &values {
+                    for &r in &[0.0, 0.03, 1.0] {
+                        for &mu in &[0.0, 1.0 / 300.0] {
+                            let (a, b) = pass_matched_pair(d, s, q, r, mu, 0.9);
+                            assert_eq!(a.to_bits(), pass_step(d, q, r, mu, 0.9).0.to_bits());
+                            assert_eq!(b.to_bits(), pass_step(d + s, q, r, mu, 0.9).0.to_bits());
+                        }
+                    }
+                }
+            }
+        }
     }
 }

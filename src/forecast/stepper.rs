@@ -128,11 +128,11 @@ impl Forecaster {
         out.ne = ne;
         out.nv = nv;
         out.drivers = init.drivers();
+        // Every state is written in full (state 0 below, each next one by its
+        // step), so the trajectories are resized, not zeroed.
         for v in [&mut out.q, &mut out.d] {
-            v.clear();
             v.resize((steps + 1) * ne, 0.0);
         }
-        out.p.clear();
         out.p.resize((steps + 1) * nv, 0.0);
         for v in [
             &mut out.occupied,

@@ -117,19 +117,39 @@ impl CostToGo {
             for e in net.edge_indices() {
                 let succ = net.successors(e);
                 let stop_allowed = succ.is_empty() || params.candidates == Candidates::AllPrefixes;
-                for k in 0..stride {
-                    let mut best = if stop_allowed {
-                        prev[e.ix() * stride + k].min(res(e, k))
-                    } else {
-                        f64::INFINITY
-                    };
-                    for &f in succ {
-                        let fi = f.ix() * stride + k;
-                        let after = (k + table.edge_steps(f)).min(last);
-                        let v = self.cross[fi] + self.survive[fi] * prev[f.ix() * stride + after];
-                        best = best.min(v);
+                let row = &mut cur[e.ix() * stride..(e.ix() + 1) * stride];
+                if stop_allowed {
+                    let stay = &prev[e.ix() * stride..(e.ix() + 1) * stride];
+                    for (k, (b, &p)) in row.iter_mut().zip(stay).enumerate() {
+                        *b = p.min(res(e, k));
                     }
-                    cur[e.ix() * stride + k] = best;
+                } else {
+                    row.fill(f64::INFINITY);
+                }
+                // One successor at a time over all steps (the same order of minima
+                // per cell as successor by successor within a step): contiguous
+                // rows, and no clamp inside the loops.
+                for &f in succ {
+                    let at = f.ix() * stride;
+                    let m = table.edge_steps(f);
+                    let (cross, survive) =
+                        (&self.cross[at..at + stride], &self.survive[at..at + stride]);
+                    let next = &prev[at..at + stride];
+                    let split = stride.saturating_sub(m);
+                    relax(
+                        &mut row[..split],
+                        &cross[..split],
+                        &survive[..split],
+                        &next[m.min(stride)..],
+                    );
+                    let end = next[last];
+                    for ((b, &c), &s) in row[split..]
+                        .iter_mut()
+                        .zip(&cross[split..])
+                        .zip(&survive[split..])
+                    {
+                        *b = b.min(c + s * end);
+                    }
                 }
             }
         }
@@ -140,6 +160,17 @@ impl CostToGo {
     pub fn get(&self, r: usize, e: EdgeIdx, k: usize) -> f64 {
         let r = r.min(self.depth - 1);
         self.j[r * self.ne * self.stride + e.ix() * self.stride + k.min(self.stride - 1)]
+    }
+}
+
+/// `best[k] = min(best[k], cross[k] + survive[k] * next[k])`: one successor's
+/// continuation for a run of steps (equal lengths, so the loop needs no bounds checks).
+#[inline]
+fn relax(best: &mut [f64], cross: &[f64], survive: &[f64], next: &[f64]) {
+    let n = best.len();
+    let (cross, survive, next) = (&cross[..n], &survive[..n], &next[..n]);
+    for k in 0..n {
+        best[k] = best[k].min(cross[k] + survive[k] * next[k]);
     }
 }
 

@@ -102,6 +102,9 @@ pub struct HazardTable {
     /// ([`Self::unclaim`]); `recording` while a recorded claim runs.
     rec: Vec<(u32, f64, f64)>,
     recording: bool,
+    /// Per cell, the last decay factor `exp(x)` of [`Self::carry_taken`] with the
+    /// bits of its x (see [`Self::decay`]); never reset, since an entry is exact.
+    decay_memo: Vec<(u64, f64)>,
 }
 
 /// A recorded claim: its cells in the table's record, until the next rebuild.
@@ -138,23 +141,26 @@ impl HazardTable {
         self.dt = f.dt();
         self.steps = f.steps();
         self.ne = ne;
-        self.h.clear();
-        self.h.resize(ne * stride, 0.0);
-        self.factor.clear();
-        self.factor.resize(ne * stride, 1.0);
-        self.gain.clear();
-        self.gain.resize(ne * stride, 0.0);
-        self.mu = f.mu();
-        self.rule = rule;
+        // h, factor, gain, d and q are written cell by cell below: resized, not
+        // zeroed first; only the claims' overlay starts from zero.
+        let cells = ne * stride;
         for v in [
+            &mut self.h,
+            &mut self.factor,
+            &mut self.gain,
             &mut self.d,
             &mut self.q,
-            &mut self.claim_d,
-            &mut self.claim_q,
         ] {
-            v.clear();
-            v.resize(ne * stride, 0.0);
+            v.resize(cells, 0.0);
         }
+        for v in [&mut self.claim_d, &mut self.claim_q] {
+            v.clear();
+            v.resize(cells, 0.0);
+        }
+        // No argument's bits are all ones (that is a NaN no arithmetic produces).
+        self.decay_memo.resize(cells, (u64::MAX, 0.0));
+        self.mu = f.mu();
+        self.rule = rule;
         self.claims = 0;
         self.rec.clear();
         self.recording = false;
@@ -162,17 +168,15 @@ impl HazardTable {
         self.rate
             .extend((0..ne).map(|e| f.pass_rate(EdgeIdx(e as u32))));
         self.pass = matches!(f.kernel(), crate::forecast::Kernel::Pass { .. });
-        for k in 0..stride {
-            let (q, d) = (f.q(k), f.d(k));
-            for e in 0..ne {
-                let cell = e * stride + k;
-                self.d[cell] = d[e];
-                self.q[cell] = q[e];
-                let h = rule.hazard_with(d[e], q[e], self.rate[e]);
-                self.h[cell] = h;
-                if h > 0.0 {
-                    self.factor[cell] = (-h * f.dt()).exp();
-                    self.gain[cell] = h * self.abandon_share(e, d[e], q[e]);
+        // The forecast is step-major, the table edge-major: a few edges at a time,
+        // so that reads and writes both stay within a few cache lines per row.
+        const BLOCK: usize = 8;
+        for lo in (0..ne).step_by(BLOCK) {
+            let hi = (lo + BLOCK).min(ne);
+            for k in 0..stride {
+                let (q, d) = (&f.q(k)[lo..hi], &f.d(k)[lo..hi]);
+                for (i, e) in (lo..hi).enumerate() {
+                    self.fill_cell(e * stride + k, e, d[i], q[i]);
                 }
             }
         }
@@ -286,7 +290,7 @@ impl HazardTable {
             if self.claim_q[cell].abs() < 1e-12 {
                 self.claim_q[cell] = 0.0;
             }
-            self.refresh(cell);
+            self.refresh(cell, cell / (self.steps + 1));
         }
         self.claims = self.claims.saturating_sub(1);
     }
@@ -334,7 +338,7 @@ impl HazardTable {
                     taken += self.extra_allocation(e, d, q, s, mu);
                 }
                 self.claim_d[cell] += s;
-                self.refresh(cell);
+                self.refresh(cell, e.ix());
                 out.cells += 1;
                 out.presence += s * self.dt;
                 s *= x;
@@ -358,8 +362,7 @@ impl HazardTable {
     fn extra_allocation(&self, e: EdgeIdx, d: f64, q: f64, s: f64, mu: f64) -> f64 {
         if self.pass {
             let r = self.rate[e.ix()];
-            let with = crate::forecast::pass_step(d + s, q, r, mu, self.dt).0;
-            let without = crate::forecast::pass_step(d, q, r, mu, self.dt).0;
+            let (without, with) = crate::forecast::pass_matched_pair(d, s, q, r, mu, self.dt);
             (with - without).max(0.0)
         } else {
             (allocation(d + s, q) - allocation(d, q)) * self.dt
@@ -370,7 +373,8 @@ impl HazardTable {
     /// queue from step `k` on (see [`Self::claim`]).
     fn carry_taken(&mut self, row: usize, mut k: usize, mut missing: f64, mu: f64) {
         let stride = self.steps + 1;
-        let rate = self.rate[row / stride.max(1)];
+        let e = row / stride.max(1);
+        let rate = self.rate[e];
         while missing >= CLAIM_RESIDUE && k <= self.steps {
             let cell = row + k;
             let q = self.q[cell] - self.claim_q[cell];
@@ -379,7 +383,7 @@ impl HazardTable {
             if self.recording {
                 self.rec.push((cell as u32, 0.0, gone));
             }
-            self.refresh(cell);
+            self.refresh(cell, e);
             let d = self.d[cell] + self.claim_d[cell];
             // dA/dQ: who would have taken the missing passengers.
             let served = if self.pass {
@@ -389,9 +393,24 @@ impl HazardTable {
             } else {
                 0.0
             };
-            missing = gone * (-(mu + served) * self.dt).exp();
+            missing = gone * self.decay(cell, -(mu + served) * self.dt);
             k += 1;
         }
+    }
+
+    /// `exp(x)` for the decay of cell `cell`, remembered with its argument: claims
+    /// crossing an edge one after another decay their takings through the same
+    /// cells, mostly with the same D there. Keyed by the argument's bits, so an
+    /// entry stays exact across claims and forecasts.
+    #[inline]
+    fn decay(&mut self, cell: usize, x: f64) -> f64 {
+        let key = x.to_bits();
+        let (at, v) = &mut self.decay_memo[cell];
+        if *at != key {
+            *at = key;
+            *v = x.exp();
+        }
+        *v
     }
 
     /// Of the passengers waiting on edge `e` with `d` drivers and `q` passengers,
@@ -413,17 +432,36 @@ impl HazardTable {
         }
     }
 
-    /// Recomputes the hazard and factor of one cell from its D and Q with claims.
+    /// A cell of a new forecast with its D and Q.
     #[inline]
-    fn refresh(&mut self, cell: usize) {
+    fn fill_cell(&mut self, cell: usize, e: usize, d: f64, q: f64) {
+        self.d[cell] = d;
+        self.q[cell] = q;
+        let h = self.rule.hazard_with(d, q, self.rate[e]);
+        self.h[cell] = h;
+        if h > 0.0 {
+            self.factor[cell] = (-h * self.dt).exp();
+            self.gain[cell] = h * self.abandon_share(e, d, q);
+        } else {
+            self.factor[cell] = 1.0;
+            self.gain[cell] = 0.0;
+        }
+    }
+
+    /// Recomputes the hazard and factor of one cell from its D and Q with claims.
+    /// The factor is a function of the hazard alone: unchanged hazard, no exp (the
+    /// pass hazard does not depend on D, so a claim's drivers alone change none).
+    #[inline]
+    fn refresh(&mut self, cell: usize, e: usize) {
         let d = self.d[cell] + self.claim_d[cell];
         let q = (self.q[cell] - self.claim_q[cell]).max(0.0);
-        let e = cell / (self.steps + 1);
         let r = self.rate[e];
         let h = self.rule.hazard_with(d, q, r);
         self.gain[cell] = h * self.abandon_share(e, d, q);
-        self.h[cell] = h;
-        self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
+        if h.to_bits() != self.h[cell].to_bits() {
+            self.h[cell] = h;
+            self.factor[cell] = if h > 0.0 { (-h * self.dt).exp() } else { 1.0 };
+        }
     }
 
     /// The expected time still idle from step `a` to step `b`, per unit of survival

@@ -401,27 +401,34 @@ impl Wgc {
             a: vec![0.0; bins * ne],
             tau: self.model.tau.iter().map(|&x| x as f32).collect(),
         };
+        // The bin of each state within the log's bins, and each bin's state count.
+        let bin_of: Vec<usize> = (0..=t.steps())
+            .map(|k| (k as f64 * dt / bin).floor() as usize)
+            .take_while(|&b| b < bins)
+            .collect();
         let mut count = vec![0u32; bins];
-        for k in 0..=t.steps() {
-            let b = (k as f64 * dt / bin).floor() as usize;
-            if b >= bins {
-                break;
-            }
+        for &b in &bin_of {
             count[b] += 1;
-            let row = b * ne;
-            for e in 0..ne {
-                let edge = EdgeIdx(e as u32);
-                let (q, d) = (t.passengers(edge, k), t.drivers(edge, k));
-                f.q[row + e] += q as f32;
-                f.d[row + e] += d as f32;
-                f.a[row + e] += t.step_allocation(edge, d, q, mu) as f32;
-            }
         }
-        for (b, &c) in count.iter().enumerate() {
-            let c = c.max(1) as f32;
-            for e in 0..ne {
-                f.q[b * ne + e] /= c;
-                f.d[b * ne + e] /= c;
+        // Edge by edge, as the table is laid out; each bin's sums in the order of
+        // its states, as before.
+        for e in 0..ne {
+            let edge = EdgeIdx(e as u32);
+            let mut k = 0;
+            while k < bin_of.len() {
+                let b = bin_of[k];
+                let (mut sq, mut sd, mut sa) = (0.0f32, 0.0f32, 0.0f32);
+                while k < bin_of.len() && bin_of[k] == b {
+                    let (q, d) = (t.passengers(edge, k), t.drivers(edge, k));
+                    sq += q as f32;
+                    sd += d as f32;
+                    sa += t.step_allocation(edge, d, q, mu) as f32;
+                    k += 1;
+                }
+                let c = count[b].max(1) as f32;
+                f.q[b * ne + e] = sq / c;
+                f.d[b * ne + e] = sd / c;
+                f.a[b * ne + e] = sa;
             }
         }
         log.forecasts.push(f);
