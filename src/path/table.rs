@@ -105,6 +105,12 @@ pub struct HazardTable {
     /// Per cell, the last decay factor `exp(x)` of [`Self::carry_taken`] with the
     /// bits of its x (see [`Self::decay`]); never reset, since an entry is exact.
     decay_memo: Vec<(u64, f64)>,
+    /// Cells whose D or Q a claim changed and whose hazard, factor and gain are
+    /// not yet recomputed, flagged and listed: a claim's takings decay through
+    /// the same cells as the next claim's, so each is recomputed once, when read or
+    /// when the claims are done ([`Self::settle`]), not after every change.
+    stale: Vec<bool>,
+    stale_cells: Vec<u32>,
 }
 
 /// A recorded claim: its cells in the table's record, until the next rebuild.
@@ -159,6 +165,9 @@ impl HazardTable {
         }
         // No argument's bits are all ones (that is a NaN no arithmetic produces).
         self.decay_memo.resize(cells, (u64::MAX, 0.0));
+        self.stale.clear();
+        self.stale.resize(cells, false);
+        self.stale_cells.clear();
         self.mu = f.mu();
         self.rule = rule;
         self.claims = 0;
@@ -234,7 +243,9 @@ impl HazardTable {
         epsilon: f64,
         consume: Option<f64>,
     ) -> Claimed {
-        self.claim_legs(start_step, None, edges, epsilon, consume)
+        let c = self.claim_legs(start_step, None, edges, epsilon, consume);
+        self.settle();
+        c
     }
 
     /// [`Self::claim`] for a driver already on edge `on`, leaving it after
@@ -247,12 +258,46 @@ impl HazardTable {
         epsilon: f64,
         consume: Option<f64>,
     ) -> Claimed {
-        self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume)
+        let c = self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume);
+        self.settle();
+        c
     }
 
     /// [`Self::claim_from_edge`], recorded so that [`Self::unclaim`] can take it
     /// back exactly (a taxi replanned in this forecast period gives up its old plan).
     pub fn claim_from_edge_recorded(
+        &mut self,
+        on: EdgeIdx,
+        left_steps: usize,
+        rest: &[EdgeIdx],
+        epsilon: f64,
+        consume: Option<f64>,
+    ) -> (Claimed, ClaimRecord) {
+        let c = self.claim_recorded(on, left_steps, rest, epsilon, consume);
+        self.settle();
+        c
+    }
+
+    /// [`Self::claim_from_edge_recorded`] for several drivers in turn, each seeing
+    /// the claims before it, as that many calls would leave the table (the cells'
+    /// hazards are recomputed once, after the last claim): the carried claims of a
+    /// forecast. Each item is (edge on, steps until it leaves it, the rest).
+    pub fn claim_from_edges_recorded<'a>(
+        &mut self,
+        claims: impl IntoIterator<Item = (EdgeIdx, usize, &'a [EdgeIdx])>,
+        epsilon: f64,
+        consume: Option<f64>,
+    ) -> Vec<(Claimed, ClaimRecord)> {
+        let out = claims
+            .into_iter()
+            .map(|(on, left, rest)| self.claim_recorded(on, left, rest, epsilon, consume))
+            .collect();
+        self.settle();
+        out
+    }
+
+    /// A recorded claim from edge `on`, its cells left stale.
+    fn claim_recorded(
         &mut self,
         on: EdgeIdx,
         left_steps: usize,
@@ -290,8 +335,9 @@ impl HazardTable {
             if self.claim_q[cell].abs() < 1e-12 {
                 self.claim_q[cell] = 0.0;
             }
-            self.refresh(cell, cell / (self.steps + 1));
+            self.touch(cell);
         }
+        self.settle();
         self.claims = self.claims.saturating_sub(1);
     }
 
@@ -327,6 +373,10 @@ impl HazardTable {
                     break;
                 }
                 let cell = row + k;
+                if self.stale[cell] {
+                    self.stale[cell] = false;
+                    self.refresh(cell, e.ix());
+                }
                 let x = self.factor[cell];
                 self.claim_q[cell] += taken;
                 let d = self.d[cell] + self.claim_d[cell];
@@ -338,7 +388,7 @@ impl HazardTable {
                     taken += self.extra_allocation(e, d, q, s, mu);
                 }
                 self.claim_d[cell] += s;
-                self.refresh(cell, e.ix());
+                self.touch(cell);
                 out.cells += 1;
                 out.presence += s * self.dt;
                 s *= x;
@@ -383,7 +433,7 @@ impl HazardTable {
             if self.recording {
                 self.rec.push((cell as u32, 0.0, gone));
             }
-            self.refresh(cell, e);
+            self.touch(cell);
             let d = self.d[cell] + self.claim_d[cell];
             // dA/dQ: who would have taken the missing passengers.
             let served = if self.pass {
@@ -430,6 +480,31 @@ impl HazardTable {
         } else {
             1.0
         }
+    }
+
+    /// Marks a cell whose D or Q changed (see the field `stale`).
+    #[inline]
+    fn touch(&mut self, cell: usize) {
+        if !self.stale[cell] {
+            self.stale[cell] = true;
+            self.stale_cells.push(cell as u32);
+        }
+    }
+
+    /// Recomputes every stale cell: the table as if each change had been followed
+    /// by its own refresh (a cell's hazard depends on its D and Q alone).
+    fn settle(&mut self) {
+        let stride = self.steps + 1;
+        let cells = std::mem::take(&mut self.stale_cells);
+        for &c in &cells {
+            let c = c as usize;
+            if self.stale[c] {
+                self.stale[c] = false;
+                self.refresh(c, c / stride);
+            }
+        }
+        self.stale_cells = cells;
+        self.stale_cells.clear();
     }
 
     /// A cell of a new forecast with its D and Q.

@@ -592,14 +592,15 @@ impl Wgc {
                 &plans[b.0.ix()].edges[b.3..],
             ))
         });
-        for &(taxi, on, left, rest) in &self.carried {
-            let (_, rec) = self.table.claim_from_edge_recorded(
-                on,
-                left,
-                &self.plans[taxi.ix()].edges[rest..],
-                self.path_params.epsilon,
-                self.params.claim_passengers.then_some(self.model.mu),
-            );
+        let plans = &self.plans;
+        let recs = self.table.claim_from_edges_recorded(
+            self.carried
+                .iter()
+                .map(|&(taxi, on, left, rest)| (on, left, &plans[taxi.ix()].edges[rest..])),
+            self.path_params.epsilon,
+            self.params.claim_passengers.then_some(self.model.mu),
+        );
+        for (&(taxi, ..), (_, rec)) in self.carried.iter().zip(recs) {
             self.carried_rec.insert(taxi, rec);
         }
         if let Search::Beam(_) = self.params.search {
