@@ -32,6 +32,9 @@ pub struct CostToGo {
     /// The mean-hazard tail per step (the same for every edge), when that is the
     /// tail: computed once per step instead of once per edge and step.
     tail: Vec<f64>,
+    /// Per edge and step, the value of going on through the edge, A + B J of the
+    /// layer below, while a layer is filled (see `rebuild`).
+    cont: Vec<f64>,
 }
 
 impl CostToGo {
@@ -112,8 +115,34 @@ impl CostToGo {
             }
         }
         let layer = ne * stride;
+        self.cont.resize(layer, 0.0);
         for r in 1..depth {
             let (prev, cur) = self.j[(r - 1) * layer..(r + 1) * layer].split_at_mut(layer);
+            // The continuation through each edge f, A_f(k) + B_f(k) J_{r-1}(f, k +
+            // m_f): the same for every predecessor of f, so computed once per edge.
+            for f in 0..ne {
+                let at = f * stride;
+                let m = table.edge_steps(EdgeIdx(f as u32));
+                let (cross, survive) =
+                    (&self.cross[at..at + stride], &self.survive[at..at + stride]);
+                let next = &prev[at..at + stride];
+                let out = &mut self.cont[at..at + stride];
+                let split = stride.saturating_sub(m);
+                continuation(
+                    &mut out[..split],
+                    &cross[..split],
+                    &survive[..split],
+                    &next[m.min(stride)..],
+                );
+                let end = next[last];
+                for ((o, &c), &s) in out[split..]
+                    .iter_mut()
+                    .zip(&cross[split..])
+                    .zip(&survive[split..])
+                {
+                    *o = c + s * end;
+                }
+            }
             for e in net.edge_indices() {
                 let succ = net.successors(e);
                 let stop_allowed = succ.is_empty() || params.candidates == Candidates::AllPrefixes;
@@ -126,29 +155,12 @@ impl CostToGo {
                 } else {
                     row.fill(f64::INFINITY);
                 }
-                // One successor at a time over all steps (the same order of minima
-                // per cell as successor by successor within a step): contiguous
-                // rows, and no clamp inside the loops.
+                // Successor by successor over all steps: per cell the same minima in
+                // the same order as successor by successor within a step.
                 for &f in succ {
-                    let at = f.ix() * stride;
-                    let m = table.edge_steps(f);
-                    let (cross, survive) =
-                        (&self.cross[at..at + stride], &self.survive[at..at + stride]);
-                    let next = &prev[at..at + stride];
-                    let split = stride.saturating_sub(m);
-                    relax(
-                        &mut row[..split],
-                        &cross[..split],
-                        &survive[..split],
-                        &next[m.min(stride)..],
-                    );
-                    let end = next[last];
-                    for ((b, &c), &s) in row[split..]
-                        .iter_mut()
-                        .zip(&cross[split..])
-                        .zip(&survive[split..])
-                    {
-                        *b = b.min(c + s * end);
+                    let next = &self.cont[f.ix() * stride..(f.ix() + 1) * stride];
+                    for (b, &v) in row.iter_mut().zip(next) {
+                        *b = b.min(v);
                     }
                 }
             }
@@ -163,14 +175,14 @@ impl CostToGo {
     }
 }
 
-/// `best[k] = min(best[k], cross[k] + survive[k] * next[k])`: one successor's
-/// continuation for a run of steps (equal lengths, so the loop needs no bounds checks).
+/// `out[k] = cross[k] + survive[k] * next[k]` for a run of steps (equal lengths, so
+/// the loop needs no bounds checks).
 #[inline]
-fn relax(best: &mut [f64], cross: &[f64], survive: &[f64], next: &[f64]) {
-    let n = best.len();
+fn continuation(out: &mut [f64], cross: &[f64], survive: &[f64], next: &[f64]) {
+    let n = out.len();
     let (cross, survive, next) = (&cross[..n], &survive[..n], &next[..n]);
     for k in 0..n {
-        best[k] = best[k].min(cross[k] + survive[k] * next[k]);
+        out[k] = cross[k] + survive[k] * next[k];
     }
 }
 
