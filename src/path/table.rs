@@ -105,12 +105,16 @@ pub struct HazardTable {
     /// Per cell, the last decay factor `exp(x)` of [`Self::carry_taken`] with the
     /// bits of its x (see [`Self::decay`]); never reset, since an entry is exact.
     decay_memo: Vec<(u64, f64)>,
-    /// Cells whose D or Q a claim changed and whose hazard, factor and gain are
-    /// not yet recomputed, flagged and listed: a claim's takings decay through
-    /// the same cells as the next claim's, so each is recomputed once, when read or
-    /// when the claims are done ([`Self::settle`]), not after every change.
+    /// In a batch of claims ([`Self::claim_from_edges_recorded`]), the cells whose
+    /// D or Q changed and whose hazard, factor and gain are not yet recomputed,
+    /// flagged and listed: a claim's takings decay through the same cells as the
+    /// next claim's, so each is recomputed once, when a claim reads it or when the
+    /// batch is done ([`Self::settle`]), not after every change.
     stale: Vec<bool>,
     stale_cells: Vec<u32>,
+    /// Whether changed cells are left stale (a batch of claims) or recomputed at
+    /// once (a single claim, while its cells are still in cache).
+    deferring: bool,
 }
 
 /// A recorded claim: its cells in the table's record, until the next rebuild.
@@ -168,6 +172,7 @@ impl HazardTable {
         self.stale.clear();
         self.stale.resize(cells, false);
         self.stale_cells.clear();
+        self.deferring = false;
         self.mu = f.mu();
         self.rule = rule;
         self.claims = 0;
@@ -243,9 +248,7 @@ impl HazardTable {
         epsilon: f64,
         consume: Option<f64>,
     ) -> Claimed {
-        let c = self.claim_legs(start_step, None, edges, epsilon, consume);
-        self.settle();
-        c
+        self.claim_legs(start_step, None, edges, epsilon, consume)
     }
 
     /// [`Self::claim`] for a driver already on edge `on`, leaving it after
@@ -258,9 +261,7 @@ impl HazardTable {
         epsilon: f64,
         consume: Option<f64>,
     ) -> Claimed {
-        let c = self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume);
-        self.settle();
-        c
+        self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume)
     }
 
     /// [`Self::claim_from_edge`], recorded so that [`Self::unclaim`] can take it
@@ -273,9 +274,7 @@ impl HazardTable {
         epsilon: f64,
         consume: Option<f64>,
     ) -> (Claimed, ClaimRecord) {
-        let c = self.claim_recorded(on, left_steps, rest, epsilon, consume);
-        self.settle();
-        c
+        self.claim_recorded(on, left_steps, rest, epsilon, consume)
     }
 
     /// [`Self::claim_from_edge_recorded`] for several drivers in turn, each seeing
@@ -288,15 +287,17 @@ impl HazardTable {
         epsilon: f64,
         consume: Option<f64>,
     ) -> Vec<(Claimed, ClaimRecord)> {
+        self.deferring = true;
         let out = claims
             .into_iter()
             .map(|(on, left, rest)| self.claim_recorded(on, left, rest, epsilon, consume))
             .collect();
+        self.deferring = false;
         self.settle();
         out
     }
 
-    /// A recorded claim from edge `on`, its cells left stale.
+    /// A recorded claim from edge `on`.
     fn claim_recorded(
         &mut self,
         on: EdgeIdx,
@@ -335,9 +336,8 @@ impl HazardTable {
             if self.claim_q[cell].abs() < 1e-12 {
                 self.claim_q[cell] = 0.0;
             }
-            self.touch(cell);
+            self.touch(cell, cell / (self.steps + 1));
         }
-        self.settle();
         self.claims = self.claims.saturating_sub(1);
     }
 
@@ -373,7 +373,7 @@ impl HazardTable {
                     break;
                 }
                 let cell = row + k;
-                if self.stale[cell] {
+                if self.deferring && self.stale[cell] {
                     self.stale[cell] = false;
                     self.refresh(cell, e.ix());
                 }
@@ -388,7 +388,7 @@ impl HazardTable {
                     taken += self.extra_allocation(e, d, q, s, mu);
                 }
                 self.claim_d[cell] += s;
-                self.touch(cell);
+                self.touch(cell, e.ix());
                 out.cells += 1;
                 out.presence += s * self.dt;
                 s *= x;
@@ -433,7 +433,7 @@ impl HazardTable {
             if self.recording {
                 self.rec.push((cell as u32, 0.0, gone));
             }
-            self.touch(cell);
+            self.touch(cell, e);
             let d = self.d[cell] + self.claim_d[cell];
             // dA/dQ: who would have taken the missing passengers.
             let served = if self.pass {
@@ -482,10 +482,13 @@ impl HazardTable {
         }
     }
 
-    /// Marks a cell whose D or Q changed (see the field `stale`).
+    /// A cell of edge `e` whose D or Q changed: recomputed now, or marked stale in
+    /// a batch (see the field `stale`).
     #[inline]
-    fn touch(&mut self, cell: usize) {
-        if !self.stale[cell] {
+    fn touch(&mut self, cell: usize, e: usize) {
+        if !self.deferring {
+            self.refresh(cell, e);
+        } else if !self.stale[cell] {
             self.stale[cell] = true;
             self.stale_cells.push(cell as u32);
         }
