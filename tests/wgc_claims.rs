@@ -325,3 +325,54 @@ fn taxis_asking_together_spread_out_only_with_claims() {
         assert!(b >= a - 1e-9, "E[T_alloc] fell from {a} to {b}");
     }
 }
+
+/// The carried claims of a forecast go in one batch, whose cells are recomputed
+/// once at its end: the table must be the one the claims made one by one give, bit
+/// for bit, with overlapping claims (the second crosses the first's cells) and
+/// passengers taken.
+#[test]
+fn a_batch_of_claims_is_the_claims_one_by_one() {
+    let (net, base, a, b) = two_hot_edges(0.08);
+    let next = net.successors(a)[0];
+    let consume = Some(0.1);
+    let claims: [(EdgeIdx, usize, Vec<EdgeIdx>); 3] = [
+        (a, 10, vec![next, b]),
+        (a, 4, vec![next]),
+        (b, 0, vec![a, next]),
+    ];
+    let mut one_by_one = base.clone();
+    let recs: Vec<_> = claims
+        .iter()
+        .map(|(on, left, rest)| {
+            one_by_one.claim_from_edge_recorded(*on, *left, rest, 1e-9, consume)
+        })
+        .collect();
+    let mut batch = base.clone();
+    let got = batch.claim_from_edges_recorded(
+        claims
+            .iter()
+            .map(|(on, left, rest)| (*on, *left, rest.as_slice())),
+        1e-9,
+        consume,
+    );
+    assert_eq!(got, recs);
+    for e in net.edge_indices() {
+        for k in 0..=base.steps() {
+            let (x, y) = (&batch, &one_by_one);
+            assert_eq!(x.drivers(e, k).to_bits(), y.drivers(e, k).to_bits());
+            assert_eq!(x.passengers(e, k).to_bits(), y.passengers(e, k).to_bits());
+            assert_eq!(x.hazard(e, k).to_bits(), y.hazard(e, k).to_bits());
+            assert_eq!(x.factor(e, k).to_bits(), y.factor(e, k).to_bits());
+            assert_eq!(x.gain(e, k).to_bits(), y.gain(e, k).to_bits());
+        }
+    }
+    // Taking one back after the batch works on its record as after single claims.
+    batch.unclaim(got[1].1);
+    one_by_one.unclaim(recs[1].1);
+    for k in 0..=base.steps() {
+        assert_eq!(
+            batch.hazard(next, k).to_bits(),
+            one_by_one.hazard(next, k).to_bits()
+        );
+    }
+}
