@@ -410,8 +410,8 @@ impl Wgc {
         for &b in &bin_of {
             count[b] += 1;
         }
-        // Edge by edge, as the table is laid out; each bin's sums in the order of
-        // its states, as before.
+        // Edge by edge, as the table is laid out; each bin's f32 sums in the
+        // order of its states.
         for e in 0..ne {
             let edge = EdgeIdx(e as u32);
             let mut k = 0;
