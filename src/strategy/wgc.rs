@@ -407,27 +407,34 @@ impl Wgc {
             a: vec![0.0; bins * ne],
             tau: self.model.tau.iter().map(|&x| x as f32).collect(),
         };
+        // The bin of each state within the log's bins, and each bin's state count.
+        let bin_of: Vec<usize> = (0..=t.steps())
+            .map(|k| (k as f64 * dt / bin).floor() as usize)
+            .take_while(|&b| b < bins)
+            .collect();
         let mut count = vec![0u32; bins];
-        for k in 0..=t.steps() {
-            let b = (k as f64 * dt / bin).floor() as usize;
-            if b >= bins {
-                break;
-            }
+        for &b in &bin_of {
             count[b] += 1;
-            let row = b * ne;
-            for e in 0..ne {
-                let edge = EdgeIdx(e as u32);
-                let (q, d) = (t.passengers(edge, k), t.drivers(edge, k));
-                f.q[row + e] += q as f32;
-                f.d[row + e] += d as f32;
-                f.a[row + e] += t.step_allocation(edge, d, q, mu) as f32;
-            }
         }
-        for (b, &c) in count.iter().enumerate() {
-            let c = c.max(1) as f32;
-            for e in 0..ne {
-                f.q[b * ne + e] /= c;
-                f.d[b * ne + e] /= c;
+        // Edge by edge, as the table is laid out; each bin's f32 sums in the
+        // order of its states.
+        for e in 0..ne {
+            let edge = EdgeIdx(e as u32);
+            let mut k = 0;
+            while k < bin_of.len() {
+                let b = bin_of[k];
+                let (mut sq, mut sd, mut sa) = (0.0f32, 0.0f32, 0.0f32);
+                while k < bin_of.len() && bin_of[k] == b {
+                    let (q, d) = (t.passengers(edge, k), t.drivers(edge, k));
+                    sq += q as f32;
+                    sd += d as f32;
+                    sa += t.step_allocation(edge, d, q, mu) as f32;
+                    k += 1;
+                }
+                let c = count[b].max(1) as f32;
+                f.q[b * ne + e] = sq / c;
+                f.d[b * ne + e] = sd / c;
+                f.a[b * ne + e] = sa;
             }
         }
         log.forecasts.push(f);
@@ -591,14 +598,15 @@ impl Wgc {
                 &plans[b.0.ix()].edges[b.3..],
             ))
         });
-        for &(taxi, on, left, rest) in &self.carried {
-            let (_, rec) = self.table.claim_from_edge_recorded(
-                on,
-                left,
-                &self.plans[taxi.ix()].edges[rest..],
-                self.path_params.epsilon,
-                self.params.claim_passengers.then_some(self.model.mu),
-            );
+        let plans = &self.plans;
+        let recs = self.table.claim_from_edges_recorded(
+            self.carried
+                .iter()
+                .map(|&(taxi, on, left, rest)| (on, left, &plans[taxi.ix()].edges[rest..])),
+            self.path_params.epsilon,
+            self.params.claim_passengers.then_some(self.model.mu),
+        );
+        for (&(taxi, ..), (_, rec)) in self.carried.iter().zip(recs) {
             self.carried_rec.insert(taxi, rec);
         }
         if let Search::Beam(_) = self.params.search {
