@@ -70,6 +70,7 @@ impl Strategy for Scripted {
         self.replan_at.contains(&now).then_some(Replan {
             keep: 1,
             turn_room: 0.0,
+            turn_room_density: 0.0,
         })
     }
 

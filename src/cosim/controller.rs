@@ -48,6 +48,9 @@ pub struct Controller<'a> {
     dijkstra: Dijkstra,
     /// The current travel time per edge: free flow until SUMO's are read.
     travel_time: Vec<f64>,
+    /// Vehicles per edge at the last snapshot (SUMO's count), for the turn room of
+    /// a replan; empty before the first.
+    vehicles: Vec<i32>,
     /// What the strategies know of the rates when it is not the truth
     /// (`demand.knowledge`); they read `demand` otherwise.
     pub belief: Option<Belief>,
@@ -74,6 +77,7 @@ impl<'a> Controller<'a> {
             pairs: Vec::new(),
             dijkstra: Dijkstra::new(net),
             travel_time: net.edges().iter().map(|e| e.free_flow_time()).collect(),
+            vehicles: Vec::new(),
             belief: None,
         }
     }
@@ -164,6 +168,8 @@ impl<'a> Controller<'a> {
         };
         let stats = sim.edge_stats(&self.edge_ids)?;
         super::estimate::travel_times(self.net, &stats, &mut self.travel_time);
+        self.vehicles.clear();
+        self.vehicles.extend(stats.iter().map(|s| s.vehicles));
         let snap = super::estimate::snapshot(
             &self.book,
             self.net,
@@ -218,6 +224,7 @@ impl<'a> Controller<'a> {
             &ctx,
             sim,
             &self.params,
+            &self.vehicles,
             now,
             &mut self.log,
             &mut self.pending,

@@ -24,6 +24,13 @@ fn fallback(kind: FallbackKind, taxi: &str, edge: &str, note: String) -> EventKi
     }
 }
 
+/// Vehicles per km of lane on `e` by SUMO's last count (0 where none was read).
+fn density(net: &Network, vehicles: &[i32], e: EdgeIdx) -> f64 {
+    let edge = net.edge(e);
+    let n = vehicles.get(e.ix()).copied().unwrap_or(0).max(0) as f64;
+    n / (f64::from(edge.lanes.max(1)) * edge.length.max(1.0) / 1000.0)
+}
+
 /// Who asks, and what each is committed to. May read a taxi's route from SUMO
 /// when the controller has none (after a dispatch or drop-off, SUMO changed it).
 #[allow(clippy::too_many_arguments)]
@@ -34,6 +41,7 @@ pub fn collect_asks<S: Simulation>(
     params: &ControllerParams,
     replan: Option<crate::strategy::Replan>,
     travel_time: &[f64],
+    vehicles: &[i32],
     now: f64,
     log: &mut EventLog,
 ) -> Result<Vec<(Ask, Committed)>, RunError> {
@@ -91,8 +99,17 @@ pub fn collect_asks<S: Simulation>(
         } else if route::ahead(ri, route) < MIN_AHEAD {
             (AskReason::PathEnding, Keep::Rest)
         } else if let Some(r) = replan {
-            let (edges, turn_room) = (r.keep, r.turn_room);
-            (AskReason::Replan, Keep::More { edges, turn_room })
+            let dense = t
+                .road
+                .map_or(true, |e| density(net, vehicles, e) >= r.turn_room_density);
+            let turn_room = if dense { r.turn_room } else { 0.0 };
+            (
+                AskReason::Replan,
+                Keep::More {
+                    edges: r.keep,
+                    turn_room,
+                },
+            )
         } else {
             continue;
         };
@@ -129,12 +146,14 @@ pub fn recommend<S: Simulation>(
     ctx: &StrategyCtx,
     sim: &mut S,
     params: &ControllerParams,
+    vehicles: &[i32],
     now: f64,
     log: &mut EventLog,
     pending: &mut Pending,
 ) -> Result<(), RunError> {
     let replan = strategy.replan(now);
-    let asked = collect_asks(book, net, sim, params, replan, ctx.travel_time, now, log)?;
+    let tt = ctx.travel_time;
+    let asked = collect_asks(book, net, sim, params, replan, tt, vehicles, now, log)?;
     if asked.is_empty() {
         return Ok(());
     }
@@ -181,4 +200,22 @@ pub fn recommend<S: Simulation>(
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn density_is_vehicles_per_km_of_lane() {
+        // 100 m edges with one lane each.
+        let net = Network::grid(3, 100.0, 10.0, false).unwrap();
+        let e = EdgeIdx(0);
+        let mut vehicles = vec![0; net.num_edges()];
+        vehicles[0] = 3;
+        let lanes = f64::from(net.edge(e).lanes);
+        assert!((density(&net, &vehicles, e) - 30.0 / lanes).abs() < 1e-9);
+        // No count read yet: no vehicles, so no turn room where a density is asked.
+        assert_eq!(density(&net, &[], e), 0.0);
+    }
 }

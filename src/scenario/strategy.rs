@@ -87,7 +87,15 @@ pub struct WgcParams {
     pub replan_keep: usize,
     /// With `replan`: a taxi within this many metres of its edge's end keeps the
     /// next edge as well (the lane change a new turn needs); 0 for none.
+    /// Off by default. grid10's scenario sets 100 m on edges with at least 10
+    /// vehicles per km of lane: there it saves 4 to 6 s at 4000 and 5000 taxis (taxis
+    /// told to turn late halt at lane ends) and changes nothing measurable at 100 to
+    /// 2000, nor on rand; on Ingolstadt's short edges it costs 8 s at 250 taxis
+    /// (docs/validity.md, section 4).
     pub replan_turn_room: f64,
+    /// With `replan_turn_room`: only on edges with at least this many vehicles per
+    /// km of lane (SUMO's count at the replan), where lane changes fail; 0: always.
+    pub turn_room_density: f64,
     /// Congestion: vehicles per second one lane lets out of an edge (0: off). A
     /// path then waits at an edge's end for `(D_e + claims) / outflow - tau_e`
     /// when its expected idle drivers exceed what the junction passes in tau_e, so
@@ -135,6 +143,7 @@ impl Default for WgcParams {
             replan: true,
             replan_keep: 0,
             replan_turn_room: 0.0,
+            turn_room_density: 0.0,
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
@@ -200,6 +209,7 @@ impl WgcPaperParams {
             replan: false,
             replan_keep: 1,
             replan_turn_room: 0.0,
+            turn_room_density: 0.0,
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
@@ -280,6 +290,8 @@ impl WgcParams {
             out.push(("replan_keep", self.replan_keep.to_string()));
             if self.replan_turn_room > 0.0 {
                 out.push(("replan_turn_room", self.replan_turn_room.to_string()));
+                let density = self.turn_room_density.to_string();
+                out.push(("turn_room_density", density));
             }
         }
         for (k, v) in [

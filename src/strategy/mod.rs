@@ -256,6 +256,9 @@ impl Recommendation {
 pub struct Replan {
     pub keep: usize,
     pub turn_room: f64,
+    /// The turn room applies only on edges with at least this many vehicles per
+    /// km of lane (0: on every edge).
+    pub turn_room_density: f64,
 }
 
 /// Work a strategy did in a run, for the run's report and the benchmarks.

@@ -789,6 +789,7 @@ impl Strategy for Wgc {
             Some(Replan {
                 keep: self.params.replan_keep,
                 turn_room: self.params.replan_turn_room,
+                turn_room_density: self.params.turn_room_density,
             })
         } else {
             None
