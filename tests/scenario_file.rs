@@ -12,10 +12,17 @@ fn empty_file_is_the_default() {
     assert_eq!(s.run.end, 600.0);
 }
 
+/// All but grid10's own choice, the replan's turn room on dense edges (measured to
+/// help on grid10 and to cost on Ingolstadt, so not a built-in default).
 #[test]
 fn committed_grid10_scenario_is_the_default() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/grid10.wgc.toml");
-    let s = Scenario::load(&path).unwrap();
+    let mut s = Scenario::load(&path).unwrap();
+    let wgc = &mut s.strategy.wgc;
+    assert_eq!((wgc.replan_turn_room, wgc.turn_room_density), (100.0, 10.0));
+    let default = Scenario::default().strategy.wgc;
+    (wgc.replan_turn_room, wgc.turn_room_density) =
+        (default.replan_turn_room, default.turn_room_density);
     assert_eq!(
         s,
         Scenario::default(),
