@@ -117,9 +117,13 @@ fn on_the_hosts_network_sumo_refuses_everyone_once_our_connection_is_made() {
     client.close().unwrap();
 }
 
-/// A fake `sumo`: listens on its `--remote-port`, lets a program of its own
-/// connect first and accepts it (as SUMO would an intruder), then accepts ours
-/// (within 8 s, however loaded the machine), then waits.
+/// A fake `sumo` that holds, on its `--remote-port`, a connection to a program of
+/// its own (what SUMO holds after accepting an intruder), then listens there and
+/// accepts ours (within 8 s, however loaded the machine), then waits. The intruder's
+/// connection exists before the port listens (a socket bound to the port with
+/// SO_REUSEADDR and connected out), so it is there first however the two
+/// processes are scheduled: accepting a real intruder raced our client, which polls
+/// every 2 ms and under load connected first.
 fn fake_sumo_with_intruder(dir: &Path) -> PathBuf {
     let path = dir.join("sumo-with-intruder");
     std::fs::write(
@@ -127,12 +131,15 @@ fn fake_sumo_with_intruder(dir: &Path) -> PathBuf {
         "#!/usr/bin/env python3\n\
 import socket, sys, time\n\
 port = int(sys.argv[sys.argv.index('--remote-port') + 1])\n\
-s = socket.socket()\n\
-s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)\n\
-s.bind(('127.0.0.1', port))\n\
+def on_port():\n    s = socket.socket()\n    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)\n    s.bind(('127.0.0.1', port))\n    return s\n\
+other = socket.socket()\n\
+other.bind(('127.0.0.1', 0))\n\
+other.listen(1)\n\
+intruder = on_port()\n\
+intruder.connect(other.getsockname())\n\
+held = [other.accept()[0]]\n\
+s = on_port()\n\
 s.listen(5)\n\
-intruder = socket.create_connection(('127.0.0.1', port))\n\
-held = [s.accept()[0]]\n\
 s.settimeout(8)\n\
 try:\n    held.append(s.accept()[0])\nexcept OSError:\n    pass\n\
 time.sleep(60)\n",
