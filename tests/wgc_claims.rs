@@ -2,11 +2,12 @@
 //! competition D_e along its path, so a second identical query sees a lower hazard
 //! there and is steered elsewhere or told to expect a longer time to allocation.
 
-use wgc_sumo::forecast::{ConstantRates, Forecaster, InitialState, Model, Params, TripEnds};
 use wgc_sumo::net::{EdgeIdx, Network, NodeIdx};
 use wgc_sumo::path::{
     evaluate_path, HazardTable, PathParams, PathSearch, Query, Start, TaggedHazard,
 };
+
+mod forecast_common;
 
 const DT: f64 = 0.5;
 
@@ -14,29 +15,9 @@ const DT: f64 = 0.5;
 /// junction, with no drivers: the tagged driver's hazard there is `Q` under
 /// `OneMore` (Q < 1 for a low rate), zero everywhere else.
 fn two_hot_edges(rate: f64) -> (Network, HazardTable, EdgeIdx, EdgeIdx) {
-    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
-    let centre = NodeIdx(4);
-    let (a, b) = (net.out_edges(centre)[0], net.out_edges(centre)[1]);
-    let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(0)], vec![1.0], |_, _| 5.0).unwrap();
-    let model = Model::new(&net, 0.1, trip_ends);
-    let mut lambda = vec![0.0; net.num_edges()];
-    lambda[a.ix()] = rate;
-    lambda[b.ix()] = rate;
-    let mut fc = Forecaster::new();
-    let f = fc
-        .run(
-            &net,
-            &model,
-            &InitialState::empty(&net),
-            &ConstantRates(lambda),
-            Params {
-                dt: DT,
-                horizon: 100.0,
-            },
-        )
-        .unwrap();
-    let table = HazardTable::new(f, TaggedHazard::OneMore);
-    (net, table, a, b)
+    let (net, fc, out) = forecast_common::centre_demand(&[rate, rate], DT);
+    let table = HazardTable::new(fc.forecast(), TaggedHazard::OneMore);
+    (net, table, out[0], out[1])
 }
 
 fn params() -> PathParams {
@@ -216,7 +197,6 @@ fn a_recorded_claim_is_taken_back_exactly() {
 #[test]
 fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
     let (_, mut table, a, _) = two_hot_edges(0.05);
-    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
     let k_last = table.steps();
     let h_last = table.hazard(a, k_last);
     // Starting 5 steps before the horizon: only those steps (and the last state)
@@ -228,24 +208,8 @@ fn rebuild_clears_the_claims_and_past_the_horizon_nothing_is_claimed() {
     assert_eq!(c.cells, 0);
 
     // A fresh forecast, same inputs: the claims are gone.
-    let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(0)], vec![1.0], |_, _| 5.0).unwrap();
-    let model = Model::new(&net, 0.1, trip_ends);
-    let mut lambda = vec![0.0; net.num_edges()];
-    lambda[a.ix()] = 0.05;
-    let mut fc = Forecaster::new();
-    let f = fc
-        .run(
-            &net,
-            &model,
-            &InitialState::empty(&net),
-            &ConstantRates(lambda),
-            Params {
-                dt: DT,
-                horizon: 100.0,
-            },
-        )
-        .unwrap();
-    table.rebuild(f, TaggedHazard::OneMore);
+    let (_, fc, _) = forecast_common::centre_demand(&[0.05], DT);
+    table.rebuild(fc.forecast(), TaggedHazard::OneMore);
     assert_eq!(table.claims(), 0);
     assert_eq!(table.drivers(a, k_last), 0.0);
     assert_eq!(table.hazard(a, k_last), h_last);

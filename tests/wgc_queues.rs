@@ -3,34 +3,19 @@
 //! through in tau_e waits `(D_e + claims) / outflow - tau_e` there, meeting no new
 //! passenger; claims made through such an edge stay on it for the wait too.
 
-use wgc_sumo::forecast::{ConstantRates, Forecaster, InitialState, Model, Params, TripEnds};
+mod forecast_common;
+
 use wgc_sumo::net::{EdgeIdx, Network, NodeIdx};
 use wgc_sumo::path::{evaluate_path, HazardTable, PathParams, TaggedHazard};
 
 const DT: f64 = 0.5;
 
-/// A 3x3 grid of 100 m edges at 10 m/s (tau = 20 steps), no demand and no
-/// drivers: every hazard is 0, so a path's T is the time it takes.
+/// No demand and no drivers (`centre_demand`, tau = 20 steps): every hazard is
+/// 0, so a path's T is the time it takes.
 fn empty_grid() -> (Network, HazardTable, EdgeIdx) {
-    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
-    let a = net.out_edges(NodeIdx(4))[0];
-    let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(0)], vec![1.0], |_, _| 5.0).unwrap();
-    let model = Model::new(&net, 0.1, trip_ends);
-    let mut fc = Forecaster::new();
-    let f = fc
-        .run(
-            &net,
-            &model,
-            &InitialState::empty(&net),
-            &ConstantRates(vec![0.0; net.num_edges()]),
-            Params {
-                dt: DT,
-                horizon: 100.0,
-            },
-        )
-        .unwrap();
-    let table = HazardTable::new(f, TaggedHazard::OneMore);
-    (net, table, a)
+    let (net, fc, out) = forecast_common::centre_demand(&[], DT);
+    let table = HazardTable::new(fc.forecast(), TaggedHazard::OneMore);
+    (net, table, out[0])
 }
 
 fn params() -> PathParams {
@@ -102,27 +87,9 @@ fn an_empty_outflow_switches_queues_off() {
 #[test]
 fn behind_a_queue_a_driver_meets_nobody() {
     // Demand on edge a: its hazard is positive, so a pass there allocates.
-    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
-    let a = net.out_edges(NodeIdx(4))[0];
-    let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(0)], vec![1.0], |_, _| 5.0).unwrap();
-    let model = Model::new(&net, 0.1, trip_ends);
-    let mut lambda = vec![0.0; net.num_edges()];
-    lambda[a.ix()] = 0.05;
-    let mut fc = Forecaster::new();
-    let params_f = Params {
-        dt: DT,
-        horizon: 100.0,
-    };
-    let f = fc
-        .run(
-            &net,
-            &model,
-            &InitialState::empty(&net),
-            &ConstantRates(lambda),
-            params_f,
-        )
-        .unwrap();
-    let mut table = HazardTable::new(f, TaggedHazard::OneMore);
+    let (net, fc, out) = forecast_common::centre_demand(&[0.05], DT);
+    let a = out[0];
+    let mut table = HazardTable::new(fc.forecast(), TaggedHazard::OneMore);
     let k0 = 40;
     let mut out = vec![0.0; net.num_edges()];
     out[a.ix()] = 0.1;

@@ -6,7 +6,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wgc_sumo::forecast::{InitialState, Model, Rates, TripEnds};
+use wgc_sumo::forecast::{ConstantRates, Forecaster, InitialState, Model, Params, Rates, TripEnds};
 use wgc_sumo::net::{Edge, EdgeIdx, Network, Node, NodeIdx};
 
 /// lambda_e(t) = base_e (1 + amp sin(2 pi t / period)).
@@ -160,4 +160,26 @@ pub fn random_scenario(net: &Network, seed: u64) -> Scenario {
             period: 50.0,
         },
     }
+}
+
+/// The claims' and queues' test bed: a 3x3 grid of 100 m edges at 10 m/s (tau =
+/// 10 s), no drivers, mu = 0.1, one trip end; demand `rates[i]` on the centre
+/// junction's i-th out-edge and none elsewhere, forecast over 100 s at step `dt`.
+/// The network, the forecaster holding the forecast, and the centre's out-edges.
+pub fn centre_demand(rates: &[f64], dt: f64) -> (Network, Forecaster, Vec<EdgeIdx>) {
+    let net = Network::grid(3, 100.0, 10.0, false).unwrap();
+    let out = net.out_edges(NodeIdx(4)).to_vec();
+    let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(0)], vec![1.0], |_, _| 5.0).unwrap();
+    let model = Model::new(&net, 0.1, trip_ends);
+    let mut lambda = vec![0.0; net.num_edges()];
+    for (e, &r) in out.iter().zip(rates) {
+        lambda[e.ix()] = r;
+    }
+    let mut fc = Forecaster::new();
+    let horizon = 100.0;
+    let params = Params { dt, horizon };
+    let state = InitialState::empty(&net);
+    fc.run(&net, &model, &state, &ConstantRates(lambda), params)
+        .unwrap();
+    (net, fc, out)
 }
