@@ -20,7 +20,10 @@
 //!   `path queries (x ms each)` times. The forecast before each batch is not timed.
 //!
 //! Cases: grid10 at 1000 and 5000 taxis, Ingolstadt at 1000 (its documented fleet
-//! limit), each with the default guided beam search and with exhaustive search.
+//! limit), each with the default guided beam search and with exhaustive search;
+//! and `_fine` and `_dt2`, the same at the resolution before 21 Dec (horizon 600 s,
+//! dt 0.9 s) and at the scenario's coarse step (330 s, dt 2 s), the default's
+//! peers in the same run.
 //! `cargo bench --bench wgc_run -- --quick`; CPU time, as the other benches.
 
 mod cpu_time;
@@ -57,12 +60,28 @@ struct Case {
     asks: Vec<Ask>,
 }
 
-fn case(net_file: &str, scenario_file: &str, fleet: usize, search: Search, label: &str) -> Case {
+/// The forecast's resolution up to 21 Dec 2026 (600 s at 0.9 s steps), and the
+/// coarser step the scenario offers (330 s at 2 s): the peers the `_fine` and
+/// `_dt2` cases measure the default (330 s at 0.9 s) against in the same run.
+const FINE: (f64, f64) = (600.0, 0.9);
+const DT2: (f64, f64) = (330.0, 2.0);
+
+fn case(
+    net_file: &str,
+    scenario_file: &str,
+    fleet: usize,
+    search: Search,
+    resolution: Option<(f64, f64)>,
+    label: &str,
+) -> Case {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let net = Network::load_for_taxis(&root.join(net_file)).expect("network");
     let mut s = Scenario::load(&root.join(scenario_file)).expect("scenario");
     s.fleet.size = fleet;
     s.strategy.wgc.search = search;
+    if let Some((horizon, dt)) = resolution {
+        (s.strategy.wgc.horizon, s.strategy.wgc.dt) = (horizon, dt);
+    }
     let demand = Demand::resolve(&s, &net, net_file).expect("demand");
     let starts = place_fleet(&demand, &net, s.run.seed, fleet, 0.0);
     let wgc = wgc_for_kind(StrategyKind::Wgc, &s, &net, &demand)
@@ -165,18 +184,27 @@ fn bench(c: &mut Criterion<CpuTime>) {
     );
     // The default search (guided beam k = 16), then exhaustive search, which needs
     // no cost-to-go guide (a cheaper forecast) but costs more per query.
+    // `_fine`, `_dt2`: the same at the resolutions FINE and DT2.
+    let (beam, ex, fine, dt2) = (Search::Beam(16), Search::Exhaustive, Some(FINE), Some(DT2));
     let cases = [
-        (grid10, 1000, Search::Beam(16), "grid10_1000"),
-        (grid10, 5000, Search::Beam(16), "grid10_5000"),
-        (ingolstadt, 1000, Search::Beam(16), "ingolstadt_1000"),
-        (grid10, 1000, Search::Exhaustive, "grid10_1000_exhaustive"),
-        (grid10, 5000, Search::Exhaustive, "grid10_5000_exhaustive"),
+        (grid10, 1000, beam, None, "grid10_1000"),
+        (grid10, 5000, beam, None, "grid10_5000"),
+        (ingolstadt, 1000, beam, None, "ingolstadt_1000"),
+        (grid10, 1000, ex, None, "grid10_1000_exhaustive"),
+        (grid10, 5000, ex, None, "grid10_5000_exhaustive"),
+        (ingolstadt, 1000, ex, None, "ingolstadt_1000_exhaustive"),
+        (grid10, 1000, beam, fine, "grid10_1000_fine"),
+        (grid10, 5000, beam, fine, "grid10_5000_fine"),
         (
             ingolstadt,
             1000,
-            Search::Exhaustive,
-            "ingolstadt_1000_exhaustive",
+            ex,
+            fine,
+            "ingolstadt_1000_exhaustive_fine",
         ),
+        (grid10, 1000, beam, dt2, "grid10_1000_dt2"),
+        (grid10, 5000, beam, dt2, "grid10_5000_dt2"),
+        (ingolstadt, 1000, ex, dt2, "ingolstadt_1000_exhaustive_dt2"),
     ];
     // criterion's filter: the last argument that is neither an option nor a value.
     let only = std::env::args()
@@ -185,7 +213,7 @@ fn bench(c: &mut Criterion<CpuTime>) {
     // Under `cargo test` (no `--bench`) criterion runs each benchmark once, in a
     // debug build: the first case is enough to check that the bench still runs.
     let measuring = std::env::args().any(|a| a == "--bench");
-    for (i, ((net, scenario), fleet, search, label)) in cases.into_iter().enumerate() {
+    for (i, ((net, scenario), fleet, search, resolution, label)) in cases.into_iter().enumerate() {
         // Building a case costs a forecast and a burst of queries: skip the ones
         // criterion's filter leaves out.
         if only
@@ -197,7 +225,7 @@ fn bench(c: &mut Criterion<CpuTime>) {
         if !measuring && i > 0 {
             continue;
         }
-        let mut k = case(net, scenario, fleet, search, label);
+        let mut k = case(net, scenario, fleet, search, resolution, label);
         let before = k.wgc.cost().unwrap_or_default();
         k.observe();
         let served = k.recommend();

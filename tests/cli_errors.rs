@@ -452,10 +452,16 @@ fn scenario_files() {
                     .says(&["requests", "lower demand.scale (now 1000000000)"])
                     .within(20),
                 run("scenario unstable Euler step", "dt.toml")
-                    .says(&["strategy.wgc.dt = 5", "unstable", "use dt <="])
+                    .says(&["strategy.wgc_paper.dt = 5", "unstable", "use dt <="])
                     .env("WGC_SUMO_BIN", "{dir}/marker-sumo")
                     .never(d.join("sumo-was-started")),
                 run("scenario zero beam", "beam.toml").says(&["strategy.wgc.search.beam = 0"]),
+                run("scenario horizon short of the objective's", "horizon.toml").says(&[
+                    "strategy.wgc.horizon = 320 s, less than 330 s",
+                    "objective_horizon + forecast_period",
+                ]),
+                run("scenario negative queue gate", "queue.toml")
+                    .says(&["strategy.wgc.turn_room_queue = -1", ">= 0"]),
             ]
         },
         |d| {
@@ -483,7 +489,18 @@ fn scenario_files() {
                 "[destinations]\npopular = { nodes = [\"Z99\"] }\n",
             );
             write(d, "huge.toml", "[demand]\nscale = 1e9\n");
-            write(d, "dt.toml", "[strategy.wgc]\ndt = 5.0\n");
+            // The paper's kernel bounds the step; the pass kernel does not.
+            write(
+                d,
+                "dt.toml",
+                "[strategy]\nname = \"wgc-paper\"\n[strategy.wgc_paper]\ndt = 5.0\n",
+            );
+            write(
+                d,
+                "horizon.toml",
+                "[strategy.wgc]\nhorizon = 320.0\nobjective_horizon = 300.0\n",
+            );
+            write(d, "queue.toml", "[strategy.wgc]\nturn_room_queue = -1.0\n");
             write(d, "beam.toml", "[strategy.wgc]\nsearch = { beam = 0 }\n");
             fake_sumo(
                 d,

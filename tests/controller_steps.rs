@@ -71,6 +71,7 @@ impl Strategy for Scripted {
             keep: 1,
             turn_room: 0.0,
             turn_room_density: 0.0,
+            turn_room_queue: 0.0,
         })
     }
 

@@ -1,7 +1,7 @@
 //! The scenario file: defaults, presets, the committed grid10 scenario, and errors
 //! that name the field at fault.
 
-use wgc_sumo::scenario::{EdgePick, NodePick, Scenario, ScenarioError, Search};
+use wgc_sumo::scenario::{EdgePick, NodePick, Scenario, ScenarioError, Search, WgcParams};
 
 #[test]
 fn empty_file_is_the_default() {
@@ -12,17 +12,10 @@ fn empty_file_is_the_default() {
     assert_eq!(s.run.end, 600.0);
 }
 
-/// All but grid10's own choice, the replan's turn room on dense edges (measured to
-/// help on grid10 and to cost on Ingolstadt, so not a built-in default).
 #[test]
 fn committed_grid10_scenario_is_the_default() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/grid10.wgc.toml");
-    let mut s = Scenario::load(&path).unwrap();
-    let wgc = &mut s.strategy.wgc;
-    assert_eq!((wgc.replan_turn_room, wgc.turn_room_density), (100.0, 10.0));
-    let default = Scenario::default().strategy.wgc;
-    (wgc.replan_turn_room, wgc.turn_room_density) =
-        (default.replan_turn_room, default.turn_room_density);
+    let s = Scenario::load(&path).unwrap();
     assert_eq!(
         s,
         Scenario::default(),
@@ -72,7 +65,7 @@ fn partial_file_keeps_other_defaults() {
     assert!(matches!(&s.destinations.popular, NodePick::Weighted(m) if m["E5"] == 10.0));
     assert_eq!(s.strategy.wgc.search, Search::Exhaustive);
     assert_eq!(s.strategy.wgc.depth, 6);
-    assert_eq!(s.strategy.wgc.horizon, 600.0);
+    assert_eq!(s.strategy.wgc.horizon, WgcParams::default().horizon);
 }
 
 #[test]

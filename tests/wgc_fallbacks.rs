@@ -8,7 +8,8 @@ use wgc_sumo::cosim::TaxiIdx;
 use wgc_sumo::demand::Demand;
 use wgc_sumo::forecast::ForecastError;
 use wgc_sumo::net::{EdgeIdx, Network};
-use wgc_sumo::scenario::Scenario;
+use wgc_sumo::path::TaggedHazard;
+use wgc_sumo::scenario::{KernelChoice, Scenario};
 use wgc_sumo::strategy::{
     IdleAt, Snapshot, SnapshotUse, Stops, Strategy, StrategyCtx, StrategyError, Variant, Wgc,
 };
@@ -65,7 +66,9 @@ fn an_euler_step_beyond_the_kernels_bound_is_refused_before_any_forecast() {
     let s = Scenario::default();
     let demand = Demand::resolve(&s, &net, "grid10").unwrap();
     let mut p = s.strategy.wgc.clone();
-    // Forward Euler needs dt * max(mu + 1, node_rate) <= 1.
+    // The paper's kernel: forward Euler needs dt * max(mu + 1, node_rate) <= 1.
+    p.kernel = KernelChoice::Paper;
+    p.hazard = TaggedHazard::OneMore;
     p.dt = 5.0;
     let e = Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default())
         .err()
@@ -77,6 +80,40 @@ fn an_euler_step_beyond_the_kernels_bound_is_refused_before_any_forecast() {
         Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default()).is_ok(),
         "the default step is stable"
     );
+}
+
+#[test]
+fn the_pass_kernel_takes_steps_longer_than_a_second() {
+    // Exact per step; drivers then stay at a junction one step (node rate 1/dt),
+    // so the forecast keeps every count non-negative and the fleet whole.
+    let net = demand_support::grid10();
+    let s = Scenario::default();
+    let demand = Demand::resolve(&s, &net, "grid10").unwrap();
+    let mut p = s.strategy.wgc.clone();
+    for dt in [1.5, 2.0, 5.0] {
+        p.dt = dt;
+        let mut wgc = Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default())
+            .unwrap_or_else(|e| panic!("dt = {dt} s: {e}"));
+        let tt: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+        let ctx = StrategyCtx {
+            net: &net,
+            demand: &demand,
+            travel_time: &tt,
+        };
+        let used = wgc.observe(&ctx, &snapshot(&net, 1.0, 5.0));
+        assert!(
+            matches!(used, Ok(SnapshotUse::Used)),
+            "dt = {dt} s: {used:?}"
+        );
+        let r = wgc
+            .recommend_one(&ctx, TaxiIdx(0), EdgeIdx(0), 1.0)
+            .unwrap();
+        assert!(!r.path.is_empty(), "dt = {dt} s: {:?}", r.none_because);
+        let t = r
+            .expected_alloc
+            .expect("a path comes with its expected time");
+        assert!(t.is_finite() && t > 0.0, "dt = {dt} s: {t}");
+    }
 }
 
 #[test]

@@ -27,8 +27,33 @@ fn fallback(kind: FallbackKind, taxi: &str, edge: &str, note: String) -> EventKi
 /// Vehicles per km of lane on `e` by SUMO's last count (0 where none was read).
 fn density(net: &Network, vehicles: &[i32], e: EdgeIdx) -> f64 {
     let edge = net.edge(e);
+    per_lane(net, vehicles, e) / (edge.length.max(1.0) / 1000.0)
+}
+
+/// Vehicles on `e` per lane, from SUMO's count at the last snapshot.
+fn per_lane(net: &Network, vehicles: &[i32], e: EdgeIdx) -> f64 {
     let n = vehicles.get(e.ix()).copied().unwrap_or(0).max(0) as f64;
-    n / (f64::from(edge.lanes.max(1)) * edge.length.max(1.0) / 1000.0)
+    n / f64::from(net.edge(e).lanes.max(1))
+}
+
+/// The turn room a replanning taxi on `road` keeps: the strategy's where the edge
+/// is as crowded as both gates ask, none elsewhere (and the full room when the
+/// taxi's edge is not known, as before the gates existed).
+fn turn_room(
+    net: &Network,
+    vehicles: &[i32],
+    road: Option<EdgeIdx>,
+    r: &crate::strategy::Replan,
+) -> f64 {
+    let crowded = road.map_or(true, |e| {
+        density(net, vehicles, e) >= r.turn_room_density
+            && per_lane(net, vehicles, e) >= r.turn_room_queue
+    });
+    if crowded {
+        r.turn_room
+    } else {
+        0.0
+    }
 }
 
 /// Who asks, and what each is committed to. May read a taxi's route from SUMO
@@ -99,10 +124,7 @@ pub fn collect_asks<S: Simulation>(
         } else if route::ahead(ri, route) < MIN_AHEAD {
             (AskReason::PathEnding, Keep::Rest)
         } else if let Some(r) = replan {
-            let dense = t
-                .road
-                .map_or(true, |e| density(net, vehicles, e) >= r.turn_room_density);
-            let turn_room = if dense { r.turn_room } else { 0.0 };
+            let turn_room = turn_room(net, vehicles, t.road, &r);
             (
                 AskReason::Replan,
                 Keep::More {
@@ -215,7 +237,38 @@ mod tests {
         vehicles[0] = 3;
         let lanes = f64::from(net.edge(e).lanes);
         assert!((density(&net, &vehicles, e) - 30.0 / lanes).abs() < 1e-9);
+        assert!((per_lane(&net, &vehicles, e) - 3.0 / lanes).abs() < 1e-9);
         // No count read yet: no vehicles, so no turn room where a density is asked.
         assert_eq!(density(&net, &[], e), 0.0);
+    }
+
+    #[test]
+    fn turn_room_needs_both_gates() {
+        // 100 m one-lane edges: one car is 10 per lane-km already.
+        let net = Network::grid(3, 100.0, 10.0, false).unwrap();
+        let (e, lanes) = (EdgeIdx(0), f64::from(net.edge(EdgeIdx(0)).lanes));
+        let mut vehicles = vec![0; net.num_edges()];
+        let replan = |density: f64, queue: f64| crate::strategy::Replan {
+            keep: 0,
+            turn_room: 100.0,
+            turn_room_density: density,
+            turn_room_queue: queue * lanes,
+        };
+        vehicles[0] = lanes as i32;
+        assert_eq!(
+            turn_room(&net, &vehicles, Some(e), &replan(10.0, 0.0)),
+            100.0
+        );
+        // One car per lane passes the density gate but is no queue of three.
+        assert_eq!(turn_room(&net, &vehicles, Some(e), &replan(10.0, 3.0)), 0.0);
+        vehicles[0] = 3 * lanes as i32;
+        assert_eq!(
+            turn_room(&net, &vehicles, Some(e), &replan(10.0, 3.0)),
+            100.0
+        );
+        assert_eq!(turn_room(&net, &vehicles, Some(e), &replan(31.0, 3.0)), 0.0);
+        // Ungated: always; taxi's edge unknown: the full room.
+        assert_eq!(turn_room(&net, &[], Some(e), &replan(0.0, 0.0)), 100.0);
+        assert_eq!(turn_room(&net, &[], None, &replan(50.0, 5.0)), 100.0);
     }
 }

@@ -260,6 +260,25 @@ impl Scenario {
         positive("strategy.wgc.pass_rate", w.pass_rate)?;
         nonneg("strategy.wgc.objective_horizon", w.objective_horizon)?;
         nonneg("strategy.wgc.coverage", w.coverage)?;
+        for (field, v) in [
+            ("strategy.wgc.replan_turn_room", w.replan_turn_room),
+            ("strategy.wgc.turn_room_density", w.turn_room_density),
+            ("strategy.wgc.turn_room_queue", w.turn_room_queue),
+            ("strategy.wgc.outflow_per_lane", w.outflow_per_lane),
+        ] {
+            nonneg(field, v)?;
+        }
+        // A path asked for late in a forecast period reads objective_horizon past
+        // its start; beyond the forecast the table would only repeat its last state.
+        let needed = w.objective_horizon + w.forecast_period;
+        if w.objective_horizon > 0.0 && w.horizon + 1e-9 < needed {
+            return Err(E::invalid(
+                "strategy.wgc.horizon",
+                format!("{} s, less than {needed} s", w.horizon),
+                "must cover objective_horizon + forecast_period: a path asked for late \
+                 in a forecast period reads that far ahead",
+            ));
+        }
         if w.hazard == crate::path::TaggedHazard::Pass && w.kernel == strategy::KernelChoice::Paper
         {
             return Err(E::invalid(

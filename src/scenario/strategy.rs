@@ -18,10 +18,15 @@ pub enum Search {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WgcParams {
-    /// Forecast horizon T in seconds.
+    /// Forecast horizon T in seconds. Paths read `objective_horizon` ahead of a
+    /// query up to `forecast_period` after the forecast, so 330 s covers them
+    /// (and the scenario check asks for at least that).
     pub horizon: f64,
-    /// Euler step dt in seconds. Forward Euler keeps the queues non-negative only
-    /// when dt (mu + 1) <= 1 (the node outflow runs at rate 1/s), so 1 s is too long.
+    /// Euler step dt in seconds. The pass kernel is exact per step for any dt;
+    /// idle drivers leave a junction at rate min(1, 1/dt) per second, so a step
+    /// longer than 1 s holds them there one step (forward Euler's bound). 2 s
+    /// costs a third of 0.9 s's forecast and its paths 2 s of mean time to
+    /// allocation at 1000 taxis on grid10 (docs/validity.md), so 0.9 s stays.
     pub dt: f64,
     /// Maximum path length L in edges.
     pub depth: usize,
@@ -87,15 +92,19 @@ pub struct WgcParams {
     pub replan_keep: usize,
     /// With `replan`: a taxi within this many metres of its edge's end keeps the
     /// next edge as well (the lane change a new turn needs); 0 for none.
-    /// Off by default. grid10's scenario sets 100 m on edges with at least 10
-    /// vehicles per km of lane: there it saves 4 to 6 s at 4000 and 5000 taxis (taxis
-    /// told to turn late halt at lane ends) and changes nothing measurable at 100 to
-    /// 2000, nor on rand; on Ingolstadt's short edges it costs 8 s at 250 taxis
+    /// 100 m by default, gated by `turn_room_queue`: on grid10 it saves 4 to 6 s
+    /// at 4000 and 5000 taxis (taxis told to turn late halt at lane ends) and
+    /// changes nothing measurable at 100 to 2000, on rand, or on Ingolstadt
     /// (docs/validity.md, section 4).
     pub replan_turn_room: f64,
     /// With `replan_turn_room`: only on edges with at least this many vehicles per
     /// km of lane (SUMO's count at the replan), where lane changes fail; 0: always.
     pub turn_room_density: f64,
+    /// With `replan_turn_room`: only on edges with at least this many vehicles per
+    /// lane as well (0: any count). 4 by default: a queue on any edge, where a
+    /// density gate of 10 per lane-km reads one car on Ingolstadt's 50 m edges as
+    /// a jam (and cost 8 s there at 250 taxis).
+    pub turn_room_queue: f64,
     /// Congestion: vehicles per second one lane lets out of an edge (0: off). A
     /// path then waits at an edge's end for `(D_e + claims) / outflow - tau_e`
     /// when its expected idle drivers exceed what the junction passes in tau_e, so
@@ -121,7 +130,7 @@ pub enum KernelChoice {
 impl Default for WgcParams {
     fn default() -> Self {
         WgcParams {
-            horizon: 600.0,
+            horizon: 330.0,
             dt: 0.9,
             depth: 8,
             search: Search::Beam(16),
@@ -142,8 +151,9 @@ impl Default for WgcParams {
             carry_survival: true,
             replan: true,
             replan_keep: 0,
-            replan_turn_room: 0.0,
+            replan_turn_room: 100.0,
             turn_room_density: 0.0,
+            turn_room_queue: 4.0,
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
@@ -210,6 +220,7 @@ impl WgcPaperParams {
             replan_keep: 1,
             replan_turn_room: 0.0,
             turn_room_density: 0.0,
+            turn_room_queue: 0.0,
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
@@ -292,6 +303,9 @@ impl WgcParams {
                 out.push(("replan_turn_room", self.replan_turn_room.to_string()));
                 let density = self.turn_room_density.to_string();
                 out.push(("turn_room_density", density));
+                if self.turn_room_queue > 0.0 {
+                    out.push(("turn_room_queue", self.turn_room_queue.to_string()));
+                }
             }
         }
         for (k, v) in [

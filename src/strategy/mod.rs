@@ -257,8 +257,11 @@ pub struct Replan {
     pub keep: usize,
     pub turn_room: f64,
     /// The turn room applies only on edges with at least this many vehicles per
-    /// km of lane (0: on every edge).
+    /// km of lane (0: on every edge) ...
     pub turn_room_density: f64,
+    /// ... and at least this many vehicles per lane (0: any count), which on a
+    /// short edge is a queue, not one passing car.
+    pub turn_room_queue: f64,
 }
 
 /// Work a strategy did in a run, for the run's report and the benchmarks.

@@ -306,6 +306,9 @@ impl Wgc {
             model.kernel = Kernel::Pass {
                 rate: params.pass_rate,
             };
+            // Drivers leave a junction at 1/s; a step longer than a second keeps
+            // them there one step instead (the outflow's stability bound).
+            model.node_rate = model.node_rate.min(1.0 / params.dt);
             if params.servable {
                 model.servable = net
                     .edge_indices()
@@ -374,7 +377,9 @@ impl Wgc {
                     ..ForecastLog::new(
                         net.num_edges(),
                         crate::calibration::BIN,
-                        (params.horizon / crate::calibration::BIN).ceil() as usize,
+                        // Whole bins only: a part-bin would sum fewer steps'
+                        // allocations than SUMO's minute it is held against.
+                        ((params.horizon / crate::calibration::BIN).floor() as usize).max(1),
                     )
                 },
             },
@@ -790,6 +795,7 @@ impl Strategy for Wgc {
                 keep: self.params.replan_keep,
                 turn_room: self.params.replan_turn_room,
                 turn_room_density: self.params.turn_room_density,
+                turn_room_queue: self.params.turn_room_queue,
             })
         } else {
             None
