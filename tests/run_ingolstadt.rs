@@ -141,7 +141,7 @@ fn demand_from_the_trip_file_with_learned_then_historical_rates() {
         &sc,
         format!(
             "[demand]\nplacement = \"kerb\"\nposition_margin = 10.0\nknowledge = \"history\"\n\
-             history = {:?}\n[strategy.wgc]\nsearch = {{ beam = 16 }}\n",
+             history = {:?}\n[strategy.wgc]\nsearch = \"exhaustive\"\n",
             first.join("requests.csv").display().to_string()
         ),
     )
