@@ -498,7 +498,7 @@ fn scenario_files() {
             write(
                 d,
                 "horizon.toml",
-                "[strategy.wgc]\nhorizon = 320.0\nobjective_horizon = 300.0\n",
+                "[strategy.wgc]\nhorizon = 320.0\nobjective_horizon = 300.0\nforecast_period = 30.0\n",
             );
             write(d, "queue.toml", "[strategy.wgc]\nturn_room_queue = -1.0\n");
             write(d, "beam.toml", "[strategy.wgc]\nsearch = { beam = 0 }\n");

@@ -19,8 +19,9 @@ pub enum Search {
 #[serde(default, deny_unknown_fields)]
 pub struct WgcParams {
     /// Forecast horizon T in seconds. Paths read `objective_horizon` ahead of a
-    /// query up to `forecast_period` after the forecast, so 330 s covers them
-    /// (and the scenario check asks for at least that).
+    /// query up to `forecast_period` after the forecast (315 s by default), and the
+    /// scenario check asks for at least that; 330 s, measured before the period
+    /// became 15 s, also covers a 30 s period.
     pub horizon: f64,
     /// Euler step dt in seconds. The pass kernel is exact per step for any dt;
     /// idle drivers leave a junction at rate min(1, 1/dt) per second, so a step
@@ -31,7 +32,10 @@ pub struct WgcParams {
     /// Maximum path length L in edges.
     pub depth: usize,
     pub search: Search,
-    /// Seconds between forecasts from the observed state.
+    /// Seconds between forecasts from the observed state; after each, every idle
+    /// taxi on a path is replanned. 15 s rather than 30 s: taxis turn towards
+    /// passengers who appeared since sooner (2.5 to 9 s less mean time to
+    /// allocation on three networks, docs/validity.md), for twice the forecasts.
     pub forecast_period: f64,
     /// Survival threshold epsilon below which a path evaluation stops.
     pub epsilon: f64,
@@ -134,7 +138,7 @@ impl Default for WgcParams {
             dt: 0.9,
             depth: 8,
             search: Search::Beam(16),
-            forecast_period: 30.0,
+            forecast_period: 15.0,
             epsilon: 1e-3,
             tail: false,
             all_prefixes: false,
