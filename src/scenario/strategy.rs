@@ -34,8 +34,10 @@ pub struct WgcParams {
     pub search: Search,
     /// Seconds between forecasts from the observed state; after each, every idle
     /// taxi on a path is replanned. 15 s rather than 30 s: taxis turn towards
-    /// passengers who appeared since sooner (2.5 to 9 s less mean time to
-    /// allocation on three networks, docs/validity.md), for twice the forecasts.
+    /// passengers who appeared since sooner (about 3 s less mean time to
+    /// allocation up to 1000 taxis on grid10 and rand, up to 12 s on Ingolstadt,
+    /// nothing measurable from 2000; docs/validity.md), for twice the forecasts
+    /// and path queries.
     pub forecast_period: f64,
     /// Survival threshold epsilon below which a path evaluation stops.
     pub epsilon: f64,
