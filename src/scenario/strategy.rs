@@ -18,10 +18,10 @@ pub enum Search {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WgcParams {
-    /// Forecast horizon T in seconds. Paths read `objective_horizon` ahead of a
-    /// query up to `forecast_period` after the forecast (315 s by default), and the
-    /// scenario check asks for at least that; 330 s, measured before the period
-    /// became 15 s, also covers a 30 s period.
+    /// Forecast horizon T in seconds. A path asked for late in a forecast period
+    /// reads `objective_horizon` past its start, so T must cover
+    /// `objective_horizon + forecast_period` (the scenario check asks for it);
+    /// 330 s covers periods up to 30 s.
     pub horizon: f64,
     /// Euler step dt in seconds. The pass kernel is exact per step for any dt;
     /// idle drivers leave a junction at rate min(1, 1/dt) per second, so a step
