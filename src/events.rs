@@ -174,6 +174,8 @@ impl EventKind {
 /// (`route_refused: ...`).
 pub const EVENTS_HEADER: &str =
     "time,event,taxi,person,reservation,edge,dest,value,odometer,path,still,note";
+/// The number of columns of [`EVENTS_HEADER`].
+const COLUMNS: usize = 12;
 
 /// Writing or reading `events.csv` failed.
 #[derive(Debug, thiserror::Error)]
@@ -244,8 +246,8 @@ pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<Event>, EventsError> {
             continue;
         }
         let f = split_csv(line);
-        if f.len() != 10 {
-            return Err(bad(i, format!("{} fields, expected 10", f.len())));
+        if f.len() != COLUMNS {
+            return Err(bad(i, format!("{} fields, expected {COLUMNS}", f.len())));
         }
         let num = |k: usize, what: &str| -> Result<f64, EventsError> {
             f[k].parse::<f64>()
@@ -304,6 +306,29 @@ pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<Event>, EventsError> {
                 taxi,
                 odometer: num(8, "odometer")?,
             },
+            "idle_still" => EventKind::IdleStill {
+                taxi,
+                still: num(10, "still")?,
+            },
+            "idle_edge" => EventKind::IdleOnEdge {
+                edge,
+                idle: num(7, "idle taxi-seconds")?,
+                still: num(10, "still")?,
+            },
+            "fallback" => {
+                let (name, note) = f[11].split_once(": ").unwrap_or((f[11].as_str(), ""));
+                let kind = FallbackKind::ALL
+                    .into_iter()
+                    .find(|k| k.name() == name)
+                    .ok_or_else(|| bad(i, format!("unknown fallback {name:?}")))?;
+                EventKind::Fallback {
+                    kind,
+                    taxi,
+                    person,
+                    edge,
+                    note: note.to_string(),
+                }
+            }
             other => return Err(bad(i, format!("unknown event {other:?}"))),
         };
         out.push(Event { time, kind });
@@ -494,5 +519,105 @@ impl EventLog {
     /// The file being written, if any.
     pub fn path(&self) -> Option<&Path> {
         self.sink.as_ref().map(|(p, _)| p.as_path())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every kind of event, written as `events.csv` writes it, reads back the same
+    /// (times and numbers at the precision the file keeps).
+    #[test]
+    fn every_event_kind_round_trips_through_csv() {
+        let s = String::from;
+        let kinds = vec![
+            EventKind::Request {
+                person: s("p0"),
+                edge: s("A0A1"),
+                dest: s("B1B2"),
+                patience: 440.761,
+            },
+            EventKind::TaxiIdle {
+                taxi: s("taxi0"),
+                edge: s("A0A1"),
+                odometer: 12.5,
+            },
+            EventKind::Recommendation {
+                taxi: s("taxi0"),
+                path: vec![s("A1A2"), s("A2B2")],
+                expected_alloc: Some(35.25),
+            },
+            EventKind::Recommendation {
+                taxi: s("taxi1"),
+                path: vec![s("A1A2")],
+                expected_alloc: None,
+            },
+            EventKind::Match {
+                taxi: s("taxi0"),
+                reservation: s("r7"),
+                person: s("p0"),
+                edge: s("A1A2"),
+                odometer: 250.0,
+            },
+            EventKind::Pickup {
+                taxi: s("taxi0"),
+                person: s("p0"),
+                edge: s("A1A2"),
+                odometer: 300.0,
+            },
+            EventKind::DropOff {
+                taxi: s("taxi0"),
+                person: s("p0"),
+                edge: s("B1B2"),
+                odometer: 1300.0,
+            },
+            EventKind::Abandon {
+                person: s("p1"),
+                edge: s("C0C1"),
+            },
+            EventKind::TaxiEnd {
+                taxi: s("taxi0"),
+                odometer: 1400.0,
+            },
+            EventKind::IdleStill {
+                taxi: s("taxi0"),
+                still: 42.5,
+            },
+            EventKind::IdleOnEdge {
+                edge: s("A0A1"),
+                idle: 120.25,
+                still: 30.5,
+            },
+            EventKind::Fallback {
+                kind: FallbackKind::RouteRefused,
+                taxi: s("taxi2"),
+                person: String::new(),
+                edge: s("A0A1"),
+                note: s("SUMO said: no route, \"A0A1\" unreachable"),
+            },
+        ];
+        let events: Vec<Event> = kinds
+            .into_iter()
+            .enumerate()
+            .map(|(i, kind)| Event {
+                time: i as f64 + 0.5,
+                kind,
+            })
+            .collect();
+        let mut text = format!("{EVENTS_HEADER}\n");
+        for e in &events {
+            text.push_str(&csv_row(e));
+            text.push('\n');
+        }
+        let back = parse_csv(&text, "test").unwrap();
+        assert_eq!(back, events);
+    }
+
+    #[test]
+    fn a_row_with_missing_columns_is_an_error_naming_its_line() {
+        let text = format!("{EVENTS_HEADER}\n1.00,request,,p0,,A0A1,B1B2,440.761,,\n");
+        let e = parse_csv(&text, "events.csv").unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("expected 12"), "{e}");
     }
 }

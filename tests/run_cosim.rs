@@ -157,6 +157,41 @@ fn the_same_seed_gives_an_identical_summary() {
     assert_ne!(strip(&a), strip(&c), "another seed should change the run");
 }
 
+/// `calibrate` reads a run's files back (events.csv, predictions.csv, the forecast
+/// bins) and gets the calibration the run itself reported; `wgc` logs the model's
+/// predictions beside the recalibrated ones, and both are reported.
+#[test]
+fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    ok(&run(&a, &["--strategy", "wgc", "--seed", "3"]));
+    let s = summary(&a);
+    let rec = &s["calibration"]["recommendations"];
+    let model = &s["calibration"]["model"];
+    let n = rec["n"].as_u64().expect("calibration.recommendations.n");
+    assert!(n > 100, "{rec}");
+    assert_eq!(model["n"].as_u64(), Some(n), "the model's block: {model}");
+    let preds = read(&a.join("predictions.csv"));
+    assert!(preds.starts_with("at,start,taxi,predicted,optimised,horizon,model\n"));
+    let o = bin().arg("calibrate").arg(&a).output().unwrap();
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains(&format!("recommendations: {n} (")), "{text}");
+    let mean = rec["mean_predicted"].as_f64().expect("mean_predicted");
+    assert!(
+        text.contains(&format!("mean predicted {mean:.2} s")),
+        "{mean:.2} in {text}"
+    );
+    let raw = model["mean_predicted"]
+        .as_f64()
+        .expect("model mean_predicted");
+    assert!(
+        text.contains("the model before online recalibration")
+            && text.contains(&format!("mean predicted {raw:.2} s")),
+        "{raw:.2} in {text}"
+    );
+}
+
 #[test]
 fn a_wrong_sumocfg_path_is_a_clear_error() {
     let o = bin()

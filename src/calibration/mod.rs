@@ -16,6 +16,7 @@
 //! finished run; [`write_report`] writes the tables and pictures.
 
 pub mod edges;
+pub mod online;
 pub mod recommendations;
 mod rundir;
 pub mod survival;
@@ -51,8 +52,10 @@ pub struct LoggedPrediction {
     pub at: f64,
     pub start: f64,
     pub taxi: usize,
-    /// E[min(T, horizon)] from `start` as the model predicts it.
+    /// E[min(T, horizon)] from `start` as reported: the model's, or recalibrated
+    /// online (`model` then holds the model's own).
     pub predicted: f64,
+    pub model: Option<f64>,
     /// The quantity the path search minimised (may differ: the paper's E[T | path]).
     pub optimised: f64,
 }
@@ -69,7 +72,11 @@ pub struct CalibrationLog {
 /// The `calibration` block of a WGC run's `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunCalibration {
+    /// The predictions as reported (recalibrated online where the run did so).
     pub recommendations: RecCalibration,
+    /// The model's own predictions, where the reported ones were recalibrated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model: Option<RecCalibration>,
     /// The forecast per edge and minute against SUMO (when forecasts were logged).
     pub edges: Option<EdgeCalibration>,
     /// Matching kernels fitted to SUMO's matches, idle taxis and queues.
@@ -88,6 +95,17 @@ impl RunCalibration {
     ) -> (RunCalibration, Vec<Outcome>, Option<ObservedEdges>) {
         let (outs, early) = outcomes(predictions, events, window, horizon);
         let recs = calibrate(&outs, early, horizon);
+        let model = predictions.iter().any(|p| p.model.is_some()).then(|| {
+            let raw: Vec<Prediction> = predictions
+                .iter()
+                .map(|p| Prediction {
+                    predicted: p.model.unwrap_or(p.predicted),
+                    ..p.clone()
+                })
+                .collect();
+            let (outs, early) = outcomes(&raw, events, window, horizon);
+            calibrate(&outs, early, horizon)
+        });
         let obs = Some(ObservedEdges::new(net, events)).filter(ObservedEdges::has_idle);
         let edges = match (forecasts, &obs) {
             (Some(f), Some(o)) if !f.forecasts.is_empty() => Some(compare(f, o, window)),
@@ -103,6 +121,7 @@ impl RunCalibration {
         (
             RunCalibration {
                 recommendations: recs,
+                model,
                 edges,
                 kernel,
             },
@@ -195,33 +214,56 @@ fn field<T: std::str::FromStr>(
         })
 }
 
-const PREDICTIONS_HEADER: &str = "at,start,taxi,predicted,optimised,horizon";
+/// Before online recalibration (read still): no `model` column.
+const PREDICTIONS_HEADER_V1: &str = "at,start,taxi,predicted,optimised,horizon";
+const PREDICTIONS_HEADER: &str = "at,start,taxi,predicted,optimised,horizon,model";
 
-/// `predictions.csv`: one row per recommendation (taxi ids from `taxi_ids`).
+/// `predictions.csv`: one row per recommendation (taxi ids from `taxi_ids`);
+/// `model` is empty where the prediction was not recalibrated.
 pub fn predictions_csv(log: &CalibrationLog, taxi_ids: &[String]) -> String {
     let mut s = format!("{PREDICTIONS_HEADER}\n");
     for p in &log.predictions {
         let id = taxi_ids.get(p.taxi).map_or("", String::as_str);
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "{:.2},{:.2},{},{:.3},{:.3},{}",
+            "{:.2},{:.2},{},{:.3},{:.3},{},",
             p.at, p.start, id, p.predicted, p.optimised, log.horizon
         );
+        if let Some(m) = p.model {
+            let _ = write!(s, "{m:.3}");
+        }
+        s.push('\n');
     }
     s
 }
 
-/// Reads `predictions.csv`: the predictions and their horizon.
+/// Reads `predictions.csv` (either layout): the predictions and their horizon.
 pub fn read_predictions(path: &Path) -> Result<(Vec<Prediction>, f64), CalibrationError> {
+    let first = read(path)?
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .trim_end()
+        .to_string();
+    let header = if first == PREDICTIONS_HEADER_V1 {
+        PREDICTIONS_HEADER_V1
+    } else {
+        PREDICTIONS_HEADER
+    };
     let mut horizon = DEFAULT_HORIZON;
     let mut out = Vec::new();
-    for (line, f) in rows(path, PREDICTIONS_HEADER)? {
+    for (line, f) in rows(path, header)? {
         horizon = field(path, line, &f, 5, "horizon")?;
+        let model = match f.get(6).map(|x| x.trim()) {
+            None | Some("") => None,
+            Some(_) => Some(field(path, line, &f, 6, "model")?),
+        };
         out.push(Prediction {
             at: field(path, line, &f, 0, "at")?,
             start: field(path, line, &f, 1, "start")?,
             taxi: f.get(2).cloned().unwrap_or_default(),
             predicted: field(path, line, &f, 3, "predicted")?,
+            model,
         });
     }
     Ok((out, horizon))
@@ -242,6 +284,7 @@ pub fn predictions_from_events(events: &[Event]) -> Vec<Prediction> {
                 start: e.time,
                 taxi: taxi.clone(),
                 predicted: *x,
+                model: None,
             }),
             _ => None,
         })

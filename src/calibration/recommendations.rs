@@ -32,8 +32,10 @@ pub struct Prediction {
     pub start: f64,
     /// SUMO's taxi id.
     pub taxi: String,
-    /// Predicted E[min(T, horizon)] from `start`, seconds.
+    /// Predicted E[min(T, horizon)] from `start`, seconds, as reported.
     pub predicted: f64,
+    /// The model's own prediction where `predicted` was recalibrated online.
+    pub model: Option<f64>,
 }
 
 /// A prediction with what happened.
@@ -274,6 +276,7 @@ mod tests {
             start,
             taxi: taxi.into(),
             predicted,
+            model: None,
         }
     }
 

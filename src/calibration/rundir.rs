@@ -163,6 +163,17 @@ impl CalibrateReport {
             r.deciles_within_25pct,
             r.deciles_counted
         ));
+        if let Some(m) = &c.model {
+            wl(format!(
+                "  the model before online recalibration: correlation {} (ceiling {}), mean predicted {} s, ratio {}, deciles within 25% {} of {}",
+                f(m.correlation),
+                f(m.correlation_ceiling),
+                f(m.mean_predicted),
+                f(m.mean_ratio),
+                m.deciles_within_25pct,
+                m.deciles_counted
+            ));
+        }
         match &c.edges {
             Some(e) => {
                 wl(format!(

@@ -51,7 +51,8 @@ impl Pending {
     }
 }
 
-/// Applies the step's actions in their order, logs each outcome in that order.
+/// Applies the step's actions in their order, logs each outcome in that order;
+/// the taxis whose match SUMO took are pushed onto `matched`.
 pub fn act<S: Simulation>(
     book: &mut Book,
     sim: &mut S,
@@ -59,6 +60,7 @@ pub fn act<S: Simulation>(
     now: f64,
     log: &mut EventLog,
     pending: &mut Pending,
+    matched: &mut Vec<TaxiIdx>,
 ) -> Result<(), RunError> {
     if pending.is_empty() {
         return Ok(());
@@ -70,7 +72,15 @@ pub fn act<S: Simulation>(
             Err(e) => Some(e.to_string()),
         };
         match (intent, refused) {
-            (Intent::Dispatch { matched, .. }, None) => log.log(now, matched)?,
+            (
+                Intent::Dispatch {
+                    taxi, matched: m, ..
+                },
+                None,
+            ) => {
+                matched.push(taxi);
+                log.log(now, m)?
+            }
             (Intent::Route { recommended, .. }, None) => log.log(now, recommended)?,
             (
                 Intent::Dispatch {

@@ -45,6 +45,8 @@ pub struct Controller<'a> {
     edge_ids: Vec<String>,
     pending: Pending,
     pairs: Vec<(TaxiIdx, ReqIdx)>,
+    /// The taxis whose match SUMO took this step, told to the strategy.
+    matched: Vec<TaxiIdx>,
     dijkstra: Dijkstra,
     /// The current travel time per edge: free flow until SUMO's are read.
     travel_time: Vec<f64>,
@@ -75,6 +77,7 @@ impl<'a> Controller<'a> {
             edge_ids: net.edges().iter().map(|e| e.id.clone()).collect(),
             pending: Pending::default(),
             pairs: Vec::new(),
+            matched: Vec::new(),
             dijkstra: Dijkstra::new(net),
             travel_time: net.edges().iter().map(|e| e.free_flow_time()).collect(),
             vehicles: Vec::new(),
@@ -139,6 +142,7 @@ impl<'a> Controller<'a> {
             self.estimate(sim, now)?;
             self.recommend(sim, now)?;
         }
+        self.matched.clear();
         act(
             &mut self.book,
             sim,
@@ -146,7 +150,13 @@ impl<'a> Controller<'a> {
             now,
             &mut self.log,
             &mut self.pending,
+            &mut self.matched,
         )?;
+        if let Mode::Cruise(strategy) = &mut self.mode {
+            for &t in &self.matched {
+                strategy.matched(t, now);
+            }
+        }
         Ok(now)
     }
 

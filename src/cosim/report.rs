@@ -118,6 +118,15 @@ impl RunReport {
                 r.deciles_within_25pct,
                 r.deciles_counted
             ));
+            if let Some(m) = &c.model {
+                line(format!(
+                    "    the model before online recalibration: r {}, realised/predicted {}, deciles within 25% {} of {}",
+                    f(m.correlation),
+                    f(m.mean_ratio),
+                    m.deciles_within_25pct,
+                    m.deciles_counted
+                ));
+            }
         }
         line(format!(
             "  empty km per served trip: {}   (empty {:.1} km of {:.1} km driven)",

@@ -260,6 +260,7 @@ impl Scenario {
         positive("strategy.wgc.pass_rate", w.pass_rate)?;
         nonneg("strategy.wgc.objective_horizon", w.objective_horizon)?;
         nonneg("strategy.wgc.coverage", w.coverage)?;
+        positive("strategy.wgc.recalibrate_memory", w.recalibrate_memory)?;
         for (field, v) in [
             ("strategy.wgc.replan_turn_room", w.replan_turn_room),
             ("strategy.wgc.turn_room_density", w.turn_room_density),

@@ -123,6 +123,15 @@ pub struct WgcParams {
     /// driver would take and who would otherwise abandon (the objective becomes
     /// E[min(T, H)] - coverage x those passengers); 0 for the driver's own time only.
     pub coverage: f64,
+    /// Report each prediction recalibrated online from the run's resolved outcomes
+    /// (`calibration::online`): paths are still chosen by the model, but the
+    /// E[min(T, H)] logged and shown is what the run has seen such predictions come
+    /// to. The model's own value is logged beside it.
+    pub recalibrate: bool,
+    /// With `recalibrate`: seconds over which past outcomes fade (their weight
+    /// falls by e per this many seconds), so the map follows the run out of its
+    /// start-up.
+    pub recalibrate_memory: f64,
 }
 
 /// The matching kernel of the forecast.
@@ -163,6 +172,8 @@ impl Default for WgcParams {
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
+            recalibrate: true,
+            recalibrate_memory: 600.0,
         }
     }
 }
@@ -230,6 +241,8 @@ impl WgcPaperParams {
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
+            recalibrate: false,
+            recalibrate_memory: 600.0,
         }
     }
 }
@@ -299,6 +312,9 @@ impl WgcParams {
         if self.outflow_per_lane > 0.0 {
             out.push(("outflow_per_lane", self.outflow_per_lane.to_string()));
             out.push(("outflow_behind", self.outflow_behind.to_string()));
+        }
+        if self.recalibrate {
+            out.push(("recalibrate_memory", self.recalibrate_memory.to_string()));
         }
         if self.kernel == KernelChoice::Pass {
             out.push(("pass_rate", self.pass_rate.to_string()));

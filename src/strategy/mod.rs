@@ -275,8 +275,8 @@ pub struct StrategyCost {
 
 /// A cruising strategy. Every call is at one step of the co-simulation, in this
 /// order: [`Strategy::wants_snapshot`] and [`Strategy::observe`] (when it wants
-/// one), [`Strategy::replan`], then [`Strategy::recommend`] once with every taxi
-/// that asks in the step. An `Err` ends the run; a fallback the strategy can
+/// one), [`Strategy::replan`], [`Strategy::recommend`] once with every taxi
+/// that asks in the step, then [`Strategy::matched`] for each taxi matched in it. An `Err` ends the run; a fallback the strategy can
 /// survive is a [`SnapshotUse::KeptPrevious`] or an empty [`Recommendation`].
 pub trait Strategy {
     fn kind(&self) -> StrategyKind;
@@ -309,6 +309,10 @@ pub trait Strategy {
         ctx: &StrategyCtx,
         asks: &[Ask],
     ) -> Result<Vec<Recommendation>, StrategyError>;
+
+    /// `taxi` was matched at `now` (SUMO took the dispatch), after this step's
+    /// recommendations.
+    fn matched(&mut self, _taxi: TaxiIdx, _now: f64) {}
 
     /// What the strategy's own computation cost so far, if it tracks it.
     fn cost(&self) -> Option<StrategyCost> {

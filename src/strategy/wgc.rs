@@ -18,6 +18,7 @@
 //! search stays on the unclaimed forecast (it only ranks partial paths; their values
 //! are read from the claimed table). Measurements: docs/wgc-cosim.md.
 
+use crate::calibration::online::OnlineCalibrator;
 use crate::calibration::{CalibrationLog, ForecastBins, ForecastLog, LoggedPrediction};
 use crate::demand::{Demand, PICKUP_MARGIN};
 use crate::forecast::{
@@ -220,6 +221,9 @@ pub struct Wgc {
     idle_since: Vec<f64>,
     /// The forecast after which WGC last asked for a replan.
     replanned_at: f64,
+    /// With `recalibrate`: maps the model's predictions to what the run's
+    /// resolved ones came to (the value logged and shown).
+    online: Option<OnlineCalibrator>,
 }
 
 /// A path WGC recommended: the taxi leaves `from` onto `edges`; `survive[i]` is
@@ -393,6 +397,12 @@ impl Wgc {
             clock: std::cell::Cell::new(0.0),
             idle_since: Vec::new(),
             replanned_at: f64::NEG_INFINITY,
+            online: params.recalibrate.then(|| {
+                OnlineCalibrator::new(
+                    crate::calibration::DEFAULT_HORIZON,
+                    params.recalibrate_memory,
+                )
+            }),
         })
     }
 
@@ -682,12 +692,18 @@ impl Wgc {
                 });
             }
             self.remember(taxi, at_edge, &r.edges, &survive);
-            let (_, predicted) = evaluate_path(&self.table, &self.predict, step, &r.edges);
+            let (_, model) = evaluate_path(&self.table, &self.predict, step, &r.edges);
+            let made = self.clock.get().min(at);
+            let predicted = match &mut self.online {
+                Some(c) => c.predict(taxi.ix(), model, at, made),
+                None => model,
+            };
             self.log.predictions.push(LoggedPrediction {
-                at: self.clock.get().min(at),
+                at: made,
                 start: at,
                 taxi: taxi.ix(),
                 predicted,
+                model: self.online.is_some().then_some(model),
                 optimised: r.expected_time,
             });
             if self.params.claims {
@@ -759,6 +775,12 @@ impl Strategy for Wgc {
         Some(&self.log)
     }
 
+    fn matched(&mut self, taxi: TaxiIdx, now: f64) {
+        if let Some(c) = &mut self.online {
+            c.matched(taxi.ix(), now);
+        }
+    }
+
     fn wants_snapshot(&self, now: f64) -> bool {
         self.clock.set(now);
         self.t0.is_none() || now >= self.next_forecast
@@ -770,6 +792,9 @@ impl Strategy for Wgc {
         snap: &Snapshot,
     ) -> Result<SnapshotUse, StrategyError> {
         self.next_forecast = snap.time + self.params.forecast_period;
+        if let Some(c) = &mut self.online {
+            c.advance(snap.time);
+        }
         // A forecast that fails keeps the previous one (counted by the controller);
         // without a previous one WGC cannot recommend at all.
         match self.forecast(ctx.net, ctx.demand, snap) {

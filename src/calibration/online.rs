@@ -1,0 +1,355 @@
+//! Online recalibration of WGC's predictions from the run's own outcomes.
+//!
+//! The model's E[min(T, H)] ranks paths well but is optimistic where it predicts a
+//! quick match (docs/validity.md, section 3): the forecast loses track of the other
+//! idle drivers within minutes. What a driver or operator is shown should still be
+//! right on average, so each new prediction is mapped through what the run has
+//! seen so far. Paths are still chosen by the model alone; only the reported
+//! prediction changes.
+//!
+//! The raw predictions are binned ([`BIN_WIDTH`]). Each bin estimates the hazard
+//! of a match as a function of the time since the path's start, constant on
+//! pieces of [`PIECE`] seconds: matches over time at risk, the way a survival
+//! analysis treats right-censored spells. Predictions still open count with the
+//! time they have been watched, so early in a run the quick matches do not pass
+//! for the whole story (a mean of the outcomes resolved so far would). The bin's
+//! prediction is the restricted mean of min(T, H) under that hazard, with a prior
+//! of [`PRIOR`] pseudo-predictions that behave as the model says (a constant
+//! hazard whose restricted mean is the raw value). Counts fade with a time
+//! constant (`memory`) so the map follows the run from its start-up into the
+//! steady state.
+//!
+//! A prediction is resolved when its taxi is matched (at the time since its start;
+//! a match before the start never tested it and is dropped) or when H has passed
+//! since its start. Sans-I/O: the strategy tells it the matches and the time.
+
+/// One prediction waiting for its outcome.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Open {
+    start: f64,
+    bin: usize,
+    /// Watched up to this time (its exposure is counted to here).
+    seen: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct OnlineCalibrator {
+    horizon: f64,
+    pieces: usize,
+    memory: f64,
+    /// Per bin and piece: time at risk (s) and matches, faded.
+    exposure: Vec<f64>,
+    events: Vec<f64>,
+    /// Per taxi (by index), its predictions not yet resolved.
+    open: Vec<Vec<Open>>,
+    /// When the counts were last faded.
+    faded_at: f64,
+    resolved: usize,
+    dropped: usize,
+}
+
+/// Raw predictions are binned this wide (seconds).
+pub const BIN_WIDTH: f64 = 10.0;
+/// The hazard is constant on pieces this long of the time since a path's start.
+pub const PIECE: f64 = 30.0;
+/// Pseudo-predictions that behave as the model says, in every bin.
+pub const PRIOR: f64 = 10.0;
+
+impl OnlineCalibrator {
+    /// A calibrator for predictions of E[min(T, `horizon`)], fading its counts with
+    /// time constant `memory` seconds (infinite: never).
+    pub fn new(horizon: f64, memory: f64) -> Self {
+        let bins = ((horizon / BIN_WIDTH).ceil() as usize).max(1);
+        let pieces = ((horizon / PIECE).ceil() as usize).max(1);
+        OnlineCalibrator {
+            horizon,
+            pieces,
+            memory,
+            exposure: vec![0.0; bins * pieces],
+            events: vec![0.0; bins * pieces],
+            open: Vec::new(),
+            faded_at: 0.0,
+            resolved: 0,
+            dropped: 0,
+        }
+    }
+
+    fn bins(&self) -> usize {
+        self.exposure.len() / self.pieces
+    }
+
+    fn bin_of(&self, raw: f64) -> usize {
+        let b = (raw.max(0.0) / BIN_WIDTH).floor();
+        (b as usize).min(self.bins() - 1)
+    }
+
+    /// The span of piece `j` of the time since a start: [lo, hi).
+    fn piece(&self, j: usize) -> (f64, f64) {
+        let lo = j as f64 * PIECE;
+        (lo, (lo + PIECE).min(self.horizon))
+    }
+
+    /// Counts the time at risk of a prediction started at `start` over the
+    /// absolute times [from, to), clipped to its horizon.
+    fn expose(&mut self, bin: usize, start: f64, from: f64, to: f64) {
+        let (a, b) = ((from - start).max(0.0), (to - start).min(self.horizon));
+        if b <= a {
+            return;
+        }
+        for j in 0..self.pieces {
+            let (lo, hi) = self.piece(j);
+            let overlap = b.min(hi) - a.max(lo);
+            if overlap > 0.0 {
+                self.exposure[bin * self.pieces + j] += overlap;
+            }
+        }
+    }
+
+    /// Fades every count to `now`.
+    fn fade(&mut self, now: f64) {
+        if self.memory.is_finite() && now > self.faded_at {
+            let f = (-(now - self.faded_at) / self.memory).exp();
+            self.exposure.iter_mut().for_each(|x| *x *= f);
+            self.events.iter_mut().for_each(|x| *x *= f);
+        }
+        self.faded_at = self.faded_at.max(now);
+    }
+
+    /// The reported prediction for a raw one (clamped to [0, H]), from the counts.
+    pub fn calibrated(&self, raw: f64) -> f64 {
+        let raw = raw.clamp(0.0, self.horizon);
+        let b = self.bin_of(raw);
+        let prior = constant_hazard(raw, self.horizon);
+        let (mut survival, mut mean) = (1.0, 0.0);
+        for j in 0..self.pieces {
+            let (lo, hi) = self.piece(j);
+            let w = hi - lo;
+            // The prior's pseudo-predictions in this piece: PRIOR reach it with
+            // survival exp(-prior lo), each at risk (1 - e^(-prior w)) / prior.
+            let reach = PRIOR * (-prior * lo).exp();
+            let (pe, pn) = if prior > 0.0 {
+                let p = -(-prior * w).exp_m1();
+                (reach * p / prior, reach * p)
+            } else {
+                (reach * w, 0.0)
+            };
+            let k = b * self.pieces + j;
+            let (e, n) = (self.exposure[k] + pe, self.events[k] + pn);
+            let h = if e > 0.0 { n / e } else { 0.0 };
+            let (stay, within) = if h > 0.0 {
+                let p = -(-h * w).exp_m1();
+                (1.0 - p, p / h)
+            } else {
+                (1.0, w)
+            };
+            mean += survival * within;
+            survival *= stay;
+        }
+        mean
+    }
+
+    /// Records a raw prediction for `taxi` whose path starts at `start`, made at
+    /// `now`; returns the reported value ([`Self::calibrated`]).
+    pub fn predict(&mut self, taxi: usize, raw: f64, start: f64, now: f64) -> f64 {
+        let reported = self.calibrated(raw);
+        if self.open.len() <= taxi {
+            self.open.resize(taxi + 1, Vec::new());
+        }
+        let bin = self.bin_of(raw.clamp(0.0, self.horizon));
+        self.open[taxi].push(Open {
+            start,
+            bin,
+            seen: now.max(start),
+        });
+        reported
+    }
+
+    /// `taxi` was matched at `now`: every open prediction of it is resolved.
+    pub fn matched(&mut self, taxi: usize, now: f64) {
+        if taxi >= self.open.len() {
+            return;
+        }
+        self.fade(now);
+        // Taken out and put back, so its buffer is kept.
+        let mut list = std::mem::take(&mut self.open[taxi]);
+        for o in list.drain(..) {
+            if now < o.start {
+                self.dropped += 1;
+                continue;
+            }
+            self.expose(o.bin, o.start, o.seen, now);
+            let since = now - o.start;
+            if since < self.horizon {
+                let j = ((since / PIECE) as usize).min(self.pieces - 1);
+                self.events[o.bin * self.pieces + j] += 1.0;
+            }
+            self.resolved += 1;
+        }
+        self.open[taxi] = list;
+    }
+
+    /// Counts the time the open predictions were watched up to `now`, and
+    /// resolves those whose horizon has passed unmatched.
+    pub fn advance(&mut self, now: f64) {
+        self.fade(now);
+        let h = self.horizon;
+        for t in 0..self.open.len() {
+            let mut list = std::mem::take(&mut self.open[t]);
+            list.retain_mut(|o| {
+                if now > o.seen {
+                    self.expose(o.bin, o.start, o.seen, now);
+                    o.seen = now;
+                }
+                let expired = now - o.start >= h;
+                if expired {
+                    self.resolved += 1;
+                }
+                !expired
+            });
+            self.open[t] = list;
+        }
+    }
+
+    /// Predictions resolved so far.
+    pub fn resolved(&self) -> usize {
+        self.resolved
+    }
+
+    /// Predictions dropped because their taxi was matched before their path began.
+    pub fn dropped(&self) -> usize {
+        self.dropped
+    }
+}
+
+/// The constant hazard h whose restricted mean (1 - e^(-h H)) / h is `mean`
+/// (0 for mean >= H; bisection on log h, the mean falls as h grows).
+pub fn constant_hazard(mean: f64, horizon: f64) -> f64 {
+    if mean >= horizon {
+        return 0.0;
+    }
+    let restricted = |h: f64| -(-h * horizon).exp_m1() / h;
+    let (mut lo, mut hi) = (1e-9f64.ln(), 1e3f64.ln());
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if restricted(mid.exp()) > mean {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (0.5 * (lo + hi)).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol
+    }
+
+    #[test]
+    fn the_constant_hazard_has_the_asked_restricted_mean() {
+        for mean in [1.0, 20.0, 150.0, 299.0] {
+            let h = constant_hazard(mean, 300.0);
+            assert!(close(-(-h * 300.0).exp_m1() / h, mean, 1e-6), "{mean}");
+        }
+        assert_eq!(constant_hazard(300.0, 300.0), 0.0);
+    }
+
+    #[test]
+    fn without_outcomes_the_raw_value_stands() {
+        let c = OnlineCalibrator::new(300.0, f64::INFINITY);
+        for raw in [3.0, 42.0, 250.0] {
+            assert!(close(c.calibrated(raw), raw, 1e-6), "{raw}");
+        }
+        // Clamped to the horizon, as the instrument clamps predictions.
+        assert!(close(c.calibrated(900.0), 300.0, 1e-9));
+    }
+
+    /// Many predictions of 5 s whose taxis all match 65 s after the start: the
+    /// bin's hazard is 0 before 60 s and 1/5 s^-1 in [60, 90), so the reported
+    /// value nears 65 s, far from the model's 5 s.
+    #[test]
+    fn outcomes_overrule_the_model_as_they_accumulate() {
+        let mut c = OnlineCalibrator::new(300.0, f64::INFINITY);
+        for taxi in 0..1000 {
+            c.predict(taxi, 5.0, 0.0, 0.0);
+        }
+        for taxi in 0..1000 {
+            c.matched(taxi, 65.0);
+        }
+        assert_eq!(c.resolved(), 1000);
+        let got = c.calibrated(5.0);
+        assert!(got > 55.0 && got < 70.0, "{got}");
+        // Another bin is untouched.
+        assert!(close(c.calibrated(55.0), 55.0, 1e-6));
+    }
+
+    /// Early in a run only the quick matches have come in; the open predictions'
+    /// watched time keeps them from dragging the estimate down. Half the taxis
+    /// match at 10 s, the other half are still idle at 100 s: the hazard in the
+    /// first piece is 500 matches over 500 x 10 + 500 x 30 s of risk, none after
+    /// up to 100 s.
+    #[test]
+    fn open_predictions_count_with_the_time_they_were_watched() {
+        let mut c = OnlineCalibrator::new(300.0, f64::INFINITY);
+        for taxi in 0..1000 {
+            c.predict(taxi, 50.0, 0.0, 0.0);
+        }
+        for taxi in 0..500 {
+            c.matched(taxi, 10.0);
+        }
+        c.advance(100.0);
+        // A mean of the resolved outcomes alone would say 10 s; with the watched
+        // time, 47% are still idle at 30 s and none match in [30, 100) s, so the
+        // value is above the model's 50 s (past 100 s only the prior speaks).
+        let got = c.calibrated(50.0);
+        assert!(got > 70.0, "{got}");
+        assert_eq!(c.resolved(), 500);
+        c.advance(300.0);
+        assert_eq!(c.resolved(), 1000);
+        // Half matched at 10 s, half never within H: the truth is 155 s.
+        let got = c.calibrated(50.0);
+        assert!(close(got, 155.0, 15.0), "{got}");
+    }
+
+    #[test]
+    fn a_match_before_the_path_starts_is_dropped() {
+        let mut c = OnlineCalibrator::new(300.0, f64::INFINITY);
+        c.predict(3, 20.0, 50.0, 40.0);
+        c.matched(3, 45.0);
+        assert_eq!((c.resolved(), c.dropped()), (0, 1));
+        assert!(close(c.calibrated(20.0), 20.0, 1e-6));
+    }
+
+    #[test]
+    fn every_open_prediction_of_a_taxi_resolves_at_its_match() {
+        let mut c = OnlineCalibrator::new(300.0, f64::INFINITY);
+        // Replanned twice in one spell: three predictions, one outcome each.
+        c.predict(1, 30.0, 0.0, 0.0);
+        c.predict(1, 30.0, 15.0, 15.0);
+        c.predict(1, 30.0, 30.0, 30.0);
+        c.matched(1, 60.0);
+        assert_eq!(c.resolved(), 3);
+        // A second match of the same taxi finds nothing open.
+        c.matched(1, 90.0);
+        assert_eq!(c.resolved(), 3);
+    }
+
+    #[test]
+    fn counts_fade_with_the_memory() {
+        let mut fading = OnlineCalibrator::new(300.0, 100.0);
+        let mut keeping = OnlineCalibrator::new(300.0, f64::INFINITY);
+        for c in [&mut fading, &mut keeping] {
+            for taxi in 0..200 {
+                c.predict(taxi, 5.0, 0.0, 0.0);
+                c.matched(taxi, 65.0);
+            }
+            c.advance(1000.0);
+        }
+        // After ten memories the outcomes have faded: back near the model's 5 s.
+        assert!(fading.calibrated(5.0) < 10.0, "{}", fading.calibrated(5.0));
+        assert!(keeping.calibrated(5.0) > 50.0);
+    }
+}
