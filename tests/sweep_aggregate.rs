@@ -280,3 +280,43 @@ fn the_no_warmup_chart_plots_each_strategy_and_the_bound_from_the_no_warmup_bloc
     assert!(close(wgc100.get(Metric::Bound).unwrap().mean, 5.0));
     assert!(svg.contains("stroke-dasharray"), "the bound is dashed");
 }
+
+/// The calibration table shows the decile count and the model's own figures only
+/// where some run recorded them (runs from before them, or of `wgc-paper`, have
+/// none), as the mean over seeds.
+#[test]
+fn the_calibration_table_shows_the_model_columns_where_runs_have_them() {
+    use wgc_sumo::sweep::table::calibration_markdown;
+    let with = |seed: u64, deciles: f64, model: f64| {
+        let mut m = metrics(Some(10.0), Some(20.0), 0);
+        m.calib_r = Some(0.4);
+        m.calib_ratio = Some(0.95);
+        m.calib_deciles = Some(deciles);
+        m.model_r = Some(0.41);
+        m.model_ratio = Some(1.3);
+        m.model_deciles = Some(model);
+        record("wgc", 1000, seed, m)
+    };
+    let recs = vec![with(1, 9.0, 2.0), with(2, 10.0, 3.0), with(3, 8.0, 1.0)];
+    let rows = aggregate(&recs, &[StrategyKind::Wgc]);
+    let md = calibration_markdown(&rows, 3);
+    let head = md.lines().next().unwrap();
+    assert!(
+        head.contains("Deciles within 25%") && head.contains("Model realised / predicted"),
+        "{md}"
+    );
+    let row = md.lines().nth(2).unwrap();
+    // Means over the three seeds: 9 deciles, 2 for the model, ratio 1.30.
+    assert!(
+        row.starts_with("| 1000 | wgc | 0.40 ± 0.00 | 0.95 ± 0.00 | 9.0 ± 2.5 |"),
+        "{row}"
+    );
+    assert!(row.ends_with("| 1.30 ± 0.00 | 2.0 ± 2.5 |"), "{row}");
+    // Old records: the four columns are left out.
+    let mut old = metrics(Some(10.0), Some(20.0), 0);
+    old.calib_r = Some(0.4);
+    old.calib_ratio = Some(0.95);
+    let rows = aggregate(&[record("wgc", 1000, 1, old)], &[StrategyKind::Wgc]);
+    let md = calibration_markdown(&rows, 1);
+    assert!(!md.contains("Deciles") && !md.contains("Model"), "{md}");
+}

@@ -57,11 +57,8 @@ fn finish(s: &RunSpec) {
             abandoned: 3,
             wait_mean: Some(5.0),
             bound_mean: None,
-            calib_r: None,
-            calib_ratio: None,
-            no_warmup: None,
             fairness: Default::default(),
-            never_entered: None,
+            ..Default::default()
         },
         wall_seconds: 1.0,
         spec: s.clone(),

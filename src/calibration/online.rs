@@ -115,10 +115,29 @@ impl OnlineCalibrator {
         self.faded_at = self.faded_at.max(now);
     }
 
-    /// The reported prediction for a raw one (clamped to [0, H]), from the counts.
+    /// The reported prediction for a raw one (clamped to [0, H]): the estimates of
+    /// the two bins whose centres bracket it, interpolated linearly (so that a
+    /// bin does not flatten the differences inside it, and without outcomes the
+    /// raw value comes back).
     pub fn calibrated(&self, raw: f64) -> f64 {
         let raw = raw.clamp(0.0, self.horizon);
-        let b = self.bin_of(raw);
+        let last = self.bins() - 1;
+        let centre = |b: usize| ((b as f64 + 0.5) * BIN_WIDTH).min(self.horizon);
+        let x = raw / BIN_WIDTH - 0.5;
+        if x <= 0.0 {
+            return self.bin_estimate(0, raw);
+        }
+        let b = (x.floor() as usize).min(last);
+        if b >= last {
+            return self.bin_estimate(last, raw);
+        }
+        let (c0, c1) = (centre(b), centre(b + 1));
+        let w = ((raw - c0) / (c1 - c0)).clamp(0.0, 1.0);
+        (1.0 - w) * self.bin_estimate(b, c0) + w * self.bin_estimate(b + 1, c1)
+    }
+
+    /// Bin `b`'s restricted mean of min(T, H), its prior the model's `raw`.
+    fn bin_estimate(&self, b: usize, raw: f64) -> f64 {
         let prior = constant_hazard(raw, self.horizon);
         let (mut survival, mut mean) = (1.0, 0.0);
         for j in 0..self.pieces {
@@ -295,7 +314,7 @@ mod tests {
     fn open_predictions_count_with_the_time_they_were_watched() {
         let mut c = OnlineCalibrator::new(300.0, f64::INFINITY);
         for taxi in 0..1000 {
-            c.predict(taxi, 50.0, 0.0, 0.0);
+            c.predict(taxi, 55.0, 0.0, 0.0);
         }
         for taxi in 0..500 {
             c.matched(taxi, 10.0);
@@ -303,14 +322,14 @@ mod tests {
         c.advance(100.0);
         // A mean of the resolved outcomes alone would say 10 s; with the watched
         // time, 47% are still idle at 30 s and none match in [30, 100) s, so the
-        // value is above the model's 50 s (past 100 s only the prior speaks).
-        let got = c.calibrated(50.0);
+        // value is above the model's 55 s (past 100 s only the prior speaks).
+        let got = c.calibrated(55.0);
         assert!(got > 70.0, "{got}");
         assert_eq!(c.resolved(), 500);
         c.advance(300.0);
         assert_eq!(c.resolved(), 1000);
         // Half matched at 10 s, half never within H: the truth is 155 s.
-        let got = c.calibrated(50.0);
+        let got = c.calibrated(55.0);
         assert!(close(got, 155.0, 15.0), "{got}");
     }
 

@@ -182,6 +182,17 @@ pub struct RunMetrics {
     pub calib_r: Option<f64>,
     #[serde(default)]
     pub calib_ratio: Option<f64>,
+    /// Deciles within 25% of their prediction (of those with at least 50), and the
+    /// same three figures for the model's own predictions where `wgc` reported
+    /// them recalibrated; absent in records written before them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calib_deciles: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_r: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_ratio: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_deciles: Option<f64>,
     /// With a warm-up: the same metrics over `[0, end - warmup)`.
     #[serde(default)]
     pub no_warmup: Option<Box<RunMetrics>>,
@@ -258,6 +269,12 @@ impl RunMetrics {
         if let Some(c) = &s.calibration {
             m.calib_r = c.recommendations.correlation.map(round3);
             m.calib_ratio = c.recommendations.mean_ratio.map(round3);
+            m.calib_deciles = Some(c.recommendations.deciles_within_25pct as f64);
+            if let Some(model) = &c.model {
+                m.model_r = model.correlation.map(round3);
+                m.model_ratio = model.mean_ratio.map(round3);
+                m.model_deciles = Some(model.deciles_within_25pct as f64);
+            }
         }
         m.fairness = FairnessMetrics::from_summary(s);
         m.never_entered = s.entry.map(|e| e.never_entered);
@@ -299,6 +316,10 @@ impl RunMetrics {
             bound_mean: r(bound),
             calib_r: None,
             calib_ratio: None,
+            calib_deciles: None,
+            model_r: None,
+            model_ratio: None,
+            model_deciles: None,
             no_warmup: None,
             fairness: FairnessMetrics::default(),
             never_entered: None,

@@ -39,6 +39,13 @@ pub enum Metric {
     CalibR,
     /// WGC's calibration: realised (Kaplan-Meier) over predicted mean.
     CalibRatio,
+    /// WGC's calibration: deciles (of at least 50 predictions) within 25%.
+    CalibDeciles,
+    /// The same three for the model's own predictions where `wgc` reported them
+    /// recalibrated online.
+    ModelR,
+    ModelRatio,
+    ModelDeciles,
     /// Fairness ([`super::spec::FairnessMetrics`]): driver earnings (occupied km).
     EarningsGini,
     EarningsP10,
@@ -60,7 +67,7 @@ pub enum Metric {
 }
 
 impl Metric {
-    pub const ALL: [Metric; 26] = [
+    pub const ALL: [Metric; 30] = [
         Metric::AllocMean,
         Metric::AllocWorst,
         Metric::AllocMeanInclCensored,
@@ -72,6 +79,10 @@ impl Metric {
         Metric::Bound,
         Metric::CalibR,
         Metric::CalibRatio,
+        Metric::CalibDeciles,
+        Metric::ModelR,
+        Metric::ModelRatio,
+        Metric::ModelDeciles,
         Metric::EarningsGini,
         Metric::EarningsP10,
         Metric::EarningsP50,
@@ -122,6 +133,10 @@ impl Metric {
             Metric::Bound => "bound_mean_incl_open_s",
             Metric::CalibR => "calibration_r",
             Metric::CalibRatio => "calibration_ratio",
+            Metric::CalibDeciles => "calibration_deciles_within_25pct",
+            Metric::ModelR => "model_calibration_r",
+            Metric::ModelRatio => "model_calibration_ratio",
+            Metric::ModelDeciles => "model_deciles_within_25pct",
             Metric::EarningsGini => "earnings_gini",
             Metric::EarningsP10 => "earnings_p10_km",
             Metric::EarningsP50 => "earnings_p50_km",
@@ -154,6 +169,10 @@ impl Metric {
             Metric::Bound => "Demand bound (incl. open)",
             Metric::CalibR => "Calibration r",
             Metric::CalibRatio => "Realised / predicted",
+            Metric::CalibDeciles => "Deciles within 25%",
+            Metric::ModelR => "Model r",
+            Metric::ModelRatio => "Model realised / predicted",
+            Metric::ModelDeciles => "Model deciles within 25%",
             Metric::EarningsGini => "Earnings Gini",
             Metric::EarningsP10 => "Earnings p10 (km)",
             Metric::EarningsP50 => "Earnings p50 (km)",
@@ -185,6 +204,10 @@ impl Metric {
             Metric::Bound => m.bound_mean,
             Metric::CalibR => m.calib_r,
             Metric::CalibRatio => m.calib_ratio,
+            Metric::CalibDeciles => m.calib_deciles,
+            Metric::ModelR => m.model_r,
+            Metric::ModelRatio => m.model_ratio,
+            Metric::ModelDeciles => m.model_deciles,
             Metric::EarningsGini => m.fairness.earnings_gini,
             Metric::EarningsP10 => m.fairness.earnings_p10,
             Metric::EarningsP50 => m.fairness.earnings_p50,
@@ -207,7 +230,7 @@ impl Metric {
     pub fn digits(self) -> usize {
         match self {
             Metric::Censored | Metric::Requests => 0,
-            Metric::CalibR | Metric::CalibRatio => 2,
+            Metric::CalibR | Metric::CalibRatio | Metric::ModelR | Metric::ModelRatio => 2,
             Metric::EarningsGini | Metric::IdleGini => 3,
             _ => 1,
         }
@@ -441,11 +464,28 @@ pub fn table_i_markdown(rows: &[Row], strategies: &[StrategyKind]) -> String {
 /// WGC's calibration per fleet and variant: correlation of predicted and realised
 /// time to match, and realised over predicted mean (`crate::calibration`).
 pub fn calibration_markdown(rows: &[Row], seeds: usize) -> String {
-    let mut s = String::from(
-        "| Fleet | Strategy | Calibration r | Realised / predicted |\n|---:|---|---:|---:|\n",
-    );
-    for r in rows.iter().filter(|r| r.strategy.is_wgc()) {
-        let _ = writeln!(
+    let wgc: Vec<&Row> = rows.iter().filter(|r| r.strategy.is_wgc()).collect();
+    // Runs from before the deciles were recorded, or without recalibration, have
+    // no such columns: shown only where some run has them.
+    let has = |m: Metric| wgc.iter().any(|r| r.get(m).is_some());
+    let extra: Vec<Metric> = [
+        Metric::CalibDeciles,
+        Metric::ModelR,
+        Metric::ModelRatio,
+        Metric::ModelDeciles,
+    ]
+    .into_iter()
+    .filter(|&m| has(m))
+    .collect();
+    let mut s = String::from("| Fleet | Strategy | Calibration r | Realised / predicted |");
+    for m in &extra {
+        let _ = write!(s, " {} |", m.label());
+    }
+    s.push_str("\n|---:|---|---:|---:|");
+    s.push_str(&"---:|".repeat(extra.len()));
+    s.push('\n');
+    for r in wgc {
+        let _ = write!(
             s,
             "| {} | {} | {} | {} |",
             r.fleet,
@@ -453,6 +493,10 @@ pub fn calibration_markdown(rows: &[Row], seeds: usize) -> String {
             r.cell(Metric::CalibR, seeds),
             r.cell(Metric::CalibRatio, seeds)
         );
+        for &m in &extra {
+            let _ = write!(s, " {} |", r.cell(m, seeds));
+        }
+        s.push('\n');
     }
     s
 }
