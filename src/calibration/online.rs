@@ -44,6 +44,8 @@ pub struct OnlineCalibrator {
     open: Vec<Vec<Open>>,
     /// When the counts were last faded.
     faded_at: f64,
+    /// Per bin, the constant hazard whose restricted mean is the bin's centre.
+    prior_hazard: Vec<f64>,
     resolved: usize,
     dropped: usize,
 }
@@ -61,6 +63,9 @@ impl OnlineCalibrator {
     pub fn new(horizon: f64, memory: f64) -> Self {
         let bins = ((horizon / BIN_WIDTH).ceil() as usize).max(1);
         let pieces = ((horizon / PIECE).ceil() as usize).max(1);
+        let prior_hazard = (0..bins)
+            .map(|b| constant_hazard(((b as f64 + 0.5) * BIN_WIDTH).min(horizon), horizon))
+            .collect();
         OnlineCalibrator {
             horizon,
             pieces,
@@ -69,6 +74,7 @@ impl OnlineCalibrator {
             events: vec![0.0; bins * pieces],
             open: Vec::new(),
             faded_at: 0.0,
+            prior_hazard,
             resolved: 0,
             dropped: 0,
         }
@@ -115,30 +121,41 @@ impl OnlineCalibrator {
         self.faded_at = self.faded_at.max(now);
     }
 
-    /// The reported prediction for a raw one (clamped to [0, H]): the estimates of
-    /// the two bins whose centres bracket it, interpolated linearly (so that a
-    /// bin does not flatten the differences inside it, and without outcomes the
-    /// raw value comes back).
+    /// The reported prediction for a raw one (clamped to [0, H]): linear between
+    /// the estimates at the bins' centres, with (0, 0) and (H, H) at the ends, so
+    /// that a bin does not flatten the differences inside it and without outcomes
+    /// the raw value comes back.
     pub fn calibrated(&self, raw: f64) -> f64 {
         let raw = raw.clamp(0.0, self.horizon);
         let last = self.bins() - 1;
-        let centre = |b: usize| ((b as f64 + 0.5) * BIN_WIDTH).min(self.horizon);
         let x = raw / BIN_WIDTH - 0.5;
-        if x <= 0.0 {
-            return self.bin_estimate(0, raw);
+        let (lo, hi) = if x < 0.0 {
+            ((0.0, 0.0), (self.centre(0), self.bin_estimate(0)))
+        } else if x.floor() as usize >= last {
+            let c = self.centre(last);
+            ((c, self.bin_estimate(last)), (self.horizon, self.horizon))
+        } else {
+            let b = x.floor() as usize;
+            (
+                (self.centre(b), self.bin_estimate(b)),
+                (self.centre(b + 1), self.bin_estimate(b + 1)),
+            )
+        };
+        if hi.0 <= lo.0 {
+            return lo.1;
         }
-        let b = (x.floor() as usize).min(last);
-        if b >= last {
-            return self.bin_estimate(last, raw);
-        }
-        let (c0, c1) = (centre(b), centre(b + 1));
-        let w = ((raw - c0) / (c1 - c0)).clamp(0.0, 1.0);
-        (1.0 - w) * self.bin_estimate(b, c0) + w * self.bin_estimate(b + 1, c1)
+        let w = ((raw - lo.0) / (hi.0 - lo.0)).clamp(0.0, 1.0);
+        (1.0 - w) * lo.1 + w * hi.1
     }
 
-    /// Bin `b`'s restricted mean of min(T, H), its prior the model's `raw`.
-    fn bin_estimate(&self, b: usize, raw: f64) -> f64 {
-        let prior = constant_hazard(raw, self.horizon);
+    fn centre(&self, b: usize) -> f64 {
+        ((b as f64 + 0.5) * BIN_WIDTH).min(self.horizon)
+    }
+
+    /// Bin `b`'s restricted mean of min(T, H), its prior the model's value at the
+    /// bin's centre.
+    fn bin_estimate(&self, b: usize) -> f64 {
+        let prior = self.prior_hazard[b];
         let (mut survival, mut mean) = (1.0, 0.0);
         for j in 0..self.pieces {
             let (lo, hi) = self.piece(j);
