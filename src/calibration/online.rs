@@ -44,8 +44,15 @@ pub struct OnlineCalibrator {
     open: Vec<Vec<Open>>,
     /// When the counts were last faded.
     faded_at: f64,
-    /// Per bin, the constant hazard whose restricted mean is the bin's centre.
-    prior_hazard: Vec<f64>,
+    /// The prior's pseudo-predictions per bin and piece: time at risk and matches
+    /// (a constant hazard whose restricted mean is the bin's centre).
+    prior_exposure: Vec<f64>,
+    prior_events: Vec<f64>,
+    /// Each bin's estimate, recomputed on first use after the counts changed:
+    /// the predictions of one forecast come in a burst with nothing resolved
+    /// between them.
+    estimates: std::cell::RefCell<Vec<f64>>,
+    stale: std::cell::Cell<bool>,
     resolved: usize,
     dropped: usize,
 }
@@ -63,9 +70,26 @@ impl OnlineCalibrator {
     pub fn new(horizon: f64, memory: f64) -> Self {
         let bins = ((horizon / BIN_WIDTH).ceil() as usize).max(1);
         let pieces = ((horizon / PIECE).ceil() as usize).max(1);
-        let prior_hazard = (0..bins)
-            .map(|b| constant_hazard(((b as f64 + 0.5) * BIN_WIDTH).min(horizon), horizon))
-            .collect();
+        let (mut prior_exposure, mut prior_events) = (Vec::new(), Vec::new());
+        for b in 0..bins {
+            let centre = ((b as f64 + 0.5) * BIN_WIDTH).min(horizon);
+            let h = constant_hazard(centre, horizon);
+            for j in 0..pieces {
+                let lo = j as f64 * PIECE;
+                let w = (lo + PIECE).min(horizon) - lo;
+                // PRIOR reach the piece with survival exp(-h lo), each at risk
+                // (1 - e^(-h w)) / h there, and matched with chance 1 - e^(-h w).
+                let reach = PRIOR * (-h * lo).exp();
+                let (e, n) = if h > 0.0 {
+                    let p = -(-h * w).exp_m1();
+                    (reach * p / h, reach * p)
+                } else {
+                    (reach * w, 0.0)
+                };
+                prior_exposure.push(e);
+                prior_events.push(n);
+            }
+        }
         OnlineCalibrator {
             horizon,
             pieces,
@@ -74,7 +98,10 @@ impl OnlineCalibrator {
             events: vec![0.0; bins * pieces],
             open: Vec::new(),
             faded_at: 0.0,
-            prior_hazard,
+            prior_exposure,
+            prior_events,
+            estimates: std::cell::RefCell::new(vec![0.0; bins]),
+            stale: std::cell::Cell::new(true),
             resolved: 0,
             dropped: 0,
         }
@@ -107,6 +134,7 @@ impl OnlineCalibrator {
             let overlap = b.min(hi) - a.max(lo);
             if overlap > 0.0 {
                 self.exposure[bin * self.pieces + j] += overlap;
+                self.stale.set(true);
             }
         }
     }
@@ -117,6 +145,7 @@ impl OnlineCalibrator {
             let f = (-(now - self.faded_at) / self.memory).exp();
             self.exposure.iter_mut().for_each(|x| *x *= f);
             self.events.iter_mut().for_each(|x| *x *= f);
+            self.stale.set(true);
         }
         self.faded_at = self.faded_at.max(now);
     }
@@ -152,25 +181,26 @@ impl OnlineCalibrator {
         ((b as f64 + 0.5) * BIN_WIDTH).min(self.horizon)
     }
 
-    /// Bin `b`'s restricted mean of min(T, H), its prior the model's value at the
-    /// bin's centre.
+    /// Bin `b`'s restricted mean of min(T, H) under its piecewise hazard, the
+    /// prior's pseudo-predictions included.
     fn bin_estimate(&self, b: usize) -> f64 {
-        let prior = self.prior_hazard[b];
+        if self.stale.replace(false) {
+            let mut est = self.estimates.borrow_mut();
+            for (i, v) in est.iter_mut().enumerate() {
+                *v = self.restricted_mean(i);
+            }
+        }
+        self.estimates.borrow()[b]
+    }
+
+    fn restricted_mean(&self, b: usize) -> f64 {
         let (mut survival, mut mean) = (1.0, 0.0);
         for j in 0..self.pieces {
             let (lo, hi) = self.piece(j);
             let w = hi - lo;
-            // The prior's pseudo-predictions in this piece: PRIOR reach it with
-            // survival exp(-prior lo), each at risk (1 - e^(-prior w)) / prior.
-            let reach = PRIOR * (-prior * lo).exp();
-            let (pe, pn) = if prior > 0.0 {
-                let p = -(-prior * w).exp_m1();
-                (reach * p / prior, reach * p)
-            } else {
-                (reach * w, 0.0)
-            };
             let k = b * self.pieces + j;
-            let (e, n) = (self.exposure[k] + pe, self.events[k] + pn);
+            let e = self.exposure[k] + self.prior_exposure[k];
+            let n = self.events[k] + self.prior_events[k];
             let h = if e > 0.0 { n / e } else { 0.0 };
             let (stay, within) = if h > 0.0 {
                 let p = -(-h * w).exp_m1();
@@ -218,6 +248,7 @@ impl OnlineCalibrator {
             if since < self.horizon {
                 let j = ((since / PIECE) as usize).min(self.pieces - 1);
                 self.events[o.bin * self.pieces + j] += 1.0;
+                self.stale.set(true);
             }
             self.resolved += 1;
         }
