@@ -151,16 +151,19 @@ impl OnlineCalibrator {
     }
 
     /// The reported prediction for a raw one (clamped to [0, H]): linear between
-    /// the estimates at the bins' centres, with (0, 0) and (H, H) at the ends, so
-    /// that a bin does not flatten the differences inside it and without outcomes
-    /// the raw value comes back.
+    /// the estimates at the bins' centres, towards (H, H) past the last and
+    /// shifted as the first below it, so that a bin does not flatten the
+    /// differences inside it and without outcomes the raw value comes back.
     pub fn calibrated(&self, raw: f64) -> f64 {
         let raw = raw.clamp(0.0, self.horizon);
         let last = self.bins() - 1;
         let x = raw / BIN_WIDTH - 0.5;
-        let (lo, hi) = if x < 0.0 {
-            ((0.0, 0.0), (self.centre(0), self.bin_estimate(0)))
-        } else if x.floor() as usize >= last {
+        if x < 0.0 {
+            // Below the first centre, the first bin's shift: a line through (0, 0)
+            // would report a fraction of it for the quickest predictions.
+            return (raw + self.bin_estimate(0) - self.centre(0)).max(0.0);
+        }
+        let (lo, hi) = if x.floor() as usize >= last {
             let c = self.centre(last);
             ((c, self.bin_estimate(last)), (self.horizon, self.horizon))
         } else {
@@ -379,6 +382,26 @@ mod tests {
         // Half matched at 10 s, half never within H: the truth is 155 s.
         let got = c.calibrated(55.0);
         assert!(close(got, 155.0, 15.0), "{got}");
+    }
+
+    /// Below the first bin's centre (5 s) the reported value moves with the raw
+    /// one by the first bin's shift, keeping their order.
+    #[test]
+    fn the_quickest_predictions_take_the_first_bins_shift() {
+        let mut c = OnlineCalibrator::new(300.0, f64::INFINITY);
+        for taxi in 0..1000 {
+            c.predict(taxi, 5.0, 0.0, 0.0);
+        }
+        for taxi in 0..1000 {
+            c.matched(taxi, 65.0);
+        }
+        let at_centre = c.calibrated(5.0);
+        for raw in [0.5, 2.0, 4.0] {
+            assert!(
+                close(c.calibrated(raw), at_centre - (5.0 - raw), 1e-9),
+                "{raw}"
+            );
+        }
     }
 
     #[test]

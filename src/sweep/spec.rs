@@ -269,11 +269,15 @@ impl RunMetrics {
         if let Some(c) = &s.calibration {
             m.calib_r = c.recommendations.correlation.map(round3);
             m.calib_ratio = c.recommendations.mean_ratio.map(round3);
-            m.calib_deciles = Some(c.recommendations.deciles_within_25pct as f64);
+            // Only where some decile had enough predictions to count.
+            let within = |r: &crate::calibration::recommendations::RecCalibration| {
+                (r.deciles_counted > 0).then_some(r.deciles_within_25pct as f64)
+            };
+            m.calib_deciles = within(&c.recommendations);
             if let Some(model) = &c.model {
                 m.model_r = model.correlation.map(round3);
                 m.model_ratio = model.mean_ratio.map(round3);
-                m.model_deciles = Some(model.deciles_within_25pct as f64);
+                m.model_deciles = within(model);
             }
         }
         m.fairness = FairnessMetrics::from_summary(s);
