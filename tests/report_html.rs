@@ -252,14 +252,25 @@ fn calibration_only_for_wgc_and_rendered_when_present() {
                     {"lo": 20.0, "hi": 60.0, "n": 30, "mean_predicted": 40.0, "mean_realised": 38.0}
                 ]
             },
+            "model": {
+                "n": 300,
+                "deciles": [
+                    {"lo": 0.0, "hi": 10.0, "n": 30, "mean_predicted": 5.0, "mean_realised": 15.0},
+                    {"lo": 10.0, "hi": 50.0, "n": 30, "mean_predicted": 30.0, "mean_realised": 38.0}
+                ]
+            },
             "edges": null
         }
     });
     let s2 = calibration_section(&nested, "wgc");
+    // `wgc`'s reported and model deciles, each a series.
     assert!(
-        s2.contains("deciles bins") && s2.contains("<polyline"),
+        s2.contains("reported: deciles")
+            && s2.contains("model: deciles")
+            && s2.matches("<polyline").count() >= 3,
         "{s2}"
     );
+    assert!(s2.contains("calibration.model.n"), "{s2}");
     assert!(s2.contains("calibration.recommendations.n"), "{s2}");
     assert!(s.contains("<polyline"), "{s}");
     assert!(s.contains("calibration.predictions"), "{s}");

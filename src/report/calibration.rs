@@ -28,19 +28,25 @@ fn field(o: &serde_json::Map<String, serde_json::Value>, names: &[&str]) -> Opti
         .find_map(|n| o.get(*n).and_then(|v| v.as_f64()))
 }
 
+/// The (predicted, realised) points of an array of bins, if it has any.
+fn bins(v: &serde_json::Value) -> Option<Vec<(f64, f64)>> {
+    let pts: Vec<(f64, f64)> = v
+        .as_array()?
+        .iter()
+        .filter_map(|it| {
+            let o = it.as_object()?;
+            Some((field(o, &PREDICTED)?, field(o, &REALISED)?))
+        })
+        .collect();
+    (!pts.is_empty()).then_some(pts)
+}
+
 /// The reliability points of the first array of bins in the block, at any depth.
 fn reliability(block: &serde_json::Value) -> Option<(String, Vec<(f64, f64)>)> {
     let obj = block.as_object()?;
     for (name, v) in obj {
-        if let Some(items) = v.as_array() {
-            let pts: Vec<(f64, f64)> = items
-                .iter()
-                .filter_map(|it| {
-                    let o = it.as_object()?;
-                    Some((field(o, &PREDICTED)?, field(o, &REALISED)?))
-                })
-                .collect();
-            if !pts.is_empty() {
+        if v.is_array() {
+            if let Some(pts) = bins(v) {
                 return Some((name.clone(), pts));
             }
         } else if let Some(found) = reliability(v) {
@@ -102,7 +108,22 @@ its summary.json has no <code>calibration</code> block.</p>\n"
         }
         s.push_str("</table>\n");
     }
-    if let Some((name, pts)) = reliability(block) {
+    // `wgc`'s two sets of deciles, the reported (recalibrated) and the model's own,
+    // side by side; any other block, its first set of bins.
+    let mut sets: Vec<(String, Vec<(f64, f64)>)> = [
+        ("reported", "/recommendations/deciles"),
+        ("model", "/model/deciles"),
+    ]
+    .into_iter()
+    .filter_map(|(label, at)| {
+        let pts = bins(block.pointer(at)?)?;
+        Some((format!("{label}: deciles"), pts))
+    })
+    .collect();
+    if sets.is_empty() {
+        sets.extend(reliability(block).map(|(name, pts)| (format!("{name} bins"), pts)));
+    }
+    if !sets.is_empty() {
         let mut c = LineChart::new(
             "Reliability: predicted against realised time to allocation",
             "predicted E[T_alloc] (s)",
@@ -112,8 +133,13 @@ its summary.json has no <code>calibration</code> block.</p>\n"
         c.label_ends = true;
         c.width = 580.0;
         c.height = 380.0;
-        let hi = pts.iter().fold(0.0f64, |m, p| m.max(p.0).max(p.1));
-        c.series.push(Series::new(format!("{name} bins"), pts));
+        let hi = sets
+            .iter()
+            .flat_map(|(_, pts)| pts)
+            .fold(0.0f64, |m, p| m.max(p.0).max(p.1));
+        for (name, pts) in sets {
+            c.series.push(Series::new(name, pts));
+        }
         let mut eq = Series::new("perfect", vec![(0.0, 0.0), (hi, hi)]);
         eq.dashed = true;
         c.series.push(eq);
