@@ -117,6 +117,10 @@ fn invalid_values_name_the_field() {
             "strategy.greedy.path_len",
         ),
         ("[run]\nend = -5.0", "run.end"),
+        (
+            "[strategy.wgc]\nrecalibrate_memory = 0.0",
+            "strategy.wgc.recalibrate_memory",
+        ),
     ];
     for (text, field) in cases {
         let err = Scenario::from_toml_str(text, "<test>").unwrap_err();
