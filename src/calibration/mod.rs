@@ -178,19 +178,18 @@ fn write(path: &Path, text: &str) -> Result<(), CalibrationError> {
     })
 }
 
-/// Rows of a headed CSV file as fields; checks the header.
-fn rows(path: &Path, header: &str) -> Result<Vec<(usize, Vec<String>)>, CalibrationError> {
+/// Rows of a headed CSV file as fields; checks that its header is one of
+/// `headers` (the first is the current layout, named in the error).
+fn rows(path: &Path, headers: &[&str]) -> Result<Vec<(usize, Vec<String>)>, CalibrationError> {
     let text = read(path)?;
     let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim_end() == header => {}
-        _ => {
-            return Err(CalibrationError::Parse {
-                path: path.to_path_buf(),
-                line: 1,
-                message: format!("expected the header {header:?}"),
-            })
-        }
+    let first = lines.next().map(|(_, h)| h.trim_end());
+    if !headers.iter().any(|h| Some(*h) == first) {
+        return Err(CalibrationError::Parse {
+            path: path.to_path_buf(),
+            line: 1,
+            message: format!("expected the header {:?}", headers[0]),
+        });
     }
     Ok(lines
         .filter(|(_, l)| !l.trim().is_empty())
@@ -239,20 +238,9 @@ pub fn predictions_csv(log: &CalibrationLog, taxi_ids: &[String]) -> String {
 
 /// Reads `predictions.csv` (either layout): the predictions and their horizon.
 pub fn read_predictions(path: &Path) -> Result<(Vec<Prediction>, f64), CalibrationError> {
-    let first = read(path)?
-        .lines()
-        .next()
-        .unwrap_or_default()
-        .trim_end()
-        .to_string();
-    let header = if first == PREDICTIONS_HEADER_V1 {
-        PREDICTIONS_HEADER_V1
-    } else {
-        PREDICTIONS_HEADER
-    };
     let mut horizon = DEFAULT_HORIZON;
     let mut out = Vec::new();
-    for (line, f) in rows(path, header)? {
+    for (line, f) in rows(path, &[PREDICTIONS_HEADER, PREDICTIONS_HEADER_V1])? {
         horizon = field(path, line, &f, 5, "horizon")?;
         let model = match f.get(6).map(|x| x.trim()) {
             None | Some("") => None,
@@ -323,7 +311,7 @@ pub fn read_forecast_bins(path: &Path, net: &Network) -> Result<ForecastLog, Cal
     let ne = net.num_edges();
     let mut log = ForecastLog::new(ne, BIN, 0);
     let mut cells: Vec<(f64, usize, usize, [f32; 4])> = Vec::new();
-    for (line, f) in rows(path, BINS_HEADER)? {
+    for (line, f) in rows(path, &[BINS_HEADER])? {
         log.bin = field(path, line, &f, 1, "bin_seconds")?;
         let b: usize = field(path, line, &f, 2, "bin")?;
         let id = f.get(3).map_or("", String::as_str);
@@ -532,4 +520,67 @@ pub fn write_report(
     let json = serde_json::to_string_pretty(cal).unwrap_or_default();
     put("calibration.json", json + "\n")?;
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `predictions.csv` as written today (with the model's column, empty where
+    /// not recalibrated) and as written before it, both read back.
+    #[test]
+    fn predictions_read_in_both_layouts() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = CalibrationLog {
+            horizon: 300.0,
+            predictions: vec![
+                LoggedPrediction {
+                    at: 10.0,
+                    start: 12.0,
+                    taxi: 0,
+                    predicted: 40.0,
+                    model: Some(18.5),
+                    optimised: 17.0,
+                },
+                LoggedPrediction {
+                    at: 20.0,
+                    start: 20.0,
+                    taxi: 1,
+                    predicted: 55.0,
+                    model: None,
+                    optimised: 50.0,
+                },
+            ],
+            forecasts: ForecastLog::default(),
+        };
+        let now = dir.path().join("now.csv");
+        std::fs::write(
+            &now,
+            predictions_csv(&log, &["taxi0".into(), "taxi1".into()]),
+        )
+        .unwrap();
+        let (p, h) = read_predictions(&now).unwrap();
+        assert_eq!(h, 300.0);
+        assert_eq!(
+            p.iter()
+                .map(|x| (x.taxi.as_str(), x.predicted, x.model))
+                .collect::<Vec<_>>(),
+            [("taxi0", 40.0, Some(18.5)), ("taxi1", 55.0, None)]
+        );
+        let old = dir.path().join("old.csv");
+        std::fs::write(
+            &old,
+            format!("{PREDICTIONS_HEADER_V1}\n10.00,12.00,taxi0,40.000,17.000,300\n"),
+        )
+        .unwrap();
+        let (p, _) = read_predictions(&old).unwrap();
+        assert_eq!((p[0].predicted, p[0].model), (40.0, None));
+        let bad = dir.path().join("bad.csv");
+        std::fs::write(&bad, "at,start\n1,2\n").unwrap();
+        let e = read_predictions(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains("bad.csv") && e.contains(PREDICTIONS_HEADER),
+            "{e}"
+        );
+    }
 }

@@ -72,22 +72,14 @@ impl OnlineCalibrator {
         let pieces = ((horizon / PIECE).ceil() as usize).max(1);
         let (mut prior_exposure, mut prior_events) = (Vec::new(), Vec::new());
         for b in 0..bins {
-            let centre = ((b as f64 + 0.5) * BIN_WIDTH).min(horizon);
-            let h = constant_hazard(centre, horizon);
+            let h = constant_hazard(centre(b, horizon), horizon);
             for j in 0..pieces {
-                let lo = j as f64 * PIECE;
-                let w = (lo + PIECE).min(horizon) - lo;
-                // PRIOR reach the piece with survival exp(-h lo), each at risk
-                // (1 - e^(-h w)) / h there, and matched with chance 1 - e^(-h w).
+                let (lo, hi) = piece(j, horizon);
+                // PRIOR reach the piece with survival exp(-h lo).
                 let reach = PRIOR * (-h * lo).exp();
-                let (e, n) = if h > 0.0 {
-                    let p = -(-h * w).exp_m1();
-                    (reach * p / h, reach * p)
-                } else {
-                    (reach * w, 0.0)
-                };
-                prior_exposure.push(e);
-                prior_events.push(n);
+                let (matched, at_risk) = over_piece(h, hi - lo, reach);
+                prior_exposure.push(at_risk);
+                prior_events.push(matched);
             }
         }
         OnlineCalibrator {
@@ -116,12 +108,6 @@ impl OnlineCalibrator {
         (b as usize).min(self.bins() - 1)
     }
 
-    /// The span of piece `j` of the time since a start: [lo, hi).
-    fn piece(&self, j: usize) -> (f64, f64) {
-        let lo = j as f64 * PIECE;
-        (lo, (lo + PIECE).min(self.horizon))
-    }
-
     /// Counts the time at risk of a prediction started at `start` over the
     /// absolute times [from, to), clipped to its horizon.
     fn expose(&mut self, bin: usize, start: f64, from: f64, to: f64) {
@@ -130,7 +116,7 @@ impl OnlineCalibrator {
             return;
         }
         for j in 0..self.pieces {
-            let (lo, hi) = self.piece(j);
+            let (lo, hi) = piece(j, self.horizon);
             let overlap = b.min(hi) - a.max(lo);
             if overlap > 0.0 {
                 self.exposure[bin * self.pieces + j] += overlap;
@@ -161,16 +147,16 @@ impl OnlineCalibrator {
         if x < 0.0 {
             // Below the first centre, the first bin's shift: a line through (0, 0)
             // would report a fraction of it for the quickest predictions.
-            return (raw + self.bin_estimate(0) - self.centre(0)).max(0.0);
+            return (raw + self.bin_estimate(0) - centre(0, self.horizon)).max(0.0);
         }
         let (lo, hi) = if x.floor() as usize >= last {
-            let c = self.centre(last);
+            let c = centre(last, self.horizon);
             ((c, self.bin_estimate(last)), (self.horizon, self.horizon))
         } else {
             let b = x.floor() as usize;
             (
-                (self.centre(b), self.bin_estimate(b)),
-                (self.centre(b + 1), self.bin_estimate(b + 1)),
+                (centre(b, self.horizon), self.bin_estimate(b)),
+                (centre(b + 1, self.horizon), self.bin_estimate(b + 1)),
             )
         };
         if hi.0 <= lo.0 {
@@ -178,10 +164,6 @@ impl OnlineCalibrator {
         }
         let w = ((raw - lo.0) / (hi.0 - lo.0)).clamp(0.0, 1.0);
         (1.0 - w) * lo.1 + w * hi.1
-    }
-
-    fn centre(&self, b: usize) -> f64 {
-        ((b as f64 + 0.5) * BIN_WIDTH).min(self.horizon)
     }
 
     /// Bin `b`'s restricted mean of min(T, H) under its piecewise hazard, the
@@ -199,20 +181,13 @@ impl OnlineCalibrator {
     fn restricted_mean(&self, b: usize) -> f64 {
         let (mut survival, mut mean) = (1.0, 0.0);
         for j in 0..self.pieces {
-            let (lo, hi) = self.piece(j);
-            let w = hi - lo;
+            let (lo, hi) = piece(j, self.horizon);
             let k = b * self.pieces + j;
             let e = self.exposure[k] + self.prior_exposure[k];
             let n = self.events[k] + self.prior_events[k];
-            let h = if e > 0.0 { n / e } else { 0.0 };
-            let (stay, within) = if h > 0.0 {
-                let p = -(-h * w).exp_m1();
-                (1.0 - p, p / h)
-            } else {
-                (1.0, w)
-            };
-            mean += survival * within;
-            survival *= stay;
+            let (matched, at_risk) = over_piece(if e > 0.0 { n / e } else { 0.0 }, hi - lo, 1.0);
+            mean += survival * at_risk;
+            survival *= 1.0 - matched;
         }
         mean
     }
@@ -288,6 +263,28 @@ impl OnlineCalibrator {
     /// Predictions dropped because their taxi was matched before their path began.
     pub fn dropped(&self) -> usize {
         self.dropped
+    }
+}
+
+/// The span [lo, hi) of piece `j` of the time since a path's start.
+fn piece(j: usize, horizon: f64) -> (f64, f64) {
+    let lo = j as f64 * PIECE;
+    (lo, (lo + PIECE).min(horizon))
+}
+
+/// The centre of bin `b` of the raw predictions.
+fn centre(b: usize, horizon: f64) -> f64 {
+    ((b as f64 + 0.5) * BIN_WIDTH).min(horizon)
+}
+
+/// Under a constant hazard `h` over a piece `w` long, for `n` predictions there at
+/// its start: the expected matches within the piece, and their time at risk there.
+fn over_piece(h: f64, w: f64, n: f64) -> (f64, f64) {
+    if h > 0.0 {
+        let p = -(-h * w).exp_m1();
+        (n * p, n * p / h)
+    } else {
+        (0.0, n * w)
     }
 }
 

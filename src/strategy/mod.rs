@@ -276,8 +276,9 @@ pub struct StrategyCost {
 /// A cruising strategy. Every call is at one step of the co-simulation, in this
 /// order: [`Strategy::wants_snapshot`] and [`Strategy::observe`] (when it wants
 /// one), [`Strategy::replan`], [`Strategy::recommend`] once with every taxi
-/// that asks in the step, then [`Strategy::matched`] for each taxi matched in it. An `Err` ends the run; a fallback the strategy can
-/// survive is a [`SnapshotUse::KeptPrevious`] or an empty [`Recommendation`].
+/// that asks in the step, then [`Strategy::matched`] for each taxi matched in it.
+/// An `Err` ends the run; a fallback the strategy can survive is a
+/// [`SnapshotUse::KeptPrevious`] or an empty [`Recommendation`].
 pub trait Strategy {
     fn kind(&self) -> StrategyKind;
 
