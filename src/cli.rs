@@ -63,6 +63,24 @@ pub struct CalibrateArgs {
     /// Print the figures as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Rerun WGC's online recalibration on the run's model values (paths do not
+    /// depend on it, so this is what the run would have reported); with no other
+    /// setting, the run's own, checked against what it logged. Default report
+    /// directory: RUN_DIR/calibrate-replay.
+    #[arg(long)]
+    pub replay: bool,
+    /// With --replay: the memory (s) over which outcomes fade.
+    #[arg(long, requires = "replay")]
+    pub memory: Option<f64>,
+    /// With --replay: the width (s) of the bins of the model's predictions.
+    #[arg(long, requires = "replay")]
+    pub bin_width: Option<f64>,
+    /// With --replay: the pieces (s) of time on which a bin's hazard is constant.
+    #[arg(long, requires = "replay")]
+    pub piece: Option<f64>,
+    /// With --replay: pseudo-predictions per bin that behave as the model says.
+    #[arg(long, requires = "replay")]
+    pub prior: Option<f64>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -803,8 +821,19 @@ fn collect_cmd(dir: &Path) -> Result<()> {
 }
 
 fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
-    let out_dir = a.out.clone().unwrap_or_else(|| a.run_dir.join("calibrate"));
-    let report = wgc_sumo::calibration::calibrate_dir(&a.run_dir, a.horizon, &out_dir)?;
+    let replay = a.replay.then_some(wgc_sumo::calibration::ReplayAsk {
+        memory: a.memory,
+        bin_width: a.bin_width,
+        piece: a.piece,
+        prior: a.prior,
+    });
+    let default_out = if a.replay {
+        "calibrate-replay"
+    } else {
+        "calibrate"
+    };
+    let out_dir = a.out.clone().unwrap_or_else(|| a.run_dir.join(default_out));
+    let report = wgc_sumo::calibration::calibrate_dir(&a.run_dir, a.horizon, &out_dir, replay)?;
     if a.json {
         out(&format!(
             "{}\n",

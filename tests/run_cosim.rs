@@ -190,6 +190,68 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
             && text.contains(&format!("mean predicted {raw:.2} s")),
         "{raw:.2} in {text}"
     );
+
+    // The recalibration replayed with the run's own settings gives back every
+    // value the run logged (paths do not depend on it); a heavier prior pulls the
+    // reported values towards the model's.
+    let rows = preds.lines().count() - 1;
+    let o = bin()
+        .arg("calibrate")
+        .arg(&a)
+        .arg("--replay")
+        .output()
+        .unwrap();
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains(&format!(", 0 of {rows} beyond 0.001 s")),
+        "{rows} rows in {text}"
+    );
+    assert!(
+        text.contains(&format!("mean predicted {mean:.2} s")),
+        "{mean:.2} in {text}"
+    );
+    assert!(a.join("calibrate-replay/reliability.svg").exists());
+    let mean_of = |text: &str| -> f64 {
+        let at = text.find("  mean predicted ").expect("a mean line") + 17;
+        let rest = &text[at..];
+        rest[..rest.find(' ').unwrap()].parse().expect("a number")
+    };
+    let o = bin()
+        .arg("calibrate")
+        .arg(&a)
+        .args(["--replay", "--prior", "100000", "--out"])
+        .arg(dir.path().join("heavy"))
+        .output()
+        .unwrap();
+    ok(&o);
+    let heavy = String::from_utf8_lossy(&o.stdout);
+    assert!(heavy.contains("prior 100000 ("), "{heavy}");
+    assert!(!heavy.contains("against the logged values"), "{heavy}");
+    let got = mean_of(&heavy);
+    assert!(
+        (got - raw).abs() < 0.25 * (mean - raw).abs(),
+        "prior 100000: mean {got}, the model's {raw}, the run's {mean}"
+    );
+
+    // Settings without --replay, and a setting that cannot be, are refused by name.
+    let o = bin()
+        .arg("calibrate")
+        .arg(&a)
+        .args(["--prior", "3"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--replay"));
+    let o = bin()
+        .arg("calibrate")
+        .arg(&a)
+        .args(["--replay", "--piece", "0"])
+        .output()
+        .unwrap();
+    assert_ne!(o.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("piece = 0"), "{err}");
 }
 
 #[test]

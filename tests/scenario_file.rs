@@ -121,6 +121,18 @@ fn invalid_values_name_the_field() {
             "[strategy.wgc]\nrecalibrate_memory = 0.0",
             "strategy.wgc.recalibrate_memory",
         ),
+        (
+            "[strategy.wgc]\nrecalibrate_bin = 0.0",
+            "strategy.wgc.recalibrate_bin",
+        ),
+        (
+            "[strategy.wgc]\nrecalibrate_piece = -30.0",
+            "strategy.wgc.recalibrate_piece",
+        ),
+        (
+            "[strategy.wgc]\nrecalibrate_prior = -1.0",
+            "strategy.wgc.recalibrate_prior",
+        ),
     ];
     for (text, field) in cases {
         let err = Scenario::from_toml_str(text, "<test>").unwrap_err();

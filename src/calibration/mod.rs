@@ -18,6 +18,7 @@
 pub mod edges;
 pub mod online;
 pub mod recommendations;
+pub mod replay;
 mod rundir;
 pub mod survival;
 
@@ -30,7 +31,7 @@ pub use edges::{
     compare, fit_kernels, EdgeCalibration, ForecastBins, ForecastLog, KernelFits, ObservedEdges,
 };
 pub use recommendations::{calibrate, outcomes, Outcome, Prediction, RecCalibration};
-pub use rundir::{calibrate_dir, CalibrateReport};
+pub use rundir::{calibrate_dir, CalibrateReport, ReplayAsk, ReplayInfo, REPLAY_TOLERANCE};
 
 use crate::events::Event;
 use crate::metrics::Window;
@@ -154,6 +155,12 @@ pub enum CalibrationError {
     },
     #[error("cannot read {what}: {message}")]
     Input { what: &'static str, message: String },
+    #[error("the replay's {what} = {value} must be {need}")]
+    ReplaySetting {
+        what: &'static str,
+        value: f64,
+        need: &'static str,
+    },
     #[error("{} has no predictions: calibrate needs a run of a strategy that predicts (wgc, wgc-paper)", dir.display())]
     NoPredictions { dir: PathBuf },
 }
@@ -223,13 +230,15 @@ pub fn predictions_csv(log: &CalibrationLog, taxi_ids: &[String]) -> String {
     let mut s = format!("{PREDICTIONS_HEADER}\n");
     for p in &log.predictions {
         let id = taxi_ids.get(p.taxi).map_or("", String::as_str);
+        // `start` and `model` in full (the shortest text that reads back the same
+        // number): `calibrate --replay` reruns the recalibration on them.
         let _ = write!(
             s,
-            "{:.2},{:.2},{},{:.3},{:.3},{},",
+            "{:.2},{},{},{:.3},{:.3},{},",
             p.at, p.start, id, p.predicted, p.optimised, log.horizon
         );
         if let Some(m) = p.model {
-            let _ = write!(s, "{m:.3}");
+            let _ = write!(s, "{m}");
         }
         s.push('\n');
     }

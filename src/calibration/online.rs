@@ -32,11 +32,59 @@ struct Open {
     seen: f64,
 }
 
+/// How the calibrator bins, pieces and smooths; [`Recalibration::default`] is
+/// what `wgc` runs with. Other values are for `calibrate --replay`, which reruns
+/// the calibrator on a finished run's predictions (paths do not depend on it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Recalibration {
+    /// Counts fade by e every this many seconds (infinite: never).
+    pub memory: f64,
+    /// Raw predictions are binned this wide (seconds).
+    pub bin_width: f64,
+    /// The hazard is constant on pieces this long of the time since a path's start.
+    pub piece: f64,
+    /// Pseudo-predictions per bin that behave as the model says.
+    pub prior: f64,
+}
+
+impl Default for Recalibration {
+    fn default() -> Self {
+        Recalibration {
+            memory: DEFAULT_MEMORY,
+            bin_width: BIN_WIDTH,
+            piece: PIECE,
+            prior: PRIOR,
+        }
+    }
+}
+
+impl Recalibration {
+    /// Every setting in range, or the first that is not: (its name, its value,
+    /// what it must be).
+    pub fn check(&self) -> Result<(), (&'static str, f64, &'static str)> {
+        for (what, v) in [
+            ("memory", self.memory),
+            ("bin width", self.bin_width),
+            ("piece", self.piece),
+        ] {
+            if v.is_nan() || v <= 0.0 {
+                return Err((what, v, "positive"));
+            }
+        }
+        if !(self.prior.is_finite() && self.prior >= 0.0) {
+            return Err(("prior", self.prior, "finite and at least 0"));
+        }
+        Ok(())
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct OnlineCalibrator {
     horizon: f64,
     pieces: usize,
     memory: f64,
+    bin_width: f64,
+    piece: f64,
     /// Per bin and piece: time at risk (s) and matches, faded.
     exposure: Vec<f64>,
     events: Vec<f64>,
@@ -61,22 +109,39 @@ pub struct OnlineCalibrator {
 pub const BIN_WIDTH: f64 = 10.0;
 /// The hazard is constant on pieces this long of the time since a path's start.
 pub const PIECE: f64 = 30.0;
-/// Pseudo-predictions that behave as the model says, in every bin.
-pub const PRIOR: f64 = 10.0;
+/// Pseudo-predictions that behave as the model says, in every bin. 3 rather than
+/// 10 since 23 Dec: replayed over 40 runs (`scripts/recalibration-grid`), more
+/// runs had every decile within 25 % on grid10 and on the held-out rand and
+/// Ingolstadt alike (docs/validity.md, section 2).
+pub const PRIOR: f64 = 3.0;
+/// Counts fade by e every this many seconds (`recalibrate_memory`).
+pub const DEFAULT_MEMORY: f64 = 600.0;
 
 impl OnlineCalibrator {
     /// A calibrator for predictions of E[min(T, `horizon`)], fading its counts with
     /// time constant `memory` seconds (infinite: never).
     pub fn new(horizon: f64, memory: f64) -> Self {
-        let bins = ((horizon / BIN_WIDTH).ceil() as usize).max(1);
-        let pieces = ((horizon / PIECE).ceil() as usize).max(1);
+        Self::with(
+            horizon,
+            Recalibration {
+                memory,
+                ..Recalibration::default()
+            },
+        )
+    }
+
+    /// A calibrator for predictions of E[min(T, `horizon`)] with settings `r`
+    /// (checked by [`Recalibration::check`]).
+    pub fn with(horizon: f64, r: Recalibration) -> Self {
+        let bins = ((horizon / r.bin_width).ceil() as usize).max(1);
+        let pieces = ((horizon / r.piece).ceil() as usize).max(1);
         let (mut prior_exposure, mut prior_events) = (Vec::new(), Vec::new());
         for b in 0..bins {
-            let h = constant_hazard(centre(b, horizon), horizon);
+            let h = constant_hazard(centre(b, r.bin_width, horizon), horizon);
             for j in 0..pieces {
-                let (lo, hi) = piece(j, horizon);
-                // PRIOR reach the piece with survival exp(-h lo).
-                let reach = PRIOR * (-h * lo).exp();
+                let (lo, hi) = piece(j, r.piece, horizon);
+                // `prior` reach the piece with survival exp(-h lo).
+                let reach = r.prior * (-h * lo).exp();
                 let (matched, at_risk) = over_piece(h, hi - lo, reach);
                 prior_exposure.push(at_risk);
                 prior_events.push(matched);
@@ -85,7 +150,9 @@ impl OnlineCalibrator {
         OnlineCalibrator {
             horizon,
             pieces,
-            memory,
+            memory: r.memory,
+            bin_width: r.bin_width,
+            piece: r.piece,
             exposure: vec![0.0; bins * pieces],
             events: vec![0.0; bins * pieces],
             open: Vec::new(),
@@ -99,12 +166,16 @@ impl OnlineCalibrator {
         }
     }
 
+    fn centre(&self, b: usize) -> f64 {
+        centre(b, self.bin_width, self.horizon)
+    }
+
     fn bins(&self) -> usize {
         self.exposure.len() / self.pieces
     }
 
     fn bin_of(&self, raw: f64) -> usize {
-        let b = (raw.max(0.0) / BIN_WIDTH).floor();
+        let b = (raw.max(0.0) / self.bin_width).floor();
         (b as usize).min(self.bins() - 1)
     }
 
@@ -116,7 +187,7 @@ impl OnlineCalibrator {
             return;
         }
         for j in 0..self.pieces {
-            let (lo, hi) = piece(j, self.horizon);
+            let (lo, hi) = piece(j, self.piece, self.horizon);
             let overlap = b.min(hi) - a.max(lo);
             if overlap > 0.0 {
                 self.exposure[bin * self.pieces + j] += overlap;
@@ -143,20 +214,20 @@ impl OnlineCalibrator {
     pub fn calibrated(&self, raw: f64) -> f64 {
         let raw = raw.clamp(0.0, self.horizon);
         let last = self.bins() - 1;
-        let x = raw / BIN_WIDTH - 0.5;
+        let x = raw / self.bin_width - 0.5;
         if x < 0.0 {
             // Below the first centre, the first bin's shift: a line through (0, 0)
             // would report a fraction of it for the quickest predictions.
-            return (raw + self.bin_estimate(0) - centre(0, self.horizon)).max(0.0);
+            return (raw + self.bin_estimate(0) - self.centre(0)).max(0.0);
         }
         let (lo, hi) = if x.floor() as usize >= last {
-            let c = centre(last, self.horizon);
+            let c = self.centre(last);
             ((c, self.bin_estimate(last)), (self.horizon, self.horizon))
         } else {
             let b = x.floor() as usize;
             (
-                (centre(b, self.horizon), self.bin_estimate(b)),
-                (centre(b + 1, self.horizon), self.bin_estimate(b + 1)),
+                (self.centre(b), self.bin_estimate(b)),
+                (self.centre(b + 1), self.bin_estimate(b + 1)),
             )
         };
         if hi.0 <= lo.0 {
@@ -181,7 +252,7 @@ impl OnlineCalibrator {
     fn restricted_mean(&self, b: usize) -> f64 {
         let (mut survival, mut mean) = (1.0, 0.0);
         for j in 0..self.pieces {
-            let (lo, hi) = piece(j, self.horizon);
+            let (lo, hi) = piece(j, self.piece, self.horizon);
             let k = b * self.pieces + j;
             let e = self.exposure[k] + self.prior_exposure[k];
             let n = self.events[k] + self.prior_events[k];
@@ -210,10 +281,12 @@ impl OnlineCalibrator {
 
     /// `taxi` was matched at `now`: every open prediction of it is resolved.
     pub fn matched(&mut self, taxi: usize, now: f64) {
+        // Faded first whatever the taxi: when counts fade must not depend on how
+        // taxis are numbered (`calibrate --replay` numbers them its own way).
+        self.fade(now);
         if taxi >= self.open.len() {
             return;
         }
-        self.fade(now);
         // Taken out and put back, so its buffer is kept.
         let mut list = std::mem::take(&mut self.open[taxi]);
         for o in list.drain(..) {
@@ -224,7 +297,7 @@ impl OnlineCalibrator {
             self.expose(o.bin, o.start, o.seen, now);
             let since = now - o.start;
             if since < self.horizon {
-                let j = ((since / PIECE) as usize).min(self.pieces - 1);
+                let j = ((since / self.piece) as usize).min(self.pieces - 1);
                 self.events[o.bin * self.pieces + j] += 1.0;
                 self.stale.set(true);
             }
@@ -266,15 +339,16 @@ impl OnlineCalibrator {
     }
 }
 
-/// The span [lo, hi) of piece `j` of the time since a path's start.
-fn piece(j: usize, horizon: f64) -> (f64, f64) {
-    let lo = j as f64 * PIECE;
-    (lo, (lo + PIECE).min(horizon))
+/// The span [lo, hi) of piece `j` (each `width` long) of the time since a path's
+/// start.
+fn piece(j: usize, width: f64, horizon: f64) -> (f64, f64) {
+    let lo = j as f64 * width;
+    (lo, (lo + width).min(horizon))
 }
 
-/// The centre of bin `b` of the raw predictions.
-fn centre(b: usize, horizon: f64) -> f64 {
-    ((b as f64 + 0.5) * BIN_WIDTH).min(horizon)
+/// The centre of bin `b` (each `width` wide) of the raw predictions.
+fn centre(b: usize, width: f64, horizon: f64) -> f64 {
+    ((b as f64 + 0.5) * width).min(horizon)
 }
 
 /// Under a constant hazard `h` over a piece `w` long, for `n` predictions there at
@@ -322,6 +396,81 @@ mod tests {
             assert!(close(-(-h * 300.0).exp_m1() / h, mean, 1e-6), "{mean}");
         }
         assert_eq!(constant_hazard(300.0, 300.0), 0.0);
+    }
+
+    #[test]
+    fn settings_out_of_range_are_named() {
+        let ok = Recalibration::default();
+        assert_eq!(ok.check(), Ok(()));
+        assert_eq!(
+            OnlineCalibrator::with(300.0, ok),
+            OnlineCalibrator::new(300.0, DEFAULT_MEMORY)
+        );
+        let bad = |r: Recalibration| r.check().unwrap_err().0;
+        assert_eq!(bad(Recalibration { memory: 0.0, ..ok }), "memory");
+        assert_eq!(
+            bad(Recalibration {
+                bin_width: f64::NAN,
+                ..ok
+            }),
+            "bin width"
+        );
+        assert_eq!(bad(Recalibration { piece: -1.0, ..ok }), "piece");
+        assert_eq!(bad(Recalibration { prior: -1.0, ..ok }), "prior");
+        assert_eq!(
+            Recalibration {
+                prior: 0.0,
+                memory: f64::INFINITY,
+                ..ok
+            }
+            .check(),
+            Ok(())
+        );
+    }
+
+    /// Wider bins pool predictions: a bin 60 s wide moves a 45 s prediction with
+    /// the outcomes of 5 s ones, a 10 s one does not.
+    #[test]
+    fn the_bin_width_decides_which_predictions_pool() {
+        let r = |bin_width| Recalibration {
+            bin_width,
+            memory: f64::INFINITY,
+            ..Recalibration::default()
+        };
+        for (width, moved) in [(10.0, false), (60.0, true)] {
+            let mut c = OnlineCalibrator::with(300.0, r(width));
+            for taxi in 0..1000 {
+                c.predict(taxi, 5.0, 0.0, 0.0);
+            }
+            for taxi in 0..1000 {
+                c.matched(taxi, 65.0);
+            }
+            let got = c.calibrated(45.0);
+            assert_eq!((got - 45.0).abs() > 5.0, moved, "width {width}: {got}");
+        }
+    }
+
+    /// How taxis are numbered does not matter: a match of a taxi with no
+    /// prediction fades the counts the same whether or not its number is known.
+    #[test]
+    fn taxi_numbering_does_not_change_a_value() {
+        let mut a = OnlineCalibrator::new(300.0, 600.0);
+        let mut b = OnlineCalibrator::new(300.0, 600.0);
+        for (c, base) in [(&mut a, 0), (&mut b, 10)] {
+            c.predict(base, 12.0, 0.0, 0.0);
+            c.predict(base + 1, 14.0, 0.0, 0.0);
+            c.matched(base, 20.0);
+            // Taxi 5 never asked: unknown to a, an empty slot of b.
+            c.matched(5, 200.0);
+            c.predict(base, 12.0, 200.0, 200.0);
+        }
+        for raw in [3.0, 12.0, 14.0, 100.0] {
+            assert_eq!(
+                a.calibrated(raw).to_bits(),
+                b.calibrated(raw).to_bits(),
+                "{raw}"
+            );
+        }
     }
 
     #[test]

@@ -2,12 +2,45 @@
 
 use std::path::{Path, PathBuf};
 
+use super::online::Recalibration;
+use super::replay::{agreement, forecast_times, replay};
 use super::{
     predictions_from_events, read_forecast_bins, read_predictions, write_report, CalibrationError,
     RunCalibration, FORECAST_BINS_FILE, PREDICTIONS_FILE,
 };
+use crate::events::EventKind;
 use crate::metrics::Window;
 use crate::net::Network;
+
+/// `calibrate --replay`: the online recalibration rerun with these settings, each
+/// `None` taken from the run (its summary's settings, else this build's defaults).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ReplayAsk {
+    pub memory: Option<f64>,
+    pub bin_width: Option<f64>,
+    pub piece: Option<f64>,
+    pub prior: Option<f64>,
+}
+
+/// A replayed value may differ from the logged one by this much (seconds) and
+/// still count as the same: `predictions.csv` rounds the reported value to
+/// 0.001 s. (Before 23 Dec it also rounded `start` and `model`, so a replay of
+/// such a run is close, not the same.)
+pub const REPLAY_TOLERANCE: f64 = 0.001;
+
+/// What a replay did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayInfo {
+    pub settings: Recalibration,
+    /// The run's own settings.
+    pub own: Recalibration,
+    pub forecasts: usize,
+    pub matches: usize,
+    /// With the run's own settings on a run that recalibrated: the largest
+    /// difference from the logged values and how many differ by more than
+    /// [`REPLAY_TOLERANCE`], of `n`.
+    pub agreement: Option<(f64, usize, usize)>,
+}
 
 /// What `calibrate` found and wrote.
 #[derive(Debug, Clone)]
@@ -20,16 +53,20 @@ pub struct CalibrateReport {
     pub calibration: RunCalibration,
     pub files: Vec<PathBuf>,
     pub out: PathBuf,
+    pub replay: Option<ReplayInfo>,
 }
 
 /// Reads the run in `dir` (its `summary.json` for the window, `replay.sumocfg` for
 /// the network, `events.csv`, and `predictions.csv` and `forecast-bins.csv` when
 /// present), computes the calibration and writes the report into `out`. Without `predictions.csv` the events' E[T_alloc] are taken as
-/// predictions of E[min(T, horizon)].
+/// predictions of E[min(T, horizon)]. With `replay`, the reported predictions are
+/// those of the online recalibration rerun on the model's values
+/// ([`super::replay`]).
 pub fn calibrate_dir(
     dir: &Path,
     horizon: f64,
     out: &Path,
+    replay_ask: Option<ReplayAsk>,
 ) -> Result<CalibrateReport, CalibrationError> {
     let summary_path = dir.join(crate::cosim::run::SUMMARY_FILE);
     let text = std::fs::read_to_string(&summary_path).map_err(|source| CalibrationError::Read {
@@ -49,13 +86,13 @@ pub fn calibrate_dir(
         .ok_or_else(|| bad("no settings.end".into()))?;
     let warmup = st["warmup"].as_f64().unwrap_or(0.0);
     let strategy = st["strategy"].as_str().unwrap_or("?").to_string();
-    let replay = dir.join(crate::demand::REPLAY_FILE);
-    let net_file = crate::cosim::sumocfg::SumoCfg::read(&replay)
-        .map_err(|e| CalibrationError::Input {
+    let replay_cfg = dir.join(crate::demand::REPLAY_FILE);
+    let cfg =
+        crate::cosim::sumocfg::SumoCfg::read(&replay_cfg).map_err(|e| CalibrationError::Input {
             what: "the run's network (replay.sumocfg)",
             message: crate::cosim::error_chain(&e),
-        })?
-        .net_file;
+        })?;
+    let net_file = cfg.net_file;
     let net = Network::load_for_taxis(&net_file).map_err(|e| CalibrationError::Input {
         what: "the run's network",
         message: e.to_string(),
@@ -83,6 +120,78 @@ pub fn calibrate_dir(
             dir: dir.to_path_buf(),
         });
     }
+    let (preds, replay_info, source) =
+        match replay_ask {
+            None => (preds, None, source),
+            Some(ask) => {
+                if !pred_file.exists() {
+                    return Err(bad(format!(
+                        "--replay needs the run's {PREDICTIONS_FILE} (a wgc or wgc-paper run)"
+                    )));
+                }
+                let extra = &st["extra"];
+                let setting = |key: &str| -> Result<Option<f64>, CalibrationError> {
+                    match extra[key].as_str() {
+                        None => Ok(None),
+                        Some(v) => v.trim().parse::<f64>().map(Some).map_err(|_| {
+                            bad(format!("settings.extra.{key} = {v:?} is not a number"))
+                        }),
+                    }
+                };
+                let period = setting("wgc.forecast_period")?.ok_or_else(|| {
+                    bad("--replay needs settings.extra.wgc.forecast_period (a wgc run)".into())
+                })?;
+                let d = Recalibration::default();
+                let own = Recalibration {
+                    memory: setting("wgc.recalibrate_memory")?.unwrap_or(d.memory),
+                    bin_width: setting("wgc.recalibrate_bin")?.unwrap_or(d.bin_width),
+                    piece: setting("wgc.recalibrate_piece")?.unwrap_or(d.piece),
+                    prior: setting("wgc.recalibrate_prior")?.unwrap_or(d.prior),
+                };
+                let settings = Recalibration {
+                    memory: ask.memory.unwrap_or(own.memory),
+                    bin_width: ask.bin_width.unwrap_or(own.bin_width),
+                    piece: ask.piece.unwrap_or(own.piece),
+                    prior: ask.prior.unwrap_or(own.prior),
+                };
+                settings.check().map_err(|(what, value, need)| {
+                    CalibrationError::ReplaySetting { what, value, need }
+                })?;
+                // The first forecast is the first step that saw a taxi.
+                let first = events
+                    .iter()
+                    .filter(|e| matches!(e.kind, EventKind::TaxiIdle { .. }))
+                    .map(|e| e.time)
+                    .chain(preds.iter().map(|p| p.at))
+                    .fold(f64::INFINITY, f64::min);
+                let forecasts = forecast_times(first, period, cfg.step_length.unwrap_or(1.0), end);
+                let matches: Vec<(f64, String)> = events
+                    .iter()
+                    .filter_map(|e| match &e.kind {
+                        EventKind::Match { taxi, .. } => Some((e.time, taxi.clone())),
+                        _ => None,
+                    })
+                    .collect();
+                let replayed = replay(&preds, &matches, &forecasts, horizon, settings);
+                let recalibrated = preds.iter().any(|p| p.model.is_some());
+                let agreement = (recalibrated && settings == own).then(|| {
+                    let (worst, off) = agreement(&preds, &replayed, REPLAY_TOLERANCE);
+                    (worst, off, preds.len())
+                });
+                let info = ReplayInfo {
+                    settings,
+                    own,
+                    forecasts: forecasts.len(),
+                    matches: matches.len(),
+                    agreement,
+                };
+                (
+                    replayed,
+                    Some(info),
+                    "predictions.csv, the online recalibration replayed on its model values",
+                )
+            }
+        };
     let bins_file = dir.join(FORECAST_BINS_FILE);
     let bins = if bins_file.exists() {
         Some(read_forecast_bins(&bins_file, &net)?)
@@ -104,6 +213,7 @@ pub fn calibrate_dir(
         calibration,
         files,
         out: out.to_path_buf(),
+        replay: replay_info,
     })
 }
 
@@ -163,6 +273,23 @@ impl CalibrateReport {
             r.deciles_within_25pct,
             r.deciles_counted
         ));
+        if let Some(rp) = &self.replay {
+            let s = &rp.settings;
+            wl(format!(
+                "  replayed: memory {} s, bins {} s, pieces {} s, prior {} ({} forecasts, {} matches; the run's own: memory {} s, bins {} s, pieces {} s, prior {})",
+                s.memory, s.bin_width, s.piece, s.prior, rp.forecasts, rp.matches,
+                rp.own.memory, rp.own.bin_width, rp.own.piece, rp.own.prior
+            ));
+            match rp.agreement {
+                Some((worst, off, n)) => wl(format!(
+                    "  the replay with the run's own settings against the logged values: largest difference {worst:.6} s, {off} of {n} beyond {REPLAY_TOLERANCE} s"
+                )),
+                None if s == &rp.own => wl(
+                    "  the run did not recalibrate: nothing logged to hold the replay against".into(),
+                ),
+                None => {}
+            }
+        }
         if let Some(m) = &c.model {
             wl(format!(
                 "  the model before online recalibration: correlation {} (ceiling {}), mean predicted {} s, ratio {}, deciles within 25% {} of {}",

@@ -261,6 +261,9 @@ impl Scenario {
         nonneg("strategy.wgc.objective_horizon", w.objective_horizon)?;
         nonneg("strategy.wgc.coverage", w.coverage)?;
         positive("strategy.wgc.recalibrate_memory", w.recalibrate_memory)?;
+        positive("strategy.wgc.recalibrate_bin", w.recalibrate_bin)?;
+        positive("strategy.wgc.recalibrate_piece", w.recalibrate_piece)?;
+        nonneg("strategy.wgc.recalibrate_prior", w.recalibrate_prior)?;
         for (field, v) in [
             ("strategy.wgc.replan_turn_room", w.replan_turn_room),
             ("strategy.wgc.turn_room_density", w.turn_room_density),

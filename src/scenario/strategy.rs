@@ -132,6 +132,27 @@ pub struct WgcParams {
     /// falls by e per this many seconds), so the map follows the run out of its
     /// start-up.
     pub recalibrate_memory: f64,
+    /// With `recalibrate`: the width (s) of the bins of the model's predictions,
+    /// each mapped on its own.
+    pub recalibrate_bin: f64,
+    /// With `recalibrate`: the length (s) of the pieces of time since a path's
+    /// start on which a bin's hazard of a match is constant.
+    pub recalibrate_piece: f64,
+    /// With `recalibrate`: pseudo-predictions per bin that behave as the model
+    /// says (how many outcomes it takes to move a bin).
+    pub recalibrate_prior: f64,
+}
+
+impl WgcParams {
+    /// The online recalibration's settings.
+    pub fn recalibration(&self) -> crate::calibration::online::Recalibration {
+        crate::calibration::online::Recalibration {
+            memory: self.recalibrate_memory,
+            bin_width: self.recalibrate_bin,
+            piece: self.recalibrate_piece,
+            prior: self.recalibrate_prior,
+        }
+    }
 }
 
 /// The matching kernel of the forecast.
@@ -173,7 +194,10 @@ impl Default for WgcParams {
             outflow_behind: false,
             coverage: 0.0,
             recalibrate: true,
-            recalibrate_memory: 600.0,
+            recalibrate_memory: crate::calibration::online::DEFAULT_MEMORY,
+            recalibrate_bin: crate::calibration::online::BIN_WIDTH,
+            recalibrate_piece: crate::calibration::online::PIECE,
+            recalibrate_prior: crate::calibration::online::PRIOR,
         }
     }
 }
@@ -242,7 +266,10 @@ impl WgcPaperParams {
             outflow_behind: false,
             coverage: 0.0,
             recalibrate: false,
-            recalibrate_memory: 600.0,
+            recalibrate_memory: crate::calibration::online::DEFAULT_MEMORY,
+            recalibrate_bin: crate::calibration::online::BIN_WIDTH,
+            recalibrate_piece: crate::calibration::online::PIECE,
+            recalibrate_prior: crate::calibration::online::PRIOR,
         }
     }
 }
@@ -315,6 +342,9 @@ impl WgcParams {
         }
         if self.recalibrate {
             out.push(("recalibrate_memory", self.recalibrate_memory.to_string()));
+            out.push(("recalibrate_bin", self.recalibrate_bin.to_string()));
+            out.push(("recalibrate_piece", self.recalibrate_piece.to_string()));
+            out.push(("recalibrate_prior", self.recalibrate_prior.to_string()));
         }
         if self.kernel == KernelChoice::Pass {
             out.push(("pass_rate", self.pass_rate.to_string()));

@@ -398,10 +398,7 @@ impl Wgc {
             idle_since: Vec::new(),
             replanned_at: f64::NEG_INFINITY,
             online: params.recalibrate.then(|| {
-                OnlineCalibrator::new(
-                    crate::calibration::DEFAULT_HORIZON,
-                    params.recalibrate_memory,
-                )
+                OnlineCalibrator::with(crate::calibration::DEFAULT_HORIZON, params.recalibration())
             }),
         })
     }
