@@ -155,7 +155,7 @@ fn runs_group_by_strategy_and_fleet() {
 
     // Table I's shape: the paper's figures beside ours at fleet 100 and 500, the
     // lower mean in bold, a thinner cell marked with its seed count.
-    let t = table_i_markdown(&rows, &order);
+    let t = table_i_markdown(&rows, &order, true);
     assert!(
         t.starts_with("| Fleet | Metric | wgc | random | paper wgc |"),
         "{t}"
@@ -172,6 +172,13 @@ fn runs_group_by_strategy_and_fleet() {
         t.contains("|  | Worst | **40.0 ± 24.8** | 60.0 (n=1) | 47.84 |"),
         "{t}"
     );
+    // Beside another network than a grid like the paper's, no paper columns.
+    let other = table_i_markdown(&rows, &order, false);
+    assert!(
+        other.starts_with("| Fleet | Metric | wgc | random |\n"),
+        "{other}"
+    );
+    assert!(!other.contains("15.91"), "{other}");
 
     let c = compare_markdown(&rows);
     assert!(c.contains("| 100 | wgc | 3 | 12.0 ± 5.0 | 40.0 ± 24.8 | 13.0 ± 5.0 | 6 ± 5 | 20.0 ± 0.0 | 50.0 ± 0.0 | 25.0 ± 0.0 |"), "{c}");
@@ -319,4 +326,21 @@ fn the_calibration_table_shows_the_model_columns_where_runs_have_them() {
     let rows = aggregate(&[record("wgc", 1000, 1, old)], &[StrategyKind::Wgc]);
     let md = calibration_markdown(&rows, 1);
     assert!(!md.contains("Deciles") && !md.contains("Model"), "{md}");
+}
+
+/// The paper's Table I is for a 10 x 10 grid: shown beside grid10, not beside the
+/// other networks shipped.
+#[test]
+fn only_a_grid_like_the_papers_gets_its_table() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let load = |f: &str| wgc_sumo::net::Network::load_for_taxis(&root.join(f)).unwrap();
+    assert!(wgc_sumo::sweep::table::is_papers_grid(&load(
+        "nets/grid10.net.xml"
+    )));
+    assert!(!wgc_sumo::sweep::table::is_papers_grid(&load(
+        "nets/rand.net.xml"
+    )));
+    assert!(!wgc_sumo::sweep::table::is_papers_grid(&load(
+        "nets/ingolstadt/ingolstadt_taxi.net.xml.gz"
+    )));
 }

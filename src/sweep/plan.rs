@@ -195,6 +195,15 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         }
     }
 
+    /// Whether the sweep's network is a grid like the paper's (its Table I is
+    /// shown beside it only then); a network that does not load is not.
+    fn on_papers_grid(&self) -> bool {
+        crate::cosim::sumocfg::SumoCfg::read(&self.sumocfg)
+            .ok()
+            .and_then(|c| crate::net::Network::load_for_taxis(&c.net_file).ok())
+            .is_some_and(|n| table::is_papers_grid(&n))
+    }
+
     pub(crate) fn name(&self) -> String {
         self.sumocfg
             .file_stem()
@@ -214,11 +223,12 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
     ) -> (String, String) {
         let seeds = plan.seeds as usize;
         let warmup = self.scenario.run.warmup;
+        let paper = self.on_papers_grid();
         let block = |rows: &[Row], what: &str| {
             format!(
                 "## Driver time to allocation (seconds), shaped like the paper's Table I{what}\n\n{}\n\
 ## Passengers{what}\n\n{}\n## Issue 9's targets{what}\n\n{}\n",
-                table::table_i_markdown(rows, &self.strategies),
+                table::table_i_markdown(rows, &self.strategies, paper),
                 table::passengers_markdown(rows, &self.strategies),
                 super::targets::targets_markdown(rows, seeds)
             )
@@ -254,7 +264,7 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         );
         let shown = format!(
             "{}\n{}\n{}",
-            table::table_i_markdown(rows, &self.strategies),
+            table::table_i_markdown(rows, &self.strategies, paper),
             table::passengers_markdown(rows, &self.strategies),
             super::targets::targets_markdown(rows, seeds)
         );

@@ -385,6 +385,12 @@ fn compare_heading(m: Metric) -> &'static str {
     }
 }
 
+/// Whether `net` is a 10 x 10 grid like the paper's (100 junctions joined both
+/// ways: 360 edges), beside which its Table I may be shown.
+pub fn is_papers_grid(net: &crate::net::Network) -> bool {
+    net.num_nodes() == 100 && net.num_edges() == 360
+}
+
 /// The rows of Table I's shape for each fleet.
 const TABLE_I_METRICS: [Metric; 5] = [
     Metric::AllocMean,
@@ -396,12 +402,13 @@ const TABLE_I_METRICS: [Metric; 5] = [
 
 /// Table I's shape: a block per fleet, a row per metric, our strategies as columns
 /// (the lowest mean of each time row in bold), then the paper's four columns when
-/// the paper has any of the fleet sizes.
-pub fn table_i_markdown(rows: &[Row], strategies: &[StrategyKind]) -> String {
+/// `paper` (the network is a grid like the paper's: [`is_papers_grid`]) and the
+/// paper has any of the fleet sizes.
+pub fn table_i_markdown(rows: &[Row], strategies: &[StrategyKind], paper: bool) -> String {
     let seeds = max_seeds(rows);
     let mut fleets: Vec<usize> = rows.iter().map(|r| r.fleet).collect();
     fleets.dedup();
-    let paper_cols: &[StrategyKind] = if fleets.iter().any(|f| paper::FLEETS.contains(f)) {
+    let paper_cols: &[StrategyKind] = if paper && fleets.iter().any(|f| paper::FLEETS.contains(f)) {
         &paper::COLUMNS
     } else {
         &[]
@@ -554,7 +561,8 @@ the short spells had time to end; read it with the open-spell count. For `sumo` 
 dispatchers are seen only then, so its times include the drive to the passenger.\n\n\
 The `paper` columns are the published Table I of the Wise Goose Chase paper: its \
 own fluid model (CTMC drivers, forward Euler, 10 s mean patience, 100 trials), \
-not SUMO. They are there for the shape of the comparison, not for equality.\n"
+not SUMO. They are there for the shape of the comparison, not for equality, and \
+only beside a 10 x 10 grid like the paper's (100 junctions, 360 edges).\n"
     )
 }
 
