@@ -234,6 +234,25 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
         "prior 100000: mean {got}, the model's {raw}, the run's {mean}"
     );
 
+    // scripts/recalibration-grid replays the run for the defaults and the setting
+    // asked, one table row each.
+    let o = Command::new(root().join("scripts/recalibration-grid"))
+        .current_dir(root())
+        .env("BIN", env!("CARGO_BIN_EXE_wgc-sumo"))
+        .args(["--grid", "prior 1 piece 60"])
+        .arg(&a)
+        .output()
+        .unwrap();
+    ok(&o);
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.starts_with("1 runs in 1 cells; 2 settings"), "{table}");
+    for row in [
+        "| prior 3 bin-width 10 piece 30 memory 600 | ",
+        "| prior 1 bin-width 10 piece 60 memory 600 | ",
+    ] {
+        assert!(table.contains(row), "{row} in {table}");
+    }
+
     // Settings without --replay, and a setting that cannot be, are refused by name.
     let o = bin()
         .arg("calibrate")
