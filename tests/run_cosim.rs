@@ -234,6 +234,23 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
         "prior 100000: mean {got}, the model's {raw}, the run's {mean}"
     );
 
+    // A run that did not recalibrate (wgc-paper) replays from its model values too.
+    let paper = dir.path().join("paper");
+    ok(&run(&paper, &["--strategy", "wgc-paper", "--seed", "3"]));
+    let o = bin()
+        .arg("calibrate")
+        .arg(&paper)
+        .arg("--replay")
+        .output()
+        .unwrap();
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("the run did not recalibrate; this build's defaults")
+            && !text.contains("against the logged values"),
+        "{text}"
+    );
+
     // scripts/recalibration-grid replays the run for the defaults and the setting
     // asked, one table row each.
     let o = Command::new(root().join("scripts/recalibration-grid"))
@@ -245,7 +262,10 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
         .unwrap();
     ok(&o);
     let table = String::from_utf8_lossy(&o.stdout);
-    assert!(table.starts_with("1 runs in 1 cells; 2 settings"), "{table}");
+    assert!(
+        table.starts_with("1 runs in 1 cells; 2 settings"),
+        "{table}"
+    );
     for row in [
         "| prior 3 bin-width 10 piece 30 memory 600 | ",
         "| prior 1 bin-width 10 piece 60 memory 600 | ",

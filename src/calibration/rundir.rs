@@ -32,8 +32,11 @@ pub const REPLAY_TOLERANCE: f64 = 0.001;
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReplayInfo {
     pub settings: Recalibration,
-    /// The run's own settings.
+    /// The run's own settings (this build's defaults for a run that did not
+    /// recalibrate).
     pub own: Recalibration,
+    /// Whether the run recalibrated (logged model values beside the reported).
+    pub recalibrated: bool,
     pub forecasts: usize,
     pub matches: usize,
     /// With the run's own settings on a run that recalibrated: the largest
@@ -120,78 +123,87 @@ pub fn calibrate_dir(
             dir: dir.to_path_buf(),
         });
     }
-    let (preds, replay_info, source) =
-        match replay_ask {
-            None => (preds, None, source),
-            Some(ask) => {
-                if !pred_file.exists() {
-                    return Err(bad(format!(
-                        "--replay needs the run's {PREDICTIONS_FILE} (a wgc or wgc-paper run)"
-                    )));
-                }
-                let extra = &st["extra"];
-                let setting = |key: &str| -> Result<Option<f64>, CalibrationError> {
-                    match extra[key].as_str() {
+    let (preds, replay_info, source) = match replay_ask {
+        None => (preds, None, source),
+        Some(ask) => {
+            if !pred_file.exists() {
+                return Err(bad(format!(
+                    "--replay needs the run's {PREDICTIONS_FILE} (a wgc or wgc-paper run)"
+                )));
+            }
+            let extra = &st["extra"];
+            // Keys are named after the variant: `wgc.*` or `wgc-paper.*`.
+            let setting =
+                |name: &str| -> Result<Option<f64>, CalibrationError> {
+                    let key = format!("{strategy}.{name}");
+                    match extra[key.as_str()].as_str() {
                         None => Ok(None),
                         Some(v) => v.trim().parse::<f64>().map(Some).map_err(|_| {
                             bad(format!("settings.extra.{key} = {v:?} is not a number"))
                         }),
                     }
                 };
-                let period = setting("wgc.forecast_period")?.ok_or_else(|| {
-                    bad("--replay needs settings.extra.wgc.forecast_period (a wgc run)".into())
+            let period = setting("forecast_period")?.ok_or_else(|| {
+                    bad(format!(
+                        "--replay needs settings.extra.{strategy}.forecast_period (a wgc or wgc-paper run)"
+                    ))
                 })?;
-                let d = Recalibration::default();
-                let own = Recalibration {
-                    memory: setting("wgc.recalibrate_memory")?.unwrap_or(d.memory),
-                    bin_width: setting("wgc.recalibrate_bin")?.unwrap_or(d.bin_width),
-                    piece: setting("wgc.recalibrate_piece")?.unwrap_or(d.piece),
-                    prior: setting("wgc.recalibrate_prior")?.unwrap_or(d.prior),
-                };
-                let settings = Recalibration {
-                    memory: ask.memory.unwrap_or(own.memory),
-                    bin_width: ask.bin_width.unwrap_or(own.bin_width),
-                    piece: ask.piece.unwrap_or(own.piece),
-                    prior: ask.prior.unwrap_or(own.prior),
-                };
-                settings.check().map_err(|(what, value, need)| {
-                    CalibrationError::ReplaySetting { what, value, need }
+            let d = Recalibration::default();
+            let own = Recalibration {
+                memory: setting("recalibrate_memory")?.unwrap_or(d.memory),
+                bin_width: setting("recalibrate_bin")?.unwrap_or(d.bin_width),
+                piece: setting("recalibrate_piece")?.unwrap_or(d.piece),
+                prior: setting("recalibrate_prior")?.unwrap_or(d.prior),
+            };
+            let settings = Recalibration {
+                memory: ask.memory.unwrap_or(own.memory),
+                bin_width: ask.bin_width.unwrap_or(own.bin_width),
+                piece: ask.piece.unwrap_or(own.piece),
+                prior: ask.prior.unwrap_or(own.prior),
+            };
+            settings
+                .check()
+                .map_err(|(what, value, need)| CalibrationError::ReplaySetting {
+                    what,
+                    value,
+                    need,
                 })?;
-                // The first forecast is the first step that saw a taxi.
-                let first = events
-                    .iter()
-                    .filter(|e| matches!(e.kind, EventKind::TaxiIdle { .. }))
-                    .map(|e| e.time)
-                    .chain(preds.iter().map(|p| p.at))
-                    .fold(f64::INFINITY, f64::min);
-                let forecasts = forecast_times(first, period, cfg.step_length.unwrap_or(1.0), end);
-                let matches: Vec<(f64, String)> = events
-                    .iter()
-                    .filter_map(|e| match &e.kind {
-                        EventKind::Match { taxi, .. } => Some((e.time, taxi.clone())),
-                        _ => None,
-                    })
-                    .collect();
-                let replayed = replay(&preds, &matches, &forecasts, horizon, settings);
-                let recalibrated = preds.iter().any(|p| p.model.is_some());
-                let agreement = (recalibrated && settings == own).then(|| {
-                    let (worst, off) = agreement(&preds, &replayed, REPLAY_TOLERANCE);
-                    (worst, off, preds.len())
-                });
-                let info = ReplayInfo {
-                    settings,
-                    own,
-                    forecasts: forecasts.len(),
-                    matches: matches.len(),
-                    agreement,
-                };
-                (
-                    replayed,
-                    Some(info),
-                    "predictions.csv, the online recalibration replayed on its model values",
-                )
-            }
-        };
+            // The first forecast is the first step that saw a taxi.
+            let first = events
+                .iter()
+                .filter(|e| matches!(e.kind, EventKind::TaxiIdle { .. }))
+                .map(|e| e.time)
+                .chain(preds.iter().map(|p| p.at))
+                .fold(f64::INFINITY, f64::min);
+            let forecasts = forecast_times(first, period, cfg.step_length.unwrap_or(1.0), end);
+            let matches: Vec<(f64, String)> = events
+                .iter()
+                .filter_map(|e| match &e.kind {
+                    EventKind::Match { taxi, .. } => Some((e.time, taxi.clone())),
+                    _ => None,
+                })
+                .collect();
+            let replayed = replay(&preds, &matches, &forecasts, horizon, settings);
+            let recalibrated = preds.iter().any(|p| p.model.is_some());
+            let agreement = (recalibrated && settings == own).then(|| {
+                let (worst, off) = agreement(&preds, &replayed, REPLAY_TOLERANCE);
+                (worst, off, preds.len())
+            });
+            let info = ReplayInfo {
+                settings,
+                own,
+                recalibrated,
+                forecasts: forecasts.len(),
+                matches: matches.len(),
+                agreement,
+            };
+            (
+                replayed,
+                Some(info),
+                "predictions.csv, the online recalibration replayed on its model values",
+            )
+        }
+    };
     let bins_file = dir.join(FORECAST_BINS_FILE);
     let bins = if bins_file.exists() {
         Some(read_forecast_bins(&bins_file, &net)?)
@@ -274,20 +286,21 @@ impl CalibrateReport {
             r.deciles_counted
         ));
         if let Some(rp) = &self.replay {
-            let s = &rp.settings;
+            let (s, o) = (&rp.settings, &rp.own);
+            let whose = if rp.recalibrated {
+                "the run's own"
+            } else {
+                "the run did not recalibrate; this build's defaults"
+            };
             wl(format!(
-                "  replayed: memory {} s, bins {} s, pieces {} s, prior {} ({} forecasts, {} matches; the run's own: memory {} s, bins {} s, pieces {} s, prior {})",
+                "  replayed: memory {} s, bins {} s, pieces {} s, prior {} ({} forecasts, {} matches; {whose}: memory {} s, bins {} s, pieces {} s, prior {})",
                 s.memory, s.bin_width, s.piece, s.prior, rp.forecasts, rp.matches,
-                rp.own.memory, rp.own.bin_width, rp.own.piece, rp.own.prior
+                o.memory, o.bin_width, o.piece, o.prior
             ));
-            match rp.agreement {
-                Some((worst, off, n)) => wl(format!(
+            if let Some((worst, off, n)) = rp.agreement {
+                wl(format!(
                     "  the replay with the run's own settings against the logged values: largest difference {worst:.6} s, {off} of {n} beyond {REPLAY_TOLERANCE} s"
-                )),
-                None if s == &rp.own => wl(
-                    "  the run did not recalibrate: nothing logged to hold the replay against".into(),
-                ),
-                None => {}
+                ));
             }
         }
         if let Some(m) = &c.model {
