@@ -126,7 +126,7 @@ fn invalid_values_name_the_field() {
             "strategy.wgc.recalibrate_bin",
         ),
         (
-            "[strategy.wgc]\nrecalibrate_piece = -30.0",
+            "[strategy.wgc]\nrecalibrate_piece = 0.001",
             "strategy.wgc.recalibrate_piece",
         ),
         (

@@ -62,13 +62,13 @@ impl Recalibration {
     /// Every setting in range, or the first that is not: (its name, its value,
     /// what it must be).
     pub fn check(&self) -> Result<(), (&'static str, f64, &'static str)> {
-        for (what, v) in [
-            ("memory", self.memory),
-            ("bin width", self.bin_width),
-            ("piece", self.piece),
-        ] {
-            if v.is_nan() || v <= 0.0 {
-                return Err((what, v, "positive"));
+        if self.memory.is_nan() || self.memory <= 0.0 {
+            return Err(("memory", self.memory, "positive"));
+        }
+        // Finer than a second would only cost memory (bins x pieces cells).
+        for (what, v) in [("bin width", self.bin_width), ("piece", self.piece)] {
+            if !(v.is_finite() && v >= 1.0) {
+                return Err((what, v, "finite and at least 1 s"));
             }
         }
         if !(self.prior.is_finite() && self.prior >= 0.0) {
@@ -130,8 +130,8 @@ impl OnlineCalibrator {
         )
     }
 
-    /// A calibrator for predictions of E[min(T, `horizon`)] with settings `r`
-    /// (checked by [`Recalibration::check`]).
+    /// A calibrator for predictions of E[min(T, `horizon`)] with settings `r`,
+    /// which should pass [`Recalibration::check`].
     pub fn with(horizon: f64, r: Recalibration) -> Self {
         let bins = ((horizon / r.bin_width).ceil() as usize).max(1);
         let pieces = ((horizon / r.piece).ceil() as usize).max(1);
@@ -416,6 +416,14 @@ mod tests {
             "bin width"
         );
         assert_eq!(bad(Recalibration { piece: -1.0, ..ok }), "piece");
+        assert_eq!(bad(Recalibration { piece: 1e-9, ..ok }), "piece");
+        assert_eq!(
+            bad(Recalibration {
+                bin_width: f64::INFINITY,
+                ..ok
+            }),
+            "bin width"
+        );
         assert_eq!(bad(Recalibration { prior: -1.0, ..ok }), "prior");
         assert_eq!(
             Recalibration {

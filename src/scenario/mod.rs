@@ -261,8 +261,19 @@ impl Scenario {
         nonneg("strategy.wgc.objective_horizon", w.objective_horizon)?;
         nonneg("strategy.wgc.coverage", w.coverage)?;
         positive("strategy.wgc.recalibrate_memory", w.recalibrate_memory)?;
-        positive("strategy.wgc.recalibrate_bin", w.recalibrate_bin)?;
-        positive("strategy.wgc.recalibrate_piece", w.recalibrate_piece)?;
+        // Finer than a second would only cost memory (bins x pieces cells).
+        for (field, v) in [
+            ("strategy.wgc.recalibrate_bin", w.recalibrate_bin),
+            ("strategy.wgc.recalibrate_piece", w.recalibrate_piece),
+        ] {
+            if !(v.is_finite() && v >= 1.0) {
+                return Err(E::invalid(
+                    field,
+                    v,
+                    "must be a finite number >= 1 (seconds)",
+                ));
+            }
+        }
         nonneg("strategy.wgc.recalibrate_prior", w.recalibrate_prior)?;
         for (field, v) in [
             ("strategy.wgc.replan_turn_room", w.replan_turn_room),
