@@ -273,6 +273,30 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
         assert!(table.contains(row), "{row} in {table}");
     }
 
+    // A run written before the recalibration's settings were listed ran with
+    // prior 10, the only value there was; its replay says so.
+    let summary_file = a.join("summary.json");
+    let listed = read(&summary_file);
+    let unlisted: String = listed
+        .lines()
+        .filter(|l| !l.contains("wgc.recalibrate_"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_ne!(listed.len(), unlisted.len(), "the settings list them");
+    std::fs::write(&summary_file, &unlisted).unwrap();
+    let o = bin()
+        .arg("calibrate")
+        .arg(&a)
+        .arg("--replay")
+        .output()
+        .unwrap();
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("the run's own: memory 600 s, bins 10 s, pieces 30 s, prior 10)"),
+        "{text}"
+    );
+
     // Settings without --replay, and a setting that cannot be, are refused by name.
     let o = bin()
         .arg("calibrate")

@@ -28,6 +28,11 @@ pub struct ReplayAsk {
 /// such a run is close, not the same.)
 pub const REPLAY_TOLERANCE: f64 = 0.001;
 
+/// The prior of a run that recalibrated but does not list its settings (written
+/// before they became scenario keys; bins and pieces were 10 s and 30 s then, as
+/// now).
+const PRIOR_BEFORE_LISTED: f64 = 10.0;
+
 /// What a replay did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReplayInfo {
@@ -148,7 +153,17 @@ pub fn calibrate_dir(
                         "--replay needs settings.extra.{strategy}.forecast_period (a wgc or wgc-paper run)"
                     ))
                 })?;
-            let d = Recalibration::default();
+            let recalibrated = preds.iter().any(|p| p.model.is_some());
+            // A run that recalibrated before the settings were listed (23 Dec) ran
+            // with the only values there were then: prior 10.
+            let d = if recalibrated {
+                Recalibration {
+                    prior: PRIOR_BEFORE_LISTED,
+                    ..Recalibration::default()
+                }
+            } else {
+                Recalibration::default()
+            };
             let own = Recalibration {
                 memory: setting("recalibrate_memory")?.unwrap_or(d.memory),
                 bin_width: setting("recalibrate_bin")?.unwrap_or(d.bin_width),
@@ -184,7 +199,6 @@ pub fn calibrate_dir(
                 })
                 .collect();
             let replayed = replay(&preds, &matches, &forecasts, horizon, settings);
-            let recalibrated = preds.iter().any(|p| p.model.is_some());
             let agreement = (recalibrated && settings == own).then(|| {
                 let (worst, off) = agreement(&preds, &replayed, REPLAY_TOLERANCE);
                 (worst, off, preds.len())
