@@ -344,3 +344,43 @@ fn only_a_grid_like_the_papers_gets_its_table() {
         "nets/ingolstadt/ingolstadt_taxi.net.xml.gz"
     )));
 }
+
+/// A sweep's notes name each WGC variant's settings as its runs had them; other
+/// strategies have none; runs that differ are said to.
+#[test]
+fn the_notes_name_each_wgc_variants_settings() {
+    let specs = vec![
+        spec("wgc", 100, 1),
+        spec("random", 100, 1),
+        spec("wgc-paper", 100, 1),
+    ];
+    let all = [
+        StrategyKind::Wgc,
+        StrategyKind::Random,
+        StrategyKind::WgcPaper,
+    ];
+    let md = wgc_sumo::sweep::table::wgc_settings_markdown(&specs, &all);
+    let wgc = md
+        .lines()
+        .find(|l| l.starts_with("Settings of `wgc`: "))
+        .expect(&md);
+    for part in ["horizon = 330", "kernel = pass", "recalibrate_prior = 3"] {
+        assert!(wgc.contains(part), "{part} in {wgc}");
+    }
+    let paper = md
+        .lines()
+        .find(|l| l.starts_with("Settings of `wgc-paper`: "))
+        .expect(&md);
+    assert!(paper.contains("kernel = paper"), "{paper}");
+    assert!(!md.contains("`random`"), "{md}");
+    assert!(
+        wgc_sumo::sweep::table::wgc_settings_markdown(&specs, &[StrategyKind::Random]).is_empty()
+    );
+    let mut other = spec("wgc", 100, 2);
+    other.scenario.strategy.wgc.depth = 6;
+    let md = wgc_sumo::sweep::table::wgc_settings_markdown(&[specs[0].clone(), other], &all);
+    assert!(
+        md.contains("Settings of `wgc` (the first of 2 different settings among its runs): "),
+        "{md}"
+    );
+}

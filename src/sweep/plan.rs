@@ -254,10 +254,11 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
             ));
         }
         let md = format!(
-            "# Sweep: {}, {} s per run, {} seeds\n\n{body}## Notes\n\n{}{}{}",
+            "# Sweep: {}, {} s per run, {} seeds\n\n{body}## Notes\n\n{}{}{}{}",
             self.name(),
             plan.end,
             plan.seeds,
+            table::wgc_settings_markdown(&plan.specs, &self.strategies),
             table::notes(plan.end, plan.seeds as usize),
             self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs),
             table::FAIRNESS_NOTES
@@ -276,11 +277,12 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         let table = table::compare_markdown(rows);
         let fair = table::fairness_markdown(rows);
         let md = format!(
-            "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Fairness\n\n{fair}\n## Notes\n\n{}{}{}",
+            "# Compare: {}, {} taxis, {} s per run, {} seeds\n\n{table}\n## Fairness\n\n{fair}\n## Notes\n\n{}{}{}{}",
             self.name(),
             self.fleets.first().copied().unwrap_or(0),
             plan.end,
             plan.seeds,
+            table::wgc_settings_markdown(&plan.specs, &self.strategies),
             table::notes(plan.end, plan.seeds as usize),
             self.sumo_cap_note(plan.seeds) + &sumo_settings_note(&plan.specs),
             table::FAIRNESS_NOTES

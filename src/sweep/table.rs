@@ -385,6 +385,40 @@ fn compare_heading(m: Metric) -> &'static str {
     }
 }
 
+/// The settings of each WGC variant among `strategies`, as the runs of `specs`
+/// had them, a paragraph each, so that the tables name exactly what they
+/// measured; empty without a WGC.
+pub fn wgc_settings_markdown(specs: &[super::RunSpec], strategies: &[StrategyKind]) -> String {
+    let mut s = String::new();
+    for &k in strategies {
+        let mut lists: Vec<Vec<(String, String)>> = Vec::new();
+        for spec in specs.iter().filter(|r| r.strategy == k) {
+            let l = spec.scenario.strategy.settings(k);
+            if !l.is_empty() && !lists.contains(&l) {
+                lists.push(l);
+            }
+        }
+        let Some(first) = lists.first() else {
+            continue;
+        };
+        let prefix = format!("{}.", k.name());
+        let pairs: Vec<String> = first
+            .iter()
+            .map(|(key, v)| format!("{} = {v}", key.strip_prefix(&prefix).unwrap_or(key)))
+            .collect();
+        let differ = if lists.len() > 1 {
+            format!(
+                " (the first of {} different settings among its runs)",
+                lists.len()
+            )
+        } else {
+            String::new()
+        };
+        let _ = writeln!(s, "Settings of `{k}`{differ}: {}.\n", pairs.join(", "));
+    }
+    s
+}
+
 /// Whether `net` is a 10 x 10 grid like the paper's (100 junctions joined both
 /// ways: 360 edges), beside which its Table I may be shown.
 pub fn is_papers_grid(net: &crate::net::Network) -> bool {
