@@ -32,6 +32,16 @@ fn run(out: &Path, extra: &[&str]) -> Output {
     c.output().expect("the wgc-sumo binary runs")
 }
 
+/// `wgc-sumo calibrate DIR ARGS...`.
+fn calibrate(dir: &Path, args: &[&str]) -> Output {
+    bin()
+        .arg("calibrate")
+        .arg(dir)
+        .args(args)
+        .output()
+        .expect("the wgc-sumo binary runs")
+}
+
 fn ok(o: &Output) {
     assert!(
         o.status.success(),
@@ -173,7 +183,7 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
     assert_eq!(model["n"].as_u64(), Some(n), "the model's block: {model}");
     let preds = read(&a.join("predictions.csv"));
     assert!(preds.starts_with("at,start,taxi,predicted,optimised,horizon,model\n"));
-    let o = bin().arg("calibrate").arg(&a).output().unwrap();
+    let o = calibrate(&a, &[]);
     ok(&o);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains(&format!("recommendations: {n} (")), "{text}");
@@ -195,12 +205,7 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
     // value the run logged (paths do not depend on it); a heavier prior pulls the
     // reported values towards the model's.
     let rows = preds.lines().count() - 1;
-    let o = bin()
-        .arg("calibrate")
-        .arg(&a)
-        .arg("--replay")
-        .output()
-        .unwrap();
+    let o = calibrate(&a, &["--replay"]);
     ok(&o);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
@@ -217,13 +222,17 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
         let rest = &text[at..];
         rest[..rest.find(' ').unwrap()].parse().expect("a number")
     };
-    let o = bin()
-        .arg("calibrate")
-        .arg(&a)
-        .args(["--replay", "--prior", "100000", "--out"])
-        .arg(dir.path().join("heavy"))
-        .output()
-        .unwrap();
+    let heavy_dir = dir.path().join("heavy");
+    let o = calibrate(
+        &a,
+        &[
+            "--replay",
+            "--prior",
+            "100000",
+            "--out",
+            heavy_dir.to_str().unwrap(),
+        ],
+    );
     ok(&o);
     let heavy = String::from_utf8_lossy(&o.stdout);
     assert!(heavy.contains("prior 100000 ("), "{heavy}");
@@ -237,12 +246,7 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
     // A run that did not recalibrate (wgc-paper) replays from its model values too.
     let paper = dir.path().join("paper");
     ok(&run(&paper, &["--strategy", "wgc-paper", "--seed", "3"]));
-    let o = bin()
-        .arg("calibrate")
-        .arg(&paper)
-        .arg("--replay")
-        .output()
-        .unwrap();
+    let o = calibrate(&paper, &["--replay"]);
     ok(&o);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
@@ -284,12 +288,7 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
         .join("\n");
     assert_ne!(listed.len(), unlisted.len(), "the settings list them");
     std::fs::write(&summary_file, &unlisted).unwrap();
-    let o = bin()
-        .arg("calibrate")
-        .arg(&a)
-        .arg("--replay")
-        .output()
-        .unwrap();
+    let o = calibrate(&a, &["--replay"]);
     ok(&o);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
@@ -298,20 +297,10 @@ fn calibrate_reads_a_wgc_run_back_and_agrees_with_its_summary() {
     );
 
     // Settings without --replay, and a setting that cannot be, are refused by name.
-    let o = bin()
-        .arg("calibrate")
-        .arg(&a)
-        .args(["--prior", "3"])
-        .output()
-        .unwrap();
+    let o = calibrate(&a, &["--prior", "3"]);
     assert_eq!(o.status.code(), Some(2), "{o:?}");
     assert!(String::from_utf8_lossy(&o.stderr).contains("--replay"));
-    let o = bin()
-        .arg("calibrate")
-        .arg(&a)
-        .args(["--replay", "--piece", "0"])
-        .output()
-        .unwrap();
+    let o = calibrate(&a, &["--replay", "--piece", "0"]);
     assert_ne!(o.status.code(), Some(0));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("piece = 0"), "{err}");

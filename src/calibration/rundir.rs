@@ -22,6 +22,18 @@ pub struct ReplayAsk {
     pub prior: Option<f64>,
 }
 
+impl ReplayAsk {
+    /// `base` with the settings this names put in.
+    pub fn over(&self, base: Recalibration) -> Recalibration {
+        Recalibration {
+            memory: self.memory.unwrap_or(base.memory),
+            bin_width: self.bin_width.unwrap_or(base.bin_width),
+            piece: self.piece.unwrap_or(base.piece),
+            prior: self.prior.unwrap_or(base.prior),
+        }
+    }
+}
+
 /// A replayed value may differ from the logged one by this much (seconds) and
 /// still count as the same: `predictions.csv` rounds the reported value to
 /// 0.001 s. (Before 23 Dec it also rounded `start` and `model`, so a replay of
@@ -136,81 +148,13 @@ pub fn calibrate_dir(
                     "--replay needs the run's {PREDICTIONS_FILE} (a wgc or wgc-paper run)"
                 )));
             }
-            let extra = &st["extra"];
-            // Keys are named after the variant: `wgc.*` or `wgc-paper.*`.
-            let setting =
-                |name: &str| -> Result<Option<f64>, CalibrationError> {
-                    let key = format!("{strategy}.{name}");
-                    match extra[key.as_str()].as_str() {
-                        None => Ok(None),
-                        Some(v) => v.trim().parse::<f64>().map(Some).map_err(|_| {
-                            bad(format!("settings.extra.{key} = {v:?} is not a number"))
-                        }),
-                    }
-                };
-            let period = setting("forecast_period")?.ok_or_else(|| {
-                    bad(format!(
-                        "--replay needs settings.extra.{strategy}.forecast_period (a wgc or wgc-paper run)"
-                    ))
-                })?;
-            let recalibrated = preds.iter().any(|p| p.model.is_some());
-            // A run that recalibrated before the settings were listed (23 Dec) ran
-            // with the only values there were then: prior 10.
-            let d = if recalibrated {
-                Recalibration {
-                    prior: PRIOR_BEFORE_LISTED,
-                    ..Recalibration::default()
-                }
-            } else {
-                Recalibration::default()
+            let run = RunFacts {
+                settings: st,
+                strategy: &strategy,
+                step: cfg.step_length.unwrap_or(1.0),
+                end,
             };
-            let own = Recalibration {
-                memory: setting("recalibrate_memory")?.unwrap_or(d.memory),
-                bin_width: setting("recalibrate_bin")?.unwrap_or(d.bin_width),
-                piece: setting("recalibrate_piece")?.unwrap_or(d.piece),
-                prior: setting("recalibrate_prior")?.unwrap_or(d.prior),
-            };
-            let settings = Recalibration {
-                memory: ask.memory.unwrap_or(own.memory),
-                bin_width: ask.bin_width.unwrap_or(own.bin_width),
-                piece: ask.piece.unwrap_or(own.piece),
-                prior: ask.prior.unwrap_or(own.prior),
-            };
-            settings
-                .check()
-                .map_err(|(what, value, need)| CalibrationError::ReplaySetting {
-                    what,
-                    value,
-                    need,
-                })?;
-            // The first forecast is the first step that saw a taxi.
-            let first = events
-                .iter()
-                .filter(|e| matches!(e.kind, EventKind::TaxiIdle { .. }))
-                .map(|e| e.time)
-                .chain(preds.iter().map(|p| p.at))
-                .fold(f64::INFINITY, f64::min);
-            let forecasts = forecast_times(first, period, cfg.step_length.unwrap_or(1.0), end);
-            let matches: Vec<(f64, String)> = events
-                .iter()
-                .filter_map(|e| match &e.kind {
-                    EventKind::Match { taxi, .. } => Some((e.time, taxi.clone())),
-                    _ => None,
-                })
-                .collect();
-            let replayed = replay(&preds, &matches, &forecasts, horizon, settings);
-            let agreement = (recalibrated && settings == own).then(|| {
-                let (worst, off) = agreement(&preds, &replayed, REPLAY_TOLERANCE);
-                (worst, off, preds.len())
-            });
-            let info = ReplayInfo {
-                settings,
-                own,
-                recalibrated,
-                forecasts: forecasts.len(),
-                matches: matches.len(),
-                agreement,
-            };
+            let (replayed, info) = replay_run(ask, &run, &events, &preds, horizon, &bad)?;
             (
                 replayed,
                 Some(info),
@@ -241,6 +185,96 @@ pub fn calibrate_dir(
         out: out.to_path_buf(),
         replay: replay_info,
     })
+}
+
+/// What a replay needs of the run beyond its files' rows.
+struct RunFacts<'a> {
+    /// The summary's `settings` block.
+    settings: &'a serde_json::Value,
+    /// `wgc` or `wgc-paper`: the prefix of its settings' keys.
+    strategy: &'a str,
+    step: f64,
+    end: f64,
+}
+
+/// The run's predictions with the online recalibration rerun as `ask` says
+/// ([`super::replay`]), and what the replay did.
+fn replay_run(
+    ask: ReplayAsk,
+    run: &RunFacts,
+    events: &[crate::events::Event],
+    preds: &[super::Prediction],
+    horizon: f64,
+    bad: &dyn Fn(String) -> CalibrationError,
+) -> Result<(Vec<super::Prediction>, ReplayInfo), CalibrationError> {
+    let strategy = run.strategy;
+    let setting = |name: &str| -> Result<Option<f64>, CalibrationError> {
+        let key = format!("{strategy}.{name}");
+        match run.settings["extra"][key.as_str()].as_str() {
+            None => Ok(None),
+            Some(v) => v
+                .trim()
+                .parse::<f64>()
+                .map(Some)
+                .map_err(|_| bad(format!("settings.extra.{key} = {v:?} is not a number"))),
+        }
+    };
+    let period = setting("forecast_period")?.ok_or_else(|| {
+        bad(format!(
+            "--replay needs settings.extra.{strategy}.forecast_period (a wgc or wgc-paper run)"
+        ))
+    })?;
+    let recalibrated = preds.iter().any(|p| p.model.is_some());
+    // A run that recalibrated before the settings were listed (23 Dec) ran with
+    // the only values there were then: prior 10.
+    let base = if recalibrated {
+        Recalibration {
+            prior: PRIOR_BEFORE_LISTED,
+            ..Recalibration::default()
+        }
+    } else {
+        Recalibration::default()
+    };
+    let listed = ReplayAsk {
+        memory: setting("recalibrate_memory")?,
+        bin_width: setting("recalibrate_bin")?,
+        piece: setting("recalibrate_piece")?,
+        prior: setting("recalibrate_prior")?,
+    };
+    let own = listed.over(base);
+    let settings = ask.over(own);
+    settings
+        .check()
+        .map_err(|(what, value, need)| CalibrationError::ReplaySetting { what, value, need })?;
+    // The first forecast is the first step that saw a taxi.
+    let first = events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::TaxiIdle { .. }))
+        .map(|e| e.time)
+        .chain(preds.iter().map(|p| p.at))
+        .fold(f64::INFINITY, f64::min);
+    let forecasts = forecast_times(first, period, run.step, run.end);
+    let matches: Vec<(f64, String)> = events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            EventKind::Match { taxi, .. } => Some((e.time, taxi.clone())),
+            _ => None,
+        })
+        .collect();
+    let replayed = replay(preds, &matches, &forecasts, horizon, settings);
+    let agreement = (recalibrated && settings == own).then(|| {
+        let (worst, off) = agreement(preds, &replayed, REPLAY_TOLERANCE);
+        (worst, off, preds.len())
+    });
+    let info = ReplayInfo {
+        settings,
+        own,
+        recalibrated,
+        forecasts: forecasts.len(),
+        matches: matches.len(),
+        agreement,
+    };
+    Ok((replayed, info))
 }
 
 impl CalibrateReport {
