@@ -552,6 +552,11 @@ pub struct SweepCommon {
         "sumocfg", "slurm", "resume", "table_only", "out", "end", "strategies"
     ])]
     pub collect: Option<PathBuf>,
+    /// With --collect: first give the finished runs whose records predate a figure
+    /// of the summary (idle time per match) that figure, computed from each run's
+    /// events.csv as the run would have, and write it into their result.json.
+    #[arg(long, requires = "collect")]
+    pub rescan: bool,
 }
 
 /// The sweep as Slurm job arrays (docs/cluster.md).
@@ -749,7 +754,7 @@ fn sweep_and_tabulate(
 fn sweep_cmd(a: SweepArgs) -> Result<()> {
     let c = &a.common;
     if let Some(dir) = &c.collect {
-        return collect_cmd(dir);
+        return collect_cmd(dir, c.rescan);
     }
     let req = c.request(a.fleet.clone(), a.seeds, format!("sweep-{}", c.stem()))?;
     plan_and_start(c, &req, sweep::Tables::TableI)
@@ -758,7 +763,7 @@ fn sweep_cmd(a: SweepArgs) -> Result<()> {
 fn compare_cmd(a: CompareArgs) -> Result<()> {
     let c = &a.common;
     if let Some(dir) = &c.collect {
-        return collect_cmd(dir);
+        return collect_cmd(dir, c.rescan);
     }
     let req = c.request(
         vec![a.fleet],
@@ -799,10 +804,14 @@ fn slurm_cmd(c: &SweepCommon, req: &sweep::SweepRequest, plan: &sweep::SweepPlan
 
 /// `--collect DIR`: the tables from the runs that finished, made as a local
 /// sweep's `--table-only` makes them, and a plain account of the ones missing.
-fn collect_cmd(dir: &Path) -> Result<()> {
+fn collect_cmd(dir: &Path, rescan: bool) -> Result<()> {
     let dir =
         std::path::absolute(dir).with_context(|| format!("bad --collect {}", dir.display()))?;
-    let got = sweep::collect(&dir, &sweep::slurm::Squeue)?;
+    let mut got = sweep::collect(&dir, &sweep::slurm::Squeue)?;
+    if rescan {
+        let done = sweep::rescan::rescan(&mut got)?;
+        out(&format!("{}\n", done.report()))?;
+    }
     let (req, plan) = got.manifest.tabulation(&dir, &got.specs);
     let exe = std::env::current_exe().context("cannot find this program")?;
     // Table-only: runs nothing, reads back the finished runs.

@@ -454,3 +454,42 @@ fn a_warmup_window_counts_what_starts_in_it_and_reports_the_run_without_it() {
         .no_warmup
         .is_none());
 }
+
+#[test]
+fn idle_per_match_counts_all_idle_time_inside_the_window_even_of_spells_begun_before_it() {
+    let mut st = settings();
+    st.warmup = 30.0;
+    let sum = Summary::from_events(&story(), st).unwrap();
+    // In [30, 100]: taxi0 idle 60..100 (40 s), taxi1 30..40 (10 s, of its spell from
+    // 0), taxi2 30..100 (70 s, idle since 0 and never matched, which the spells
+    // that start in the window leave out); one match (taxi1 at 40).
+    let d = &sum.drivers;
+    close(Some(d.idle_in_window_s), 120.0);
+    assert_eq!(d.matches_in_window, 1);
+    close(d.idle_per_match_s, 120.0);
+    // [0, 70]: 15 + 10 (taxi0), 40 (taxi1), 70 (taxi2); matches at 15 and 40.
+    let nw = &sum
+        .no_warmup
+        .as_ref()
+        .expect("the window without warm-up")
+        .drivers;
+    close(Some(nw.idle_in_window_s), 135.0);
+    assert_eq!(nw.matches_in_window, 2);
+    close(nw.idle_per_match_s, 67.5);
+
+    // SUMO's dispatcher is seen only at the pickup: that is the match. Nobody
+    // matched: no figure, not zero.
+    let sumo = vec![
+        idle(0.0, "taxi0", 0.0),
+        idle(0.0, "taxi1", 0.0),
+        request(10.0, "p0"),
+        pickup(50.0, "taxi0", "p0", 100.0),
+    ];
+    let d = Summary::from_events(&sumo, settings()).unwrap().drivers;
+    assert_eq!(d.matches_in_window, 1);
+    close(d.idle_per_match_s, 150.0);
+    let none = vec![idle(0.0, "taxi0", 0.0)];
+    let d = Summary::from_events(&none, settings()).unwrap().drivers;
+    assert_eq!((d.matches_in_window, d.idle_per_match_s), (0, None));
+    close(Some(d.idle_in_window_s), 100.0);
+}

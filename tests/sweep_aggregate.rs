@@ -181,7 +181,7 @@ fn runs_group_by_strategy_and_fleet() {
     assert!(!other.contains("15.91"), "{other}");
 
     let c = compare_markdown(&rows);
-    assert!(c.contains("| 100 | wgc | 3 | 12.0 ± 5.0 | 40.0 ± 24.8 | 13.0 ± 5.0 | 6 ± 5 | 20.0 ± 0.0 | 50.0 ± 0.0 | 25.0 ± 0.0 |"), "{c}");
+    assert!(c.contains("| 100 | wgc | 3 | 12.0 ± 5.0 | 40.0 ± 24.8 | 13.0 ± 5.0 | 6 ± 5 | – | 20.0 ± 0.0 | 50.0 ± 0.0 | 25.0 ± 0.0 |"), "{c}");
 }
 
 fn spread(sample: &[f64]) -> Spread {
@@ -211,6 +211,9 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
             censored: spread(&[100.0, 300.0]),
             idle_total_s: 460.0,
             idle_still_s: 0.0,
+            idle_per_match_s: Some(153.333),
+            idle_in_window_s: 460.0,
+            matches_in_window: 3,
         },
         passengers: PassengerStats {
             requests: 40,
@@ -245,6 +248,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
     // (10 + 20 + 30 + 100 + 300) / 5 = 92; the open 300 s spell is the worst so far.
     assert_eq!(m.alloc_mean_incl_censored, Some(92.0));
     assert_eq!(m.alloc_worst_incl_censored, Some(300.0));
+    assert_eq!(m.idle_per_match, Some(153.333));
     assert_eq!(m.wait_mean, Some(6.0));
     assert_eq!(m.percent_of_requests(m.abandoned), Some(62.5));
 }

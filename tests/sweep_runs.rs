@@ -210,6 +210,49 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         "runs.jsonl rewritten in spec order"
     );
 
+    // Records from before a figure existed: `--rescan` computes it from each run's
+    // events as the run did, and the tables come out as they were.
+    let runs: Vec<PathBuf> = std::fs::read_dir(cut.join("runs"))
+        .expect("runs dir")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    let mut kept = BTreeMap::new();
+    for dir in &runs {
+        let path = dir.join("result.json");
+        let mut rec: serde_json::Value = serde_json::from_str(&read(&path)).expect("result");
+        kept.insert(path.clone(), rec["metrics"].clone());
+        let m = rec["metrics"].as_object_mut().expect("metrics");
+        assert!(m.remove("idle_per_match").is_some(), "{}", path.display());
+        std::fs::write(&path, serde_json::to_string_pretty(&rec).unwrap()).expect("write");
+    }
+    let gone = runs[0].join("events.csv");
+    let events = read(&gone);
+    std::fs::remove_file(&gone).expect("remove events");
+    let stdout = ok(&bin()
+        .args(["sweep", "--rescan", "--collect"])
+        .arg(&cut)
+        .output()
+        .expect("wgc-sumo runs"));
+    assert!(
+        stdout.contains("rescan: 7 runs given idle time per match from their events, 0 already had it; 1 without an events file"),
+        "{stdout}"
+    );
+    assert!(stdout.contains(&gone.display().to_string()), "{stdout}");
+    std::fs::write(&gone, events).expect("restore events");
+    let stdout = ok(&bin()
+        .args(["sweep", "--rescan", "--collect"])
+        .arg(&cut)
+        .output()
+        .expect("wgc-sumo runs"));
+    assert!(stdout.contains("rescan: 1 runs given"), "{stdout}");
+    assert!(stdout.contains("7 already had it"), "{stdout}");
+    assert_eq!(read(&cut.join("table.md")), md);
+    assert!(md.contains("Idle per match"), "{md}");
+    for (path, metrics) in &kept {
+        let rec: serde_json::Value = serde_json::from_str(&read(path)).expect("result");
+        assert_eq!(&rec["metrics"], metrics, "{}", path.display());
+    }
+
     // run-spec on a sweep's spec file, written elsewhere, gives the same summary.
     let id = "greedy-n40-s2";
     let mut spec: serde_json::Value =

@@ -26,7 +26,7 @@ pub use route::MIN_AHEAD;
 use std::path::PathBuf;
 
 pub use request::{RunRequest, DEFAULT_SUMO_DISPATCH_TIMEOUT, DEFAULT_TIMEOUT};
-pub use run::{run, run_on, CpuUse, OutputFiles, RunConfig, RunReport};
+pub use run::{run, run_on, CpuUse, OutputFiles, RunConfig, RunReport, EVENTS_FILE};
 
 /// An error and its causes on one line, as `anyhow`'s `{:#}` prints them.
 pub fn error_chain(e: &dyn std::error::Error) -> String {

@@ -54,6 +54,17 @@ pub struct DriverStats {
     pub idle_total_s: f64,
     #[serde(serialize_with = "ser_f64")]
     pub idle_still_s: f64,
+    /// The steady-state view: idle seconds of all taxis inside the window (spells
+    /// that began before it count from its start, open ones to its end) over the
+    /// matches made in it. By Little's law this is the mean idle time per match
+    /// when the window is in a steady state, and unlike the spells that *start* in
+    /// the window it still counts a driver idle since before the window and never
+    /// matched. `None` without matches.
+    #[serde(serialize_with = "ser_opt_f64")]
+    pub idle_per_match_s: Option<f64>,
+    #[serde(serialize_with = "ser_f64")]
+    pub idle_in_window_s: f64,
+    pub matches_in_window: usize,
 }
 
 /// Where every request ended up. Each is in exactly one of delivered, in_vehicle,
@@ -378,6 +389,9 @@ impl Summary {
         let mut recommendations = 0;
         let mut fallbacks = FallbackStats::default();
         let mut matches = 0;
+        // Idle time inside the window and the matches made in it.
+        let (mut idle_in, mut matches_in) = (0.0, 0usize);
+        let overlap = |a: f64, b: f64| (b.min(window.to) - a.max(window.from)).max(0.0);
 
         for ev in order {
             let t = ev.time;
@@ -427,8 +441,12 @@ impl Summary {
                             })
                         }
                     }
+                    if window.contains(t) {
+                        matches_in += 1;
+                    }
                     let x = taxis.entry(taxi.clone()).or_default();
                     if let Some(since) = x.idle_since.take() {
+                        idle_in += overlap(since, t);
                         if window.contains(since) {
                             alloc.push(t - since);
                         }
@@ -466,6 +484,11 @@ impl Summary {
                     *st = Person::InVehicle;
                     let x = taxis.entry(taxi.clone()).or_default();
                     if let Some(s) = x.idle_since.take() {
+                        // No match before it (SUMO's dispatcher): matched here.
+                        idle_in += overlap(s, t);
+                        if window.contains(t) {
+                            matches_in += 1;
+                        }
                         if window.contains(s) {
                             alloc.push(t - s);
                         }
@@ -530,8 +553,11 @@ impl Summary {
                 .map_or(0.0, |p| (x.last_odometer - p).max(0.0));
             total_m += x.last_odometer;
             occupied_m += x.occupied_m + open;
-            if let Some(since) = x.idle_since.filter(|&s| window.contains(s)) {
-                censored.push((end - since).max(0.0));
+            if let Some(since) = x.idle_since {
+                idle_in += overlap(since, end);
+                if window.contains(since) {
+                    censored.push((end - since).max(0.0));
+                }
             }
         }
 
@@ -559,6 +585,9 @@ impl Summary {
                 censored: Spread::of(censored),
                 idle_total_s: rows.iter().map(|r| r.idle_s).sum(),
                 idle_still_s: rows.iter().map(|r| r.idle_still_s).sum(),
+                idle_per_match_s: (matches_in > 0).then(|| idle_in / matches_in as f64),
+                idle_in_window_s: idle_in,
+                matches_in_window: matches_in,
             },
             passengers: PassengerStats {
                 requests: counted.len(),

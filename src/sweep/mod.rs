@@ -15,6 +15,7 @@
 //!   can be rebuilt from it alone.
 //! - [`slurm`]: the sweep as Slurm job arrays (script writer, submission, queue).
 //! - [`collect`]: a sweep directory read back, with why each missing run is missing.
+//! - [`rescan`]: figures added to the summary since, recomputed from the runs' events.
 
 pub mod collect;
 mod error;
@@ -22,6 +23,7 @@ pub mod manifest;
 pub mod paper;
 mod plan;
 pub mod plots;
+pub mod rescan;
 pub mod runner;
 pub mod slurm;
 pub mod spec;

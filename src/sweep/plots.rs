@@ -23,13 +23,19 @@ pub fn fleet_charts(rows: &[Row], strategies: &[StrategyKind]) -> Vec<(String, S
             "alloc_mean_incl_open_vs_fleet.svg",
             "Mean time to allocation incl. open spells (lower bound)",
         ),
+        (
+            Metric::IdlePerMatch,
+            "idle_per_match_vs_fleet.svg",
+            "Idle time per match (all idle driver-seconds in the window / its matches)",
+        ),
     ]
     .into_iter()
-    .map(|(m, file, title)| {
+    .filter_map(|(m, file, title)| {
         let mut chart = LineChart::new(title, "fleet size (taxis)", "seconds");
         chart.markers = true;
         chart.series = strategy_series(rows, strategies, m);
-        (file.to_string(), chart.to_svg())
+        // Records from before a metric have none of it: no empty chart.
+        (!chart.series.is_empty()).then(|| (file.to_string(), chart.to_svg()))
     })
     .collect()
 }

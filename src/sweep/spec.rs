@@ -167,6 +167,10 @@ pub struct RunMetrics {
     pub alloc_mean_incl_censored: Option<f64>,
     /// The same for the maximum.
     pub alloc_worst_incl_censored: Option<f64>,
+    /// Idle seconds inside the window per match made in it; absent in records
+    /// written before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub idle_per_match: Option<f64>,
     pub requests: usize,
     pub served: usize,
     pub abandoned: usize,
@@ -313,6 +317,7 @@ impl RunMetrics {
             censored: c.count,
             alloc_mean_incl_censored: r((total > 0).then(|| sum / total as f64)),
             alloc_worst_incl_censored: r(worst),
+            idle_per_match: r(d.idle_per_match_s),
             requests: p.requests,
             served: p.served,
             abandoned: p.abandoned,
@@ -360,8 +365,14 @@ impl RunRecord {
     /// either no record or a whole one.
     pub fn save(&self) -> Result<PathBuf, SweepError> {
         let path = self.spec.result_path();
-        write_atomic(&path, &to_json(self))?;
+        self.save_at(&path)?;
         Ok(path)
+    }
+
+    /// The same at `path` (a sweep whose runs were copied from another reads them
+    /// where they are now).
+    pub fn save_at(&self, path: &Path) -> Result<(), SweepError> {
+        write_atomic(path, &to_json(self))
     }
 
     /// One line of the sweep's runs index.

@@ -25,6 +25,10 @@ pub enum Metric {
     AllocMeanInclCensored,
     /// Idle spells open at the end (censored).
     Censored,
+    /// Idle seconds inside the window per match made in it (summary.json's
+    /// `drivers.idle_per_match_s`): the steady-state mean idle time per match,
+    /// which still counts drivers idle since before a warm-up.
+    IdlePerMatch,
     /// Passenger wait, request to pickup, served passengers.
     WaitMean,
     /// Abandoned, percent of requests.
@@ -67,11 +71,12 @@ pub enum Metric {
 }
 
 impl Metric {
-    pub const ALL: [Metric; 30] = [
+    pub const ALL: [Metric; 31] = [
         Metric::AllocMean,
         Metric::AllocWorst,
         Metric::AllocMeanInclCensored,
         Metric::Censored,
+        Metric::IdlePerMatch,
         Metric::WaitMean,
         Metric::AbandonedPct,
         Metric::ServedPct,
@@ -126,6 +131,7 @@ impl Metric {
             Metric::AllocWorst => "alloc_worst_s",
             Metric::AllocMeanInclCensored => "alloc_mean_incl_censored_s",
             Metric::Censored => "censored_spells",
+            Metric::IdlePerMatch => "idle_per_match_s",
             Metric::WaitMean => "wait_mean_s",
             Metric::AbandonedPct => "abandoned_pct",
             Metric::ServedPct => "served_pct",
@@ -162,6 +168,7 @@ impl Metric {
             Metric::AllocWorst => "Worst",
             Metric::AllocMeanInclCensored => "Mean incl. open (≥)",
             Metric::Censored => "Open spells",
+            Metric::IdlePerMatch => "Idle per match",
             Metric::WaitMean => "Passenger wait (s)",
             Metric::AbandonedPct => "Abandoned (%)",
             Metric::ServedPct => "Served (%)",
@@ -197,6 +204,7 @@ impl Metric {
             Metric::AllocWorst => m.alloc_worst,
             Metric::AllocMeanInclCensored => m.alloc_mean_incl_censored,
             Metric::Censored => Some(m.censored as f64),
+            Metric::IdlePerMatch => m.idle_per_match,
             Metric::WaitMean => m.wait_mean,
             Metric::AbandonedPct => m.percent_of_requests(m.abandoned),
             Metric::ServedPct => m.percent_of_requests(m.served),
@@ -345,11 +353,12 @@ pub fn max_seeds(rows: &[Row]) -> usize {
 }
 
 /// The columns of the comparison table, in order.
-pub const COMPARE_METRICS: [Metric; 7] = [
+pub const COMPARE_METRICS: [Metric; 8] = [
     Metric::AllocMean,
     Metric::AllocWorst,
     Metric::AllocMeanInclCensored,
     Metric::Censored,
+    Metric::IdlePerMatch,
     Metric::WaitMean,
     Metric::AbandonedPct,
     Metric::ServedPct,
@@ -381,6 +390,7 @@ fn compare_heading(m: Metric) -> &'static str {
         Metric::AllocWorst => "worst (s)",
         Metric::AllocMeanInclCensored => "mean incl. open (≥, s)",
         Metric::Censored => "open spells",
+        Metric::IdlePerMatch => "idle per match (s)",
         other => other.label(),
     }
 }
@@ -426,11 +436,12 @@ pub fn is_papers_grid(net: &crate::net::Network) -> bool {
 }
 
 /// The rows of Table I's shape for each fleet.
-const TABLE_I_METRICS: [Metric; 5] = [
+const TABLE_I_METRICS: [Metric; 6] = [
     Metric::AllocMean,
     Metric::AllocWorst,
     Metric::AllocMeanInclCensored,
     Metric::Censored,
+    Metric::IdlePerMatch,
     Metric::Bound,
 ];
 
