@@ -52,6 +52,9 @@ pub struct BoundStats {
     pub abandoned: usize,
     /// The factor applied to free-flow ride times.
     pub slowdown: f64,
+    /// The ideal fleet's idle seconds inside the window over its matches made in
+    /// it (as `drivers.idle_per_match_s` of a run): the bound of that figure.
+    pub idle_per_match: Option<f64>,
 }
 
 impl BoundStats {
@@ -61,6 +64,7 @@ impl BoundStats {
         self.mean_incl_open = r(self.mean_incl_open);
         self.mean_completed = r(self.mean_completed);
         self.slowdown = round3(self.slowdown);
+        self.idle_per_match = r(self.idle_per_match);
         self
     }
 }
@@ -110,7 +114,14 @@ pub fn ideal_fleet(
     let mut backlog: VecDeque<(f64, f64, bool)> = VecDeque::new();
     let (mut sum_all, mut sum_done) = (0.0, 0.0);
     let (mut spells, mut done, mut served, mut abandoned, mut counted_requests) = (0, 0, 0, 0, 0);
+    // Idle time inside the window (whenever the spell began) and matches in it.
+    let (mut idle_in, mut matches_in) = (0.0, 0usize);
     let mut spell = |since: f64, until: Option<f64>| {
+        let to = until.unwrap_or(window.to).min(window.to);
+        idle_in += (to - since.max(window.from)).max(0.0);
+        if until.is_some_and(|t| window.contains(t)) {
+            matches_in += 1;
+        }
         if !window.contains(since) {
             return;
         }
@@ -217,6 +228,7 @@ pub fn ideal_fleet(
         served,
         abandoned,
         slowdown,
+        idle_per_match: (matches_in > 0).then(|| idle_in / matches_in as f64),
     }
 }
 
@@ -355,6 +367,33 @@ mod tests {
         assert_eq!(s.served, 2);
         assert!((s.mean_completed.unwrap() - 8.5).abs() < 1e-12);
         assert!((s.mean_incl_open.unwrap() - (10.0 + 7.0 + 90.0 + 88.0) / 4.0).abs() < 1e-12);
+        // 195 idle seconds over the two matches.
+        assert!((s.idle_per_match.unwrap() - 97.5).abs() < 1e-12);
+        // From 100: the spells from 110 and 112 only (90 + 88 s idle in the window),
+        // and a match in it only with a request in it.
+        let late = Window {
+            from: 100.0,
+            to: 200.0,
+        };
+        let s = ideal_fleet(
+            &[req(12.0, 50.0, 100.0), req(10.0, 50.0, 100.0)],
+            &[0.0, 5.0],
+            late,
+            1.0,
+        );
+        assert_eq!(s.idle_per_match, None);
+        let s = ideal_fleet(
+            &[
+                req(12.0, 50.0, 100.0),
+                req(10.0, 50.0, 100.0),
+                req(150.0, 50.0, 10.0),
+            ],
+            &[0.0, 5.0],
+            late,
+            1.0,
+        );
+        // Taxi 0 idle 110..150 and 160..200, taxi 1 112..200: 168 s, one match.
+        assert!((s.idle_per_match.unwrap() - 168.0).abs() < 1e-12, "{s:?}");
     }
 
     #[test]

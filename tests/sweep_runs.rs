@@ -211,7 +211,8 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
     );
 
     // Records from before a figure existed: `--rescan` computes it from each run's
-    // events as the run did, and the tables come out as they were.
+    // events (the bound from its requests and fleet, drawn again from its spec) as
+    // the run did, and the tables come out as they were.
     let runs: Vec<PathBuf> = std::fs::read_dir(cut.join("runs"))
         .expect("runs dir")
         .map(|e| e.expect("entry").path())
@@ -222,7 +223,9 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         let mut rec: serde_json::Value = serde_json::from_str(&read(&path)).expect("result");
         kept.insert(path.clone(), rec["metrics"].clone());
         let m = rec["metrics"].as_object_mut().expect("metrics");
-        assert!(m.remove("idle_per_match").is_some(), "{}", path.display());
+        for key in ["idle_per_match", "bound_idle_per_match"] {
+            assert!(m.remove(key).is_some(), "{key} in {}", path.display());
+        }
         std::fs::write(&path, serde_json::to_string_pretty(&rec).unwrap()).expect("write");
     }
     let gone = runs[0].join("events.csv");
@@ -234,7 +237,7 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         .output()
         .expect("wgc-sumo runs"));
     assert!(
-        stdout.contains("rescan: 7 runs given idle time per match from their events, 0 already had it; 1 without an events file"),
+        stdout.contains("rescan: 7 runs given idle time per match and its bound from their events, 0 already had them; 1 without an events file"),
         "{stdout}"
     );
     assert!(stdout.contains(&gone.display().to_string()), "{stdout}");
@@ -245,7 +248,7 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         .output()
         .expect("wgc-sumo runs"));
     assert!(stdout.contains("rescan: 1 runs given"), "{stdout}");
-    assert!(stdout.contains("7 already had it"), "{stdout}");
+    assert!(stdout.contains("7 already had them"), "{stdout}");
     assert_eq!(read(&cut.join("table.md")), md);
     assert!(md.contains("Idle per match"), "{md}");
     for (path, metrics) in &kept {

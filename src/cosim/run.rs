@@ -251,6 +251,45 @@ pub fn run(cfg: &RunConfig) -> Result<RunReport, RunError> {
     }
 }
 
+/// The run's requests and taxis, drawn as a run draws them (seeded: the same
+/// scenario draws the same ones): requests from the scenario's rates or its trip
+/// file plus the route files' taxi customers (`truth` is what the oracle knows),
+/// and the fleet placed on the network.
+fn draw(
+    s: &Scenario,
+    net: &Network,
+    sumocfg: &SumoCfg,
+) -> Result<(demand::sources::RunDemand, Vec<demand::TaxiStart>), RunError> {
+    let net_name = sumocfg.net_file.display().to_string();
+    let layout = Demand::resolve(s, net, &net_name)?;
+    // A demand too large to generate is refused before anything is drawn.
+    check_volume(s, &layout)?;
+    let sources = demand::sources::build(s, &layout, net, &sumocfg.net_file, &sumocfg.route_files)?;
+    let fleet = place_fleet(
+        &sources.truth,
+        net,
+        s.run.seed,
+        s.fleet.size,
+        s.fleet.depart_spread,
+    );
+    Ok((sources, fleet))
+}
+
+/// The network, requests and fleet of the run `cfg` describes, without running
+/// it: what a finished run's figures are recomputed from (`sweep --rescan`).
+pub fn population_of(cfg: &RunConfig) -> Result<(Network, Population), RunError> {
+    let sumocfg = SumoCfg::read(&cfg.sumocfg)?;
+    let net = Network::load_for_taxis(&sumocfg.net_file)?;
+    let (sources, fleet) = draw(&cfg.scenario, &net, &sumocfg)?;
+    Ok((
+        net,
+        Population {
+            fleet,
+            requests: sources.requests,
+        },
+    ))
+}
+
 /// [`run`] on the simulation `launch` starts from SUMO's command line and the
 /// observation options (a backend's `launch`, or a scripted simulation in tests).
 pub fn run_on<S: Simulation>(
@@ -276,23 +315,9 @@ pub fn run_on<S: Simulation>(
         ..cfg.clone()
     };
     let net = Network::load_for_taxis(&sumocfg.net_file)?;
-    let net_name = sumocfg.net_file.display().to_string();
     let s = &cfg.scenario;
-    let layout = Demand::resolve(s, &net, &net_name)?;
-    // A demand too large to generate is refused before anything is drawn.
-    check_volume(s, &layout)?;
-    // Requests from the scenario's rates or its trip file, and the route files'
-    // taxi customers; `truth` is what the oracle knows.
-    let sources =
-        demand::sources::build(s, &layout, &net, &sumocfg.net_file, &sumocfg.route_files)?;
+    let (sources, fleet) = draw(s, &net, &sumocfg)?;
     let demand = sources.truth.clone();
-    let fleet = place_fleet(
-        &demand,
-        &net,
-        s.run.seed,
-        s.fleet.size,
-        s.fleet.depart_spread,
-    );
     demand::sources::check_fleet_ids(&fleet, &sources.route_files)?;
     if cfg.strategy.is_sumo_dispatch() {
         demand::sources::check_sumo_dispatch(&sources.route_files)?;

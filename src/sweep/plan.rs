@@ -225,9 +225,19 @@ and more it ran only {} of the {seeds} seeds (`--sumo-large-fleet`, \
         let warmup = self.scenario.run.warmup;
         let paper = self.on_papers_grid();
         let block = |rows: &[Row], what: &str| {
+            let idle = super::targets::idle_targets_markdown(rows, seeds);
+            let idle = if idle.is_empty() {
+                idle
+            } else {
+                format!(
+                    "## The same targets by idle time per match{what}\n\n\
+The steady-state figure (idle seconds in the window over its matches) and the ideal \
+fleet's, with the same rules.\n\n{idle}\n"
+                )
+            };
             format!(
                 "## Driver time to allocation (seconds), shaped like the paper's Table I{what}\n\n{}\n\
-## Passengers{what}\n\n{}\n## Issue 9's targets{what}\n\n{}\n",
+## Passengers{what}\n\n{}\n## Issue 9's targets{what}\n\n{}\n{idle}",
                 table::table_i_markdown(rows, &self.strategies, paper),
                 table::passengers_markdown(rows, &self.strategies),
                 super::targets::targets_markdown(rows, seeds)

@@ -1,8 +1,10 @@
 //! `wgc-sumo sweep --collect DIR --rescan`: window figures added to the summary
-//! after a sweep ran (so far: idle time per match, [`crate::metrics::DriverStats`]),
-//! recomputed for its finished runs from each run's own `events.csv`, the same
-//! computation a run makes at its end, and written into their `result.json`. Runs
-//! whose records already have them are left as they are.
+//! after a sweep ran (so far: idle time per match, [`crate::metrics::DriverStats`],
+//! and the demand bound's, [`crate::bound::BoundStats`]), recomputed for its
+//! finished runs from each run's own `events.csv` and, for the bound, its requests
+//! and fleet drawn again from its spec (seeded, so the same), the same computation
+//! a run makes at its end, and written into their `result.json`. Runs whose
+//! records already have them are left as they are.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -27,7 +29,7 @@ pub struct Rescanned {
 impl Rescanned {
     pub fn report(&self) -> String {
         let mut s = format!(
-            "rescan: {} runs given idle time per match from their events, {} already had it",
+            "rescan: {} runs given idle time per match and its bound from their events, {} already had them",
             self.updated.len(),
             self.current
         );
@@ -47,7 +49,9 @@ impl Rescanned {
 /// Whether a window of the record lacks the figure. A window without a completed
 /// spell may have had no match, so no figure to give: not reread.
 fn needs(rec: &RunRecord) -> bool {
-    let lacks = |m: &RunMetrics| m.idle_per_match.is_none() && m.alloc_count > 0;
+    let lacks = |m: &RunMetrics| {
+        m.alloc_count > 0 && (m.idle_per_match.is_none() || m.bound_idle_per_match.is_none())
+    };
     let m = &rec.metrics;
     lacks(m) || m.no_warmup.as_deref().is_some_and(lacks)
 }
@@ -93,10 +97,31 @@ pub fn rescan(got: &mut Collected) -> Result<Rescanned, SweepError> {
             id: spec.id(),
             message: format!("cannot rescan {}: {e}", path.display()),
         })?;
+        let cfg = here.run_config(None, false);
+        let (net, plan) =
+            crate::cosim::run::population_of(&cfg).map_err(|e| SweepError::BadSpec {
+                id: spec.id(),
+                message: format!("cannot draw its requests again: {}", error_chain(&e)),
+            })?;
+        let fleet = &cfg.scenario.fleet;
+        let bound = |w| {
+            crate::bound::for_run(
+                &net,
+                &plan.requests,
+                &plan.fleet,
+                fleet.pickup_duration,
+                fleet.dropoff_duration,
+                &events,
+                w,
+            )
+            .idle_per_match
+        };
         let r = |x: Option<f64>| x.map(round3);
         rec.metrics.idle_per_match = r(s.drivers.idle_per_match_s);
+        rec.metrics.bound_idle_per_match = bound(s.window);
         if let (Some(m), Some(w)) = (rec.metrics.no_warmup.as_mut(), s.no_warmup.as_ref()) {
             m.idle_per_match = r(w.drivers.idle_per_match_s);
+            m.bound_idle_per_match = bound(w.window);
         }
         rec.save_at(&here.result_path())?;
         out.updated.push(rec.spec.id());

@@ -180,6 +180,10 @@ pub struct RunMetrics {
     /// (`crate::bound`), in the same window.
     #[serde(default)]
     pub bound_mean: Option<f64>,
+    /// The demand bound's idle time per match in the same window; absent in
+    /// records written before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound_idle_per_match: Option<f64>,
     /// WGC's calibration: correlation of predicted and realised time to match, and
     /// realised over predicted mean (`crate::calibration`).
     #[serde(default)]
@@ -265,11 +269,7 @@ impl RunMetrics {
     /// Numbers rounded to thousandths like `summary.json`, so a record read back
     /// gives the same table as one just made.
     pub fn from_summary(s: &Summary) -> RunMetrics {
-        let mut m = RunMetrics::of_window(
-            &s.drivers,
-            &s.passengers,
-            s.bound.as_ref().and_then(|b| b.mean_incl_open),
-        );
+        let mut m = RunMetrics::of_window(&s.drivers, &s.passengers, s.bound.as_ref());
         if let Some(c) = &s.calibration {
             m.calib_r = c.recommendations.correlation.map(round3);
             m.calib_ratio = c.recommendations.mean_ratio.map(round3);
@@ -290,7 +290,7 @@ impl RunMetrics {
             Box::new(RunMetrics::of_window(
                 &w.drivers,
                 &w.passengers,
-                w.bound.as_ref().and_then(|b| b.mean_incl_open),
+                w.bound.as_ref(),
             ))
         });
         m
@@ -299,7 +299,7 @@ impl RunMetrics {
     fn of_window(
         d: &crate::metrics::DriverStats,
         p: &crate::metrics::PassengerStats,
-        bound: Option<f64>,
+        bound: Option<&crate::bound::BoundStats>,
     ) -> RunMetrics {
         let a = &d.time_to_allocation;
         let c = &d.censored;
@@ -322,7 +322,8 @@ impl RunMetrics {
             served: p.served,
             abandoned: p.abandoned,
             wait_mean: r(p.wait.mean),
-            bound_mean: r(bound),
+            bound_mean: r(bound.and_then(|b| b.mean_incl_open)),
+            bound_idle_per_match: r(bound.and_then(|b| b.idle_per_match)),
             calib_r: None,
             calib_ratio: None,
             calib_deciles: None,

@@ -39,6 +39,8 @@ pub enum Metric {
     /// The demand bound (`crate::bound`): an ideal fleet's mean time to allocation,
     /// open spells included, on the same requests and fleet.
     Bound,
+    /// The demand bound's idle time per match.
+    BoundIdlePerMatch,
     /// WGC's calibration: correlation of predicted and realised time to match.
     CalibR,
     /// WGC's calibration: realised (Kaplan-Meier) over predicted mean.
@@ -71,7 +73,7 @@ pub enum Metric {
 }
 
 impl Metric {
-    pub const ALL: [Metric; 31] = [
+    pub const ALL: [Metric; 32] = [
         Metric::AllocMean,
         Metric::AllocWorst,
         Metric::AllocMeanInclCensored,
@@ -82,6 +84,7 @@ impl Metric {
         Metric::ServedPct,
         Metric::Requests,
         Metric::Bound,
+        Metric::BoundIdlePerMatch,
         Metric::CalibR,
         Metric::CalibRatio,
         Metric::CalibDeciles,
@@ -137,6 +140,7 @@ impl Metric {
             Metric::ServedPct => "served_pct",
             Metric::Requests => "requests",
             Metric::Bound => "bound_mean_incl_open_s",
+            Metric::BoundIdlePerMatch => "bound_idle_per_match_s",
             Metric::CalibR => "calibration_r",
             Metric::CalibRatio => "calibration_ratio",
             Metric::CalibDeciles => "calibration_deciles_within_25pct",
@@ -174,6 +178,7 @@ impl Metric {
             Metric::ServedPct => "Served (%)",
             Metric::Requests => "Requests",
             Metric::Bound => "Demand bound (incl. open)",
+            Metric::BoundIdlePerMatch => "Demand bound (idle per match)",
             Metric::CalibR => "Calibration r",
             Metric::CalibRatio => "Realised / predicted",
             Metric::CalibDeciles => "Deciles within 25%",
@@ -210,6 +215,7 @@ impl Metric {
             Metric::ServedPct => m.percent_of_requests(m.served),
             Metric::Requests => Some(m.requests as f64),
             Metric::Bound => m.bound_mean,
+            Metric::BoundIdlePerMatch => m.bound_idle_per_match,
             Metric::CalibR => m.calib_r,
             Metric::CalibRatio => m.calib_ratio,
             Metric::CalibDeciles => m.calib_deciles,
@@ -436,13 +442,14 @@ pub fn is_papers_grid(net: &crate::net::Network) -> bool {
 }
 
 /// The rows of Table I's shape for each fleet.
-const TABLE_I_METRICS: [Metric; 6] = [
+const TABLE_I_METRICS: [Metric; 7] = [
     Metric::AllocMean,
     Metric::AllocWorst,
     Metric::AllocMeanInclCensored,
     Metric::Censored,
     Metric::IdlePerMatch,
     Metric::Bound,
+    Metric::BoundIdlePerMatch,
 ];
 
 /// Table I's shape: a block per fleet, a row per metric, our strategies as columns
@@ -468,20 +475,30 @@ pub fn table_i_markdown(rows: &[Row], strategies: &[StrategyKind], paper: bool) 
     s.push_str("\n|---:|---|");
     s.push_str(&"---:|".repeat(strategies.len() + paper_cols.len()));
     s.push('\n');
+    // Rows added since (idle per match) only where some run has them: a sweep
+    // recorded before shows the table it had.
+    let newer = [Metric::IdlePerMatch, Metric::BoundIdlePerMatch];
+    let metrics: Vec<Metric> = TABLE_I_METRICS
+        .into_iter()
+        .filter(|m| !newer.contains(m) || rows.iter().any(|r| r.get(*m).is_some()))
+        .collect();
     for &fleet in &fleets {
-        for (k, &m) in TABLE_I_METRICS.iter().enumerate() {
+        for (k, &m) in metrics.iter().enumerate() {
             let cells: Vec<Option<&Row>> = strategies
                 .iter()
                 .map(|st| rows.iter().find(|r| r.fleet == fleet && r.strategy == *st))
                 .collect();
-            let best = (!matches!(m, Metric::Censored | Metric::Bound))
-                .then(|| {
-                    cells
-                        .iter()
-                        .filter_map(|r| r.and_then(|r| r.get(m)).map(|e| e.mean))
-                        .fold(None, |b: Option<f64>, x| Some(b.map_or(x, |b| b.min(x))))
-                })
-                .flatten();
+            let best = (!matches!(
+                m,
+                Metric::Censored | Metric::Bound | Metric::BoundIdlePerMatch
+            ))
+            .then(|| {
+                cells
+                    .iter()
+                    .filter_map(|r| r.and_then(|r| r.get(m)).map(|e| e.mean))
+                    .fold(None, |b: Option<f64>, x| Some(b.map_or(x, |b| b.min(x))))
+            })
+            .flatten();
             let lead = if k == 0 {
                 fleet.to_string()
             } else {

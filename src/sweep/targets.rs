@@ -63,9 +63,9 @@ fn compare(a: &Row, b: &Row, m: Metric, lower: bool) -> Verdict {
     }
 }
 
-/// The time target against a threshold `goal` (lower is better).
-fn against(row: &Row, goal: f64) -> Verdict {
-    let Some(e) = row.get(Metric::AllocMeanInclCensored) else {
+/// The time target on metric `m` against a threshold `goal` (lower is better).
+fn against(row: &Row, m: Metric, goal: f64) -> Verdict {
+    let Some(e) = row.get(m) else {
         return Verdict::Unknown;
     };
     match e.interval() {
@@ -76,14 +76,29 @@ fn against(row: &Row, goal: f64) -> Verdict {
     }
 }
 
-/// The targets table (Markdown) for `rows`, `wgc` against the others.
+/// The targets table (Markdown) for `rows`, `wgc` against the others, in the
+/// issue's metric: mean time to allocation, open spells included.
 pub fn targets_markdown(rows: &[Row], seeds: usize) -> String {
+    targets_markdown_by(rows, seeds, Metric::AllocMeanInclCensored, Metric::Bound)
+}
+
+/// The same rules on the steady-state figure, idle time per match against its
+/// bound; empty where no row has both (runs recorded before them).
+pub fn idle_targets_markdown(rows: &[Row], seeds: usize) -> String {
+    let has = |m: Metric| rows.iter().any(|r| r.get(m).is_some());
+    if !(has(Metric::IdlePerMatch) && has(Metric::BoundIdlePerMatch)) {
+        return String::new();
+    }
+    targets_markdown_by(rows, seeds, Metric::IdlePerMatch, Metric::BoundIdlePerMatch)
+}
+
+/// The targets table with time metric `m` and its bound `bound_m`.
+fn targets_markdown_by(rows: &[Row], seeds: usize, m: Metric, bound_m: Metric) -> String {
     let mut fleets: Vec<usize> = rows.iter().map(|r| r.fleet).collect();
     fleets.dedup();
     let mut s = String::from(
         "| Fleet | Bound B (s) | Best other O (s) | wgc (s) | wgc / O | Target | Time | Served: wgc vs best | Abandoned: wgc vs best |\n|---:|---:|---|---:|---:|---|---|---|---|\n",
     );
-    let m = Metric::AllocMeanInclCensored;
     for fleet in fleets {
         let here: Vec<&Row> = rows.iter().filter(|r| r.fleet == fleet).collect();
         let Some(wgc) = here.iter().find(|r| r.strategy == StrategyKind::Wgc) else {
@@ -99,7 +114,7 @@ pub fn targets_markdown(rows: &[Row], seeds: usize) -> String {
         });
         let bounds: Vec<f64> = here
             .iter()
-            .filter_map(|r| r.get(Metric::Bound).map(|e| e.mean))
+            .filter_map(|r| r.get(bound_m).map(|e| e.mean))
             .collect();
         let bound = (!bounds.is_empty()).then(|| bounds.iter().sum::<f64>() / bounds.len() as f64);
         let (Some(best), Some(b)) = (best, bound) else {
@@ -165,7 +180,7 @@ pub fn targets_markdown(rows: &[Row], seeds: usize) -> String {
             best.strategy,
             wgc.show(m, seeds),
             wgc.get(m).map_or(f64::NAN, |e| e.mean) / o,
-            against(wgc, goal).text(),
+            against(wgc, m, goal).text(),
             side(served_best, Metric::ServedPct, false),
             side(aband_best, Metric::AbandonedPct, true),
         );
@@ -249,5 +264,24 @@ mod tests {
             "{}",
             lines[3]
         );
+
+        // Without idle-per-match figures there is no such table; with the same
+        // numbers under those metrics, the same verdicts.
+        assert_eq!(idle_targets_markdown(&rows, 3), "");
+        let moved: Vec<Row> = rows
+            .iter()
+            .map(|r| {
+                let mut r = r.clone();
+                for (m, _) in &mut r.estimates {
+                    *m = match *m {
+                        Metric::AllocMeanInclCensored => Metric::IdlePerMatch,
+                        Metric::Bound => Metric::BoundIdlePerMatch,
+                        other => other,
+                    };
+                }
+                r
+            })
+            .collect();
+        assert_eq!(idle_targets_markdown(&moved, 3), t);
     }
 }
