@@ -75,6 +75,13 @@ impl RunReport {
         ));
         line(spread_row("  still idle at the end", &s.drivers.censored));
         line(spread_row("passenger wait (to pickup)", &s.passengers.wait));
+        let d = &s.drivers;
+        line(format!(
+            "  idle time per match: {} s ({:.0} idle taxi-seconds in the window, {} matches)",
+            d.idle_per_match_s.map_or("-".into(), |v| format!("{v:.1}")),
+            d.idle_in_window_s,
+            d.matches_in_window
+        ));
         let p = &s.passengers;
         line(format!(
             "  requests {}: served {} ({} delivered), abandoned {}, still waiting {}",
@@ -82,9 +89,10 @@ impl RunReport {
         ));
         if let Some(b) = &s.bound {
             line(format!(
-                "  demand bound (ideal fleet, rides at {:.2} x free flow): time to allocation incl. open {} s, served {}",
+                "  demand bound (ideal fleet, rides at {:.2} x free flow): time to allocation incl. open {} s, idle per match {} s, served {}",
                 b.slowdown,
                 b.mean_incl_open.map_or("-".into(), |v| format!("{v:.1}")),
+                b.idle_per_match.map_or("-".into(), |v| format!("{v:.1}")),
                 b.served
             ));
         }

@@ -242,6 +242,11 @@ pub fn run_report(r: &RunInputs<'_>) -> String {
             2,
         ),
         ("idle taxi-seconds", "drivers.idle_total_s", 0),
+        (
+            "idle seconds per match (window)",
+            "drivers.idle_per_match_s",
+            1,
+        ),
         ("  standing still", "drivers.idle_still_s", 0),
         ("recommendations", "recommendations", 0),
     ];
