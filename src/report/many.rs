@@ -288,16 +288,17 @@ pub fn sweep_report(m: &ManyInputs<'_>) -> String {
     let mut tables = String::from(
         "<h3>Driver time to allocation (seconds), shaped like the paper's Table I</h3>\n",
     );
-    tables.push_str(&by_strategy_table(
-        m.rows,
-        m.strategies,
-        &[
-            Metric::AllocMean,
-            Metric::AllocWorst,
-            Metric::AllocMeanInclCensored,
-            Metric::Censored,
-        ],
-    ));
+    let mut time = vec![
+        Metric::AllocMean,
+        Metric::AllocWorst,
+        Metric::AllocMeanInclCensored,
+        Metric::Censored,
+    ];
+    // The steady-state figure, where the runs have it (not in older records).
+    if m.rows.iter().any(|r| r.get(Metric::IdlePerMatch).is_some()) {
+        time.push(Metric::IdlePerMatch);
+    }
+    tables.push_str(&by_strategy_table(m.rows, m.strategies, &time));
     tables.push_str("<h3>Passengers</h3>\n");
     tables.push_str(&by_strategy_table(
         m.rows,
