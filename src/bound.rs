@@ -117,8 +117,7 @@ pub fn ideal_fleet(
     // Idle time inside the window (whenever the spell began) and matches in it.
     let (mut idle_in, mut matches_in) = (0.0, 0usize);
     let mut spell = |since: f64, until: Option<f64>| {
-        let to = until.unwrap_or(window.to).min(window.to);
-        idle_in += (to - since.max(window.from)).max(0.0);
+        idle_in += window.overlap(since, until.unwrap_or(window.to));
         if until.is_some_and(|t| window.contains(t)) {
             matches_in += 1;
         }

@@ -123,6 +123,10 @@ impl Window {
     pub fn contains(&self, t: f64) -> bool {
         t >= self.from && t <= self.to
     }
+    /// Seconds of `[a, b]` inside the window.
+    pub fn overlap(&self, a: f64, b: f64) -> f64 {
+        (b.min(self.to) - a.max(self.from)).max(0.0)
+    }
     /// A run's measured window, `[warmup, end)`.
     pub fn of(settings: &Settings) -> Window {
         Window {
@@ -391,7 +395,6 @@ impl Summary {
         let mut matches = 0;
         // Idle time inside the window and the matches made in it.
         let (mut idle_in, mut matches_in) = (0.0, 0usize);
-        let overlap = |a: f64, b: f64| (b.min(window.to) - a.max(window.from)).max(0.0);
 
         for ev in order {
             let t = ev.time;
@@ -446,7 +449,7 @@ impl Summary {
                     }
                     let x = taxis.entry(taxi.clone()).or_default();
                     if let Some(since) = x.idle_since.take() {
-                        idle_in += overlap(since, t);
+                        idle_in += window.overlap(since, t);
                         if window.contains(since) {
                             alloc.push(t - since);
                         }
@@ -485,7 +488,7 @@ impl Summary {
                     let x = taxis.entry(taxi.clone()).or_default();
                     if let Some(s) = x.idle_since.take() {
                         // No match before it (SUMO's dispatcher): matched here.
-                        idle_in += overlap(s, t);
+                        idle_in += window.overlap(s, t);
                         if window.contains(t) {
                             matches_in += 1;
                         }
@@ -554,7 +557,7 @@ impl Summary {
             total_m += x.last_odometer;
             occupied_m += x.occupied_m + open;
             if let Some(since) = x.idle_since {
-                idle_in += overlap(since, end);
+                idle_in += window.overlap(since, end);
                 if window.contains(since) {
                     censored.push((end - since).max(0.0));
                 }
