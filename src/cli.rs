@@ -816,7 +816,7 @@ fn collect_cmd(dir: &Path, rescan: bool) -> Result<()> {
     let exe = std::env::current_exe().context("cannot find this program")?;
     // Table-only: runs nothing, reads back the finished runs.
     let (rows, outcome) = req.execute(&plan, exe)?;
-    sweep::collect::write_index(&dir, &got.records)?;
+    sweep::collect::write_index(&dir, &got.specs, &got.records)?;
     let kind = got.manifest.kind.into();
     let (mut files, shown) = req.write_tables(kind, &plan, &rows, &outcome)?;
     // The same page as a local sweep's: made from the same result files.

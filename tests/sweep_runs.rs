@@ -171,7 +171,12 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
     for (id, t) in &before {
         assert_eq!(after.get(id), Some(t), "{id} was rerun");
     }
-    assert_eq!(index_lines(&cut).len(), indexed + 8 - before.len());
+    assert!(
+        indexed >= before.len(),
+        "{indexed} lines for {}",
+        before.len()
+    );
+    assert_eq!(index_lines(&cut).len(), 8, "each run once in runs.jsonl");
     assert_eq!(read(&cut.join("table.csv")), csv);
     assert_eq!(read(&cut.join("table.md")), md);
 
@@ -181,6 +186,53 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         stdout.contains("0 runs now, 8 already finished"),
         "{stdout}"
     );
+
+    // A finished run of other settings in a run's place (here: its result says it
+    // ran to 50 s) is run again, and the sweep says so, naming the setting; the
+    // index keeps a line of another sweep's run (from `whole`) and each of its own
+    // runs once, none of the replaced run's old line.
+    let id = "random-n20-s1";
+    let result = cut.join("runs").join(id).join("result.json");
+    let mut rec: serde_json::Value = serde_json::from_str(&read(&result)).expect("result");
+    rec["spec"]["end"] = serde_json::json!(50.0);
+    std::fs::write(&result, rec.to_string()).expect("write result");
+    let mut index = read(&cut.join("runs.jsonl"));
+    index.push_str(&format!("{rec}\n"));
+    let foreign = read(&whole.join("runs.jsonl"))
+        .lines()
+        .next()
+        .expect("an index line")
+        .to_string();
+    index.push_str(&format!("{foreign}\n{foreign}\n"));
+    std::fs::write(cut.join("runs.jsonl"), index).expect("write index");
+    let stdout = ok(&sweep_cmd(&cut, true).output().expect("wgc-sumo runs"));
+    assert!(
+        stdout.contains("1 runs now, 7 already finished"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains(
+            "1 finished run(s) here had other settings and are run again, replacing them:\n  random-n20-s1: end: 50.0 -> 60.0"
+        ),
+        "{stdout}"
+    );
+    let lines = index_lines(&cut);
+    assert_eq!(lines.len(), 9, "8 runs and the other sweep's one");
+    assert_eq!(
+        lines[0],
+        serde_json::from_str::<serde_json::Value>(&foreign).unwrap()
+    );
+    assert!(lines.iter().all(|l| l["spec"]["end"] == 60.0));
+    assert_eq!(read(&cut.join("table.md")), md, "the same run again");
+    // Back to this sweep's own lines for what follows.
+    std::fs::write(
+        cut.join("runs.jsonl"),
+        lines[1..]
+            .iter()
+            .map(|l| format!("{l}\n"))
+            .collect::<String>(),
+    )
+    .expect("write index");
 
     // `--collect` rebuilds the same tables and plots from the directory alone.
     let charts = [

@@ -126,3 +126,62 @@ fn other_strategies_settings_do_not_make_another_run() {
     random4.scenario.demand.scale = 2.0;
     assert!(!random.same_run(&random4));
 }
+
+#[test]
+fn another_run_is_named_by_the_settings_that_differ() {
+    use wgc_sumo::strategy::StrategyKind;
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let s = spec(tmp.path());
+    let mut t = s.clone();
+    t.end = 130.0;
+    t.scenario.strategy.wgc.dt = 2.0;
+    // Neither counts: not what the run computes.
+    t.timeout = 5.0;
+    t.out_dir = tmp.path().join("elsewhere");
+    assert_eq!(
+        t.changes_from(&s, 5),
+        [
+            "end: 120.0 -> 130.0",
+            "scenario.strategy.wgc.dt: 0.9 -> 2.0"
+        ]
+    );
+    assert_eq!(t.changes_from(&s, 1), ["end: 120.0 -> 130.0"]);
+    assert!(s.changes_from(&s, 5).is_empty());
+    // WGC's settings are no change to a random run.
+    let mut r = s.clone();
+    r.strategy = StrategyKind::Random;
+    let mut r2 = r.clone();
+    r2.scenario.strategy.wgc.dt = 2.0;
+    assert!(r2.changes_from(&r, 5).is_empty() && r2.same_run(&r));
+}
+
+#[test]
+fn the_index_holds_each_run_once_and_keeps_other_sweeps_lines() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let ours = spec(tmp.path());
+    let mut theirs = spec(tmp.path());
+    theirs.out_dir = tmp.path().join("other-sweep").join("run");
+    let record = |s: &RunSpec, wall: f64| RunRecord {
+        id: s.id(),
+        metrics: RunMetrics::default(),
+        wall_seconds: wall,
+        spec: s.clone(),
+    };
+    let mut stale = ours.clone();
+    stale.end = 50.0;
+    let lines = [
+        record(&theirs, 1.0).index_line(),
+        record(&stale, 2.0).index_line(),
+        "not a record".to_string(),
+        record(&theirs, 3.0).index_line(),
+    ];
+    std::fs::write(tmp.path().join("runs.jsonl"), lines.join("\n") + "\n").expect("write");
+    let now = record(&ours, 4.0);
+    wgc_sumo::sweep::collect::write_index(tmp.path(), &[ours], &[now.clone()]).expect("index");
+    let text = std::fs::read_to_string(tmp.path().join("runs.jsonl")).expect("read");
+    let got: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        got,
+        ["not a record", lines[3].as_str(), now.index_line().as_str()]
+    );
+}

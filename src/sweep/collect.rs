@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use super::manifest::Manifest;
 use super::runner::{INDEX_FILE, LOG_FILE};
 use super::slurm::{batches, live_runs, shell_word, Batch, LiveTask, Queue};
-use super::spec::{write_atomic, RunRecord, RunSpec};
+use super::spec::{RunRecord, RunSpec};
 use super::SweepError;
 
 /// Lines of a failed run's log shown in its report.
@@ -375,13 +375,9 @@ fn tail(logs: &[&Path]) -> Vec<String> {
     Vec::new()
 }
 
-/// Rewrites `runs.jsonl` with the finished runs, in the order of the specs (a local
-/// sweep appends them as they finish; under Slurm nothing does).
-pub fn write_index(dir: &Path, records: &[RunRecord]) -> Result<(), SweepError> {
-    let mut text = String::new();
-    for r in records {
-        text.push_str(&r.index_line());
-        text.push('\n');
-    }
-    write_atomic(&dir.join(INDEX_FILE), &text)
+/// Rewrites `runs.jsonl` with the finished runs of `specs`, in their order (a local
+/// sweep appends them as they finish; under Slurm nothing does), after the lines
+/// of runs elsewhere ([`super::runner::rewrite_index`]).
+pub fn write_index(dir: &Path, specs: &[RunSpec], records: &[RunRecord]) -> Result<(), SweepError> {
+    super::runner::rewrite_index(&dir.join(INDEX_FILE), specs, records)
 }

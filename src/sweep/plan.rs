@@ -393,6 +393,9 @@ impl SweepOutcome {
             self.wall_seconds,
             busy
         );
+        if !self.replaced.is_empty() {
+            let _ = writeln!(s, "{}", super::runner::replaced_note(&self.replaced));
+        }
         if !self.pending.is_empty() {
             let _ = writeln!(
                 s,

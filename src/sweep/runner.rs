@@ -55,6 +55,15 @@ pub struct Failure {
     pub log: PathBuf,
 }
 
+/// A finished run found in a resumed sweep's place that is another run than the
+/// sweep's spec (its settings changed): it is run again, replacing what was there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replaced {
+    pub id: String,
+    /// The first settings that differ, `field: old -> new`.
+    pub changes: Vec<String>,
+}
+
 /// What a sweep did.
 #[derive(Debug, Clone)]
 pub struct SweepOutcome {
@@ -65,6 +74,8 @@ pub struct SweepOutcome {
     pub skipped: Vec<String>,
     /// Ids of runs left to do (with `collect_only`).
     pub pending: Vec<String>,
+    /// Of the runs run now, those that replaced a finished run of other settings.
+    pub replaced: Vec<Replaced>,
     pub failed: Vec<Failure>,
     pub wall_seconds: f64,
 }
@@ -112,14 +123,22 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
     let mut records: Vec<Option<RunRecord>> = vec![None; cfg.specs.len()];
     let mut todo = VecDeque::new();
     let mut skipped = Vec::new();
+    let mut replaced = Vec::new();
     for (i, s) in cfg.specs.iter().enumerate() {
-        match s.finished().filter(|_| resume) {
-            Some(rec) => {
+        let earlier = if resume { s.recorded() } else { None };
+        match earlier {
+            Some(rec) if rec.spec.same_run(s) => {
                 skipped.push(rec.id.clone());
                 records[i] = Some(rec);
             }
-            None if cfg.collect_only => todo.push_back(i),
-            None => {
+            _ if cfg.collect_only => todo.push_back(i),
+            earlier => {
+                if let Some(old) = earlier {
+                    replaced.push(Replaced {
+                        id: s.id(),
+                        changes: s.changes_from(&old.spec, 3),
+                    });
+                }
                 // A stale result must not make a half-redone run look finished.
                 let stale = s.result_path();
                 match std::fs::remove_file(&stale) {
@@ -142,11 +161,17 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
             ran: Vec::new(),
             skipped,
             pending: todo.iter().map(|&i| cfg.specs[i].id()).collect(),
+            replaced: Vec::new(),
             failed: Vec::new(),
             wall_seconds: started.elapsed().as_secs_f64(),
         });
     }
     let bar = progress_bar(cfg.progress, cfg.specs.len() as u64);
+    if !replaced.is_empty() {
+        // Said before they run, so that whoever resumed with the wrong settings can
+        // stop before the earlier results are gone.
+        bar.println(replaced_note(&replaced));
+    }
     bar.set_position(skipped.len() as u64);
     let queue = Mutex::new(todo);
     let done: Mutex<Vec<(usize, Result<RunRecord, Failure>)>> = Mutex::new(Vec::new());
@@ -196,11 +221,16 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
             Err(f) => failed.push(f),
         }
     }
+    let records: Vec<RunRecord> = records.into_iter().flatten().collect();
+    // Lines were appended as runs finished; the index ends with each run once, as
+    // it is now (no line of a run since replaced), other sweeps' runs kept.
+    rewrite_index(&index, &cfg.specs, &records)?;
     Ok(SweepOutcome {
-        records: records.into_iter().flatten().collect(),
+        records,
         ran,
         skipped,
         pending: Vec::new(),
+        replaced,
         failed,
         wall_seconds: started.elapsed().as_secs_f64(),
     })
@@ -264,6 +294,65 @@ fn last_line(log: &Path) -> String {
         .find(|l| l.contains("error:"))
         .or(lines.last())
         .map_or_else(|| "no output".to_string(), |l| l.to_string())
+}
+
+/// What [`Replaced`] runs a resumed sweep runs again, and why, in a few lines.
+pub fn replaced_note(replaced: &[Replaced]) -> String {
+    const SHOWN: usize = 5;
+    let mut s = format!(
+        "{} finished run(s) here had other settings and are run again, replacing them:",
+        replaced.len()
+    );
+    for r in replaced.iter().take(SHOWN) {
+        s.push_str(&format!("\n  {}: {}", r.id, r.changes.join(", ")));
+    }
+    if replaced.len() > SHOWN {
+        s.push_str(&format!("\n  and {} more", replaced.len() - SHOWN));
+    }
+    s
+}
+
+/// Rewrites the index `path` with `records` (this sweep's finished runs, in the
+/// order of its specs) after the lines of runs in other directories (another sweep
+/// into the same place), each of those once, its last line. A line that does not
+/// parse is kept as it is: it is not ours to drop.
+pub(crate) fn rewrite_index(
+    path: &Path,
+    specs: &[RunSpec],
+    records: &[RunRecord],
+) -> Result<(), SweepError> {
+    let ours: HashSet<&Path> = specs.iter().map(|s| s.out_dir.as_path()).collect();
+    let old = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(source) => {
+            return Err(SweepError::Read {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let mut others: Vec<(Option<PathBuf>, &str)> = Vec::new();
+    for line in old.lines().filter(|l| !l.trim().is_empty()) {
+        match serde_json::from_str::<RunRecord>(line) {
+            Ok(r) if ours.contains(r.spec.out_dir.as_path()) => {}
+            Ok(r) => {
+                others.retain(|(d, _)| d.as_deref() != Some(r.spec.out_dir.as_path()));
+                others.push((Some(r.spec.out_dir), line));
+            }
+            Err(_) => others.push((None, line)),
+        }
+    }
+    let mut text = String::new();
+    for (_, line) in others {
+        text.push_str(line);
+        text.push('\n');
+    }
+    for r in records {
+        text.push_str(&r.index_line());
+        text.push('\n');
+    }
+    write_atomic(path, &text)
 }
 
 fn append_line(path: &Path, line: &str) -> Result<(), SweepError> {

@@ -371,6 +371,9 @@ pub struct Prepared {
     pub finished: Vec<String>,
     /// Runs still queued or running in an earlier batch, not resubmitted.
     pub live: Vec<(String, LiveTask)>,
+    /// Of the runs to run, those whose directory holds a finished run of other
+    /// settings, which they will replace.
+    pub replaced: Vec<super::Replaced>,
     /// False when `squeue` was not there to say which earlier tasks are live.
     pub queue_checked: bool,
 }
@@ -385,6 +388,10 @@ earlier jobs (not resubmitted), {todo} to run\n",
             self.finished.len(),
             self.live.len()
         );
+        if !self.replaced.is_empty() {
+            s.push_str(&super::replaced_note(&self.replaced));
+            s.push('\n');
+        }
         if !self.queue_checked {
             s.push_str(
                 "note: squeue is not on PATH, so runs still queued or running in earlier \
@@ -459,13 +466,21 @@ pub fn prepare(
     let mut finished = Vec::new();
     let mut busy = Vec::new();
     let mut todo = Vec::new();
+    let mut replaced = Vec::new();
     for (s, f) in specs.iter().zip(&files) {
         let id = s.id();
-        if s.finished().is_some() {
+        let recorded = s.recorded();
+        if recorded.as_ref().is_some_and(|r| r.spec.same_run(s)) {
             finished.push(id);
         } else if let Some(t) = live.as_ref().and_then(|l| l.get(&id)) {
             busy.push((id, t.clone()));
         } else {
+            if let Some(old) = recorded {
+                replaced.push(super::Replaced {
+                    id: id.clone(),
+                    changes: s.changes_from(&old.spec, 3),
+                });
+            }
             todo.push((id, f.clone()));
         }
     }
@@ -499,6 +514,7 @@ pub fn prepare(
         batches: written,
         finished,
         live: busy,
+        replaced,
         queue_checked: live.is_some(),
     })
 }

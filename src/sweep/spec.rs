@@ -143,9 +143,68 @@ impl RunSpec {
 
     /// This run's record, if it finished (a `result.json` for the same run).
     pub fn finished(&self) -> Option<RunRecord> {
+        self.recorded().filter(|rec| rec.spec.same_run(self))
+    }
+
+    /// The record in this run's directory, whatever run it describes: a sweep
+    /// resumed with other settings finds there what it is about to replace.
+    pub fn recorded(&self) -> Option<RunRecord> {
         let text = std::fs::read_to_string(self.result_path()).ok()?;
-        let rec: RunRecord = serde_json::from_str(&text).ok()?;
-        rec.spec.same_run(self).then_some(rec)
+        serde_json::from_str(&text).ok()
+    }
+
+    /// Where `earlier` is another run than this one, as `field: old -> new` (the
+    /// JSON paths of the spec), at most `max` of them; empty for the same run
+    /// ([`Self::same_run`]: outputs, timeouts and unused strategies' parameters
+    /// do not count).
+    pub fn changes_from(&self, earlier: &RunSpec, max: usize) -> Vec<String> {
+        let normal = |s: &RunSpec| {
+            let mut s = s.clone();
+            s.out_dir = PathBuf::new();
+            s.timeout = 0.0;
+            s.scenario.strategy = unused_reset(&s.scenario.strategy, s.strategy);
+            serde_json::to_value(&s).unwrap_or_default()
+        };
+        let mut out = Vec::new();
+        json_changes(&normal(earlier), &normal(self), "", &mut out, max);
+        out
+    }
+}
+
+/// The leaves where `a` and `b` differ, as `path: a -> b`, depth first, at most `max`.
+fn json_changes(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    at: &str,
+    out: &mut Vec<String>,
+    max: usize,
+) {
+    use serde_json::Value;
+    if out.len() >= max || a == b {
+        return;
+    }
+    let join = |k: &str| {
+        if at.is_empty() {
+            k.to_string()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            let null = Value::Null;
+            for k in keys {
+                let (u, v) = (x.get(k).unwrap_or(&null), y.get(k).unwrap_or(&null));
+                json_changes(u, v, &join(k), out, max);
+            }
+        }
+        _ => out.push(format!(
+            "{}: {a} -> {b}",
+            if at.is_empty() { "spec" } else { at }
+        )),
     }
 }
 
