@@ -177,7 +177,8 @@ fn the_index_holds_each_run_once_and_keeps_other_sweeps_lines() {
     ];
     std::fs::write(tmp.path().join("runs.jsonl"), lines.join("\n") + "\n").expect("write");
     let now = record(&ours, 4.0);
-    wgc_sumo::sweep::collect::write_index(tmp.path(), &[ours], &[now.clone()]).expect("index");
+    wgc_sumo::sweep::collect::write_index(tmp.path(), &[ours], std::slice::from_ref(&now))
+        .expect("index");
     let text = std::fs::read_to_string(tmp.path().join("runs.jsonl")).expect("read");
     let got: Vec<&str> = text.lines().collect();
     assert_eq!(
