@@ -653,10 +653,18 @@ fn outputs_run_specs_and_sweeps() {
                     &["compare", "g.sumocfg", "--fleet", "0", "--out", "cmp"],
                 )
                 .says(&["--fleet", "above zero"]),
+                c(
+                    "calibrate a folder that is no run",
+                    &["calibrate", "afolder"],
+                )
+                .says(&["afolder is not a run directory", "no summary.json"]),
+                c("calibrate a missing folder", &["calibrate", "nowhere"])
+                    .says(&["nowhere is not a run directory"]),
             ]
         },
         |d| {
             base(d);
+            std::fs::create_dir(d.join("afolder")).expect("a folder");
             write(d, "garbage.json", "{garbage");
             write(d, "empty.json", "{}");
             let spec = spec_json(d);

@@ -161,6 +161,8 @@ pub enum CalibrationError {
         value: f64,
         need: &'static str,
     },
+    #[error("{} is not a run directory: it has no summary.json (give the directory a run wrote, its `--out`)", dir.display())]
+    NotARun { dir: PathBuf },
     #[error("{} has no predictions: calibrate needs a run of a strategy that predicts (wgc, wgc-paper)", dir.display())]
     NoPredictions { dir: PathBuf },
 }

@@ -89,9 +89,17 @@ pub fn calibrate_dir(
     replay_ask: Option<ReplayAsk>,
 ) -> Result<CalibrateReport, CalibrationError> {
     let summary_path = dir.join(crate::cosim::run::SUMMARY_FILE);
-    let text = std::fs::read_to_string(&summary_path).map_err(|source| CalibrationError::Read {
-        path: summary_path.clone(),
-        source,
+    let text = std::fs::read_to_string(&summary_path).map_err(|source| {
+        if source.kind() == std::io::ErrorKind::NotFound {
+            CalibrationError::NotARun {
+                dir: dir.to_path_buf(),
+            }
+        } else {
+            CalibrationError::Read {
+                path: summary_path.clone(),
+                source,
+            }
+        }
     })?;
     let bad = |message: String| CalibrationError::Parse {
         path: summary_path.clone(),
