@@ -735,6 +735,17 @@ fn sweep_and_tabulate(
         req.jobs,
         req.dir.display()
     ));
+    if req.resume && !req.table_only {
+        // Before they run, so that whoever resumed with the wrong settings can stop
+        // before the earlier results are gone.
+        let replaced = sweep::replaced_runs(&plan.specs);
+        if !replaced.is_empty() {
+            warn(format_args!(
+                "wgc-sumo: {}",
+                sweep::replaced_note(&replaced)
+            ));
+        }
+    }
     let exe = std::env::current_exe().context("cannot find this program to run each spec")?;
     let (rows, outcome) = req.execute(plan, exe)?;
     let (mut files, shown) = req.write_tables(tables, plan, &rows, &outcome)?;

@@ -205,7 +205,16 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         .to_string();
     index.push_str(&format!("{foreign}\n{foreign}\n"));
     std::fs::write(cut.join("runs.jsonl"), index).expect("write index");
-    let stdout = ok(&sweep_cmd(&cut, true).output().expect("wgc-sumo runs"));
+    let o = sweep_cmd(&cut, true).output().expect("wgc-sumo runs");
+    let stdout = ok(&o);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let said = stderr
+        .find("wgc-sumo: 1 finished run(s) here had other settings")
+        .expect("said before the runs, with --quiet too");
+    assert!(
+        stderr[said..].contains("random-n20-s1: end: 50.0 -> 60.0"),
+        "{stderr}"
+    );
     assert!(
         stdout.contains("1 runs now, 7 already finished"),
         "{stdout}"

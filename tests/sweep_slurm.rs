@@ -267,6 +267,31 @@ fn batches_hold_only_unfinished_runs_and_the_script_quotes_every_path() {
     assert!(p.batches.is_empty());
     assert_eq!(p.finished.len(), 5);
     assert!(!p.queue_checked);
+    assert!(p.replaced.is_empty());
+
+    // The same sweep with another end: every run is to run again, and the report
+    // names each with the setting that changed.
+    let longer: Vec<RunSpec> = specs
+        .iter()
+        .map(|s| RunSpec {
+            end: s.end + 30.0,
+            ..s.clone()
+        })
+        .collect();
+    let p = slurm::prepare(&dir, &longer, &o, &FakeQueue(Some(vec![]))).expect("prepare");
+    assert_eq!(p.batches.len(), 1);
+    assert_eq!(p.batches[0].ids.len(), 5);
+    assert_eq!(p.replaced.len(), 5);
+    let report = p.report(&dir, 5, None);
+    assert!(
+        report.contains("5 finished run(s) here had other settings and are run again")
+            && report.contains(&format!(
+                "random-n20-s1: end: {:?} -> {:?}",
+                specs[0].end,
+                specs[0].end + 30.0
+            )),
+        "{report}"
+    );
 }
 
 fn slurm_spec(dir: &Path, s: &RunSpec) -> PathBuf {

@@ -36,7 +36,8 @@ pub use error::SweepError;
 pub use manifest::{Manifest, SweepKind, MANIFEST_FILE};
 pub use plan::{times_csv, SweepPlan, SweepRequest, Tables};
 pub use runner::{
-    replaced_note, run_sweep, write_specs, Replaced, SweepConfig, SweepOutcome, INDEX_FILE,
+    replaced_note, replaced_runs, run_sweep, write_specs, Replaced, SweepConfig, SweepOutcome,
+    INDEX_FILE,
 };
 pub use spec::{Backend, FairnessMetrics, RunMetrics, RunRecord, RunSpec, RESULT_FILE};
 pub use stats::{t975, Estimate};

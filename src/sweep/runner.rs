@@ -64,6 +64,28 @@ pub struct Replaced {
     pub changes: Vec<String>,
 }
 
+impl Replaced {
+    pub(crate) fn of(spec: &RunSpec, earlier: &RunRecord) -> Replaced {
+        Replaced {
+            id: spec.id(),
+            changes: spec.changes_from(&earlier.spec, 3),
+        }
+    }
+}
+
+/// The runs of `specs` that a resumed sweep will run again because their
+/// directories hold a finished run of other settings (what [`run_sweep`] will
+/// report as [`SweepOutcome::replaced`]), so that it can be said before they run.
+pub fn replaced_runs(specs: &[RunSpec]) -> Vec<Replaced> {
+    specs
+        .iter()
+        .filter_map(|s| {
+            let rec = s.recorded()?;
+            (!rec.spec.same_run(s)).then(|| Replaced::of(s, &rec))
+        })
+        .collect()
+}
+
 /// What a sweep did.
 #[derive(Debug, Clone)]
 pub struct SweepOutcome {
@@ -134,10 +156,7 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
             _ if cfg.collect_only => todo.push_back(i),
             earlier => {
                 if let Some(old) = earlier {
-                    replaced.push(Replaced {
-                        id: s.id(),
-                        changes: s.changes_from(&old.spec, 3),
-                    });
+                    replaced.push(Replaced::of(s, &old));
                 }
                 // A stale result must not make a half-redone run look finished.
                 let stale = s.result_path();
@@ -167,11 +186,6 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
         });
     }
     let bar = progress_bar(cfg.progress, cfg.specs.len() as u64);
-    if !replaced.is_empty() {
-        // Said before they run, so that whoever resumed with the wrong settings can
-        // stop before the earlier results are gone.
-        bar.println(replaced_note(&replaced));
-    }
     bar.set_position(skipped.len() as u64);
     let queue = Mutex::new(todo);
     let done: Mutex<Vec<(usize, Result<RunRecord, Failure>)>> = Mutex::new(Vec::new());

@@ -372,7 +372,7 @@ pub struct Prepared {
     /// Runs still queued or running in an earlier batch, not resubmitted.
     pub live: Vec<(String, LiveTask)>,
     /// Of the runs to run, those whose directory holds a finished run of other
-    /// settings, which they will replace.
+    /// settings, which their tasks will replace.
     pub replaced: Vec<super::Replaced>,
     /// False when `squeue` was not there to say which earlier tasks are live.
     pub queue_checked: bool,
@@ -476,10 +476,7 @@ pub fn prepare(
             busy.push((id, t.clone()));
         } else {
             if let Some(old) = recorded {
-                replaced.push(super::Replaced {
-                    id: id.clone(),
-                    changes: s.changes_from(&old.spec, 3),
-                });
+                replaced.push(super::Replaced::of(s, &old));
             }
             todo.push((id, f.clone()));
         }
