@@ -738,7 +738,7 @@ fn sweep_and_tabulate(
     if req.resume && !req.table_only {
         // Before they run, so that whoever resumed with the wrong settings can stop
         // before the earlier results are gone.
-        let replaced = sweep::replaced_runs(&plan.specs);
+        let replaced = sweep::replaced_runs(&plan.specs)?;
         if !replaced.is_empty() {
             warn(format_args!(
                 "wgc-sumo: {}",

@@ -233,6 +233,47 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
     );
     assert!(lines.iter().all(|l| l["spec"]["end"] == 60.0));
     assert_eq!(read(&cut.join("table.md")), md, "the same run again");
+    // A result this build cannot read stops a resume before anything runs (it is
+    // not taken for a run never made, deleted and redone) and is named by
+    // `--collect`; the file is left as it was.
+    let kept = read(&result);
+    let garbled = kept.replacen("\"metrics\"", "\"metricz\"", 1);
+    std::fs::write(&result, &garbled).expect("write result");
+    let o = sweep_cmd(&cut, true).output().expect("wgc-sumo runs");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "{} holds a result this build cannot read",
+            result.display()
+        )) && stderr.contains("missing field `metrics`"),
+        "{stderr}"
+    );
+    assert_eq!(read(&result), garbled, "left as it was");
+    let o = bin()
+        .args(["sweep", "--collect"])
+        .arg(&cut)
+        .output()
+        .expect("wgc-sumo runs");
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!o.status.success(), "{all}");
+    assert!(
+        all.contains("random-n20-s1: its result cannot be read by this build"),
+        "{all}"
+    );
+    std::fs::write(&result, kept).expect("restore result");
+    // The tables again with every run, as they were.
+    ok(&bin()
+        .args(["sweep", "--collect"])
+        .arg(&cut)
+        .output()
+        .expect("wgc-sumo runs"));
+    assert_eq!(read(&cut.join("table.md")), md);
+
     // Back to this sweep's own lines for what follows.
     std::fs::write(
         cut.join("runs.jsonl"),

@@ -43,7 +43,10 @@ fn a_spec_round_trips_and_applies_its_fleet_seed_and_end() {
 fn a_result_counts_only_for_the_same_run() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let s = spec(tmp.path());
-    assert!(s.finished().is_none(), "nothing written yet");
+    assert!(
+        s.finished().expect("readable").is_none(),
+        "nothing written yet"
+    );
     let rec = RunRecord {
         id: s.id(),
         metrics: RunMetrics {
@@ -64,21 +67,33 @@ fn a_result_counts_only_for_the_same_run() {
         spec: s.clone(),
     };
     rec.save().expect("save result");
-    assert_eq!(s.finished(), Some(rec.clone()));
+    assert_eq!(s.finished().expect("readable"), Some(rec.clone()));
     // Another timeout changes nothing the run computes: still finished.
     let mut t = s.clone();
     t.timeout = 3600.0;
-    assert!(t.finished().is_some());
+    assert!(t.finished().expect("readable").is_some());
     // Another seed, horizon or scenario is another run.
     let mut u = s.clone();
     u.end = 121.0;
-    assert!(u.finished().is_none());
+    assert!(u.finished().expect("readable").is_none());
     let mut v = s.clone();
     v.scenario.patience.mean = 10.0;
-    assert!(v.finished().is_none());
-    // A truncated result is not a result.
+    assert!(v.finished().expect("readable").is_none());
+    // A result this build cannot read is not taken for "not run" (a resume would
+    // delete and redo it): an error naming the file and why.
     std::fs::write(s.result_path(), "{\"id\":").expect("write");
-    assert!(s.finished().is_none());
+    let e = s.finished().expect_err("truncated").to_string();
+    assert!(
+        e.contains(&s.result_path().display().to_string())
+            && e.contains("EOF")
+            && e.contains("move it away"),
+        "{e}"
+    );
+    let mut other_build: serde_json::Value = serde_json::to_value(&rec).expect("JSON");
+    other_build["spec"]["scenario"]["fleet"]["colour"] = serde_json::json!("red");
+    std::fs::write(s.result_path(), other_build.to_string()).expect("write");
+    let e = s.recorded().expect_err("unknown field").to_string();
+    assert!(e.contains("unknown field `colour`"), "{e}");
 }
 
 #[test]

@@ -72,6 +72,10 @@ pub enum MissingState {
     LocalFailed { log: PathBuf, tail: Vec<String> },
     /// Never run, in no batch.
     NeverRun,
+    /// Its `result.json` is there but this build cannot read it (why).
+    Unreadable { path: PathBuf, why: String },
+    /// Its directory holds the result of a run of other settings (what differs).
+    OtherSettings { changes: Vec<String> },
 }
 
 impl Missing {
@@ -80,13 +84,16 @@ impl Missing {
         match &self.state {
             MissingState::Failed { .. }
             | MissingState::NoResult { .. }
-            | MissingState::LocalFailed { .. } => true,
+            | MissingState::LocalFailed { .. }
+            | MissingState::Unreadable { .. } => true,
             MissingState::NoStatus { queue_checked, .. } => *queue_checked,
             MissingState::NotStarted {
                 task,
                 queue_checked,
             } => task.job_id.is_some() && *queue_checked,
-            MissingState::Live { .. } | MissingState::NeverRun => false,
+            MissingState::Live { .. }
+            | MissingState::NeverRun
+            | MissingState::OtherSettings { .. } => false,
         }
     }
 
@@ -192,6 +199,21 @@ you submitted it yourself, it has not started yet)",
                 tail(&mut s, t);
             }
             MissingState::NeverRun => s.push_str("never run (in no batch, no log)"),
+            MissingState::Unreadable { path, why } => {
+                let _ = write!(
+                    s,
+                    "its result cannot be read by this build: {} ({why})",
+                    path.display()
+                );
+            }
+            MissingState::OtherSettings { changes } => {
+                let _ = write!(
+                    s,
+                    "its directory holds a run of other settings ({}); run the sweep \
+again to replace it",
+                    changes.join(", ")
+                );
+            }
         }
         s
     }
@@ -259,16 +281,30 @@ pub fn collect(dir: &Path, queue: &dyn Queue) -> Result<Collected, SweepError> {
     let batches = batches(dir)?;
     let mut records = Vec::new();
     let mut unfinished = Vec::new();
+    let mut known = Vec::new();
     for s in &specs {
-        match s.finished() {
-            Some(r) => records.push(r),
-            None => unfinished.push(s),
+        match s.recorded() {
+            Ok(Some(r)) if r.spec.same_run(s) => records.push(r),
+            // Diagnosed as any missing run (a task may be replacing it); said so
+            // when nothing else is known.
+            Ok(Some(r)) => unfinished.push((s, s.changes_from(&r.spec, 3))),
+            Ok(None) => unfinished.push((s, Vec::new())),
+            Err(e) => known.push(Missing {
+                id: s.id(),
+                state: MissingState::Unreadable {
+                    path: s.result_path(),
+                    why: match e {
+                        SweepError::BadResult { message, .. } => message,
+                        e => crate::cosim::error_chain(&e),
+                    },
+                },
+            }),
         }
     }
     // Ask the queue only about jobs that hold an unfinished run.
     let relevant: Vec<Batch> = batches
         .iter()
-        .filter(|b| unfinished.iter().any(|s| b.task_of(&s.id()).is_some()))
+        .filter(|b| unfinished.iter().any(|(s, _)| b.task_of(&s.id()).is_some()))
         .cloned()
         .collect();
     let live = if unfinished.is_empty() {
@@ -278,14 +314,24 @@ pub fn collect(dir: &Path, queue: &dyn Queue) -> Result<Collected, SweepError> {
     };
     let queue_checked = live.is_some();
     let live = live.unwrap_or_default();
-    let missing = unfinished
+    let mut missing: Vec<Missing> = unfinished
         .into_iter()
-        .map(|s| {
+        .map(|(s, changes)| {
             let id = s.id();
-            let state = diagnose(s, &id, &batches, &live, queue_checked);
+            let state = match diagnose(s, &id, &batches, &live, queue_checked) {
+                MissingState::NeverRun if !changes.is_empty() => {
+                    MissingState::OtherSettings { changes }
+                }
+                state => state,
+            };
             Missing { id, state }
         })
+        .chain(known)
         .collect();
+    // In the order of the specs, as the records are.
+    let order: HashMap<String, usize> =
+        specs.iter().enumerate().map(|(i, s)| (s.id(), i)).collect();
+    missing.sort_by_key(|m| order.get(&m.id).copied().unwrap_or(usize::MAX));
     Ok(Collected {
         manifest,
         specs,

@@ -38,6 +38,8 @@ pub enum SweepError {
     SlurmPath { path: PathBuf, why: String },
     #[error("{command} failed: {message}")]
     Slurm { command: String, message: String },
+    #[error("{} holds a result this build cannot read ({message}); it may be a finished run of another version of wgc-sumo: move it away (the run is then run again) or use the build that wrote it", path.display())]
+    BadResult { path: PathBuf, message: String },
     #[error("{flag} {message}")]
     BadRequest { flag: &'static str, message: String },
 }

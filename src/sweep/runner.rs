@@ -76,14 +76,16 @@ impl Replaced {
 /// The runs of `specs` that a resumed sweep will run again because their
 /// directories hold a finished run of other settings (what [`run_sweep`] will
 /// report as [`SweepOutcome::replaced`]), so that it can be said before they run.
-pub fn replaced_runs(specs: &[RunSpec]) -> Vec<Replaced> {
-    specs
-        .iter()
-        .filter_map(|s| {
-            let rec = s.recorded()?;
-            (!rec.spec.same_run(s)).then(|| Replaced::of(s, &rec))
-        })
-        .collect()
+pub fn replaced_runs(specs: &[RunSpec]) -> Result<Vec<Replaced>, SweepError> {
+    let mut out = Vec::new();
+    for s in specs {
+        if let Some(rec) = s.recorded()? {
+            if !rec.spec.same_run(s) {
+                out.push(Replaced::of(s, &rec));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// What a sweep did.
@@ -147,7 +149,13 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
     let mut skipped = Vec::new();
     let mut replaced = Vec::new();
     for (i, s) in cfg.specs.iter().enumerate() {
-        let earlier = if resume { s.recorded() } else { None };
+        let earlier = match s.recorded() {
+            _ if !resume => None,
+            Ok(r) => r,
+            // Tabulating only: it is not in the tables, and `--collect` says why.
+            Err(_) if cfg.collect_only => None,
+            Err(e) => return Err(e),
+        };
         match earlier {
             Some(rec) if rec.spec.same_run(s) => {
                 skipped.push(rec.id.clone());
@@ -289,12 +297,14 @@ fn run_child(cfg: &SweepConfig, spec: &RunSpec, file: &Path) -> Result<RunRecord
     if !status.success() {
         return Err(fail(format!("{status}: {}", last_line(&log))));
     }
-    spec.finished().ok_or_else(|| {
-        fail(format!(
+    match spec.finished() {
+        Ok(Some(rec)) => Ok(rec),
+        Ok(None) => Err(fail(format!(
             "exited successfully but wrote no matching {}",
             spec.result_path().display()
-        ))
-    })
+        ))),
+        Err(e) => Err(fail(crate::cosim::error_chain(&e))),
+    }
 }
 
 /// The child's error message: the last line of its log naming an error, else the

@@ -469,7 +469,7 @@ pub fn prepare(
     let mut replaced = Vec::new();
     for (s, f) in specs.iter().zip(&files) {
         let id = s.id();
-        let recorded = s.recorded();
+        let recorded = s.recorded()?;
         if recorded.as_ref().is_some_and(|r| r.spec.same_run(s)) {
             finished.push(id);
         } else if let Some(t) = live.as_ref().and_then(|l| l.get(&id)) {

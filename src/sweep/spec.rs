@@ -142,15 +142,28 @@ impl RunSpec {
     }
 
     /// This run's record, if it finished (a `result.json` for the same run).
-    pub fn finished(&self) -> Option<RunRecord> {
-        self.recorded().filter(|rec| rec.spec.same_run(self))
+    pub fn finished(&self) -> Result<Option<RunRecord>, SweepError> {
+        Ok(self.recorded()?.filter(|rec| rec.spec.same_run(self)))
     }
 
     /// The record in this run's directory, whatever run it describes: a sweep
-    /// resumed with other settings finds there what it is about to replace.
-    pub fn recorded(&self) -> Option<RunRecord> {
-        let text = std::fs::read_to_string(self.result_path()).ok()?;
-        serde_json::from_str(&text).ok()
+    /// resumed with other settings finds there what it is about to replace. None
+    /// when there is no `result.json`; one that cannot be read or parsed is an
+    /// error, never taken for "not run" (that would delete and redo a finished
+    /// run of another build without a word).
+    pub fn recorded(&self) -> Result<Option<RunRecord>, SweepError> {
+        let path = self.result_path();
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(source) => return Err(SweepError::Read { path, source }),
+        };
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| SweepError::BadResult {
+                path,
+                message: e.to_string(),
+            })
     }
 
     /// Where `earlier` is another run than this one, as `field: old -> new` (the
