@@ -186,6 +186,9 @@ impl TripInfos {
         let mut out = TripInfos::default();
         // Children attach to the record most recently opened.
         let mut open: Option<&'static str> = None;
+        // Elements open, and whether there was one: a file cut short at an element
+        // boundary is well-formed XML so far, and would read as fewer trips.
+        let (mut depth, mut any) = (0usize, false);
         loop {
             let ev = reader
                 .read_event_into(&mut buf)
@@ -201,6 +204,8 @@ impl TripInfos {
             match ev {
                 Event::Start(ref e) | Event::Empty(ref e) => {
                     let is_start = matches!(ev, Event::Start(_));
+                    depth += usize::from(is_start);
+                    any = true;
                     match e.local_name().as_ref() {
                         b"tripinfo" => {
                             const T: &str = "tripinfo";
@@ -253,9 +258,24 @@ impl TripInfos {
                     }
                 }
                 Event::End(ref e) => {
+                    depth = depth.saturating_sub(1);
                     if matches!(e.local_name().as_ref(), b"tripinfo" | b"personinfo") {
                         open = None;
                     }
+                }
+                Event::Eof if depth > 0 || !any => {
+                    return Err(TripinfoError::Xml {
+                        path: path.to_path_buf(),
+                        position: reader.buffer_position(),
+                        message: if any {
+                            format!(
+                                "the file ends with {depth} element(s) still open (truncated: \
+did SUMO finish writing it?)"
+                            )
+                        } else {
+                            "it holds no XML element (empty: did SUMO write it?)".into()
+                        },
+                    })
                 }
                 Event::Eof => break,
                 _ => {}

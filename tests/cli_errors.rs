@@ -757,6 +757,26 @@ fn sumo_that_fails() {
                 a.extend_from_slice(extra);
                 Case::new(n, d, &a)
             };
+            // 20 s: to its end.
+            let short = |n, sumo: &str, extra: &[&str]| {
+                let mut a = vec![
+                    "run",
+                    "g.sumocfg",
+                    "--fleet",
+                    "5",
+                    "--end",
+                    "20",
+                    "--quiet",
+                    "--out",
+                    "out",
+                    "--strategy",
+                    "random",
+                    "--sumo-bin",
+                    sumo,
+                ];
+                a.extend_from_slice(extra);
+                Case::new(n, d, &a)
+            };
             vec![
                 run("SUMO missing", "{dir}/no-such-sumo", &[])
                     .says(&["--sumo-bin names", "no-such-sumo", "not a file"])
@@ -814,6 +834,23 @@ fn sumo_that_fails() {
                     .says(&["SUMO is not running", "signal: 9"])
                     .within(60)
                     .measured(),
+                short("SUMO failing as it ends", "{dir}/ends-badly", &[])
+                    .says(&[
+                        "SUMO did not end well after the run (exit status: 3)",
+                        "may be incomplete",
+                    ])
+                    .within(60)
+                    .measured(),
+                short(
+                    "SUMO lingering after the run",
+                    "{dir}/lingers",
+                    &["--timeout", "2"],
+                )
+                .says(&[
+                    "SUMO did not end well after the run (still running 10s after it was closed)",
+                ])
+                .within(60)
+                .measured(),
             ]
         },
         |d| {
@@ -848,19 +885,34 @@ msg = status + ver\n\
 c.sendall(struct.pack('>i', 4 + len(msg)) + msg)\n\
 time.sleep(60)",
             );
-            let dies = d.join("dies");
-            std::fs::write(
-                &dies,
-                format!(
-                    "#!/bin/sh\n( sleep 3; kill -9 $$ ) &\nexec \"{}\" \"$@\"\n",
-                    real_sumo().display()
+            let sumo = real_sumo();
+            // The real SUMO, then: killed in the middle; a failing status once it
+            // has ended well; still there (the shell, as `sleep`) when it has ended.
+            for (name, script) in [
+                (
+                    "dies",
+                    format!(
+                        "( sleep 3; kill -9 $$ ) &\nexec \"{}\" \"$@\"",
+                        sumo.display()
+                    ),
                 ),
-            )
-            .unwrap();
-            #[cfg(unix)]
-            {
-                use std::os::unix::fs::PermissionsExt;
-                std::fs::set_permissions(&dies, std::fs::Permissions::from_mode(0o755)).unwrap();
+                (
+                    "ends-badly",
+                    format!("\"{}\" \"$@\"\nexit 3", sumo.display()),
+                ),
+                (
+                    "lingers",
+                    format!("\"{}\" \"$@\"\nexec sleep 30", sumo.display()),
+                ),
+            ] {
+                let path = d.join(name);
+                std::fs::write(&path, format!("#!/bin/sh\n{script}\n")).unwrap();
+                #[cfg(unix)]
+                {
+                    use std::os::unix::fs::PermissionsExt;
+                    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))
+                        .unwrap();
+                }
             }
         },
     );

@@ -222,4 +222,24 @@ fn malformed_and_missing_files_are_errors() {
     assert!(err.to_string().contains("t.xml"), "{err}");
     let err = TripInfos::load(Path::new("/nope/tripinfo.xml")).unwrap_err();
     assert!(matches!(err, TripinfoError::Io { .. }));
+    // Cut short where an element ends: well-formed so far, but not the whole file.
+    let whole = r#"<tripinfos><tripinfo id="a" depart="0" arrival="9" duration="9" routeLength="50"/></tripinfos>"#;
+    assert_eq!(
+        TripInfos::parse(whole.as_bytes(), Path::new("t.xml"))
+            .expect("whole")
+            .trips
+            .len(),
+        1
+    );
+    let cut = &whole[..whole.len() - "</tripinfos>".len()];
+    let err = TripInfos::parse(cut.as_bytes(), Path::new("t.xml")).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("ends with 1 element(s) still open (truncated"),
+        "{err}"
+    );
+    for empty in ["", "<?xml version=\"1.0\"?>\n<!-- nothing -->\n"] {
+        let err = TripInfos::parse(empty.as_bytes(), Path::new("t.xml")).unwrap_err();
+        assert!(err.to_string().contains("holds no XML element"), "{err}");
+    }
 }

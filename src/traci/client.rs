@@ -436,14 +436,26 @@ impl Client {
             .unwrap_or_default()
     }
 
-    /// Sends close and waits briefly for the child to finish writing its outputs
-    /// (tripinfo); the child is killed on drop if it does not.
+    /// Sends close and waits for the child to finish writing its outputs
+    /// (tripinfo, the sumocfg's own) and end, as long as a reply may take (at
+    /// least 10 s). One that fails there, or is still running then (it is killed
+    /// on drop), is an error: its outputs may be incomplete.
     pub fn close(mut self) -> Result<(), TraciError> {
         let result = self.one(|b| b.close());
         self.closed = true;
-        if let Some(child) = self.child.as_mut() {
-            child.wait_exit(Duration::from_secs(10));
-        }
-        result
+        let grace = self.read_timeout.max(Duration::from_secs(10));
+        let Some(child) = self.child.as_mut() else {
+            return result;
+        };
+        let ended = match child.wait_status(grace) {
+            Some(Ok(s)) if s.success() => Ok(()),
+            Some(Ok(s)) => Err(s.to_string()),
+            Some(Err(e)) => Err(format!("unknown state: {e}")),
+            None => Err(format!("still running {grace:?} after it was closed")),
+        };
+        result.and(ended.map_err(|exit| TraciError::SumoEndedBadly {
+            exit,
+            stderr_tail: child.stderr_tail(),
+        }))
     }
 }

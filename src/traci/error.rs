@@ -28,6 +28,8 @@ pub enum TraciError {
     },
     #[error("SUMO is not running ({exit}); its stderr ends with:\n{stderr_tail}")]
     SumoDied { exit: String, stderr_tail: String },
+    #[error("SUMO did not end well after the run ({exit}), so its outputs (tripinfo) may be incomplete; its stderr ends with:\n{stderr_tail}")]
+    SumoEndedBadly { exit: String, stderr_tail: String },
     #[error(
         "SUMO ended before it opened its TraCI port ({exit}); its stderr ends with:\n{stderr_tail}"
     )]

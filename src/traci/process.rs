@@ -98,9 +98,25 @@ impl SumoProcess {
     /// Waits up to `grace` for SUMO to end (it may still be writing its last words
     /// after closing the socket); the exit status if it did.
     pub fn wait_exit(&mut self, grace: Duration) -> Option<String> {
+        self.wait_status(grace).map(|s| match s {
+            Ok(s) => s.to_string(),
+            Err(e) => format!("unknown state: {e}"),
+        })
+    }
+
+    /// [`Self::wait_exit`], with the status itself (an error: its state unknown).
+    pub fn wait_status(
+        &mut self,
+        grace: Duration,
+    ) -> Option<std::io::Result<std::process::ExitStatus>> {
         let deadline = std::time::Instant::now() + grace;
         loop {
-            if let Some(s) = self.exited() {
+            let status = match self.child.try_wait() {
+                Ok(Some(s)) => Some(Ok(s)),
+                Ok(None) => None,
+                Err(e) => Some(Err(e)),
+            };
+            if let Some(s) = status {
                 // The pipe is closed now: let the drain thread finish.
                 if let Some(h) = self.drain.take() {
                     let _ = h.join();
