@@ -545,6 +545,11 @@ fn flags_out_of_range() {
                 c("run --timeout 0", &["run", "g.sumocfg", "--timeout", "0"])
                     .says(&["--timeout", "positive"]),
                 c(
+                    "run --timeout 1e20",
+                    &["run", "g.sumocfg", "--timeout", "1e20"],
+                )
+                .says(&["--timeout", "more than the 1000000 s"]),
+                c(
                     "run --strategy bogus",
                     &["run", "g.sumocfg", "--strategy", "bogus"],
                 )
@@ -625,6 +630,8 @@ fn outputs_run_specs_and_sweeps() {
                     .says(&["trunc.json is not a run spec", "EOF"]),
                 c("run-spec unknown field", &["run-spec", "unknown.json"])
                     .says(&["unknown.json is not a run spec", "unknown field `colour`"]),
+                c("run-spec endless timeout", &["run-spec", "longwait.json"])
+                    .says(&["timeout must be at most 1000000 seconds, not 100000000000000000000"]),
                 c("run-spec negative end", &["run-spec", "negend.json"])
                     .says(&["end must be positive seconds, not -1"]),
                 c("run-spec bad scenario", &["run-spec", "badscen.json"])
@@ -674,6 +681,9 @@ fn outputs_run_specs_and_sweeps() {
                 "unknown.json",
                 spec.replacen('{', "{\"colour\": \"red\",", 1),
             );
+            let mut v: serde_json::Value = serde_json::from_str(&spec).unwrap();
+            v["timeout"] = serde_json::json!(1e20);
+            write(d, "longwait.json", v.to_string());
             write(
                 d,
                 "negend.json",

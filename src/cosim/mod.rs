@@ -25,7 +25,7 @@ pub use route::MIN_AHEAD;
 
 use std::path::PathBuf;
 
-pub use request::{RunRequest, DEFAULT_SUMO_DISPATCH_TIMEOUT, DEFAULT_TIMEOUT};
+pub use request::{RunRequest, DEFAULT_SUMO_DISPATCH_TIMEOUT, DEFAULT_TIMEOUT, MAX_TIMEOUT};
 pub use run::{run, run_on, CpuUse, OutputFiles, RunConfig, RunReport, EVENTS_FILE};
 
 /// An error and its causes on one line, as `anyhow`'s `{:#}` prints them.

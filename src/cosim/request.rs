@@ -13,6 +13,9 @@ use crate::strategy::StrategyKind;
 /// dispatcher, which can spend minutes in one dispatch step with thousands of taxis.
 pub const DEFAULT_TIMEOUT: f64 = 60.0;
 pub const DEFAULT_SUMO_DISPATCH_TIMEOUT: f64 = 3600.0;
+/// The longest timeout accepted (beyond it a wait is a hang, and a `Duration` of
+/// 1e20 s does not exist).
+pub const MAX_TIMEOUT: f64 = 1e6;
 
 /// A run as the command line describes it; `None` keeps the scenario's value.
 #[derive(Debug, Clone)]
@@ -142,6 +145,14 @@ impl RunRequest {
             return Err(RunError::Flag {
                 flag: "--timeout",
                 message: format!("must be a positive number of seconds, not {timeout}"),
+            });
+        }
+        if timeout > MAX_TIMEOUT {
+            return Err(RunError::Flag {
+                flag: "--timeout",
+                message: format!(
+                    "{timeout} s is more than the {MAX_TIMEOUT} s (11.6 days) a reply may take"
+                ),
             });
         }
         if self.backend == Backend::Libsumo && !crate::libsumo::AVAILABLE {

@@ -96,6 +96,13 @@ impl RunSpec {
                 self.timeout
             )));
         }
+        if self.timeout > crate::cosim::MAX_TIMEOUT {
+            return Err(bad(format!(
+                "timeout must be at most {} seconds, not {}",
+                crate::cosim::MAX_TIMEOUT,
+                self.timeout
+            )));
+        }
         self.scenario()
             .validate()
             .map_err(|e| bad(format!("scenario: {e}")))
