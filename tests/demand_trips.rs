@@ -161,3 +161,55 @@ time,from_lon,from_lat,to_lon,to_lat,from_edge,from_pos,to_x,to_y
         .to_string();
     assert!(e.contains("trips.csv") && e.contains("nope"), "{e}");
 }
+
+#[test]
+fn a_history_file_counts_the_rows_its_fit_left_out() {
+    use wgc_sumo::scenario::Knowledge;
+    let net = demand_support::grid10();
+    let s = Scenario::default();
+    let d = Demand::resolve(&s, &net, "grid10").unwrap();
+    let model = sources::build(&s, &d, &net, &demand_support::grid10_path(), &[]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("yesterday.csv");
+    let mut csv = requests_csv(&net, &model.requests);
+    let good = csv.lines().count() - 1;
+    // Two rows on an edge grid10 does not have, one with no time.
+    let header = csv.lines().next().unwrap().to_string();
+    let first = csv.lines().nth(1).unwrap().to_string();
+    let cols: Vec<&str> = header.split(',').collect();
+    let row = |f: &dyn Fn(&str, &str) -> String| {
+        cols.iter()
+            .zip(first.split(','))
+            .map(|(c, v)| f(c, v))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let edge = row(&|c, v| if c == "edge" { "nope".into() } else { v.into() });
+    let time = row(&|c, v| {
+        if c == "depart" {
+            "soon".into()
+        } else {
+            v.into()
+        }
+    });
+    csv.push_str(&format!("{edge}\n{edge}\n{time}\n"));
+    std::fs::write(&file, csv).unwrap();
+    let mut h = s.clone();
+    h.demand.knowledge = Knowledge::History;
+    h.demand.history = Some(file.clone());
+    let b = sources::belief(&h, &d, &net, &demand_support::grid10_path())
+        .unwrap()
+        .expect("a belief");
+    let said = b.describe();
+    assert!(
+        said.starts_with(&format!("history ({good} requests of {}", file.display()))
+            && said.contains(&format!("; 3 of its {} rows dropped (", good + 3)),
+        "{said}"
+    );
+    // A clean file says nothing of the kind.
+    std::fs::write(&file, requests_csv(&net, &model.requests)).unwrap();
+    let b = sources::belief(&h, &d, &net, &demand_support::grid10_path())
+        .unwrap()
+        .expect("a belief");
+    assert!(!b.describe().contains("dropped"), "{}", b.describe());
+}

@@ -79,6 +79,12 @@ impl Belief {
         }
     }
 
+    /// The belief with `note` added to its description (say, what the fit left out).
+    pub fn noting(mut self, note: &str) -> Belief {
+        self.what = format!("{}; {note}", self.what);
+        self
+    }
+
     pub fn kind(&self) -> Knowledge {
         self.kind
     }

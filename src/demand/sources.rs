@@ -293,20 +293,31 @@ pub fn belief(
                 });
             };
             // The history's own day may run past this run's end.
-            let (reqs, _) = trip_requests(file, scenario, truth, net, net_path, f64::INFINITY)?;
+            let (reqs, report) =
+                trip_requests(file, scenario, truth, net, net_path, f64::INFINITY)?;
             let last = reqs.iter().map(|r| r.depart).fold(0.0, f64::max);
             let span = scenario
                 .run
                 .end
                 .max((last / d.estimate.bin).ceil() * d.estimate.bin);
             let pts: Vec<(EdgeIdx, f64)> = reqs.iter().map(|r| (r.edge, r.depart)).collect();
-            Ok(Some(Belief::history(
-                truth,
-                &d.estimate,
-                &pts,
-                span,
-                &file.display().to_string(),
-            )))
+            let belief =
+                Belief::history(truth, &d.estimate, &pts, span, &file.display().to_string());
+            // Rows the fit could not use are counted where the belief is described.
+            let dropped = report.rejected.len();
+            if dropped == 0 {
+                return Ok(Some(belief));
+            }
+            let kinds: Vec<String> = report
+                .counts()
+                .iter()
+                .map(|(k, n)| format!("{n} {k}"))
+                .collect();
+            Ok(Some(belief.noting(&format!(
+                "{dropped} of its {} rows dropped ({})",
+                report.rows,
+                kinds.join(", ")
+            ))))
         }
     }
 }
