@@ -572,6 +572,11 @@ fn flags_out_of_range() {
                 rec("recommend --dt NaN", &["--dt", "NaN"]).says(&["--dt NaN"]),
                 rec("recommend --dt 5 (unstable)", &["--dt", "5"])
                     .says(&["time step 5 s is unstable", "use dt <="]),
+                rec(
+                    "recommend a forecast too big for memory",
+                    &["--horizon", "1e7"],
+                )
+                .says(&["on 360 edges holds", "more than the 5e7 that fit in memory"]),
                 rec("recommend --from unknown", &["--from", "Z99"]).says(&[
                     "--from Z99",
                     "not a junction of",

@@ -26,6 +26,17 @@ pub enum ForecastError {
         node_rate: f64,
         max_dt: f64,
     },
+    #[error(
+        "a forecast over {horizon} s in steps of {dt} s on {edges} edges holds {cells:.3e} \
+         values per array, more than the {max:.0e} that fit in memory; shorten the horizon \
+         or lengthen dt", max = super::model::MAX_CELLS
+    )]
+    TooLarge {
+        horizon: f64,
+        dt: f64,
+        edges: usize,
+        cells: f64,
+    },
     #[error("turning probabilities out of junction {node} sum to {sum}, not 1")]
     Turning { node: usize, sum: f64 },
     #[error("trip-end probabilities sum to {sum}, not 1")]

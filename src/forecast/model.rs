@@ -500,9 +500,26 @@ impl Params {
                 max_dt: 1.0 / rate,
             });
         }
-        Ok((self.horizon / self.dt).round() as usize)
+        let steps = (self.horizon / self.dt).round();
+        // Each of a forecast's some twenty arrays holds a value per edge and state:
+        // past this it would exhaust memory (an abort, not an error) long before use.
+        let cells = (steps + 1.0) * model.tau.len() as f64;
+        if cells > MAX_CELLS {
+            return Err(ForecastError::TooLarge {
+                horizon: self.horizon,
+                dt: self.dt,
+                edges: model.tau.len(),
+                cells,
+            });
+        }
+        Ok(steps as usize)
     }
 }
+
+/// The most (states x edges) a forecast may hold: about 8 GB at the ~160 bytes per
+/// cell of its trajectories, hazard table and guide (a city of 50 000 edges at the
+/// default horizon and step needs 2e7).
+pub const MAX_CELLS: f64 = 5e7;
 
 /// Delay in whole steps: round(tau / dt), at least one step.
 #[inline]
