@@ -26,8 +26,9 @@ pub struct WgcParams {
     /// Euler step dt in seconds. The pass kernel is exact per step for any dt;
     /// idle drivers leave a junction at rate min(1, 1/dt) per second, so a step
     /// longer than 1 s holds them there one step (forward Euler's bound). 2 s
-    /// costs about half of 0.9 s's forecast and its paths 2 s of mean time to
-    /// allocation at 1000 taxis on grid10 (docs/validity.md), so 0.9 s stays.
+    /// costs about half of 0.9 s's forecast; on grid10 its paths did as well within
+    /// 0.5 s of mean time to allocation at 20 seeds (docs/validity.md, section 4),
+    /// but edges shorter than a step lose their length, so 0.9 s stays the default.
     pub dt: f64,
     /// Maximum path length L in edges.
     pub depth: usize,
