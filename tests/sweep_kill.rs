@@ -185,6 +185,10 @@ fn a_sweep_killed_at_random_moments_and_resumed_gives_the_uninterrupted_table() 
             !stdout.contains("0 runs now"),
             "the torn run was counted as finished:\n{stdout}"
         );
+        assert!(
+            stdout.contains(&format!("  {}: its result.json is torn (EOF", done[0])),
+            "the torn run was not named:\n{stdout}"
+        );
     }
     assert_eq!(with_results(&cut).len(), 8);
     assert_eq!(read(&cut.join("table.md")), md, "after {kills} kills");

@@ -209,7 +209,7 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
     let stdout = ok(&o);
     let stderr = String::from_utf8_lossy(&o.stderr);
     let said = stderr
-        .find("wgc-sumo: 1 finished run(s) here had other settings")
+        .find("wgc-sumo: 1 run(s) here are run again")
         .expect("said before the runs, with --quiet too");
     assert!(
         stderr[said..].contains("random-n20-s1: end: 50.0 -> 60.0"),
@@ -221,7 +221,7 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
     );
     assert!(
         stdout.contains(
-            "1 finished run(s) here had other settings and are run again, replacing them:\n  random-n20-s1: end: 50.0 -> 60.0"
+            "1 run(s) here are run again, replacing what their directories hold:\n  random-n20-s1: end: 50.0 -> 60.0"
         ),
         "{stdout}"
     );

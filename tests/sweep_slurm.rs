@@ -284,7 +284,7 @@ fn batches_hold_only_unfinished_runs_and_the_script_quotes_every_path() {
     assert_eq!(p.replaced.len(), 5);
     let report = p.report(&dir, 5, None);
     assert!(
-        report.contains("5 finished run(s) here had other settings and are run again")
+        report.contains("5 run(s) here are run again, replacing what their directories hold")
             && report.contains(&format!(
                 "random-n20-s1: end: {:?} -> {:?}",
                 specs[0].end,

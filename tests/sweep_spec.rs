@@ -79,21 +79,29 @@ fn a_result_counts_only_for_the_same_run() {
     let mut v = s.clone();
     v.scenario.patience.mean = 10.0;
     assert!(v.finished().expect("readable").is_none());
-    // A result this build cannot read is not taken for "not run" (a resume would
-    // delete and redo it): an error naming the file and why.
+    // A torn result (not whole JSON, as a crash can leave) is said to be torn, for
+    // the sweep to run it again and say so; JSON of another build's record is an
+    // error naming the file and why, not taken for "not run" (a resume would
+    // delete and redo it).
     std::fs::write(s.result_path(), "{\"id\":").expect("write");
-    let e = s.finished().expect_err("truncated").to_string();
+    let e = s.finished().expect_err("truncated");
     assert!(
-        e.contains(&s.result_path().display().to_string())
-            && e.contains("EOF")
-            && e.contains("move it away"),
+        matches!(e, wgc_sumo::sweep::SweepError::TornResult { .. }),
+        "{e}"
+    );
+    let e = e.to_string();
+    assert!(
+        e.contains(&s.result_path().display().to_string()) && e.contains("EOF"),
         "{e}"
     );
     let mut other_build: serde_json::Value = serde_json::to_value(&rec).expect("JSON");
     other_build["spec"]["scenario"]["fleet"]["colour"] = serde_json::json!("red");
     std::fs::write(s.result_path(), other_build.to_string()).expect("write");
     let e = s.recorded().expect_err("unknown field").to_string();
-    assert!(e.contains("unknown field `colour`"), "{e}");
+    assert!(
+        e.contains("unknown field `colour`") && e.contains("move it away"),
+        "{e}"
+    );
 }
 
 #[test]

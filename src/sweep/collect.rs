@@ -295,6 +295,7 @@ pub fn collect(dir: &Path, queue: &dyn Queue) -> Result<Collected, SweepError> {
                     path: s.result_path(),
                     why: match e {
                         SweepError::BadResult { message, .. } => message,
+                        SweepError::TornResult { message, .. } => format!("torn: {message}"),
                         e => crate::cosim::error_chain(&e),
                     },
                 },

@@ -40,6 +40,8 @@ pub enum SweepError {
     Slurm { command: String, message: String },
     #[error("{} holds a result this build cannot read ({message}); it may be a finished run of another version of wgc-sumo: move it away (the run is then run again) or use the build that wrote it", path.display())]
     BadResult { path: PathBuf, message: String },
+    #[error("{} is torn: {message}", path.display())]
+    TornResult { path: PathBuf, message: String },
     #[error("{flag} {message}")]
     BadRequest { flag: &'static str, message: String },
 }

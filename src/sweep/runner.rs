@@ -71,6 +71,21 @@ impl Replaced {
             changes: spec.changes_from(&earlier.spec, 3),
         }
     }
+
+    /// What a spec's directory holds that a run will replace: a finished run of
+    /// other settings, or a torn result; None for nothing, or for the same run.
+    /// Any other unreadable result is an error.
+    pub(crate) fn found(spec: &RunSpec) -> Result<Option<Replaced>, SweepError> {
+        match spec.recorded() {
+            Ok(Some(rec)) if !rec.spec.same_run(spec) => Ok(Some(Replaced::of(spec, &rec))),
+            Ok(_) => Ok(None),
+            Err(SweepError::TornResult { message, .. }) => Ok(Some(Replaced {
+                id: spec.id(),
+                changes: vec![format!("its result.json is torn ({message})")],
+            })),
+            Err(e) => Err(e),
+        }
+    }
 }
 
 /// The runs of `specs` that a resumed sweep will run again because their
@@ -79,11 +94,7 @@ impl Replaced {
 pub fn replaced_runs(specs: &[RunSpec]) -> Result<Vec<Replaced>, SweepError> {
     let mut out = Vec::new();
     for s in specs {
-        if let Some(rec) = s.recorded()? {
-            if !rec.spec.same_run(s) {
-                out.push(Replaced::of(s, &rec));
-            }
-        }
+        out.extend(Replaced::found(s)?);
     }
     Ok(out)
 }
@@ -152,7 +163,9 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
         let earlier = match s.recorded() {
             _ if !resume => None,
             Ok(r) => r,
-            // Tabulating only: it is not in the tables, and `--collect` says why.
+            // Torn (run again, below), or tabulating only: it is not in the tables,
+            // and `--collect` says why.
+            Err(SweepError::TornResult { .. }) => None,
             Err(_) if cfg.collect_only => None,
             Err(e) => return Err(e),
         };
@@ -162,9 +175,9 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome, SweepError> {
                 records[i] = Some(rec);
             }
             _ if cfg.collect_only => todo.push_back(i),
-            earlier => {
-                if let Some(old) = earlier {
-                    replaced.push(Replaced::of(s, &old));
+            _ => {
+                if resume {
+                    replaced.extend(Replaced::found(s)?);
                 }
                 // A stale result must not make a half-redone run look finished.
                 let stale = s.result_path();
@@ -324,7 +337,7 @@ fn last_line(log: &Path) -> String {
 pub fn replaced_note(replaced: &[Replaced]) -> String {
     const SHOWN: usize = 5;
     let mut s = format!(
-        "{} finished run(s) here had other settings and are run again, replacing them:",
+        "{} run(s) here are run again, replacing what their directories hold:",
         replaced.len()
     );
     for r in replaced.iter().take(SHOWN) {

@@ -469,15 +469,16 @@ pub fn prepare(
     let mut replaced = Vec::new();
     for (s, f) in specs.iter().zip(&files) {
         let id = s.id();
-        let recorded = s.recorded()?;
+        let recorded = match s.recorded() {
+            Err(SweepError::TornResult { .. }) => None,
+            r => r?,
+        };
         if recorded.as_ref().is_some_and(|r| r.spec.same_run(s)) {
             finished.push(id);
         } else if let Some(t) = live.as_ref().and_then(|l| l.get(&id)) {
             busy.push((id, t.clone()));
         } else {
-            if let Some(old) = recorded {
-                replaced.push(super::Replaced::of(s, &old));
-            }
+            replaced.extend(super::Replaced::found(s)?);
             todo.push((id, f.clone()));
         }
     }

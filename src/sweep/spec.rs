@@ -155,9 +155,11 @@ impl RunSpec {
 
     /// The record in this run's directory, whatever run it describes: a sweep
     /// resumed with other settings finds there what it is about to replace. None
-    /// when there is no `result.json`; one that cannot be read or parsed is an
-    /// error, never taken for "not run" (that would delete and redo a finished
-    /// run of another build without a word).
+    /// when there is no `result.json`. One that is not whole JSON is
+    /// [`SweepError::TornResult`] (as a crash can leave: the caller may run it
+    /// again, saying so); one that is JSON but no record, or cannot be read, is an
+    /// error, never taken for "not run" (that would delete and redo a finished run
+    /// of another build without a word).
     pub fn recorded(&self) -> Result<Option<RunRecord>, SweepError> {
         let path = self.result_path();
         let text = match std::fs::read_to_string(&path) {
@@ -165,12 +167,15 @@ impl RunSpec {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(source) => return Err(SweepError::Read { path, source }),
         };
-        serde_json::from_str(&text)
-            .map(Some)
-            .map_err(|e| SweepError::BadResult {
-                path,
-                message: e.to_string(),
-            })
+        serde_json::from_str(&text).map(Some).map_err(|e| {
+            let message = e.to_string();
+            match e.classify() {
+                serde_json::error::Category::Eof | serde_json::error::Category::Syntax => {
+                    SweepError::TornResult { path, message }
+                }
+                _ => SweepError::BadResult { path, message },
+            }
+        })
     }
 
     /// Where `earlier` is another run than this one, as `field: old -> new` (the
