@@ -238,6 +238,7 @@ fn run_metrics_from_a_summary_count_open_spells_as_lower_bounds() {
         no_warmup: None,
         calibration: None,
         entry: None,
+        tripinfo: None,
         fallbacks: Default::default(),
         fairness: Fairness::of(&[], &[], &[]),
     };

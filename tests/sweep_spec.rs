@@ -209,3 +209,43 @@ fn the_index_holds_each_run_once_and_keeps_other_sweeps_lines() {
         ["not a record", lines[3].as_str(), now.index_line().as_str()]
     );
 }
+
+#[test]
+fn runs_that_disagree_with_tripinfo_are_named() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let rec = |seed: u64, agrees: Option<bool>| {
+        let mut s = spec(tmp.path());
+        s.seed = seed;
+        RunRecord {
+            id: s.id(),
+            metrics: RunMetrics {
+                tripinfo_agrees: agrees,
+                ..Default::default()
+            },
+            wall_seconds: 1.0,
+            spec: s,
+        }
+    };
+    let all = [
+        rec(1, Some(true)),
+        rec(2, Some(false)),
+        rec(3, None),
+        rec(4, Some(false)),
+    ];
+    assert_eq!(
+        wgc_sumo::sweep::disagreeing_note(&all).as_deref(),
+        Some(
+            "2 run(s) disagree with SUMO's tripinfo on who was served (see their \
+summary.json, \"tripinfo\"): wgc-n300-s2, wgc-n300-s4"
+        )
+    );
+    assert_eq!(wgc_sumo::sweep::disagreeing_note(&all[..1]), None);
+    // A record of before the check parses, with nothing to say.
+    let mut old = serde_json::to_value(&all[1]).expect("JSON");
+    old["metrics"]
+        .as_object_mut()
+        .unwrap()
+        .remove("tripinfo_agrees");
+    let back: RunRecord = serde_json::from_value(old).expect("an older record");
+    assert_eq!(back.metrics.tripinfo_agrees, None);
+}

@@ -666,11 +666,12 @@ fn simulate<S: Simulation>(
     if let (Some(status), true) = (status, failed.is_ok()) {
         summary.settings.extra.insert("status".into(), status);
     }
-    write_summary_json(&files.summary, &summary)?;
     let check = match &tripinfo {
         Some(Ok(t)) => Some(crosscheck(ctl.log.events(), t)),
         _ => None,
     };
+    summary.tripinfo = check.as_ref().map(CrossCheck::agreement);
+    write_summary_json(&files.summary, &summary)?;
     // The tables and the page, for a run cut short too.
     let tables = write_tables_and_report(
         ctl.net,

@@ -42,6 +42,32 @@ impl CrossCheck {
     }
 }
 
+/// The cross-check as `summary.json` keeps it: whether events and tripinfo tell
+/// the same story of who was served by whom, and by how much they differ.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TripinfoAgreement {
+    pub agrees: bool,
+    pub served_events: usize,
+    pub served_tripinfo: usize,
+    pub missing_in_tripinfo: usize,
+    pub vehicle_mismatches: usize,
+}
+
+impl CrossCheck {
+    /// What the summary keeps. SUMO's ride `depart` is when the taxi pulls away
+    /// with the passenger, which in traffic can be a minute after boarding: only
+    /// who and how many must agree, as the run report says.
+    pub fn agreement(&self) -> TripinfoAgreement {
+        TripinfoAgreement {
+            agrees: self.agrees(f64::INFINITY),
+            served_events: self.served_events,
+            served_tripinfo: self.served_tripinfo,
+            missing_in_tripinfo: self.missing_in_tripinfo.len(),
+            vehicle_mismatches: self.vehicle_mismatches.len(),
+        }
+    }
+}
+
 /// Compares the pickups in `events` with the rides in `trips`.
 pub fn crosscheck(events: &[Event], trips: &TripInfos) -> CrossCheck {
     let mut requested: HashMap<&str, f64> = HashMap::new();

@@ -14,7 +14,7 @@ mod stats;
 mod summary;
 mod timeline;
 
-pub use crosscheck::{crosscheck, CrossCheck};
+pub use crosscheck::{crosscheck, CrossCheck, TripinfoAgreement};
 pub use drivers::{driver_rows, drivers_csv, DriverRow, EARNINGS_PROXY};
 pub use edges::{edge_totals, EdgeTotals};
 pub use entry::{EntryStats, LATE_AFTER_S};

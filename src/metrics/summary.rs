@@ -254,6 +254,9 @@ pub struct Summary {
     /// How many of the planned taxis entered, and how late (set by the run, which
     /// knows the plan).
     pub entry: Option<super::EntryStats>,
+    /// The served rides against SUMO's tripinfo (set by the run once SUMO has
+    /// written it; `crate::metrics::crosscheck`).
+    pub tripinfo: Option<super::TripinfoAgreement>,
 }
 
 /// The drivers and passengers blocks of another window.
@@ -621,6 +624,7 @@ impl Summary {
             no_warmup: None,
             calibration: None,
             entry: None,
+            tripinfo: None,
         })
     }
 

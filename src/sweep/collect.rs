@@ -224,11 +224,14 @@ impl Collected {
     /// fixed ones).
     pub fn report(&self, dir: &Path, files: &[String]) -> String {
         let mut s = format!(
-            "collected {} of {} runs\noutputs in {}:\n",
+            "collected {} of {} runs\n",
             self.records.len(),
             self.specs.len(),
-            dir.display()
         );
+        if let Some(note) = super::spec::disagreeing_note(&self.records) {
+            let _ = writeln!(s, "{note}");
+        }
+        let _ = writeln!(s, "outputs in {}:", dir.display());
         let fixed = ["table.csv", "times.csv", INDEX_FILE];
         for f in files.iter().map(String::as_str).chain(fixed) {
             let _ = writeln!(s, "    {}", dir.join(f).display());

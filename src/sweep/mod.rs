@@ -39,6 +39,8 @@ pub use runner::{
     replaced_note, replaced_runs, run_sweep, write_specs, Replaced, SweepConfig, SweepOutcome,
     INDEX_FILE,
 };
-pub use spec::{Backend, FairnessMetrics, RunMetrics, RunRecord, RunSpec, RESULT_FILE};
+pub use spec::{
+    disagreeing_note, Backend, FairnessMetrics, RunMetrics, RunRecord, RunSpec, RESULT_FILE,
+};
 pub use stats::{t975, Estimate};
 pub use table::{aggregate, Metric, Row};

@@ -396,6 +396,9 @@ impl SweepOutcome {
         if !self.replaced.is_empty() {
             let _ = writeln!(s, "{}", super::runner::replaced_note(&self.replaced));
         }
+        if let Some(note) = super::spec::disagreeing_note(&self.records) {
+            let _ = writeln!(s, "{note}");
+        }
         if !self.pending.is_empty() {
             let _ = writeln!(
                 s,

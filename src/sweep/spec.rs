@@ -295,6 +295,10 @@ pub struct RunMetrics {
     /// absent in records written before it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub never_entered: Option<usize>,
+    /// Whether the run's served rides agree with SUMO's tripinfo (none: not
+    /// checked, or recorded before the check was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tripinfo_agrees: Option<bool>,
 }
 
 /// The fairness numbers of one run that the sweep tables aggregate: driver earnings
@@ -349,6 +353,25 @@ impl FairnessMetrics {
     }
 }
 
+/// A line naming the runs whose served rides disagree with SUMO's tripinfo
+/// (their `summary.json` has the counts), if any: a sweep's tables should not
+/// quietly hold a run whose loop misread SUMO.
+pub fn disagreeing_note(records: &[RunRecord]) -> Option<String> {
+    let ids: Vec<&str> = records
+        .iter()
+        .filter(|r| r.metrics.tripinfo_agrees == Some(false))
+        .map(|r| r.id.as_str())
+        .collect();
+    (!ids.is_empty()).then(|| {
+        format!(
+            "{} run(s) disagree with SUMO's tripinfo on who was served (see their \
+summary.json, \"tripinfo\"): {}",
+            ids.len(),
+            ids.join(", ")
+        )
+    })
+}
+
 impl RunMetrics {
     /// Numbers rounded to thousandths like `summary.json`, so a record read back
     /// gives the same table as one just made.
@@ -370,6 +393,7 @@ impl RunMetrics {
         }
         m.fairness = FairnessMetrics::from_summary(s);
         m.never_entered = s.entry.map(|e| e.never_entered);
+        m.tripinfo_agrees = s.tripinfo.as_ref().map(|t| t.agrees);
         m.no_warmup = s.no_warmup.as_ref().map(|w| {
             Box::new(RunMetrics::of_window(
                 &w.drivers,
@@ -417,6 +441,7 @@ impl RunMetrics {
             no_warmup: None,
             fairness: FairnessMetrics::default(),
             never_entered: None,
+            tripinfo_agrees: None,
         }
     }
 
