@@ -55,12 +55,12 @@ pub struct Failure {
     pub log: PathBuf,
 }
 
-/// A finished run found in a resumed sweep's place that is another run than the
-/// sweep's spec (its settings changed): it is run again, replacing what was there.
+/// What a resumed sweep found in a run's directory and will replace by running it
+/// again: a finished run of other settings (the sweep changed), or a torn result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Replaced {
     pub id: String,
-    /// The first settings that differ, `field: old -> new`.
+    /// The first settings that differ, `field: old -> new`, or why it is torn.
     pub changes: Vec<String>,
 }
 
@@ -88,9 +88,9 @@ impl Replaced {
     }
 }
 
-/// The runs of `specs` that a resumed sweep will run again because their
-/// directories hold a finished run of other settings (what [`run_sweep`] will
-/// report as [`SweepOutcome::replaced`]), so that it can be said before they run.
+/// The runs of `specs` that a resumed sweep will run again over what their
+/// directories hold ([`Replaced`]; what [`run_sweep`] will report as
+/// [`SweepOutcome::replaced`]), so that it can be said before they run.
 pub fn replaced_runs(specs: &[RunSpec]) -> Result<Vec<Replaced>, SweepError> {
     let mut out = Vec::new();
     for s in specs {
@@ -109,7 +109,7 @@ pub struct SweepOutcome {
     pub skipped: Vec<String>,
     /// Ids of runs left to do (with `collect_only`).
     pub pending: Vec<String>,
-    /// Of the runs run now, those that replaced a finished run of other settings.
+    /// Of the runs run now, those that replaced what their directories held.
     pub replaced: Vec<Replaced>,
     pub failed: Vec<Failure>,
     pub wall_seconds: f64,
