@@ -38,6 +38,12 @@ pub enum BackgroundError {
     Geo(#[from] crate::geo::GeoError),
     #[error("background traffic: network {network} has no edge vClass {class:?} may use")]
     NoEdges { network: String, class: String },
+    #[error("background traffic: cannot read {path}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("background traffic: cannot write {path}")]
     Write {
         path: PathBuf,
@@ -66,15 +72,25 @@ pub struct BackgroundReport {
     pub trips: usize,
     /// Vehicles with a route in `file`.
     pub routed: usize,
+    /// Departures drawn that found no destination `min_distance` away (uniform
+    /// generator; dropped, so the rate asked for was not met).
+    pub unplaced: usize,
     pub what: String,
 }
 
 impl BackgroundReport {
     pub fn describe(&self) -> String {
-        format!(
+        let mut s = format!(
             "{}: {} trips, {} routed",
             self.what, self.trips, self.routed
-        )
+        );
+        if self.unplaced > 0 {
+            s.push_str(&format!(
+                ", {} departures dropped (no destination far enough in 100 draws)",
+                self.unplaced
+            ));
+        }
+        s
     }
 }
 
@@ -118,15 +134,25 @@ fn run_tool(mut cmd: Command, program: &str, sumo: &Located) -> Result<(), Backg
     })
 }
 
-/// Vehicles with a route in a routes file: each `<vehicle` element.
-fn count_vehicles(path: &Path) -> usize {
+/// Elements `<tag` in a file a tool wrote (an unreadable one is an error, not 0).
+fn count_elements(path: &Path, tag: &str) -> Result<usize, BackgroundError> {
     std::fs::read_to_string(path)
-        .map(|t| t.matches("<vehicle ").count())
-        .unwrap_or(0)
+        .map(|t| t.matches(tag).count())
+        .map_err(|source| BackgroundError::Read {
+            path: path.to_path_buf(),
+            source,
+        })
 }
 
-/// The uniform generator's trips file: departures, origins and destinations.
-pub fn uniform_trips(edges: &[ClassEdge], b: &Background, end: f64, seed: u64) -> (String, usize) {
+/// The uniform generator's trips file: departures, origins and destinations; the
+/// trips written, and the departures dropped for want of a destination at least
+/// `min_distance` away.
+pub fn uniform_trips(
+    edges: &[ClassEdge],
+    b: &Background,
+    end: f64,
+    seed: u64,
+) -> (String, usize, usize) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(STREAM);
     let mut cum = Vec::with_capacity(edges.len());
@@ -148,7 +174,7 @@ pub fn uniform_trips(edges: &[ClassEdge], b: &Background, end: f64, seed: u64) -
         "    <vType id=\"background\" vClass=\"{}\"/>",
         quick_xml::escape::escape(b.vclass.as_str())
     );
-    let mut n = 0;
+    let (mut n, mut unplaced) = (0, 0);
     if let (Ok(gap), true) = (Exp::new(b.vehicles_per_hour / 3600.0), acc > 0.0) {
         let mut t = 0.0;
         loop {
@@ -166,7 +192,10 @@ pub fn uniform_trips(edges: &[ClassEdge], b: &Background, end: f64, seed: u64) -
                     break;
                 }
             }
-            let Some(to) = to else { continue };
+            let Some(to) = to else {
+                unplaced += 1;
+                continue;
+            };
             let _ = writeln!(
                 xml,
                 "    <trip id=\"bg{n}\" type=\"background\" depart=\"{t:.2}\" from=\"{}\" to=\"{}\" departLane=\"best\" departSpeed=\"max\"/>",
@@ -177,7 +206,7 @@ pub fn uniform_trips(edges: &[ClassEdge], b: &Background, end: f64, seed: u64) -
         }
     }
     xml.push_str("</routes>\n");
-    (xml, n)
+    (xml, n, unplaced)
 }
 
 /// The venv's Python when SUMO is pip-installed in one, else `python3`.
@@ -214,7 +243,7 @@ pub fn generate(
                     class: b.vclass.clone(),
                 });
             }
-            let (xml, trips) = uniform_trips(&edges, b, end, seed);
+            let (xml, trips, unplaced) = uniform_trips(&edges, b, end, seed);
             write(&trips_path, &xml)?;
             let mut cmd = Command::new(&duarouter.binary);
             cmd.arg("--net-file")
@@ -227,9 +256,10 @@ pub fn generate(
                 .args(["--seed", &seed.to_string(), "--end", &end.to_string()]);
             run_tool(cmd, "duarouter", &duarouter)?;
             Ok(BackgroundReport {
-                routed: count_vehicles(&routes),
+                routed: count_elements(&routes, "<vehicle ")?,
                 file: routes,
                 trips,
+                unplaced,
                 what: format!(
                     "{} veh/h ({}, uniform trips routed by duarouter)",
                     b.vehicles_per_hour, b.vclass
@@ -272,13 +302,12 @@ pub fn generate(
                 .args(["--min-distance", &b.min_distance.to_string()])
                 .args(&b.random_trips_args);
             run_tool(cmd, "randomTrips.py", &duarouter)?;
-            let trips = std::fs::read_to_string(&trips_path)
-                .map(|t| t.matches("<trip ").count())
-                .unwrap_or(0);
+            let trips = count_elements(&trips_path, "<trip ")?;
             Ok(BackgroundReport {
-                routed: count_vehicles(&routes),
+                routed: count_elements(&routes, "<vehicle ")?,
                 file: routes,
                 trips,
+                unplaced: 0,
                 what: format!(
                     "{} veh/h ({}, SUMO's randomTrips.py --validate{})",
                     b.vehicles_per_hour,
