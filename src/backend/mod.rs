@@ -99,6 +99,11 @@ pub trait Simulation {
     /// Simulated seconds now.
     fn time(&self) -> f64;
 
+    /// The simulator that runs, as it names itself (SUMO's version string, the
+    /// same through either backend), for the summary: results should say what
+    /// made them.
+    fn software(&self) -> String;
+
     /// Ends the run and lets the simulator write its outputs.
     fn close(self) -> Result<(), SimError>
     where

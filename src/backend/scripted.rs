@@ -251,6 +251,10 @@ impl Simulation for ScriptedSimulation {
         self.obs.time
     }
 
+    fn software(&self) -> String {
+        "scripted (no simulator)".into()
+    }
+
     fn close(mut self) -> Result<(), SimError> {
         self.closed = true;
         Ok(())

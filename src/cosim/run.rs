@@ -500,6 +500,9 @@ pub fn run_on<S: Simulation>(
             return Err(e);
         }
     };
+    // What ran, in the summary: another SUMO can give other results.
+    let mut settings = settings;
+    settings.extra.insert("sumo".into(), sim.software());
     let parts = Parts {
         ctl,
         files,

@@ -41,6 +41,8 @@ pub struct LibsumoSimulation {
     pending_persons: Vec<String>,
     /// Until `close`; `Drop` closes SUMO otherwise.
     open: bool,
+    /// SUMO's version string (`simulation.getVersion`).
+    software: String,
     /// Declared last: released after `Drop` has closed SUMO.
     _slot: Slot,
 }
@@ -87,6 +89,7 @@ impl LibsumoSimulation {
                 pending_taxis: Vec::new(),
                 pending_persons: Vec::new(),
                 open: true,
+                software: String::new(),
                 _slot: slot,
             };
             let m = sim.libsumo.bind(py);
@@ -104,6 +107,11 @@ impl LibsumoSimulation {
             sim.obs.time = call(m, "simulation", "getTime", ())
                 .and_then(|v| v.extract())
                 .map_err(|e| fatal(py, "simulation.getTime", e))?;
+            // (API level, "SUMO 1.28.0"), as TraCI's getVersion.
+            let (_, software): (i32, String) = call(m, "simulation", "getVersion", ())
+                .and_then(|v| v.extract())
+                .map_err(|e| fatal(py, "simulation.getVersion", e))?;
+            sim.software = software;
             Ok(sim)
         })
     }
@@ -560,6 +568,10 @@ impl Simulation for LibsumoSimulation {
 
     fn time(&self) -> f64 {
         self.obs.time
+    }
+
+    fn software(&self) -> String {
+        self.software.clone()
     }
 
     fn close(mut self) -> Result<(), SimError> {

@@ -46,6 +46,9 @@ impl Simulation for LibsumoSimulation {
     fn time(&self) -> f64 {
         match self.never {}
     }
+    fn software(&self) -> String {
+        match self.never {}
+    }
     fn close(self) -> Result<(), SimError> {
         match self.never {}
     }

@@ -536,6 +536,10 @@ impl Simulation for TraciSimulation {
         self.obs.time
     }
 
+    fn software(&self) -> String {
+        self.client.version().software.clone()
+    }
+
     fn close(self) -> Result<(), SimError> {
         Ok(self.client.close()?)
     }
