@@ -501,7 +501,6 @@ pub fn run_on<S: Simulation>(
         }
     };
     // What ran, in the summary: another SUMO can give other results.
-    let mut settings = settings;
     settings.extra.insert("sumo".into(), sim.software());
     let parts = Parts {
         ctl,
