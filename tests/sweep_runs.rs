@@ -205,6 +205,23 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         .to_string();
     index.push_str(&format!("{foreign}\n{foreign}\n"));
     std::fs::write(cut.join("runs.jsonl"), index).expect("write index");
+    // `--collect` names it as a run of other settings, not as a failure.
+    let o = bin()
+        .args(["sweep", "--collect"])
+        .arg(&cut)
+        .output()
+        .expect("wgc-sumo runs");
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        all.contains(
+            "random-n20-s1: its directory holds a run of other settings (end: 50.0 -> 60.0)"
+        ) && !all.contains("FAILED"),
+        "{all}"
+    );
     let o = sweep_cmd(&cut, true).output().expect("wgc-sumo runs");
     let stdout = ok(&o);
     let stderr = String::from_utf8_lossy(&o.stderr);

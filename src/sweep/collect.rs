@@ -322,8 +322,11 @@ pub fn collect(dir: &Path, queue: &dyn Queue) -> Result<Collected, SweepError> {
         .into_iter()
         .map(|(s, changes)| {
             let id = s.id();
+            // A local sweep's old run left its log, not a failure.
             let state = match diagnose(s, &id, &batches, &live, queue_checked) {
-                MissingState::NeverRun if !changes.is_empty() => {
+                MissingState::NeverRun | MissingState::LocalFailed { .. }
+                    if !changes.is_empty() =>
+                {
                     MissingState::OtherSettings { changes }
                 }
                 state => state,
