@@ -753,14 +753,14 @@ fn sumo_that_fails() {
         |d| {
             // An hour of simulated time: long enough (some 10 s) that SUMO is
             // killed mid-run whatever the machine.
-            let run = |n, sumo: &str, extra: &[&str]| {
+            let run_to = |end: &'static str, n, sumo: &str, extra: &[&str]| {
                 let mut a = vec![
                     "run",
                     "g.sumocfg",
                     "--fleet",
                     "5",
                     "--end",
-                    "3600",
+                    end,
                     "--quiet",
                     "--out",
                     "out",
@@ -772,26 +772,9 @@ fn sumo_that_fails() {
                 a.extend_from_slice(extra);
                 Case::new(n, d, &a)
             };
+            let run = |n, sumo: &str, extra: &[&str]| run_to("3600", n, sumo, extra);
             // 20 s: to its end.
-            let short = |n, sumo: &str, extra: &[&str]| {
-                let mut a = vec![
-                    "run",
-                    "g.sumocfg",
-                    "--fleet",
-                    "5",
-                    "--end",
-                    "20",
-                    "--quiet",
-                    "--out",
-                    "out",
-                    "--strategy",
-                    "random",
-                    "--sumo-bin",
-                    sumo,
-                ];
-                a.extend_from_slice(extra);
-                Case::new(n, d, &a)
-            };
+            let short = |n, sumo: &str, extra: &[&str]| run_to("20", n, sumo, extra);
             vec![
                 run("SUMO missing", "{dir}/no-such-sumo", &[])
                     .says(&["--sumo-bin names", "no-such-sumo", "not a file"])

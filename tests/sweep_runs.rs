@@ -47,6 +47,21 @@ fn sweep_cmd(out: &Path, resume: bool) -> Command {
     c
 }
 
+/// `sweep --collect DIR`, and its stdout and stderr together.
+fn collect(dir: &Path) -> (Output, String) {
+    let o = bin()
+        .args(["sweep", "--collect"])
+        .arg(dir)
+        .output()
+        .expect("wgc-sumo runs");
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (o, all)
+}
+
 fn ok(o: &Output) -> String {
     let stdout = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(
@@ -206,16 +221,7 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
     index.push_str(&format!("{foreign}\n{foreign}\n"));
     std::fs::write(cut.join("runs.jsonl"), index).expect("write index");
     // `--collect` names it as a run of other settings, not as a failure.
-    let o = bin()
-        .args(["sweep", "--collect"])
-        .arg(&cut)
-        .output()
-        .expect("wgc-sumo runs");
-    let all = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let (_, all) = collect(&cut);
     assert!(
         all.contains(
             "random-n20-s1: its directory holds a run of other settings (end: 50.0 -> 60.0)"
@@ -267,16 +273,7 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
         "{stderr}"
     );
     assert_eq!(read(&result), garbled, "left as it was");
-    let o = bin()
-        .args(["sweep", "--collect"])
-        .arg(&cut)
-        .output()
-        .expect("wgc-sumo runs");
-    let all = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let (o, all) = collect(&cut);
     assert!(!o.status.success(), "{all}");
     assert!(
         all.contains("random-n20-s1: its result cannot be read by this build"),
