@@ -21,9 +21,11 @@
 //!
 //! Cases: grid10 at 1000 and 5000 taxis, Ingolstadt at 1000 (its documented fleet
 //! limit), each with the default guided beam search and with exhaustive search;
-//! and `_fine` and `_dt2`, the same at the resolution before 21 Dec (horizon 600 s,
-//! dt 0.9 s) and at the scenario's coarse step (330 s, dt 2 s), the default's
-//! peers in the same run.
+//! and `_fine` and `_before`, the same at the resolution before 21 Dec (horizon
+//! 600 s, dt 0.9 s) and as the default was before 24 Dec (330 s, 0.9 s, the
+//! carried claims' takings decayed claim by claim), the default's peers in the
+//! same run. The default: 330 s, dt `auto` (2 s on grid10, 0.9 s on Ingolstadt),
+//! merged decays.
 //! `cargo bench --bench wgc_run -- --quick`; CPU time, as the other benches.
 
 mod cpu_time;
@@ -39,7 +41,7 @@ use rand_chacha::ChaCha8Rng;
 use wgc_sumo::cosim::TaxiIdx;
 use wgc_sumo::demand::{place_fleet, Demand};
 use wgc_sumo::net::{Network, NodeIdx};
-use wgc_sumo::scenario::{Scenario, Search};
+use wgc_sumo::scenario::{Scenario, Search, Step};
 use wgc_sumo::strategy::{
     wgc_for_kind, Ask, AskReason, IdleAt, OccupiedTaxi, Snapshot, Strategy, StrategyCtx,
     StrategyKind, Wgc,
@@ -60,18 +62,20 @@ struct Case {
     asks: Vec<Ask>,
 }
 
-/// The forecast's resolution up to 21 Dec 2026 (600 s at 0.9 s steps), and the
-/// coarser step the scenario offers (330 s at 2 s): the peers the `_fine` and
-/// `_dt2` cases measure the default (330 s at 0.9 s) against in the same run.
-const FINE: (f64, f64) = (600.0, 0.9);
-const DT2: (f64, f64) = (330.0, 2.0);
+/// A forecast's settings other than the default's: horizon, step, merged decays.
+type Resolution = (f64, f64, bool);
+/// The forecast up to 21 Dec 2026 (600 s at 0.9 s steps), and up to 24 Dec (330 s
+/// at 0.9 s, decays claim by claim): the peers the `_fine` and `_before` cases
+/// measure the default against in the same run.
+const FINE: Resolution = (600.0, 0.9, true);
+const BEFORE: Resolution = (330.0, 0.9, false);
 
 fn case(
     net_file: &str,
     scenario_file: &str,
     fleet: usize,
     search: Search,
-    resolution: Option<(f64, f64)>,
+    resolution: Option<Resolution>,
     label: &str,
 ) -> Case {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -79,8 +83,9 @@ fn case(
     let mut s = Scenario::load(&root.join(scenario_file)).expect("scenario");
     s.fleet.size = fleet;
     s.strategy.wgc.search = search;
-    if let Some((horizon, dt)) = resolution {
-        (s.strategy.wgc.horizon, s.strategy.wgc.dt) = (horizon, dt);
+    if let Some((horizon, dt, merge)) = resolution {
+        let w = &mut s.strategy.wgc;
+        (w.horizon, w.dt, w.merge_decays) = (horizon, Step::Seconds(dt), merge);
     }
     let demand = Demand::resolve(&s, &net, net_file).expect("demand");
     let starts = place_fleet(&demand, &net, s.run.seed, fleet, 0.0);
@@ -184,8 +189,13 @@ fn bench(c: &mut Criterion<CpuTime>) {
     );
     // The default search (guided beam k = 16), then exhaustive search, which needs
     // no cost-to-go guide (a cheaper forecast) but costs more per query.
-    // `_fine`, `_dt2`: the same at the resolutions FINE and DT2.
-    let (beam, ex, fine, dt2) = (Search::Beam(16), Search::Exhaustive, Some(FINE), Some(DT2));
+    // `_fine`, `_before`: the same as FINE and BEFORE.
+    let (beam, ex, fine, before) = (
+        Search::Beam(16),
+        Search::Exhaustive,
+        Some(FINE),
+        Some(BEFORE),
+    );
     let cases = [
         (grid10, 1000, beam, None, "grid10_1000"),
         (grid10, 5000, beam, None, "grid10_5000"),
@@ -202,9 +212,15 @@ fn bench(c: &mut Criterion<CpuTime>) {
             fine,
             "ingolstadt_1000_exhaustive_fine",
         ),
-        (grid10, 1000, beam, dt2, "grid10_1000_dt2"),
-        (grid10, 5000, beam, dt2, "grid10_5000_dt2"),
-        (ingolstadt, 1000, ex, dt2, "ingolstadt_1000_exhaustive_dt2"),
+        (grid10, 1000, beam, before, "grid10_1000_before"),
+        (grid10, 5000, beam, before, "grid10_5000_before"),
+        (
+            ingolstadt,
+            1000,
+            ex,
+            before,
+            "ingolstadt_1000_exhaustive_before",
+        ),
     ];
     // criterion's filter: the last argument that is neither an option nor a value.
     let only = std::env::args()

@@ -161,3 +161,34 @@ fn missing_file_is_a_read_error() {
     assert!(matches!(err, ScenarioError::Read { .. }));
     assert!(err.to_string().contains("/nonexistent/x.wgc.toml"));
 }
+
+/// `dt = "auto"` (the default) takes 2 s on networks of long edges and 0.9 s where
+/// many edges take less than 2 s; a number is taken as it is; anything else is an
+/// error naming the field.
+#[test]
+fn the_step_is_auto_or_seconds() {
+    use wgc_sumo::net::Network;
+    use wgc_sumo::scenario::Step;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let load = |f: &str| Network::load_for_taxis(&root.join(f)).unwrap();
+    let (grid, rand) = (load("nets/grid10.net.xml"), load("nets/rand.net.xml"));
+    let city = load("nets/ingolstadt/ingolstadt_taxi.net.xml.gz");
+    assert_eq!(WgcParams::default().dt, Step::AUTO);
+    assert_eq!(Step::AUTO.resolve(&grid), 2.0);
+    assert_eq!(Step::AUTO.resolve(&rand), 2.0);
+    assert_eq!(Step::AUTO.resolve(&city), 0.9);
+    assert_eq!(Step::Seconds(1.5).resolve(&city), 1.5);
+    let parse = |v: &str| Scenario::from_toml_str(&format!("[strategy.wgc]\ndt = {v}\n"), "<t>");
+    assert_eq!(parse("\"auto\"").unwrap().strategy.wgc.dt, Step::AUTO);
+    assert_eq!(parse("1.5").unwrap().strategy.wgc.dt, Step::Seconds(1.5));
+    let err = parse("\"fast\"").unwrap_err();
+    let source = std::error::Error::source(&err).unwrap().to_string();
+    assert!(
+        source.contains("dt") && source.contains("\"auto\""),
+        "{source}"
+    );
+    for bad in ["0.0", "-1.0"] {
+        let err = parse(bad).unwrap_err().to_string();
+        assert!(err.contains("strategy.wgc.dt"), "{bad}: {err}");
+    }
+}

@@ -152,12 +152,13 @@ fn other_strategies_settings_do_not_make_another_run() {
 
 #[test]
 fn another_run_is_named_by_the_settings_that_differ() {
+    use wgc_sumo::scenario::Step;
     use wgc_sumo::strategy::StrategyKind;
     let tmp = tempfile::tempdir().expect("temp dir");
     let s = spec(tmp.path());
     let mut t = s.clone();
     t.end = 130.0;
-    t.scenario.strategy.wgc.dt = 2.0;
+    t.scenario.strategy.wgc.dt = Step::Seconds(2.0);
     // Neither counts: not what the run computes.
     t.timeout = 5.0;
     t.out_dir = tmp.path().join("elsewhere");
@@ -165,7 +166,7 @@ fn another_run_is_named_by_the_settings_that_differ() {
         t.changes_from(&s, 5),
         [
             "end: 120.0 -> 130.0",
-            "scenario.strategy.wgc.dt: 0.9 -> 2.0"
+            "scenario.strategy.wgc.dt: \"auto\" -> 2.0"
         ]
     );
     assert_eq!(t.changes_from(&s, 1), ["end: 120.0 -> 130.0"]);
@@ -174,7 +175,7 @@ fn another_run_is_named_by_the_settings_that_differ() {
     let mut r = s.clone();
     r.strategy = StrategyKind::Random;
     let mut r2 = r.clone();
-    r2.scenario.strategy.wgc.dt = 2.0;
+    r2.scenario.strategy.wgc.dt = Step::Seconds(2.0);
     assert!(r2.changes_from(&r, 5).is_empty() && r2.same_run(&r));
 }
 

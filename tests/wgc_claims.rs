@@ -4,7 +4,7 @@
 
 use wgc_sumo::net::{EdgeIdx, Network, NodeIdx};
 use wgc_sumo::path::{
-    evaluate_path, HazardTable, PathParams, PathSearch, Query, Start, TaggedHazard,
+    evaluate_path, HazardTable, PathParams, PathSearch, Query, Start, TaggedHazard, CLAIM_RESIDUE,
 };
 
 mod forecast_common;
@@ -339,4 +339,130 @@ fn a_batch_of_claims_is_the_claims_one_by_one() {
             one_by_one.hazard(next, k).to_bits()
         );
     }
+}
+
+/// Every cell's drivers, passengers, hazard and factor of `x` and `y` within `tol`.
+fn assert_tables_close(net: &Network, x: &HazardTable, y: &HazardTable, tol: f64) {
+    for e in net.edge_indices() {
+        for k in 0..=x.steps() {
+            let pairs = [
+                (x.drivers(e, k), y.drivers(e, k)),
+                (x.passengers(e, k), y.passengers(e, k)),
+                (x.hazard(e, k), y.hazard(e, k)),
+                (x.factor(e, k), y.factor(e, k)),
+            ];
+            for (i, (u, v)) in pairs.into_iter().enumerate() {
+                assert!(
+                    (u - v).abs() <= tol,
+                    "edge {e:?} step {k} value {i}: {u} vs {v}"
+                );
+            }
+        }
+    }
+}
+
+/// Merged decays (`set_merged_decays`): a batch of one claim that crosses each edge
+/// once is the claim alone, bit for bit (its decays are the claim-by-claim walk).
+#[test]
+fn a_merged_batch_of_one_claim_is_the_claim_alone() {
+    let (net, base, a, b) = two_hot_edges(0.08);
+    let next = net.successors(a)[0];
+    let consume = Some(0.1);
+    let mut alone = base.clone();
+    let (c, _) = alone.claim_from_edge_recorded(a, 10, &[next, b], 1e-9, consume);
+    assert!(c.consumed > 0.0);
+    let mut merged = base.clone();
+    merged.set_merged_decays(true);
+    let got = merged.claim_from_edges_recorded([(a, 10, &[next, b][..])], 1e-9, consume);
+    assert_eq!(got[0].0, c);
+    assert_tables_close(&net, &merged, &alone, 0.0);
+}
+
+/// Two claims leaving one edge at the same step: claim by claim, the second's
+/// takings decay beside the first's through the same cells; merged, their sum
+/// decays once. The queue is long enough that no clamp binds, so the two agree but
+/// for where each stops (claim by claim, each part is dropped below the residue;
+/// merged, the sum is), and passengers are missing from the edge long after both
+/// left.
+#[test]
+fn merged_takings_of_two_claims_decay_as_their_sum() {
+    let (net, base, a, _) = two_hot_edges(0.08);
+    let consume = Some(0.1);
+    let claims = [(a, 30, &[][..]), (a, 30, &[][..])];
+    let mut by_claim = base.clone();
+    by_claim.claim_from_edges_recorded(claims, 1e-9, consume);
+    let mut merged = base.clone();
+    merged.set_merged_decays(true);
+    merged.claim_from_edges_recorded(claims, 1e-9, consume);
+    assert_tables_close(&net, &merged, &by_claim, 2.0 * CLAIM_RESIDUE);
+    for k in 30..60 {
+        let (x, y) = (merged.passengers(a, k), by_claim.passengers(a, k));
+        assert!((x - y).abs() < 1e-12, "step {k}: {x} vs {y}");
+    }
+    let missing = base.passengers(a, 60) - merged.passengers(a, 60);
+    assert!(missing > 1e-3, "30 steps after they left: {missing}");
+}
+
+/// A claim taken back after a merged batch takes its part out of each edge's
+/// decay: alone on its edge, all of it (the table is the batch of the others); and
+/// taking back every claim of a batch leaves the forecast, but for parts below the
+/// residue where a decay would have stopped anyway.
+#[test]
+fn a_merged_claim_is_taken_back() {
+    let (net, base, a, b) = two_hot_edges(0.08);
+    let consume = Some(0.1);
+    let merged = || {
+        let mut t = base.clone();
+        t.set_merged_decays(true);
+        t
+    };
+    // On two edges: taking one back leaves the other's batch.
+    let (on_a, on_b) = ((a, 10, &[][..]), (b, 10, &[][..]));
+    let mut both = merged();
+    let recs = both.claim_from_edges_recorded([on_a, on_b], 1e-9, consume);
+    assert!(recs.iter().all(|(c, _)| c.consumed > 0.0));
+    let mut only = merged();
+    only.claim_from_edges_recorded([on_a], 1e-9, consume);
+    both.unclaim(recs[1].1);
+    assert_tables_close(&net, &both, &only, 1e-12);
+    // Two parts in one edge's decay (the second claim takes passengers after the
+    // first has left): both taken back, in either order.
+    let claims = [(a, 4, &[][..]), (a, 10, &[][..])];
+    for order in [[0, 1], [1, 0]] {
+        let mut t = merged();
+        let recs = t.claim_from_edges_recorded(claims, 1e-9, consume);
+        assert!(recs.iter().all(|(c, _)| c.consumed > CLAIM_RESIDUE));
+        let missing = (0..=base.steps())
+            .map(|k| base.passengers(a, k) - t.passengers(a, k))
+            .fold(0.0, f64::max);
+        assert!(missing > 1e-2, "the claims took passengers: {missing}");
+        for i in order {
+            t.unclaim(recs[i].1);
+        }
+        for k in 0..=base.steps() {
+            assert!((t.drivers(a, k) - base.drivers(a, k)).abs() < 1e-12);
+            let left = base.passengers(a, k) - t.passengers(a, k);
+            assert!(left.abs() <= CLAIM_RESIDUE, "step {k}: {left} left");
+        }
+    }
+    let mut alone = merged();
+    let rec = alone.claim_from_edges_recorded([on_a], 1e-9, consume)[0].1;
+    alone.unclaim(rec);
+    assert_tables_close(&net, &alone, &base, 1e-12);
+}
+
+/// Only the first batch after a rebuild is merged: a second one decays claim by
+/// claim, as single claims do (each edge keeps one merged walk).
+#[test]
+fn a_second_batch_decays_claim_by_claim() {
+    let (net, base, a, b) = two_hot_edges(0.08);
+    let next = net.successors(a)[0];
+    let consume = Some(0.1);
+    let mut first = base.clone();
+    first.set_merged_decays(true);
+    first.claim_from_edges_recorded([(a, 4, &[next][..])], 1e-9, consume);
+    let mut single = first.clone();
+    first.claim_from_edges_recorded([(b, 10, &[a][..])], 1e-9, consume);
+    single.claim_from_edge_recorded(b, 10, &[a], 1e-9, consume);
+    assert_tables_close(&net, &first, &single, 0.0);
 }

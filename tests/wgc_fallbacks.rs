@@ -9,7 +9,7 @@ use wgc_sumo::demand::Demand;
 use wgc_sumo::forecast::ForecastError;
 use wgc_sumo::net::{EdgeIdx, Network};
 use wgc_sumo::path::TaggedHazard;
-use wgc_sumo::scenario::{KernelChoice, Scenario};
+use wgc_sumo::scenario::{KernelChoice, Scenario, Step};
 use wgc_sumo::strategy::{
     IdleAt, Snapshot, SnapshotUse, Stops, Strategy, StrategyCtx, StrategyError, Variant, Wgc,
 };
@@ -69,13 +69,13 @@ fn an_euler_step_beyond_the_kernels_bound_is_refused_before_any_forecast() {
     // The paper's kernel: forward Euler needs dt * max(mu + 1, node_rate) <= 1.
     p.kernel = KernelChoice::Paper;
     p.hazard = TaggedHazard::OneMore;
-    p.dt = 5.0;
+    p.dt = Step::Seconds(5.0);
     let e = Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default())
         .err()
         .expect("dt = 5 s is refused");
     assert!(matches!(e, ForecastError::Unstable { .. }), "{e}");
     assert!(e.to_string().contains("use dt <="), "{e}");
-    p.dt = 0.9;
+    p.dt = Step::Seconds(0.9);
     assert!(
         Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default()).is_ok(),
         "the default step is stable"
@@ -91,7 +91,7 @@ fn the_pass_kernel_takes_steps_longer_than_a_second() {
     let demand = Demand::resolve(&s, &net, "grid10").unwrap();
     let mut p = s.strategy.wgc.clone();
     for dt in [1.5, 2.0, 5.0] {
-        p.dt = dt;
+        p.dt = Step::Seconds(dt);
         let mut wgc = Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default())
             .unwrap_or_else(|e| panic!("dt = {dt} s: {e}"));
         let tt: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();

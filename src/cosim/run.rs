@@ -185,6 +185,13 @@ fn settings(cfg: &RunConfig, net_file: &Path, net: &Network, demand: &Demand) ->
     let s = &cfg.scenario;
     let mut extra: BTreeMap<String, String> =
         s.strategy.settings(cfg.strategy).into_iter().collect();
+    // `auto` names the step it chose on this network too.
+    if let Some(dt) = extra.get_mut("wgc.dt") {
+        let step = s.strategy.wgc.dt;
+        if step.seconds().is_none() {
+            *dt = format!("{step} ({} s)", step.resolve(net));
+        }
+    }
     extra.insert("patience.mean".into(), s.patience.mean.to_string());
     if sumo_mode {
         let d = &s.sumo;

@@ -31,6 +31,8 @@ pub struct Forecast {
     pub(crate) tau_steps: Vec<u32>,
     /// Drivers allocated in each step (k to k + 1), fleet-wide.
     pub(crate) allocated: Vec<f64>,
+    /// ... and per edge, `[k * E + e]` for k < steps.
+    pub(crate) matched: Vec<f64>,
     pub(crate) kernel: super::Kernel,
     /// r_e of the pass kernel per edge (0 under the paper's).
     pub(crate) pass_rate: Vec<f64>,
@@ -113,6 +115,12 @@ impl Forecast {
     /// Sum of P_u, one value per state.
     pub fn idle_at_nodes(&self) -> &[f64] {
         &self.idle_nodes
+    }
+    /// Drivers allocated on `e` in the step from state `step` to the next, as the
+    /// integration computed them (`None` from the last state, which has no step).
+    #[inline]
+    pub fn matched_in_step(&self, step: usize, e: EdgeIdx) -> Option<f64> {
+        self.matched.get(step * self.ne + e.ix()).copied()
     }
     /// Drivers allocated fleet-wide in the step from state `step` to the next (the
     /// last state has none).

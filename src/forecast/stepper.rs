@@ -134,6 +134,7 @@ impl Forecaster {
             v.resize((steps + 1) * ne, 0.0);
         }
         out.p.resize((steps + 1) * nv, 0.0);
+        out.matched.resize(steps * ne, 0.0);
         for v in [
             &mut out.occupied,
             &mut out.idle_edges,
@@ -444,6 +445,7 @@ impl Forecaster {
                 }
             }
         }
+        out.matched[k * ne..(k + 1) * ne].copy_from_slice(&self.alloc[..ne]);
         out.occupied[k + 1] = out.occupied[k] + allocated - returned;
         out.allocated[k] = allocated;
         out.idle_edges[k + 1] = d_next.iter().sum();

@@ -16,4 +16,4 @@ pub use error::PathError;
 pub use eval::{evaluate_path, validate_path, Candidates, PathParams, Progress, Start, Tail};
 pub use guide::CostToGo;
 pub use search::{PathSearch, Query, Recommendation};
-pub use table::{ClaimRecord, Claimed, HazardTable, TaggedHazard};
+pub use table::{ClaimRecord, Claimed, HazardTable, TaggedHazard, CLAIM_RESIDUE};

@@ -121,6 +121,48 @@ pub struct HazardTable {
     /// Whether changed cells are left stale (a batch of claims) or recomputed at
     /// once (a single claim, while its cells are still in cache).
     deferring: bool,
+    /// With [`Self::set_merged_decays`]: in a batch, what each claim took on an edge
+    /// is not decayed claim by claim but noted here per edge, and every edge's
+    /// takings decay together once the batch is done (see [`EdgeDecay`]).
+    merge: bool,
+    /// While a batch's takings are being noted for merging: the first batch since
+    /// the rebuild only (a second one decays claim by claim, so that each edge's
+    /// walk stays one, in order of its cells).
+    merging: bool,
+    batched: bool,
+    merged: Vec<EdgeDecay>,
+    merged_edges: Vec<u32>,
+    /// What each batch claim took on each edge after leaving it, (edge, step,
+    /// passengers), `[ClaimRecord::takings]`: its part of the merged decays.
+    takings: Vec<(u32, u32, f64)>,
+}
+
+/// The takings of a batch's claims on one edge after they left it, (step it left,
+/// passengers it took), and the cells the merged decay walked, so that one claim's
+/// part can be taken back.
+///
+/// The decay is linear in what is missing (but for the clamp to the queue that is
+/// left), so the takings of claims leaving one edge at different steps decay as
+/// their sum: one walk per edge instead of one per claim and edge, which for the
+/// carried claims of a forecast (hundreds, most crossing edges others crossed
+/// before) is most of their cost. What differs from claim by claim: a claim in the
+/// batch does not see what the ones before it took after they left an edge (only
+/// what they took on their way), and the decay sees every claim's drivers.
+#[derive(Debug, Clone, Default)]
+struct EdgeDecay {
+    inject: Vec<(u32, f64)>,
+    walked: Vec<Walked>,
+}
+
+/// One cell of a merged decay: the share of what was missing there (all claims'
+/// takings) that the queue held and lost, the same for every claim's part, and
+/// that share times the decay factor to the next step (a part entering the cell
+/// enters the next one times it).
+#[derive(Debug, Clone, Copy)]
+struct Walked {
+    cell: u32,
+    keep: f64,
+    carry: f64,
 }
 
 /// A recorded claim: its cells in the table's record, until the next rebuild.
@@ -128,6 +170,8 @@ pub struct HazardTable {
 pub struct ClaimRecord {
     start: usize,
     end: usize,
+    /// Its range in the table's `takings` (empty unless its takings were merged).
+    takings: (usize, usize),
 }
 
 /// Below this many passengers, what a claim took is no longer carried forward.
@@ -179,6 +223,15 @@ impl HazardTable {
         self.stale.resize(cells, false);
         self.stale_cells.clear();
         self.deferring = false;
+        for &e in &self.merged_edges {
+            let m = &mut self.merged[e as usize];
+            m.inject.clear();
+            m.walked.clear();
+        }
+        self.merged_edges.clear();
+        self.merged.resize_with(ne, EdgeDecay::default);
+        self.takings.clear();
+        (self.merging, self.batched) = (false, false);
         self.mu = f.mu();
         self.rule = rule;
         self.claims = 0;
@@ -294,13 +347,29 @@ impl HazardTable {
         consume: Option<f64>,
     ) -> Vec<(Claimed, ClaimRecord)> {
         self.deferring = true;
+        self.merging = self.merge && !self.batched && consume.is_some();
+        self.batched = true;
         let out = claims
             .into_iter()
             .map(|(on, left, rest)| self.claim_recorded(on, left, rest, epsilon, consume))
             .collect();
+        if let (true, Some(mu)) = (self.merging, consume) {
+            for i in 0..self.merged_edges.len() {
+                let e = self.merged_edges[i] as usize;
+                self.decay_merged(e, mu);
+            }
+        }
+        self.merging = false;
         self.deferring = false;
         self.settle();
         out
+    }
+
+    /// Whether the takings of a batch of claims decay merged per edge (see
+    /// [`EdgeDecay`]) or claim by claim, as single claims always do. Kept across
+    /// rebuilds.
+    pub fn set_merged_decays(&mut self, merge: bool) {
+        self.merge = merge;
     }
 
     /// A recorded claim from edge `on`.
@@ -312,7 +381,7 @@ impl HazardTable {
         epsilon: f64,
         consume: Option<f64>,
     ) -> (Claimed, ClaimRecord) {
-        let start = self.rec.len();
+        let (start, first) = (self.rec.len(), self.takings.len());
         self.recording = true;
         let c = self.claim_legs(0, Some((on, left_steps)), rest, epsilon, consume);
         self.recording = false;
@@ -321,6 +390,7 @@ impl HazardTable {
             ClaimRecord {
                 start,
                 end: self.rec.len(),
+                takings: (first, self.takings.len()),
             },
         )
     }
@@ -343,6 +413,12 @@ impl HazardTable {
                 self.claim_q[cell] = 0.0;
             }
             self.touch(cell, cell / (self.steps + 1));
+        }
+        // Its takings merged with others': its part of each edge's decay.
+        let (lo, hi) = record.takings;
+        for i in lo.min(self.takings.len())..hi.min(self.takings.len()) {
+            let (e, k, taken) = self.takings[i];
+            self.take_back_merged(e as usize, k as usize, taken);
         }
         self.claims = self.claims.saturating_sub(1);
     }
@@ -425,7 +501,11 @@ impl HazardTable {
             }
             if let Some(mu) = consume {
                 out.consumed += taken;
-                self.carry_taken(row, k, taken, mu);
+                if self.merging {
+                    self.note_taken(e.ix(), k, taken);
+                } else {
+                    self.carry_taken(row, k, taken, mu);
+                }
             }
             if stopped {
                 break;
@@ -507,6 +587,104 @@ impl HazardTable {
             missing = gone * self.decay(cell, -(mu + served) * self.dt);
             k += 1;
         }
+    }
+
+    /// Notes what the claim being recorded took on edge `e`, missing from step `k`
+    /// on, for the batch's merged decay.
+    fn note_taken(&mut self, e: usize, k: usize, taken: f64) {
+        if taken < CLAIM_RESIDUE || k > self.steps {
+            return; // what the claim-by-claim decay would not carry either
+        }
+        let m = &mut self.merged[e];
+        if m.inject.is_empty() && m.walked.is_empty() {
+            self.merged_edges.push(e as u32);
+        }
+        m.inject.push((k as u32, taken));
+        self.takings.push((e as u32, k as u32, taken));
+    }
+
+    /// The merged decay of edge `e`'s noted takings (see [`EdgeDecay`]): the walk
+    /// of [`Self::carry_taken`] with each claim's takings joining at the step it
+    /// left, dropped while less than [`CLAIM_RESIDUE`] is missing. Once per edge
+    /// and batch.
+    fn decay_merged(&mut self, e: usize, mu: f64) {
+        let stride = self.steps + 1;
+        let row = e * stride;
+        let rate = self.rate[e];
+        let mut m = std::mem::take(&mut self.merged[e]);
+        // By step; a stable sort keeps the claims' order within one.
+        m.inject.sort_by_key(|&(k, _)| k);
+        let mut next = 0;
+        let mut missing = 0.0f64;
+        let mut k = m.inject.first().map_or(usize::MAX, |x| x.0 as usize);
+        while k <= self.steps {
+            while next < m.inject.len() && m.inject[next].0 as usize == k {
+                missing += m.inject[next].1;
+                next += 1;
+            }
+            if missing < CLAIM_RESIDUE {
+                // Nothing left to carry: on to the next claim's takings, if any.
+                missing = 0.0;
+                match m.inject.get(next) {
+                    Some(x) => {
+                        k = x.0 as usize;
+                        continue;
+                    }
+                    None => break,
+                }
+            }
+            let cell = row + k;
+            let q = self.q[cell] - self.claim_q[cell];
+            let gone = missing.min(q.max(0.0));
+            self.claim_q[cell] += gone;
+            self.touch(cell, e);
+            let d = self.d[cell] + self.claim_d[cell];
+            let served = if self.pass {
+                rate * d
+            } else if d > q {
+                1.0
+            } else {
+                0.0
+            };
+            let factor = self.decay(cell, -(mu + served) * self.dt);
+            let keep = gone / missing;
+            m.walked.push(Walked {
+                cell: cell as u32,
+                keep,
+                carry: keep * factor,
+            });
+            missing = gone * factor;
+            k += 1;
+        }
+        self.merged[e] = m;
+    }
+
+    /// Takes one claim's part out of edge `e`'s merged decay: `taken` joined it at
+    /// step `k`, and from there its share of what each cell lost, carried on at
+    /// that cell's factor, as long as the walk runs on unbroken and the part is at
+    /// least [`CLAIM_RESIDUE`] (where its own decay would have stopped). Every part
+    /// loses the same share of itself in a cell, so the shares hold however many
+    /// parts are taken back. The other claims' parts keep the factors the walk gave
+    /// them, as claims made one by one keep theirs when a later one is taken back:
+    /// O(its own decay), one multiplication per step in the chain.
+    fn take_back_merged(&mut self, e: usize, k: usize, taken: f64) {
+        let cell0 = (e * (self.steps + 1) + k) as u32;
+        let walked = std::mem::take(&mut self.merged[e].walked);
+        let mut i = walked.partition_point(|w| w.cell < cell0);
+        let (mut part, mut expect) = (taken, cell0);
+        while part >= CLAIM_RESIDUE && i < walked.len() && walked[i].cell == expect {
+            let w = walked[i];
+            let cell = w.cell as usize;
+            self.claim_q[cell] -= part * w.keep;
+            if self.claim_q[cell].abs() < 1e-12 {
+                self.claim_q[cell] = 0.0;
+            }
+            self.touch(cell, e);
+            part *= w.carry;
+            i += 1;
+            expect += 1;
+        }
+        self.merged[e].walked = walked;
     }
 
     /// `exp(x)` for the decay of cell `cell`, remembered with its argument: claims
@@ -658,6 +836,13 @@ impl HazardTable {
         } else {
             allocation(d, q) * self.dt
         }
+    }
+
+    /// Whether a claim changed D or Q on `e` at step `k` (clamped to the horizon).
+    #[inline]
+    pub fn claimed(&self, e: EdgeIdx, k: usize) -> bool {
+        let cell = e.ix() * (self.steps + 1) + k.min(self.steps);
+        self.claim_d[cell] != 0.0 || self.claim_q[cell] != 0.0
     }
 
     /// Claims since the last rebuild.

@@ -31,7 +31,9 @@ pub use demand::{
 pub use error::ScenarioError;
 pub use run::{RunParams, SumoSettings};
 pub use select::{companion, ScenarioChoice};
-pub use strategy::{CruiseParams, KernelChoice, Search, StrategyParams, WgcPaperParams, WgcParams};
+pub use strategy::{
+    CruiseParams, KernelChoice, Search, Step, StrategyParams, WgcPaperParams, WgcParams,
+};
 
 /// A whole scenario. `Scenario::default()` is the grid10 setup of
 /// `nets/grid10.wgc.toml`; [`Scenario::paper`] is the paper's.
@@ -332,15 +334,17 @@ impl Scenario {
             ));
         }
         positive("strategy.wgc.horizon", w.horizon)?;
-        positive("strategy.wgc.dt", w.dt)?;
-        positive("strategy.wgc.forecast_period", w.forecast_period)?;
-        if w.dt > w.horizon {
-            return Err(E::invalid(
-                "strategy.wgc.dt",
-                w.dt,
-                "must not exceed the horizon",
-            ));
+        if let Some(dt) = w.dt.seconds() {
+            positive("strategy.wgc.dt", dt)?;
+            if dt > w.horizon {
+                return Err(E::invalid(
+                    "strategy.wgc.dt",
+                    dt,
+                    "must not exceed the horizon",
+                ));
+            }
         }
+        positive("strategy.wgc.forecast_period", w.forecast_period)?;
         if w.depth == 0 {
             return Err(E::invalid(
                 "strategy.wgc.depth",

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::net::Network;
 use crate::path::TaggedHazard;
 use crate::strategy::StrategyKind;
 
@@ -15,6 +16,103 @@ pub enum Search {
     Beam(usize),
 }
 
+/// The forecast's Euler step: seconds, or `"auto"`, chosen from the network by
+/// [`Step::resolve`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Step {
+    Seconds(f64),
+    Auto,
+}
+
+impl Serialize for Step {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Step::Seconds(x) => s.serialize_f64(*x),
+            Step::Auto => s.serialize_str("auto"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Step {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Step;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a step in seconds or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, x: f64) -> Result<Step, E> {
+                Ok(Step::Seconds(x))
+            }
+            fn visit_i64<E: serde::de::Error>(self, x: i64) -> Result<Step, E> {
+                Ok(Step::Seconds(x as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, x: u64) -> Result<Step, E> {
+                Ok(Step::Seconds(x as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, x: &str) -> Result<Step, E> {
+                match x {
+                    "auto" => Ok(Step::Auto),
+                    _ => Err(E::invalid_value(serde::de::Unexpected::Str(x), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl Step {
+    pub const AUTO: Step = Step::Auto;
+    /// The coarse step `auto` takes where few edges are shorter than it ...
+    pub const COARSE: f64 = 2.0;
+    /// ... and the fine one elsewhere.
+    pub const FINE: f64 = 0.9;
+    /// The share of edges that may take less than [`Self::COARSE`] at their speed
+    /// limit for `auto` to take it.
+    pub const SHORT_SHARE: f64 = 0.05;
+
+    /// The step in seconds on `net`. `auto`: an edge shorter than a step is
+    /// lengthened to one (a tagged driver crosses it in a whole step), so the
+    /// coarse 2 s (half the fine step's cost; no measurable change in time to
+    /// allocation at 20 seeds on grid10, 10 on rand: docs/validity.md, section 4)
+    /// only where at most 5 % of the edges take less than 2 s at their speed limit
+    /// (grid10: none, rand: none; Ingolstadt: 31 %, so 0.9 s there).
+    pub fn resolve(self, net: &Network) -> f64 {
+        match self {
+            Step::Seconds(s) => s,
+            Step::Auto => {
+                let edges = net.edges();
+                let short = edges
+                    .iter()
+                    .filter(|e| e.free_flow_time() < Self::COARSE)
+                    .count();
+                if (short as f64) <= Self::SHORT_SHARE * edges.len() as f64 {
+                    Self::COARSE
+                } else {
+                    Self::FINE
+                }
+            }
+        }
+    }
+
+    /// The step if it is given in seconds (`None` for `auto`).
+    pub fn seconds(self) -> Option<f64> {
+        match self {
+            Step::Seconds(s) => Some(s),
+            Step::Auto => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Step {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Step::Seconds(s) => write!(f, "{s}"),
+            Step::Auto => f.write_str("auto"),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WgcParams {
@@ -23,13 +121,11 @@ pub struct WgcParams {
     /// `objective_horizon + forecast_period` (the scenario check asks for it);
     /// 330 s covers periods up to 30 s.
     pub horizon: f64,
-    /// Euler step dt in seconds. The pass kernel is exact per step for any dt;
-    /// idle drivers leave a junction at rate min(1, 1/dt) per second, so a step
-    /// longer than 1 s holds them there one step (forward Euler's bound). 2 s
-    /// costs about half of 0.9 s's forecast; on grid10 its paths did as well within
-    /// 0.5 s of mean time to allocation at 20 seeds (docs/validity.md, section 4),
-    /// but edges shorter than a step lose their length, so 0.9 s stays the default.
-    pub dt: f64,
+    /// Euler step dt in seconds, or `auto` (the default: 2 s on networks of long
+    /// edges, else 0.9 s; [`Step::resolve`]). The pass kernel is exact per step
+    /// for any dt; idle drivers leave a junction at rate min(1, 1/dt) per second,
+    /// so a step longer than 1 s holds them there one step (forward Euler's bound).
+    pub dt: Step,
     /// Maximum path length L in edges.
     pub depth: usize,
     pub search: Search,
@@ -90,6 +186,12 @@ pub struct WgcParams {
     /// With `carry_claims`: a carried taxi returns at its plan's end weighted by its
     /// survival along the plan; the rest return after a trip from there.
     pub carry_survival: bool,
+    /// With `carry_claims` and `claim_passengers`: the passengers the carried claims
+    /// of a forecast took decay once per edge, all claims' together, after the last
+    /// claim, instead of claim by claim (a third of the forecast's cost on grid10).
+    /// Off: each claim's decay runs at once and the next claim sees it, as before
+    /// 24 Dec 2026 (docs/validity.md, section 4, measures the difference).
+    pub merge_decays: bool,
     /// After each forecast every idle taxi on a path is replanned (keeping the edge
     /// it is on and `replan_keep` more), served longest idle first; otherwise a taxi
     /// asks again only near the end of its path, in the controller's order. 0 by
@@ -168,7 +270,7 @@ impl Default for WgcParams {
     fn default() -> Self {
         WgcParams {
             horizon: 330.0,
-            dt: 0.9,
+            dt: Step::AUTO,
             depth: 8,
             search: Search::Beam(16),
             forecast_period: 15.0,
@@ -186,6 +288,7 @@ impl Default for WgcParams {
             stops: true,
             objective_horizon: 300.0,
             carry_survival: true,
+            merge_decays: true,
             replan: true,
             replan_keep: 0,
             replan_turn_room: 100.0,
@@ -240,7 +343,7 @@ impl WgcPaperParams {
     pub fn to_wgc(&self) -> WgcParams {
         WgcParams {
             horizon: self.horizon,
-            dt: self.dt,
+            dt: Step::Seconds(self.dt),
             depth: self.depth,
             search: self.search,
             forecast_period: self.forecast_period,
@@ -258,6 +361,7 @@ impl WgcPaperParams {
             stops: false,
             objective_horizon: 0.0,
             carry_survival: false,
+            merge_decays: false,
             replan: false,
             replan_keep: 1,
             replan_turn_room: 0.0,
@@ -349,6 +453,10 @@ impl WgcParams {
         }
         if self.kernel == KernelChoice::Pass {
             out.push(("pass_rate", self.pass_rate.to_string()));
+        }
+        // Listed when on: runs from before it existed decayed claim by claim.
+        if self.merge_decays && self.claims && self.carry_claims && self.claim_passengers {
+            out.push(("merge_decays", "true".to_string()));
         }
         if self.replan {
             out.push(("replan_keep", self.replan_keep.to_string()));

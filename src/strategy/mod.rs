@@ -433,8 +433,8 @@ pub fn build(
     Ok(Some(match kind {
         StrategyKind::Wgc | StrategyKind::WgcPaper => {
             let (field, dt) = match kind {
-                StrategyKind::WgcPaper => ("strategy.wgc_paper.dt", p.wgc_paper.to_wgc().dt),
-                _ => ("strategy.wgc.dt", p.wgc.dt),
+                StrategyKind::WgcPaper => ("strategy.wgc_paper.dt", p.wgc_paper.dt),
+                _ => ("strategy.wgc.dt", p.wgc.dt.resolve(net)),
             };
             Box::new(
                 wgc::for_kind(kind, scenario, net, demand)

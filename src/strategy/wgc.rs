@@ -14,7 +14,8 @@
 //! it. With `claim_passengers` a claim also takes the passengers the fluid says it
 //! would; with `carry_claims` a taxi still on its WGC path at the next forecast is
 //! claimed along the rest of it instead of entering the forecast as a random walker
-//! (it becomes one at the path's end, a known return). The guide of guided beam
+//! (it becomes one at the path's end, a known return); with `merge_decays` the
+//! passengers those carried claims took decay per edge, all claims' together. The guide of guided beam
 //! search stays on the unclaimed forecast (it only ranks partial paths; their values
 //! are read from the claimed table). Measurements: docs/wgc-cosim.md.
 
@@ -185,6 +186,8 @@ pub fn servable_share(lo: f64, hi: f64, speed: f64) -> f64 {
 pub struct Wgc {
     variant: Variant,
     params: WgcParams,
+    /// The forecast's step, `params.dt` resolved on the network.
+    dt: f64,
     /// Seconds added to every trip end and occupied return (0 without `stops`).
     stops: f64,
     path_params: PathParams,
@@ -296,6 +299,7 @@ impl Wgc {
         demand: &Demand,
         stops: Stops,
     ) -> Result<Wgc, ForecastError> {
+        let dt = params.dt.resolve(net);
         let (nodes, p) = trip_end_support(demand.destination_probs(), TRIP_END_SUPPORT);
         let free: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
         let extra = if params.stops {
@@ -312,7 +316,7 @@ impl Wgc {
             };
             // Drivers leave a junction at 1/s; a step longer than a second keeps
             // them there one step instead (the outflow's stability bound).
-            model.node_rate = model.node_rate.min(1.0 / params.dt);
+            model.node_rate = model.node_rate.min(1.0 / dt);
             if params.servable {
                 model.servable = net
                     .edge_indices()
@@ -326,6 +330,7 @@ impl Wgc {
         let horizon = (params.objective_horizon > 0.0).then_some(params.objective_horizon);
         let servable = model.servable.clone();
         let mut table = HazardTable::default();
+        table.set_merged_decays(params.merge_decays);
         if params.outflow_per_lane > 0.0 {
             let per_lane = params.outflow_per_lane;
             let outflow = net.edges().iter().map(|e| per_lane * e.lanes.max(1) as f64);
@@ -334,12 +339,13 @@ impl Wgc {
         // The forecast's own stability bound on this model, checked now: a step
         // beyond it would fail every forecast once SUMO runs.
         Params {
-            dt: params.dt,
+            dt,
             horizon: params.horizon,
         }
         .validate(&model)?;
         Ok(Wgc {
             variant,
+            dt,
             stops: extra,
             path_params: PathParams {
                 epsilon: params.epsilon,
@@ -410,6 +416,8 @@ impl Wgc {
         let log = &mut self.log.forecasts;
         let (ne, bins, bin) = (log.ne, log.bins, log.bin);
         let t = &self.table;
+        // Where no claim changed a cell, its allocation is the integration's.
+        let fc = self.forecaster.forecast();
         let dt = t.dt();
         let mu = self.model.mu;
         let mut f = ForecastBins {
@@ -440,7 +448,17 @@ impl Wgc {
                     let (q, d) = (t.passengers(edge, k), t.drivers(edge, k));
                     sq += q as f32;
                     sd += d as f32;
-                    sa += t.step_allocation(edge, d, q, mu) as f32;
+                    let a = match fc.matched_in_step(k, edge) {
+                        Some(a) if !t.claimed(edge, k) => {
+                            debug_assert_eq!(
+                                a.to_bits(),
+                                t.step_allocation(edge, d, q, mu).to_bits()
+                            );
+                            a
+                        }
+                        _ => t.step_allocation(edge, d, q, mu),
+                    };
+                    sa += a as f32;
                     k += 1;
                 }
                 let c = count[b].max(1) as f32;
@@ -572,7 +590,7 @@ impl Wgc {
                             }
                         }
                     }
-                    let left = (x.exit_after / self.params.dt).round() as usize;
+                    let left = (x.exit_after / self.dt).round() as usize;
                     self.carried.push((x.taxi, x.edge, left, rest));
                     continue;
                 }
@@ -592,7 +610,7 @@ impl Wgc {
             t0: obs.time,
         };
         let params = Params {
-            dt: self.params.dt,
+            dt: self.dt,
             horizon: self.params.horizon,
         };
         let f = self
