@@ -25,7 +25,8 @@
 //! 600 s, dt 0.9 s) and as the default was before 24 Dec (330 s, 0.9 s, the
 //! carried claims' takings decayed claim by claim), the default's peers in the
 //! same run. The default: 330 s, dt `auto` (2 s on grid10, 0.9 s on Ingolstadt),
-//! merged decays.
+//! merged decays. `_congested`: grid10 with travel times 1 to 1.8 x free flow,
+//! nearer to what a run observes than free flow is.
 //! `cargo bench --bench wgc_run -- --quick`; CPU time, as the other benches.
 
 mod cpu_time;
@@ -68,6 +69,8 @@ type Resolution = (f64, f64, bool);
 /// at 0.9 s, decays claim by claim): the peers the `_fine` and `_before` cases
 /// measure the default against in the same run.
 const FINE: Resolution = (600.0, 0.9, true);
+/// The `_congested` cases' spread of travel times over free flow.
+const CONGESTION: f64 = 0.8;
 const BEFORE: Resolution = (330.0, 0.9, false);
 
 fn case(
@@ -92,7 +95,23 @@ fn case(
     let wgc = wgc_for_kind(StrategyKind::Wgc, &s, &net, &demand)
         .expect("a WGC")
         .expect("WGC builds");
-    let travel_time: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+    // `_congested`: each edge's observed travel time 1 to 1.8 x its free-flow
+    // time, as a run's snapshots give them (longer and all different); else free
+    // flow. A generator of its own, so the rest of the case is the same.
+    let mut slow = ChaCha8Rng::seed_from_u64(2);
+    let congested = label.ends_with("_congested");
+    let travel_time: Vec<f64> = net
+        .edges()
+        .iter()
+        .map(|e| {
+            let f = if congested {
+                1.0 + CONGESTION * slow.random::<f64>()
+            } else {
+                1.0
+            };
+            e.free_flow_time() * f
+        })
+        .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let dests: Vec<NodeIdx> = demand
         .destination_probs()
@@ -212,6 +231,8 @@ fn bench(c: &mut Criterion<CpuTime>) {
             fine,
             "ingolstadt_1000_exhaustive_fine",
         ),
+        (grid10, 1000, beam, None, "grid10_1000_congested"),
+        (grid10, 5000, beam, None, "grid10_5000_congested"),
         (grid10, 1000, beam, before, "grid10_1000_before"),
         (grid10, 5000, beam, before, "grid10_5000_before"),
         (
