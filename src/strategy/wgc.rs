@@ -15,9 +15,10 @@
 //! would; with `carry_claims` a taxi still on its WGC path at the next forecast is
 //! claimed along the rest of it instead of entering the forecast as a random walker
 //! (it becomes one at the path's end, a known return); with `merge_decays` the
-//! passengers those carried claims took decay per edge, all claims' together. The guide of guided beam
-//! search stays on the unclaimed forecast (it only ranks partial paths; their values
-//! are read from the claimed table). Measurements: docs/wgc-cosim.md.
+//! passengers those carried claims took decay per edge, all claims' together. The
+//! guide of guided beam search stays on the unclaimed forecast (it only ranks
+//! partial paths; their values are read from the claimed table). Measurements:
+//! docs/wgc-cosim.md.
 
 use crate::calibration::online::OnlineCalibrator;
 use crate::calibration::{CalibrationLog, ForecastBins, ForecastLog, LoggedPrediction};
