@@ -173,13 +173,13 @@ fn the_step_is_auto_or_seconds() {
     let load = |f: &str| Network::load_for_taxis(&root.join(f)).unwrap();
     let (grid, rand) = (load("nets/grid10.net.xml"), load("nets/rand.net.xml"));
     let city = load("nets/ingolstadt/ingolstadt_taxi.net.xml.gz");
-    assert_eq!(WgcParams::default().dt, Step::AUTO);
-    assert_eq!(Step::AUTO.resolve(&grid), 2.0);
-    assert_eq!(Step::AUTO.resolve(&rand), 2.0);
-    assert_eq!(Step::AUTO.resolve(&city), 0.9);
+    assert_eq!(WgcParams::default().dt, Step::Auto);
+    assert_eq!(Step::Auto.resolve(&grid), 2.0);
+    assert_eq!(Step::Auto.resolve(&rand), 2.0);
+    assert_eq!(Step::Auto.resolve(&city), 0.9);
     assert_eq!(Step::Seconds(1.5).resolve(&city), 1.5);
     let parse = |v: &str| Scenario::from_toml_str(&format!("[strategy.wgc]\ndt = {v}\n"), "<t>");
-    assert_eq!(parse("\"auto\"").unwrap().strategy.wgc.dt, Step::AUTO);
+    assert_eq!(parse("\"auto\"").unwrap().strategy.wgc.dt, Step::Auto);
     assert_eq!(parse("1.5").unwrap().strategy.wgc.dt, Step::Seconds(1.5));
     let err = parse("\"fast\"").unwrap_err();
     let source = std::error::Error::source(&err).unwrap().to_string();

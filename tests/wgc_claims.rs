@@ -361,7 +361,14 @@ fn assert_tables_close(net: &Network, x: &HazardTable, y: &HazardTable, tol: f64
     }
 }
 
-/// Merged decays (`set_merged_decays`): a batch of one claim that crosses each edge
+/// A copy of `base` whose batches decay merged (`set_merged_decays`).
+fn merged(base: &HazardTable) -> HazardTable {
+    let mut t = base.clone();
+    t.set_merged_decays(true);
+    t
+}
+
+/// Merged decays: a batch of one claim that crosses each edge
 /// once is the claim alone, bit for bit (its decays are the claim-by-claim walk).
 #[test]
 fn a_merged_batch_of_one_claim_is_the_claim_alone() {
@@ -371,11 +378,10 @@ fn a_merged_batch_of_one_claim_is_the_claim_alone() {
     let mut alone = base.clone();
     let (c, _) = alone.claim_from_edge_recorded(a, 10, &[next, b], 1e-9, consume);
     assert!(c.consumed > 0.0);
-    let mut merged = base.clone();
-    merged.set_merged_decays(true);
-    let got = merged.claim_from_edges_recorded([(a, 10, &[next, b][..])], 1e-9, consume);
+    let mut batch = merged(&base);
+    let got = batch.claim_from_edges_recorded([(a, 10, &[next, b][..])], 1e-9, consume);
     assert_eq!(got[0].0, c);
-    assert_tables_close(&net, &merged, &alone, 0.0);
+    assert_tables_close(&net, &batch, &alone, 0.0);
 }
 
 /// Two claims leaving one edge at the same step: claim by claim, the second's
@@ -391,15 +397,14 @@ fn merged_takings_of_two_claims_decay_as_their_sum() {
     let claims = [(a, 30, &[][..]), (a, 30, &[][..])];
     let mut by_claim = base.clone();
     by_claim.claim_from_edges_recorded(claims, 1e-9, consume);
-    let mut merged = base.clone();
-    merged.set_merged_decays(true);
-    merged.claim_from_edges_recorded(claims, 1e-9, consume);
-    assert_tables_close(&net, &merged, &by_claim, 2.0 * CLAIM_RESIDUE);
+    let mut summed = merged(&base);
+    summed.claim_from_edges_recorded(claims, 1e-9, consume);
+    assert_tables_close(&net, &summed, &by_claim, 2.0 * CLAIM_RESIDUE);
     for k in 30..60 {
-        let (x, y) = (merged.passengers(a, k), by_claim.passengers(a, k));
+        let (x, y) = (summed.passengers(a, k), by_claim.passengers(a, k));
         assert!((x - y).abs() < 1e-12, "step {k}: {x} vs {y}");
     }
-    let missing = base.passengers(a, 60) - merged.passengers(a, 60);
+    let missing = base.passengers(a, 60) - summed.passengers(a, 60);
     assert!(missing > 1e-3, "30 steps after they left: {missing}");
 }
 
@@ -411,17 +416,12 @@ fn merged_takings_of_two_claims_decay_as_their_sum() {
 fn a_merged_claim_is_taken_back() {
     let (net, base, a, b) = two_hot_edges(0.08);
     let consume = Some(0.1);
-    let merged = || {
-        let mut t = base.clone();
-        t.set_merged_decays(true);
-        t
-    };
     // On two edges: taking one back leaves the other's batch.
     let (on_a, on_b) = ((a, 10, &[][..]), (b, 10, &[][..]));
-    let mut both = merged();
+    let mut both = merged(&base);
     let recs = both.claim_from_edges_recorded([on_a, on_b], 1e-9, consume);
     assert!(recs.iter().all(|(c, _)| c.consumed > 0.0));
-    let mut only = merged();
+    let mut only = merged(&base);
     only.claim_from_edges_recorded([on_a], 1e-9, consume);
     both.unclaim(recs[1].1);
     assert_tables_close(&net, &both, &only, 1e-12);
@@ -429,7 +429,7 @@ fn a_merged_claim_is_taken_back() {
     // first has left): both taken back, in either order.
     let claims = [(a, 4, &[][..]), (a, 10, &[][..])];
     for order in [[0, 1], [1, 0]] {
-        let mut t = merged();
+        let mut t = merged(&base);
         let recs = t.claim_from_edges_recorded(claims, 1e-9, consume);
         assert!(recs.iter().all(|(c, _)| c.consumed > CLAIM_RESIDUE));
         let missing = (0..=base.steps())
@@ -445,7 +445,7 @@ fn a_merged_claim_is_taken_back() {
             assert!(left.abs() <= CLAIM_RESIDUE, "step {k}: {left} left");
         }
     }
-    let mut alone = merged();
+    let mut alone = merged(&base);
     let rec = alone.claim_from_edges_recorded([on_a], 1e-9, consume)[0].1;
     alone.unclaim(rec);
     assert_tables_close(&net, &alone, &base, 1e-12);
@@ -458,8 +458,7 @@ fn a_second_batch_decays_claim_by_claim() {
     let (net, base, a, b) = two_hot_edges(0.08);
     let next = net.successors(a)[0];
     let consume = Some(0.1);
-    let mut first = base.clone();
-    first.set_merged_decays(true);
+    let mut first = merged(&base);
     first.claim_from_edges_recorded([(a, 4, &[next][..])], 1e-9, consume);
     let mut single = first.clone();
     first.claim_from_edges_recorded([(b, 10, &[a][..])], 1e-9, consume);

@@ -565,28 +565,37 @@ impl HazardTable {
     fn carry_taken(&mut self, row: usize, mut k: usize, mut missing: f64, mu: f64) {
         let stride = self.steps + 1;
         let e = row / stride.max(1);
-        let rate = self.rate[e];
         while missing >= CLAIM_RESIDUE && k <= self.steps {
             let cell = row + k;
-            let q = self.q[cell] - self.claim_q[cell];
-            let gone = missing.min(q.max(0.0));
-            self.claim_q[cell] += gone;
+            let (gone, factor) = self.decay_step(cell, e, missing, mu);
             if self.recording {
                 self.rec.push((cell as u32, 0.0, gone));
             }
-            self.touch(cell, e);
-            let d = self.d[cell] + self.claim_d[cell];
-            // dA/dQ: who would have taken the missing passengers.
-            let served = if self.pass {
-                rate * d
-            } else if d > q {
-                1.0
-            } else {
-                0.0
-            };
-            missing = gone * self.decay(cell, -(mu + served) * self.dt);
+            missing = gone * factor;
             k += 1;
         }
+    }
+
+    /// One step of a decay of what claims took on edge `e` (claim by claim or
+    /// merged): takes up to `missing` passengers from cell `cell`'s queue, and
+    /// returns what it took and the factor by which what is still missing decays
+    /// to the next step.
+    #[inline]
+    fn decay_step(&mut self, cell: usize, e: usize, missing: f64, mu: f64) -> (f64, f64) {
+        let q = self.q[cell] - self.claim_q[cell];
+        let gone = missing.min(q.max(0.0));
+        self.claim_q[cell] += gone;
+        self.touch(cell, e);
+        let d = self.d[cell] + self.claim_d[cell];
+        // dA/dQ: who would have taken the missing passengers.
+        let served = if self.pass {
+            self.rate[e] * d
+        } else if d > q {
+            1.0
+        } else {
+            0.0
+        };
+        (gone, self.decay(cell, -(mu + served) * self.dt))
     }
 
     /// Notes what the claim being recorded took on edge `e`, missing from step `k`
@@ -608,9 +617,7 @@ impl HazardTable {
     /// left, dropped while less than [`CLAIM_RESIDUE`] is missing. Once per edge
     /// and batch.
     fn decay_merged(&mut self, e: usize, mu: f64) {
-        let stride = self.steps + 1;
-        let row = e * stride;
-        let rate = self.rate[e];
+        let row = e * (self.steps + 1);
         let mut m = std::mem::take(&mut self.merged[e]);
         // By step; a stable sort keeps the claims' order within one.
         m.inject.sort_by_key(|&(k, _)| k);
@@ -634,19 +641,7 @@ impl HazardTable {
                 }
             }
             let cell = row + k;
-            let q = self.q[cell] - self.claim_q[cell];
-            let gone = missing.min(q.max(0.0));
-            self.claim_q[cell] += gone;
-            self.touch(cell, e);
-            let d = self.d[cell] + self.claim_d[cell];
-            let served = if self.pass {
-                rate * d
-            } else if d > q {
-                1.0
-            } else {
-                0.0
-            };
-            let factor = self.decay(cell, -(mu + served) * self.dt);
+            let (gone, factor) = self.decay_step(cell, e, missing, mu);
             let keep = gone / missing;
             m.walked.push(Walked {
                 cell: cell as u32,

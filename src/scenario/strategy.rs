@@ -62,7 +62,6 @@ impl<'de> Deserialize<'de> for Step {
 }
 
 impl Step {
-    pub const AUTO: Step = Step::Auto;
     /// The coarse step `auto` takes where few edges are shorter than it ...
     pub const COARSE: f64 = 2.0;
     /// ... and the fine one elsewhere.
@@ -270,7 +269,7 @@ impl Default for WgcParams {
     fn default() -> Self {
         WgcParams {
             horizon: 330.0,
-            dt: Step::AUTO,
+            dt: Step::Auto,
             depth: 8,
             search: Search::Beam(16),
             forecast_period: 15.0,
