@@ -1,7 +1,8 @@
 //! `wgc` serves the taxis that ask in one step jointly, in an order that does not
 //! depend on taxi ids: relabelling the taxis (and handing the asks over in another
 //! order) gives every physical taxi the same path, through a first round of asks,
-//! a forecast that carries their plans as claims, and a round of replanning.
+//! a forecast that carries their plans as claims (with `carry_replanned`; by default
+//! the replanned taxis' plans are not carried), and a round of replanning.
 
 mod demand_support;
 
@@ -51,10 +52,17 @@ fn snapshot(net: &Network, time: f64, cars: &[Car], label: &[u32]) -> Snapshot {
 
 /// Both rounds with taxis labelled by `label` (physical taxi k is `label[k]`); the
 /// paths by physical taxi.
-fn rounds(net: &Network, demand: &Demand, cars: &[Car], label: &[u32]) -> Vec<Vec<EdgeIdx>> {
+fn rounds(
+    net: &Network,
+    demand: &Demand,
+    cars: &[Car],
+    label: &[u32],
+    carry_replanned: bool,
+) -> Vec<Vec<EdgeIdx>> {
     let s = Scenario::default();
     let mut p = s.strategy.wgc.clone();
     p.horizon = 300.0;
+    p.carry_replanned = carry_replanned;
     let mut wgc = Wgc::new(Variant::Improved, &p, net, demand, Stops::default()).unwrap();
     let tt: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
     let ctx = StrategyCtx {
@@ -126,18 +134,20 @@ fn relabelled_taxis_get_the_same_paths() {
         })
         .collect();
     let identity: Vec<u32> = (0..cars.len() as u32).collect();
-    let base = rounds(&net, &demand, &cars, &identity);
-    let distinct: std::collections::BTreeSet<&Vec<EdgeIdx>> = base.iter().collect();
-    assert!(distinct.len() > 10, "claims spread the taxis");
-    for seed in 0..3 {
-        let mut label = identity.clone();
-        label.shuffle(&mut ChaCha8Rng::seed_from_u64(100 + seed));
-        // Ids need not be dense: leave gaps.
-        let label: Vec<u32> = label.iter().map(|&l| 3 * l + 1).collect();
-        assert_eq!(
-            rounds(&net, &demand, &cars, &label),
-            base,
-            "relabelling {seed}"
-        );
+    for carry in [false, true] {
+        let base = rounds(&net, &demand, &cars, &identity, carry);
+        let distinct: std::collections::BTreeSet<&Vec<EdgeIdx>> = base.iter().collect();
+        assert!(distinct.len() > 10, "claims spread the taxis");
+        for seed in 0..3 {
+            let mut label = identity.clone();
+            label.shuffle(&mut ChaCha8Rng::seed_from_u64(100 + seed));
+            // Ids need not be dense: leave gaps.
+            let label: Vec<u32> = label.iter().map(|&l| 3 * l + 1).collect();
+            assert_eq!(
+                rounds(&net, &demand, &cars, &label, carry),
+                base,
+                "relabelling {seed}, carry_replanned = {carry}"
+            );
+        }
     }
 }

@@ -191,6 +191,14 @@ pub struct WgcParams {
     /// Off: each claim's decay runs at once and the next claim sees it, as before
     /// 24 Dec 2026 (docs/validity.md, section 4, measures the difference).
     pub merge_decays: bool,
+    /// With `carry_claims` and `replan`: a taxi the replanning right after the
+    /// forecast gives a new path (at least [`crate::cosim::MIN_AHEAD`] edges left
+    /// of its plan) is carried as well. Off (the default): only the taxis that keep
+    /// their plan are claimed along it, since the replanning takes each other claim
+    /// back within the same step, and until then it only shows the taxis served
+    /// first where the others' discarded plans went (most of a forecast's cost at
+    /// 5000 taxis). On: as before 25 Dec 2026.
+    pub carry_replanned: bool,
     /// After each forecast every idle taxi on a path is replanned (keeping the edge
     /// it is on and `replan_keep` more), served longest idle first; otherwise a taxi
     /// asks again only near the end of its path, in the controller's order. 0 by
@@ -288,6 +296,7 @@ impl Default for WgcParams {
             objective_horizon: 300.0,
             carry_survival: true,
             merge_decays: true,
+            carry_replanned: false,
             replan: true,
             replan_keep: 0,
             replan_turn_room: 100.0,
@@ -361,6 +370,7 @@ impl WgcPaperParams {
             objective_horizon: 0.0,
             carry_survival: false,
             merge_decays: false,
+            carry_replanned: true,
             replan: false,
             replan_keep: 1,
             replan_turn_room: 0.0,
@@ -459,6 +469,10 @@ impl WgcParams {
         }
         if self.replan {
             out.push(("replan_keep", self.replan_keep.to_string()));
+            // Listed when off: runs from before it existed carried every plan.
+            if self.claims && self.carry_claims && !self.carry_replanned {
+                out.push(("carry_replanned", "false".to_string()));
+            }
             if self.replan_turn_room > 0.0 {
                 out.push(("replan_turn_room", self.replan_turn_room.to_string()));
                 let density = self.turn_room_density.to_string();

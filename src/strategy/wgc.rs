@@ -526,12 +526,15 @@ impl Wgc {
             && obs.travel_time.iter().all(|t| *t > 0.0 && t.is_finite())
         {
             self.model.tau.clone_from(&obs.travel_time);
+            // With the stops, as the first trip ends (until 25 Dec 2026 these
+            // dropped them, so no forecast in SUMO had them in its trip ends).
             self.model.trip_ends = TripEnds::shortest_paths(
                 net,
                 &obs.travel_time,
                 self.dests.0.clone(),
                 self.dests.1.clone(),
-            )?;
+            )?
+            .with_stops(self.stops);
         }
         let mut init = InitialState::empty(net);
         for (e, &n) in obs.waiting_on_edge.iter().enumerate() {
@@ -591,8 +594,15 @@ impl Wgc {
                             }
                         }
                     }
-                    let left = (x.exit_after / self.dt).round() as usize;
-                    self.carried.push((x.taxi, x.edge, left, rest));
+                    // The replanning that follows gives this taxi a new path and
+                    // takes such a claim back at once: claimed only if it keeps
+                    // its plan (the controller's rule, `route::ahead`).
+                    let replanned =
+                        self.params.replan && plan.edges.len() - rest >= crate::cosim::MIN_AHEAD;
+                    if !replanned || self.params.carry_replanned {
+                        let left = (x.exit_after / self.dt).round() as usize;
+                        self.carried.push((x.taxi, x.edge, left, rest));
+                    }
                     continue;
                 }
             }
@@ -897,5 +907,101 @@ mod tests {
         assert!((p[i7] - probs[7]).abs() < 1e-12);
         let (n_all, _) = trip_end_support(&probs, 200);
         assert_eq!(n_all.len(), 100);
+    }
+
+    #[test]
+    fn trip_ends_from_observed_travel_times_keep_the_stops() {
+        let net = Network::grid(4, 200.0, 10.0, false).unwrap();
+        let s = Scenario::default();
+        let demand = Demand::resolve(&s, &net, "grid4").unwrap();
+        let stops = Stops {
+            pickup: 5.0,
+            dropoff: 60.0,
+        };
+        let mut wgc = Wgc::new(Variant::Improved, &s.strategy.wgc, &net, &demand, stops).unwrap();
+        let ne = net.num_edges();
+        let tt: Vec<f64> = net
+            .edges()
+            .iter()
+            .map(|e| 1.5 * e.free_flow_time())
+            .collect();
+        let snap = Snapshot {
+            time: 0.0,
+            idle_on_edge: vec![0; ne],
+            waiting_on_edge: vec![0; ne],
+            travel_time: tt.clone(),
+            ..Snapshot::default()
+        };
+        wgc.forecast(&net, &demand, &snap).unwrap();
+        let (dests, probs) = wgc.dests.clone();
+        let bare = TripEnds::shortest_paths(&net, &tt, dests, probs).unwrap();
+        let e = EdgeIdx(3);
+        assert_eq!(wgc.model.trip_ends.tau(e, 0), bare.tau(e, 0) + 65.0);
+        assert_eq!(wgc.model.trip_ends, bare.with_stops(65.0));
+    }
+
+    #[test]
+    fn only_taxis_that_keep_their_plan_are_carried() {
+        let net = Network::grid(5, 200.0, 10.0, false).unwrap();
+        let s = Scenario::default();
+        let demand = Demand::resolve(&s, &net, "grid5").unwrap();
+        let ne = net.num_edges();
+        let tt: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
+        let ctx = StrategyCtx {
+            net: &net,
+            demand: &demand,
+            travel_time: &tt,
+        };
+        let snap = |time: f64, at: [(EdgeIdx, f64); 2]| {
+            let mut s = Snapshot {
+                time,
+                idle_on_edge: vec![0; ne],
+                waiting_on_edge: (0..ne).map(|e| (e % 3) as u32).collect(),
+                travel_time: tt.clone(),
+                ..Snapshot::default()
+            };
+            for (i, (edge, exit_after)) in at.into_iter().enumerate() {
+                s.idle_on_edge[edge.ix()] += 1;
+                s.idle_exits.push(IdleAt {
+                    taxi: TaxiIdx(i as u32),
+                    edge,
+                    exit_after,
+                });
+            }
+            s
+        };
+        for carry in [false, true] {
+            let mut p = s.strategy.wgc.clone();
+            p.carry_replanned = carry;
+            let mut wgc = Wgc::new(Variant::Improved, &p, &net, &demand, Stops::default()).unwrap();
+            let start = [(EdgeIdx(0), 5.0), (EdgeIdx(7), 5.0)];
+            wgc.observe(&ctx, &snap(10.0, start)).unwrap();
+            let asks: Vec<Ask> = start
+                .iter()
+                .enumerate()
+                .map(|(i, &(from, exit))| Ask {
+                    taxi: TaxiIdx(i as u32),
+                    from,
+                    at: 10.0 + exit,
+                    why: AskReason::BecameIdle,
+                    min_edges: crate::cosim::MIN_AHEAD,
+                })
+                .collect();
+            let recs = wgc.recommend(&ctx, &asks).unwrap();
+            assert!(recs.iter().all(|r| r.path.len() >= crate::cosim::MIN_AHEAD));
+            // Taxi 0 is still on its first edge: its whole plan is ahead, and the
+            // replanning gives it a new one. Taxi 1 is on its plan's last but one
+            // edge: it keeps its plan and asks for more at its end.
+            let p1 = &recs[1].path;
+            assert!(wgc.wants_snapshot(40.0));
+            wgc.observe(&ctx, &snap(40.0, [start[0], (p1[p1.len() - 2], 5.0)]))
+                .unwrap();
+            let carried: Vec<u32> = wgc.carried.iter().map(|c| c.0 .0).collect();
+            let want = if carry { vec![0, 1] } else { vec![1] };
+            let mut got = carried.clone();
+            got.sort();
+            assert_eq!(got, want, "carry_replanned = {carry}");
+            assert_eq!(wgc.carried_rec.len(), want.len());
+        }
     }
 }
