@@ -193,11 +193,11 @@ pub struct WgcParams {
     pub merge_decays: bool,
     /// With `carry_claims` and `replan`: a taxi the replanning right after the
     /// forecast gives a new path (at least [`crate::cosim::MIN_AHEAD`] edges left
-    /// of its plan) is carried as well. Off (the default): only the taxis that keep
-    /// their plan are claimed along it, since the replanning takes each other claim
-    /// back within the same step, and until then it only shows the taxis served
-    /// first where the others' discarded plans went (most of a forecast's cost at
-    /// 5000 taxis). On: as before 25 Dec 2026.
+    /// of its plan) is carried as well. Off (the default): such a taxi enters the
+    /// forecast as a random walker from its edge, since the replanning takes its
+    /// claim back within the same step; the walker takes, for the taxis served
+    /// before it, the passengers the claim took, at none of its cost (most of a
+    /// forecast's at 5000 taxis). On: every plan carried, as until the late 24 Dec 2026 build (docs/validity.md).
     pub carry_replanned: bool,
     /// After each forecast every idle taxi on a path is replanned (keeping the edge
     /// it is on and `replan_keep` more), served longest idle first; otherwise a taxi

@@ -14,7 +14,9 @@
 //! it. With `claim_passengers` a claim also takes the passengers the fluid says it
 //! would; with `carry_claims` a taxi still on its WGC path at the next forecast is
 //! claimed along the rest of it instead of entering the forecast as a random walker
-//! (it becomes one at the path's end, a known return); with `merge_decays` the
+//! (it becomes one at the path's end, a known return), unless the replanning that
+//! follows will give it a new path (then it is a walker from its edge, unless
+//! `carry_replanned`); with `merge_decays` the
 //! passengers those carried claims took decay per edge, all claims' together. The
 //! guide of guided beam search stays on the unclaimed forecast (it only ranks
 //! partial paths; their values are read from the claimed table). Measurements:
@@ -489,6 +491,18 @@ impl Wgc {
         (rest < plan.edges.len()).then_some(rest)
     }
 
+    /// Whether a taxi `rest` edges into its plan keeps it through the replanning
+    /// right after the forecast (the controller's rule: a new path once at least
+    /// [`crate::cosim::MIN_AHEAD`] edges are left). One that does not is no
+    /// carried claim but a random walker from its edge, as an unrouted one: its
+    /// claim would be taken back at once, yet what it took until then is what the
+    /// taxis served before it should see, and the walker takes the same passengers
+    /// at no claim's cost (docs/validity.md, section 4).
+    fn keeps_plan(&self, taxi: TaxiIdx, rest: usize) -> bool {
+        let left = self.plans[taxi.ix()].edges.len() - rest;
+        self.params.carry_replanned || !self.params.replan || left < crate::cosim::MIN_AHEAD
+    }
+
     /// Remembers the path recommended to `taxi` from `at_edge`: a new plan, or the
     /// extension of its current one when it starts where that one ends; `survive`
     /// per edge, as for [`Plan`].
@@ -526,7 +540,7 @@ impl Wgc {
             && obs.travel_time.iter().all(|t| *t > 0.0 && t.is_finite())
         {
             self.model.tau.clone_from(&obs.travel_time);
-            // With the stops, as the first trip ends (until 25 Dec 2026 these
+            // With the stops, as the first trip ends (until late on 24 Dec 2026 these
             // dropped them, so no forecast in SUMO had them in its trip ends).
             self.model.trip_ends = TripEnds::shortest_paths(
                 net,
@@ -558,7 +572,7 @@ impl Wgc {
             }
         }
         for x in &obs.idle_exits {
-            if let Some(rest) = self.plan_rest(x) {
+            if let Some(rest) = self.plan_rest(x).filter(|&r| self.keeps_plan(x.taxi, r)) {
                 // Routed: claimed along the rest of its plan (below), and a random
                 // walker again only from the plan's end.
                 let plan = &self.plans[x.taxi.ix()];
@@ -594,15 +608,8 @@ impl Wgc {
                             }
                         }
                     }
-                    // The replanning that follows gives this taxi a new path and
-                    // takes such a claim back at once: claimed only if it keeps
-                    // its plan (the controller's rule, `route::ahead`).
-                    let replanned =
-                        self.params.replan && plan.edges.len() - rest >= crate::cosim::MIN_AHEAD;
-                    if !replanned || self.params.carry_replanned {
-                        let left = (x.exit_after / self.dt).round() as usize;
-                        self.carried.push((x.taxi, x.edge, left, rest));
-                    }
+                    let left = (x.exit_after / self.dt).round() as usize;
+                    self.carried.push((x.taxi, x.edge, left, rest));
                     continue;
                 }
             }
@@ -990,7 +997,7 @@ mod tests {
             let recs = wgc.recommend(&ctx, &asks).unwrap();
             assert!(recs.iter().all(|r| r.path.len() >= crate::cosim::MIN_AHEAD));
             // Taxi 0 is still on its first edge: its whole plan is ahead, and the
-            // replanning gives it a new one. Taxi 1 is on its plan's last but one
+            // replanning gives it a new one (a walker, not a claim). Taxi 1 is on its plan's last but one
             // edge: it keeps its plan and asks for more at its end.
             let p1 = &recs[1].path;
             assert!(wgc.wants_snapshot(40.0));
@@ -1002,6 +1009,9 @@ mod tests {
             got.sort();
             assert_eq!(got, want, "carry_replanned = {carry}");
             assert_eq!(wgc.carried_rec.len(), want.len());
+            // Not carried, taxi 0 is a random walker on its edge.
+            let walkers = wgc.forecaster.forecast().d(0)[start[0].0.ix()];
+            assert_eq!(walkers, if carry { 0.0 } else { 1.0 });
         }
     }
 }
