@@ -9,8 +9,8 @@
 //! node drawn from the destination model within the next 300 s), the rest idle;
 //! on every edge the passengers its rate brings in over the mean patience. Before
 //! the measurement every idle taxi asks once (as all do at t = 0), so each has a
-//! plan and the measured forecast carries all of them as claims, as the run's
-//! later forecasts do.
+//! plan, and the measured forecast treats them as the run's later forecasts do
+//! (walkers about to be replanned, or with `_carried` claims).
 //!
 //! - `forecast`: `Strategy::observe` (trip times from the observed travel times,
 //!   the RFDE integration, the hazard table, the carried claims, the cost-to-go
@@ -26,7 +26,10 @@
 //! carried claims' takings decayed claim by claim), the default's peers in the
 //! same run. The default: 330 s, dt `auto` (2 s on grid10, 0.9 s on Ingolstadt),
 //! merged decays. `_congested`: grid10 with travel times 1 to 1.8 x free flow,
-//! nearer to what a run observes than free flow is.
+//! nearer to what a run observes than free flow is. `_carried`: the taxis the
+//! replanning gives a new path claimed along their plans (`carry_replanned`), as
+//! until late on 24 Dec; by default they are walkers and, since every taxi here
+//! is still on its first edge, none is claimed.
 //! `cargo bench --bench wgc_run -- --quick`; CPU time, as the other benches.
 
 mod cpu_time;
@@ -86,6 +89,9 @@ fn case(
     let mut s = Scenario::load(&root.join(scenario_file)).expect("scenario");
     s.fleet.size = fleet;
     s.strategy.wgc.search = search;
+    // `_carried`: the taxis the replanning gives a new path claimed along their
+    // plans, as until late on 24 Dec 2026 (today they are walkers).
+    s.strategy.wgc.carry_replanned = label.ends_with("_carried");
     if let Some((horizon, dt, merge)) = resolution {
         let w = &mut s.strategy.wgc;
         (w.horizon, w.dt, w.merge_decays) = (horizon, Step::Seconds(dt), merge);
@@ -99,7 +105,7 @@ fn case(
     // time, as a run's snapshots give them (longer and all different); else free
     // flow. A generator of its own, so the rest of the case is the same.
     let mut slow = ChaCha8Rng::seed_from_u64(2);
-    let congested = label.ends_with("_congested");
+    let congested = label.contains("_congested");
     let travel_time: Vec<f64> = net
         .edges()
         .iter()
@@ -233,6 +239,10 @@ fn bench(c: &mut Criterion<CpuTime>) {
         ),
         (grid10, 1000, beam, None, "grid10_1000_congested"),
         (grid10, 5000, beam, None, "grid10_5000_congested"),
+        (grid10, 1000, beam, None, "grid10_1000_carried"),
+        (grid10, 5000, beam, None, "grid10_5000_carried"),
+        (grid10, 1000, beam, None, "grid10_1000_congested_carried"),
+        (grid10, 5000, beam, None, "grid10_5000_congested_carried"),
         (grid10, 1000, beam, before, "grid10_1000_before"),
         (grid10, 5000, beam, before, "grid10_5000_before"),
         (
