@@ -23,7 +23,8 @@
 //! limit), each with the default guided beam search and with exhaustive search;
 //! and `_fine` and `_before`, the same at the resolution before 21 Dec (horizon
 //! 600 s, dt 0.9 s) and as the default was before 24 Dec (330 s, 0.9 s, the
-//! carried claims' takings decayed claim by claim), the default's peers in the
+//! carried claims' takings decayed claim by claim; the taxis about to be
+//! replanned are walkers in both, as by default), the default's peers in the
 //! same run. The default: 330 s, dt `auto` (2 s on grid10, 0.9 s on Ingolstadt),
 //! merged decays. `_congested`: grid10 with travel times 1 to 1.8 x free flow,
 //! nearer to what a run observes than free flow is. `_carried`: the taxis the
