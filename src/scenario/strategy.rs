@@ -197,7 +197,8 @@ pub struct WgcParams {
     /// forecast as a random walker from its edge, since the replanning takes its
     /// claim back within the same step; the walker takes, for the taxis served
     /// before it, the passengers the claim took, at none of its cost (most of a
-    /// forecast's at 5000 taxis). On: every plan carried, as until the late 24 Dec 2026 build (docs/validity.md).
+    /// forecast's at 5000 taxis). On: every plan carried, as until late on 24 Dec
+    /// 2026 (docs/validity.md, section 4).
     pub carry_replanned: bool,
     /// After each forecast every idle taxi on a path is replanned (keeping the edge
     /// it is on and `replan_keep` more), served longest idle first; otherwise a taxi

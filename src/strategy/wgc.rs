@@ -997,8 +997,9 @@ mod tests {
             let recs = wgc.recommend(&ctx, &asks).unwrap();
             assert!(recs.iter().all(|r| r.path.len() >= crate::cosim::MIN_AHEAD));
             // Taxi 0 is still on its first edge: its whole plan is ahead, and the
-            // replanning gives it a new one (a walker, not a claim). Taxi 1 is on its plan's last but one
-            // edge: it keeps its plan and asks for more at its end.
+            // replanning gives it a new one (a walker, not a claim). Taxi 1 is on
+            // its plan's last but one edge: it keeps its plan and asks for more at
+            // its end.
             let p1 = &recs[1].path;
             assert!(wgc.wants_snapshot(40.0));
             wgc.observe(&ctx, &snap(40.0, [start[0], (p1[p1.len() - 2], 5.0)]))
