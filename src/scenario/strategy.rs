@@ -187,7 +187,8 @@ pub struct WgcParams {
     pub carry_survival: bool,
     /// With `carry_claims` and `claim_passengers`: the passengers the carried claims
     /// of a forecast took decay once per edge, all claims' together, after the last
-    /// claim, instead of claim by claim (a third of the forecast's cost on grid10).
+    /// claim, instead of claim by claim (a third of the forecast's cost on grid10 while
+    /// every plan was carried; with `carry_replanned` off few claims are).
     /// Off: each claim's decay runs at once and the next claim sees it, as before
     /// 24 Dec 2026 (docs/validity.md, section 4, measures the difference).
     pub merge_decays: bool,
