@@ -264,3 +264,79 @@ fn trip_ends_split_by_popularity_and_time() {
     assert!(f.p_at(41, d6) >= 0.75 * first - 1e-12);
     assert_conserved_and_non_negative(f);
 }
+
+/// Every allocated driver comes back when its trip says: with trip times that give
+/// most (edge, destination) pairs a delay of their own and some a shared one, the
+/// occupied drivers at every state are those allocated and not yet returned, each
+/// returning `round(tau / dt)` steps after its allocation (the delays the stepper
+/// documents), to the destinations in proportion to their probabilities.
+#[test]
+fn drop_offs_return_after_their_own_trip_times() {
+    let net = Network::grid(4, 100.0, 10.0, false).unwrap();
+    let ne = net.num_edges();
+    let dests = vec![NodeIdx(0), NodeIdx(5), NodeIdx(15)];
+    let probs = vec![0.5, 0.3, 0.2];
+    // Shared delays where e % 7 == 0 (all those edges at one time per destination).
+    let tau = |e: EdgeIdx, j: usize| {
+        if e.ix() % 7 == 0 {
+            9.0 + 4.0 * j as f64
+        } else {
+            2.0 + 0.61 * e.ix() as f64 + 1.7 * j as f64
+        }
+    };
+    let trip_ends = TripEnds::from_fn(&net, dests, probs.clone(), tau).unwrap();
+    let model = Model::new(&net, 0.02, trip_ends);
+    let mut init = InitialState::empty(&net);
+    for e in 0..ne {
+        init.d[e] = 1.0 + (e % 3) as f64;
+        init.q[e] = 0.5 + (e % 4) as f64;
+    }
+    let rates = ConstantRates(vec![0.05; ne]);
+    let dt = 0.5;
+    let mut fc = Forecaster::new();
+    let f = fc
+        .run(&net, &model, &init, &rates, Params { dt, horizon: 40.0 })
+        .unwrap();
+    let steps = f.steps();
+    let delay = |e: EdgeIdx, j: usize| ((tau(e, j) / dt).round() as usize).max(1);
+    let (mut shared, mut own) = (0, 0);
+    for j in 0..probs.len() {
+        for e in net.edge_indices() {
+            let same = net
+                .edge_indices()
+                .filter(|&g| delay(g, j) == delay(e, j))
+                .count();
+            if same > 1 {
+                shared += 1
+            } else {
+                own += 1
+            }
+        }
+    }
+    assert!(
+        shared > 0 && own > 0,
+        "both kinds of delay: {shared} shared, {own} own"
+    );
+    let mut allocated = 0.0;
+    for big_k in 1..=steps {
+        allocated += f.allocated(big_k - 1);
+        let mut returned = 0.0;
+        for k in 0..big_k {
+            for e in net.edge_indices() {
+                let a = f.matched_in_step(k, e).unwrap();
+                for (j, &p) in probs.iter().enumerate() {
+                    if k + delay(e, j) < big_k {
+                        returned += p * a;
+                    }
+                }
+            }
+        }
+        let want = allocated - returned;
+        let got = f.occupied()[big_k];
+        assert!(
+            (got - want).abs() <= 1e-9 * allocated.max(1.0),
+            "state {big_k}: {got} occupied, expected {want}"
+        );
+    }
+    assert!(allocated > 10.0, "the check needs allocations: {allocated}");
+}

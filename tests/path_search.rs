@@ -420,3 +420,89 @@ fn mean_tail_is_the_survival_integral_at_the_mean_hazard() {
         );
     }
 }
+
+/// The guide against its definition, computed from the table cell by cell: the
+/// crossing terms A and B as sums and products of the factors, then the minimum
+/// over the successors (one to four of them on these grids, with and without
+/// U-turns) and, when every prefix is a candidate, the choice to stop.
+#[test]
+fn guide_is_the_least_relaxed_continuation() {
+    for u_turns in [false, true] {
+        let net = Network::grid(3, 60.0, 10.0, u_turns).unwrap();
+        let ne = net.num_edges();
+        let trip_ends = TripEnds::from_fn(&net, vec![NodeIdx(4)], vec![1.0], |_, _| 20.0).unwrap();
+        let model = Model::new(&net, 0.05, trip_ends);
+        let mut init = InitialState::empty(&net);
+        for e in 0..ne {
+            init.d[e] = (e % 3) as f64 * 0.7;
+            init.q[e] = (e % 5) as f64 * 0.4;
+        }
+        let rates = ConstantRates((0..ne).map(|e| 0.02 * (1 + e % 4) as f64).collect());
+        let mut fc = Forecaster::new();
+        let f = fc
+            .run(
+                &net,
+                &model,
+                &init,
+                &rates,
+                Params {
+                    dt: 0.5,
+                    horizon: 30.0,
+                },
+            )
+            .unwrap();
+        let table = HazardTable::new(f, TaggedHazard::OneMore);
+        let (dt, last) = (table.dt(), table.steps());
+        let depth = 4;
+        for candidates in [Candidates::FullLength, Candidates::AllPrefixes] {
+            let tail = Tail::Constant(7.0);
+            let params = PathParams {
+                tail,
+                candidates,
+                ..PathParams::default()
+            };
+            let guide = CostToGo::new(&net, &table, &params, depth);
+            // expect[r][e][k]
+            let mut expect = vec![vec![vec![7.0f64; last + 1]; ne]; depth];
+            for r in 1..depth {
+                for e in net.edge_indices() {
+                    for k in 0..=last {
+                        let stop = candidates == Candidates::AllPrefixes;
+                        let mut best = if stop {
+                            expect[r - 1][e.ix()][k].min(7.0)
+                        } else {
+                            f64::INFINITY
+                        };
+                        for &g in net.successors(e) {
+                            let m = table.edge_steps(g);
+                            let (mut a, mut b) = (0.0, 1.0);
+                            for i in 0..m {
+                                a += dt * b;
+                                b *= table.factor(g, k + i);
+                            }
+                            let next = expect[r - 1][g.ix()][(k + m).min(last)];
+                            best = best.min(a + b * next);
+                        }
+                        expect[r][e.ix()][k] = best;
+                    }
+                }
+            }
+            let mut counts = [0usize; 5];
+            for e in net.edge_indices() {
+                counts[net.successors(e).len().min(4)] += 1;
+                for (r, layer) in expect.iter().enumerate() {
+                    for (k, &want) in layer[e.ix()].iter().enumerate() {
+                        let got = guide.get(r, e, k);
+                        assert!(
+                            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                            "u-turns {u_turns}, {candidates:?}: J_{r}({e:?}, {k}) = {got}, expected {want}"
+                        );
+                    }
+                }
+            }
+            let sizes: Vec<usize> = (1..5).filter(|&n| counts[n] > 0).collect();
+            let want: &[usize] = if u_turns { &[2, 3, 4] } else { &[1, 2, 3] };
+            assert_eq!(sizes, want, "successor counts exercised");
+        }
+    }
+}

@@ -37,16 +37,25 @@ pub struct Forecaster {
     ret: Vec<f64>,
     ret_len: usize,
     /// Per destination, the edges sorted by trip time tau_ej in steps, cut into
-    /// runs of equal delay: `ret_runs[ret_run_at[j]..ret_run_at[j + 1]]` are
-    /// (delay, end) with the run's edges `ret_order[previous end..end]`. Summing a
-    /// run before one ring update keeps the scatter free of store-to-load stalls.
-    /// Drop-offs after the horizon are left out (those drivers stay occupied).
-    /// `ret_delay[j * E + e]` is tau_ej in steps (`u32::MAX` past the horizon).
+    /// runs of equal delay. An edge alone at its delay (with a run's travel times
+    /// nearly all of them) is in `ret_single[ret_single_at[j]..ret_single_at[j + 1]]`
+    /// as (edge, delay): one read and one ring update. The longer runs are
+    /// `ret_runs[ret_run_at[j]..ret_run_at[j + 1]]` as (delay, end) with their edges
+    /// `ret_order[start..end]`, `start` the previous run's end (the first from
+    /// `ret_order_at[j]`); summing a run before one ring update keeps the scatter
+    /// free of store-to-load stalls. Each delay of a destination gets one update per
+    /// step either way, so the split changes no sum. Drop-offs after the horizon are
+    /// left out (those drivers stay occupied). `ret_delay[j * E + e]` is tau_ej in
+    /// steps (`u32::MAX` past the horizon).
     ret_delay: Vec<u32>,
+    ret_single: Vec<(u32, u32)>,
+    ret_single_at: Vec<usize>,
     ret_order: Vec<u32>,
     ret_order_at: Vec<usize>,
     ret_runs: Vec<(u32, u32)>,
     ret_run_at: Vec<usize>,
+    /// Scratch: one destination's edges in order of delay.
+    ret_sorted: Vec<u32>,
     /// Drivers allocated on each edge in the current step.
     alloc: Vec<f64>,
     /// Per edge: from, to, and `node_rate * dt * Q_uv` (the share of P_u entering).
@@ -212,6 +221,9 @@ impl Forecaster {
             .unwrap_or(0);
         let w = longest as usize + 1;
         self.ret_len = w;
+        self.ret_single.clear();
+        self.ret_single_at.clear();
+        self.ret_single_at.push(0);
         self.ret_order.clear();
         self.ret_runs.clear();
         self.ret_run_at.clear();
@@ -220,25 +232,35 @@ impl Forecaster {
         self.ret_order_at.push(0);
         for j in 0..nd {
             let delays = &self.ret_delay[j * ne..(j + 1) * ne];
-            let at = self.ret_order.len();
-            self.ret_order
-                .extend((0..ne as u32).filter(|&e| delays[e as usize] != u32::MAX));
-            let order = &mut self.ret_order[at..];
-            order.sort_unstable_by_key(|&e| (delays[e as usize], e));
-            let first_run = self.ret_runs.len();
-            for (i, &e) in order.iter().enumerate() {
-                let s = delays[e as usize];
-                let end = (at + i + 1) as u32;
-                match self.ret_runs[first_run..].last_mut() {
-                    Some((d, last)) if *d == s => *last = end,
-                    _ => self.ret_runs.push((s, end)),
+            let sorted = &mut self.ret_sorted;
+            sorted.clear();
+            sorted.extend((0..ne as u32).filter(|&e| delays[e as usize] != u32::MAX));
+            sorted.sort_unstable_by_key(|&e| (delays[e as usize], e));
+            for run in sorted.chunk_by(|&a, &b| delays[a as usize] == delays[b as usize]) {
+                let s = delays[run[0] as usize];
+                if let [e] = run {
+                    self.ret_single.push((*e, s));
+                } else {
+                    self.ret_order.extend_from_slice(run);
+                    self.ret_runs.push((s, self.ret_order.len() as u32));
                 }
             }
+            self.ret_single_at.push(self.ret_single.len());
             self.ret_run_at.push(self.ret_runs.len());
             self.ret_order_at.push(self.ret_order.len());
         }
         self.ret.clear();
         self.ret.resize(w * nd, 0.0);
+        if std::env::var_os("WGC_RUNS").is_some() {
+            eprintln!(
+                "RUNS singles {} runs {} in runs {} w {} steps {}",
+                self.ret_single.len(),
+                self.ret_runs.len(),
+                self.ret_order.len(),
+                w,
+                steps
+            );
+        }
         self.alloc.clear();
         self.alloc.resize(ne, 0.0);
         self.from.clear();
@@ -416,8 +438,20 @@ impl Forecaster {
         }
         // Allocated drivers start trips; schedule their drop-offs, destination by
         // destination so each ring stays in cache.
+        let alloc = &self.alloc[..ne];
         for (j, &pj) in te.probs().iter().enumerate() {
             let ring = &mut self.ret[j * w..(j + 1) * w];
+            // Skipping a zero allocation, as the runs do: the same sums.
+            for &(e, s) in &self.ret_single[self.ret_single_at[j]..self.ret_single_at[j + 1]] {
+                let a = alloc[e as usize];
+                if a > 0.0 {
+                    let mut at = slot + s as usize;
+                    if at >= w {
+                        at -= w;
+                    }
+                    ring[at] += a * pj;
+                }
+            }
             let runs = &self.ret_runs[self.ret_run_at[j]..self.ret_run_at[j + 1]];
             let mut from = self.ret_order_at[j];
             for &(s, end) in runs {
@@ -428,11 +462,11 @@ impl Forecaster {
                 let mut quads = run.chunks_exact(4);
                 for c in &mut quads {
                     for (a, &e) in acc.iter_mut().zip(c) {
-                        *a += self.alloc[e as usize];
+                        *a += alloc[e as usize];
                     }
                 }
                 for (a, &e) in acc.iter_mut().zip(quads.remainder()) {
-                    *a += self.alloc[e as usize];
+                    *a += alloc[e as usize];
                 }
                 let sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
                 from = end;

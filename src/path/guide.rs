@@ -69,11 +69,13 @@ impl CostToGo {
             let row = e * stride;
             // Cumulative hazard lam[k] = sum_{j<k} h_j dt, past the horizon with the
             // last hazard, far enough for k + m.
+            let h = &table.h[row..row + stride];
             self.lam.clear();
-            self.lam.push(0.0);
-            for k in 0..stride + m {
-                let next = self.lam[k] + table.hazard(edge, k) * dt;
-                self.lam.push(next);
+            self.lam.resize(stride + m + 1, 0.0);
+            let mut acc = 0.0;
+            for (k, l) in self.lam[1..].iter_mut().enumerate() {
+                acc += h[k.min(last)] * dt;
+                *l = acc;
             }
             // At the horizon the factors are constant: closed forms.
             let x = table.factor(edge, last);
@@ -85,12 +87,18 @@ impl CostToGo {
                 dt * m as f64
             };
             // Backwards: A(k) = dt + x_k A(k+1) - dt B(k).
+            let x = &table.factor[row..row + stride];
+            let (lam, cross, survive) = (
+                &self.lam[..stride + m + 1],
+                &mut self.cross[row..row + stride],
+                &mut self.survive[row..row + stride],
+            );
             for k in (0..last).rev() {
-                let b = (-(self.lam[k + m] - self.lam[k])).exp();
-                self.survive[row + k] = b;
-                let a = dt + table.factor(edge, k) * self.cross[row + k + 1] - dt * b;
+                let b = (-(lam[k + m] - lam[k])).exp();
+                survive[k] = b;
+                let a = dt + x[k] * cross[k + 1] - dt * b;
                 // Round-off only; A is a sum of positive terms.
-                self.cross[row + k] = a.max(0.0);
+                cross[k] = a.max(0.0);
             }
         }
         self.tail.clear();
@@ -143,24 +151,57 @@ impl CostToGo {
                     *o = c + s * end;
                 }
             }
+            let cont = &self.cont;
+            let through = |f: EdgeIdx| &cont[f.ix() * stride..(f.ix() + 1) * stride];
             for e in net.edge_indices() {
                 let succ = net.successors(e);
                 let stop_allowed = succ.is_empty() || params.candidates == Candidates::AllPrefixes;
                 let row = &mut cur[e.ix() * stride..(e.ix() + 1) * stride];
+                // A minimum is exact, so any order of the successors gives the same
+                // bits: up to four of them in one pass, each cell written once.
+                let rest = match succ {
+                    [] => {
+                        row.fill(f64::INFINITY);
+                        succ
+                    }
+                    [a] => {
+                        row.copy_from_slice(through(*a));
+                        &succ[1..]
+                    }
+                    [a, b] => {
+                        let (a, b) = (through(*a), through(*b));
+                        for ((o, &a), &b) in row.iter_mut().zip(a).zip(b) {
+                            *o = least(a, b);
+                        }
+                        &succ[2..]
+                    }
+                    [a, b, c] => {
+                        let (a, b, c) = (through(*a), through(*b), through(*c));
+                        for (((o, &a), &b), &c) in row.iter_mut().zip(a).zip(b).zip(c) {
+                            *o = least(least(a, b), c);
+                        }
+                        &succ[3..]
+                    }
+                    [a, b, c, d, ..] => {
+                        let (a, b) = (through(*a), through(*b));
+                        let (c, d) = (through(*c), through(*d));
+                        let ab = a.iter().zip(b);
+                        for ((o, (&a, &b)), (&c, &d)) in row.iter_mut().zip(ab).zip(c.iter().zip(d))
+                        {
+                            *o = least(least(a, b), least(c, d));
+                        }
+                        &succ[4..]
+                    }
+                };
+                for &f in rest {
+                    for (o, &v) in row.iter_mut().zip(through(f)) {
+                        *o = least(*o, v);
+                    }
+                }
                 if stop_allowed {
                     let stay = &prev[e.ix() * stride..(e.ix() + 1) * stride];
-                    for (k, (b, &p)) in row.iter_mut().zip(stay).enumerate() {
-                        *b = p.min(res(e, k));
-                    }
-                } else {
-                    row.fill(f64::INFINITY);
-                }
-                // Successor by successor over all steps: per cell the same minima in
-                // the same order as successor by successor within a step.
-                for &f in succ {
-                    let next = &self.cont[f.ix() * stride..(f.ix() + 1) * stride];
-                    for (b, &v) in row.iter_mut().zip(next) {
-                        *b = b.min(v);
+                    for (k, (o, &p)) in row.iter_mut().zip(stay).enumerate() {
+                        *o = least(*o, least(p, res(e, k)));
                     }
                 }
             }
@@ -172,6 +213,18 @@ impl CostToGo {
     pub fn get(&self, r: usize, e: EdgeIdx, k: usize) -> f64 {
         let r = r.min(self.depth - 1);
         self.j[r * self.ne * self.stride + e.ix() * self.stride + k.min(self.stride - 1)]
+    }
+}
+
+/// The lesser of two values that are never NaN (times and their bounds): a plain
+/// comparison, which compiles to `minpd` where `f64::min`'s NaN rule costs three
+/// more instructions per cell. Equal values are the same bits here (no -0.0).
+#[inline]
+fn least(a: f64, b: f64) -> f64 {
+    if b < a {
+        b
+    } else {
+        a
     }
 }
 
