@@ -438,11 +438,18 @@ impl Forecaster {
         }
         // Allocated drivers start trips; schedule their drop-offs, destination by
         // destination so each ring stays in cache.
+        // A drop-off read at step k + s >= steps would reach a state past the
+        // horizon: the delays are sorted, so each destination stops at the first
+        // such one (at the horizon's end most of them).
+        let within = out.steps - 1 - k;
         let alloc = &self.alloc[..ne];
         for (j, &pj) in te.probs().iter().enumerate() {
             let ring = &mut self.ret[j * w..(j + 1) * w];
             // Skipping a zero allocation, as the runs do: the same sums.
             for &(e, s) in &self.ret_single[self.ret_single_at[j]..self.ret_single_at[j + 1]] {
+                if s as usize > within {
+                    break;
+                }
                 let a = alloc[e as usize];
                 if a > 0.0 {
                     let mut at = slot + s as usize;
@@ -455,6 +462,9 @@ impl Forecaster {
             let runs = &self.ret_runs[self.ret_run_at[j]..self.ret_run_at[j + 1]];
             let mut from = self.ret_order_at[j];
             for &(s, end) in runs {
+                if s as usize > within {
+                    break;
+                }
                 let end = end as usize;
                 // Four partial sums break the chain of dependent additions.
                 let run = &self.ret_order[from..end];
