@@ -37,8 +37,8 @@ pub struct Forecaster {
     ret: Vec<f64>,
     ret_len: usize,
     /// Per destination, the edges sorted by trip time tau_ej in steps, cut into
-    /// runs of equal delay. An edge alone at its delay (with a run's travel times
-    /// nearly all of them) is in `ret_single[ret_single_at[j]..ret_single_at[j + 1]]`
+    /// runs of equal delay. An edge alone at its delay (on grid10 with a run's
+    /// travel times about one pair in six) is in `ret_single[ret_single_at[j]..ret_single_at[j + 1]]`
     /// as (edge, delay): one read and one ring update. The longer runs are
     /// `ret_runs[ret_run_at[j]..ret_run_at[j + 1]]` as (delay, end) with their edges
     /// `ret_order[start..end]`, `start` the previous run's end (the first from
@@ -251,16 +251,6 @@ impl Forecaster {
         }
         self.ret.clear();
         self.ret.resize(w * nd, 0.0);
-        if std::env::var_os("WGC_RUNS").is_some() {
-            eprintln!(
-                "RUNS singles {} runs {} in runs {} w {} steps {}",
-                self.ret_single.len(),
-                self.ret_runs.len(),
-                self.ret_order.len(),
-                w,
-                steps
-            );
-        }
         self.alloc.clear();
         self.alloc.resize(ne, 0.0);
         self.from.clear();
