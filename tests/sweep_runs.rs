@@ -186,9 +186,12 @@ fn sweep_resumes_after_a_kill_without_rerunning_finished_runs() {
     for (id, t) in &before {
         assert_eq!(after.get(id), Some(t), "{id} was rerun");
     }
+    // A run is indexed once its result.json is there, so the index never names an
+    // unfinished run; the kill can land between a child's result.json and the
+    // parent's line for it (seen once under load), which the resume then adds.
     assert!(
-        indexed >= before.len(),
-        "{indexed} lines for {}",
+        (1..=before.len()).contains(&indexed),
+        "{indexed} index lines for {} finished runs",
         before.len()
     );
     assert_eq!(index_lines(&cut).len(), 8, "each run once in runs.jsonl");
