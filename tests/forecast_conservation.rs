@@ -4,7 +4,7 @@
 
 mod forecast_common;
 
-use forecast_common::{paper_like, random_network, random_scenario};
+use forecast_common::{forecast, paper_like, random_network, random_scenario};
 use proptest::prelude::*;
 use wgc_sumo::forecast::{
     ConstantRates, Forecast, ForecastError, Forecaster, InitialState, KnownReturn, Model, Params,
@@ -86,19 +86,7 @@ fn trips_end_at_their_destination_after_tau() {
     init.q[0] = 5.0;
     init.d[0] = 5.0;
     let rates = ConstantRates(vec![0.0; net.num_edges()]);
-    let mut fc = Forecaster::new();
-    let f = fc
-        .run(
-            &net,
-            &model,
-            &init,
-            &rates,
-            Params {
-                dt: 0.5,
-                horizon: 30.0,
-            },
-        )
-        .unwrap();
+    let f = forecast(&net, &model, &init, &rates, 0.5, 30.0);
     // Trips are 20 s = 40 steps: what was allocated in update j is idle again at
     // the destination in state j + 41, and nothing returns before.
     let o = f.occupied();
@@ -113,7 +101,7 @@ fn trips_end_at_their_destination_after_tau() {
     // Later allocations are small by then (below 1e-3 per step).
     assert!((o[41] - (o[40] - first)).abs() < 1e-3, "{:?}", &o[39..42]);
     assert!(f.p_at(41, dest) >= first - 1e-12);
-    assert_conserved_and_non_negative(f);
+    assert_conserved_and_non_negative(&f);
 }
 
 #[test]
@@ -293,10 +281,7 @@ fn drop_offs_return_after_their_own_trip_times() {
     }
     let rates = ConstantRates(vec![0.05; ne]);
     let dt = 0.5;
-    let mut fc = Forecaster::new();
-    let f = fc
-        .run(&net, &model, &init, &rates, Params { dt, horizon: 40.0 })
-        .unwrap();
+    let f = forecast(&net, &model, &init, &rates, dt, 40.0);
     let steps = f.steps();
     let delay = |e: EdgeIdx, j: usize| ((tau(e, j) / dt).round() as usize).max(1);
     let (mut shared, mut own) = (0, 0);

@@ -4,7 +4,7 @@
 
 mod forecast_common;
 
-use forecast_common::{random_network, random_scenario};
+use forecast_common::{forecast, random_network, random_scenario};
 use proptest::prelude::*;
 use wgc_sumo::forecast::{ConstantRates, Forecaster, InitialState, Model, Params, TripEnds};
 use wgc_sumo::net::{EdgeIdx, Network, NodeIdx};
@@ -21,20 +21,8 @@ fn empty_grid_table(rule: TaggedHazard) -> (Network, HazardTable) {
     let model = Model::new(&net, 0.1, trip_ends);
     let init = InitialState::empty(&net);
     let rates = ConstantRates(vec![0.5; net.num_edges()]);
-    let mut fc = Forecaster::new();
-    let f = fc
-        .run(
-            &net,
-            &model,
-            &init,
-            &rates,
-            Params {
-                dt: 0.5,
-                horizon: 100.0,
-            },
-        )
-        .unwrap();
-    (net.clone(), HazardTable::new(f, rule))
+    let f = forecast(&net, &model, &init, &rates, 0.5, 100.0);
+    (net.clone(), HazardTable::new(&f, rule))
 }
 
 #[test]
@@ -438,20 +426,8 @@ fn guide_is_the_least_relaxed_continuation() {
             init.q[e] = (e % 5) as f64 * 0.4;
         }
         let rates = ConstantRates((0..ne).map(|e| 0.02 * (1 + e % 4) as f64).collect());
-        let mut fc = Forecaster::new();
-        let f = fc
-            .run(
-                &net,
-                &model,
-                &init,
-                &rates,
-                Params {
-                    dt: 0.5,
-                    horizon: 30.0,
-                },
-            )
-            .unwrap();
-        let table = HazardTable::new(f, TaggedHazard::OneMore);
+        let f = forecast(&net, &model, &init, &rates, 0.5, 30.0);
+        let table = HazardTable::new(&f, TaggedHazard::OneMore);
         let (dt, last) = (table.dt(), table.steps());
         let depth = 4;
         for candidates in [Candidates::FullLength, Candidates::AllPrefixes] {

@@ -6,7 +6,9 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wgc_sumo::forecast::{ConstantRates, Forecaster, InitialState, Model, Params, Rates, TripEnds};
+use wgc_sumo::forecast::{
+    ConstantRates, Forecast, Forecaster, InitialState, Model, Params, Rates, TripEnds,
+};
 use wgc_sumo::net::{Edge, EdgeIdx, Network, Node, NodeIdx};
 
 /// lambda_e(t) = base_e (1 + amp sin(2 pi t / period)).
@@ -182,4 +184,20 @@ pub fn centre_demand(rates: &[f64], dt: f64) -> (Network, Forecaster, Vec<EdgeId
     fc.run(&net, &model, &state, &ConstantRates(lambda), params)
         .unwrap();
     (net, fc, out)
+}
+
+/// One forecast of `model` from `init` over `horizon` s at step `dt`, owned (the
+/// tests that need no workspace of their own).
+pub fn forecast(
+    net: &Network,
+    model: &Model,
+    init: &InitialState,
+    rates: &dyn Rates,
+    dt: f64,
+    horizon: f64,
+) -> Forecast {
+    let mut fc = Forecaster::new();
+    fc.run(net, model, init, rates, Params { dt, horizon })
+        .expect("the forecast runs")
+        .clone()
 }
