@@ -151,6 +151,52 @@ fn dispatched_taxi_picks_up_and_delivers() {
     assert!(xml.contains(r#"customers="1""#), "{xml}");
 }
 
+/// The co-simulation asks for new reservations only (`cosim::run`): each one comes
+/// in exactly one step, with the route file's departPos, and never again while it
+/// waits undispatched.
+#[test]
+fn new_reservations_come_once_each() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}
+        <vehicle id="taxi0" type="taxi" depart="0"><route edges="B1B2"/></vehicle>
+        <person id="p0" depart="2" departPos="60"><ride from="C3C4" to="E4E5" lines="taxi"/></person>
+        <person id="p1" depart="9" departPos="25"><ride from="H7H8" to="E4E5" lines="taxi"/></person>
+        </routes>"#
+    );
+    let opts = ObserveOptions {
+        reservations: Some(ReservationFilter::NEW),
+        ..ObserveOptions::default()
+    };
+    let mut sim = TraciSimulation::launch(&config(dir.path(), &routes), opts).unwrap();
+    let mut seen: Vec<(f64, Vec<String>, f64)> = Vec::new();
+    while sim.time() < 40.0 {
+        let obs = sim.step().unwrap();
+        for r in &obs.reservations {
+            seen.push((obs.time, r.persons.clone(), r.depart_pos));
+        }
+    }
+    let persons: Vec<&[String]> = seen.iter().map(|(_, p, _)| p.as_slice()).collect();
+    assert_eq!(persons, [["p0"], ["p1"]], "each once: {seen:?}");
+    assert_eq!((seen[0].2, seen[1].2), (60.0, 25.0));
+    assert!(
+        seen[0].0 <= 4.0 && seen[1].0 >= 9.0 && seen[1].0 <= 11.0,
+        "{seen:?}"
+    );
+    // Both still wait: the waiting filter lists them, the new one no longer does.
+    let waiting = sim
+        .client()
+        .taxi_reservations(ReservationFilter::WAITING)
+        .unwrap();
+    assert_eq!(waiting.len(), 2);
+    assert!(sim
+        .client()
+        .taxi_reservations(ReservationFilter::NEW)
+        .unwrap()
+        .is_empty());
+    sim.close().unwrap();
+}
+
 #[test]
 fn unknown_vehicle_gives_sumos_error_and_the_connection_stays_usable() {
     let dir = tempfile::tempdir().unwrap();

@@ -105,7 +105,8 @@ pub struct Observation {
     /// Simulated seconds after the step.
     pub time: f64,
     pub taxis: Vec<TaxiObs>,
-    /// Reservations waiting for a taxi (not yet dispatched).
+    /// The reservations [`crate::backend::ObserveOptions::reservations`] asks for:
+    /// the waiting ones by default, each new one once in the co-simulation.
     pub reservations: Vec<Reservation>,
     pub persons: Vec<PersonObs>,
     pub departed_vehicles: Vec<String>,

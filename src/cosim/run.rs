@@ -473,7 +473,11 @@ pub fn run_on<S: Simulation>(
         reservations: if sumo_mode {
             None
         } else {
-            Some(ReservationFilter::WAITING)
+            // Each reservation once, when it is made: the book keeps it from there,
+            // and SUMO changes a reservation's departPos only for pre-booked rides,
+            // which the run's route files never have (docs/sumo.md). Asking for all
+            // waiting ones every step made a `random` run some 7 % dearer (docs/BENCHMARKS.md).
+            Some(ReservationFilter::NEW)
         },
         persons: false,
         // Ask SUMO only for what each taxi's state needs (backend::observe).

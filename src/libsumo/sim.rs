@@ -6,7 +6,7 @@
 //! or that are read in full ([`crate::backend::observe`] says which): subscribe
 //! the taxis that departed in the previous step, `simulationStep`, then the
 //! simulation's and all subscribed taxis' results (`getAllSubscriptionResults`,
-//! one dict), the waiting reservations, the pick-up and occupied fleet lists
+//! one dict), the reservations asked for, the pick-up and occupied fleet lists
 //! (`getTaxiFleet`), and after departures the whole fleet. Taxis are listed in the
 //! order they were first subscribed, as over TraCI ([`Roster`]); libsumo's dict
 //! is sorted by id instead.

@@ -7,7 +7,7 @@
 //! only), then steps; its reply carries the simulation's time, departed, arrived
 //! and teleporting lists (a simulation variable subscription) and every subscribed
 //! taxi's variables, read in place without copying ([`wire::step_refs`]). The
-//! second reads the waiting reservations and the pick-up and occupied fleet lists
+//! second reads the reservations asked for and the pick-up and occupied fleet lists
 //! (getTaxiFleet with a state flag), from which each taxi's state comes. It cannot
 //! ride in the first: SUMO runs a step after the other commands of its message
 //! (see [`super::batch`]), and drops person-domain subscriptions on the empty id.
