@@ -311,6 +311,49 @@ fn taxis_asking_in_one_step_come_in_one_batch_in_book_order() {
 }
 
 #[test]
+fn a_route_sumo_will_not_give_is_a_fallback_for_that_taxi_alone() {
+    let r = Run::new();
+    let mut ctl = r.controller(&[], 3, Vec::new());
+    let mut sim = ScriptedSimulation::new();
+    let roads = ["x0y0-x1y0", "x1y1-x2y1", "x2y2-x2y3"];
+    let ids = ["t0", "t1", "t2"];
+    for (id, road) in ids.iter().zip(roads) {
+        sim.set_route(id, &[road]);
+    }
+    // The three routes are read together; SUMO refuses the middle one once.
+    sim.refuse(Refuse::ReadRoute("t1".into()), 1);
+    let obs = |time| {
+        at(
+            time,
+            ids.iter()
+                .zip(roads)
+                .map(|(id, road)| taxi(id, road, 0.0, TaxiState::Empty))
+                .collect(),
+        )
+    };
+    sim.then(obs(1.0));
+    ctl.step(&mut sim).unwrap();
+    let f = fallbacks(ctl.log.events());
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert_eq!(
+        (f[0].0, f[0].1.as_str()),
+        (FallbackKind::RouteUnreadable, "t1")
+    );
+    let asked: Vec<TaxiIdx> = r.seen.borrow().batches[0].iter().map(|a| a.taxi).collect();
+    assert_eq!(asked, [TaxiIdx(0), TaxiIdx(2)], "the others ask as usual");
+    let sent: Vec<String> = routes_sent(&sim).into_iter().map(|(v, _)| v).collect();
+    assert_eq!(sent, ["t0", "t2"]);
+    // After its retry delay t1's route is read again, and it asks.
+    let later = 2.0 + ControllerParams::default().retry_after_refusal;
+    sim.then(obs(later));
+    ctl.step(&mut sim).unwrap();
+    let seen = r.seen.borrow();
+    let last = seen.batches.last().unwrap();
+    assert!(last.iter().any(|a| a.taxi == TaxiIdx(1)), "{last:?}");
+    assert_eq!(fallbacks(ctl.log.events()).len(), 1);
+}
+
+#[test]
 fn a_strategy_can_replan_taxis_still_on_their_path() {
     let r = Run::new();
     let mut ctl = r.controller(&[], 3, vec![2.0]);

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use wgc_sumo::backend::{Action, Detail, Readings, Simulation, TaxiState};
+use wgc_sumo::backend::{Action, Detail, Readings, SimError, Simulation, TaxiState};
 use wgc_sumo::backend::{ObserveOptions, ReservationFilter, SumoConfig};
 use wgc_sumo::traci::constants::*;
 use wgc_sumo::traci::scenario::{junction, GridScenario};
@@ -194,6 +194,37 @@ fn new_reservations_come_once_each() {
         .taxi_reservations(ReservationFilter::NEW)
         .unwrap()
         .is_empty());
+    sim.close().unwrap();
+}
+
+/// Routes read in one batch: SUMO's refusal for one vehicle is that vehicle's
+/// error and leaves the others' answers (and the connection) whole.
+#[test]
+fn routes_read_together_refuse_one_vehicle_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}
+        <vehicle id="taxi0" type="taxi" depart="0"><route edges="B1B2 B2B3"/></vehicle>
+        <vehicle id="taxi1" type="taxi" depart="0"><route edges="C3C4"/></vehicle>
+        </routes>"#
+    );
+    let mut sim =
+        TraciSimulation::launch(&config(dir.path(), &routes), ObserveOptions::default()).unwrap();
+    sim.step().unwrap();
+    sim.step().unwrap();
+    let got = sim
+        .vehicle_routes(&["taxi0", "no-such-taxi", "taxi1"])
+        .unwrap();
+    assert_eq!(got.len(), 3);
+    assert_eq!(got[0].as_ref().unwrap()[..2], ["B1B2", "B2B3"]);
+    assert!(
+        matches!(&got[1], Err(SimError::Refused { .. })),
+        "{:?}",
+        got[1]
+    );
+    assert_eq!(got[2].as_ref().unwrap()[0], "C3C4");
+    assert_eq!(sim.vehicle_route("taxi1").unwrap()[0], "C3C4");
+    assert!(sim.vehicle_routes(&[]).unwrap().is_empty());
     sim.close().unwrap();
 }
 

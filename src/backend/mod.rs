@@ -93,6 +93,21 @@ pub trait Simulation {
     /// A vehicle's current route (edge ids); [`TaxiObs::route_index`] points in it.
     fn vehicle_route(&mut self, veh: &str) -> Result<Vec<String>, SimError>;
 
+    /// The routes of `vehs`, in that order, in one batch where the backend can (a
+    /// step after drop-offs asks for several). The outer error is fatal; an inner
+    /// one is SUMO's refusal for that vehicle ([`SimError::Refused`]).
+    fn vehicle_routes(
+        &mut self,
+        vehs: &[&str],
+    ) -> Result<Vec<Result<Vec<String>, SimError>>, SimError> {
+        vehs.iter()
+            .map(|v| match self.vehicle_route(v) {
+                Err(e @ SimError::Refused { .. }) => Ok(Err(e)),
+                other => other.map(Ok),
+            })
+            .collect()
+    }
+
     /// Congestion on `edges`, in that order (one batch).
     fn edge_stats(&mut self, edges: &[String]) -> Result<Vec<EdgeStats>, SimError>;
 

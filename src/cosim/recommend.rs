@@ -56,8 +56,9 @@ fn turn_room(
     }
 }
 
-/// Who asks, and what each is committed to. May read a taxi's route from SUMO
-/// when the controller has none (after a dispatch or drop-off, SUMO changed it).
+/// Who asks, and what each is committed to. Reads from SUMO, in one batch, the
+/// routes of the taxis the controller has none for (after a dispatch or drop-off,
+/// SUMO changed them).
 #[allow(clippy::too_many_arguments)]
 pub fn collect_asks<S: Simulation>(
     book: &mut Book,
@@ -70,19 +71,32 @@ pub fn collect_asks<S: Simulation>(
     now: f64,
     log: &mut EventLog,
 ) -> Result<Vec<(Ask, Committed)>, RunError> {
+    // Off the road, off the network or without a route index: where a taxi is
+    // cannot be told (counted when the spell began); asked again once back.
+    let may_ask = |t: &super::book::Taxi| t.is_idle() && !t.waits_to_retry(now) && t.is_placed();
+    // The routes SUMO changed (after a dispatch or drop-off), read in one batch.
+    let unknown: Vec<TaxiIdx> = book
+        .taxi_indices()
+        .filter(|&i| may_ask(&book[i]) && book[i].position_in_route().is_none())
+        .collect();
+    let ids: Vec<&str> = unknown.iter().map(|&i| book[i].id.as_str()).collect();
+    let mut routes: Vec<Option<Result<Vec<String>, SimError>>> = Vec::new();
+    routes.resize_with(book.num_taxis(), || None);
+    for (i, r) in unknown.iter().zip(sim.vehicle_routes(&ids)?) {
+        routes[i.ix()] = Some(r);
+    }
     let mut askers = Vec::new();
     for i in book.taxi_indices() {
         let t = &mut book[i];
-        if !t.is_idle() || t.waits_to_retry(now) {
-            continue;
-        }
-        // Off the road, off the network or without a route index: where it is
-        // cannot be told (counted when the spell began); asked again once back.
-        if !t.is_placed() {
+        if !may_ask(t) {
             continue;
         }
         if t.position_in_route().is_none() {
-            let edges = match sim.vehicle_route(&t.id) {
+            // Read above: the same taxis, nothing between changed them.
+            let Some(route) = routes[i.ix()].take() else {
+                continue;
+            };
+            let edges = match route {
                 Ok(r) => r,
                 Err(e @ SimError::Refused { .. }) => {
                     t.retry_at = Some(now + params.retry_after_refusal);

@@ -507,6 +507,25 @@ impl Simulation for TraciSimulation {
         take_refusable(&mut r, h)
     }
 
+    fn vehicle_routes(
+        &mut self,
+        vehs: &[&str],
+    ) -> Result<Vec<Result<Vec<String>, SimError>>, SimError> {
+        if vehs.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut b = Batch::new();
+        let handles: Vec<_> = vehs.iter().map(|v| b.vehicle_route(v)).collect();
+        let mut r = self.client.execute(&mut b)?;
+        handles
+            .into_iter()
+            .map(|h| match take_refusable(&mut r, h) {
+                Err(e @ SimError::Refused { .. }) => Ok(Err(e)),
+                other => other.map(Ok),
+            })
+            .collect()
+    }
+
     fn edge_stats(&mut self, edges: &[String]) -> Result<Vec<EdgeStats>, SimError> {
         let mut b = Batch::new();
         let handles: Vec<_> = edges
