@@ -476,7 +476,8 @@ pub fn run_on<S: Simulation>(
             // Each reservation once, when it is made: the book keeps it from there,
             // and SUMO changes a reservation's departPos only for pre-booked rides,
             // which the run's route files never have (docs/sumo.md). Asking for all
-            // waiting ones every step made a `random` run some 7 % dearer (docs/BENCHMARKS.md).
+            // waiting ones every step made a `random` run some 7 % dearer
+            // (docs/BENCHMARKS.md).
             Some(ReservationFilter::NEW)
         },
         persons: false,
