@@ -284,23 +284,36 @@ fn a_new_idle_taxi_asks_once_then_again_near_its_path_end() {
     );
 }
 
+/// Three idle taxis t0, t1, t2, each on a road of its own that is also its route.
+const THREE: [(&str, &str); 3] = [
+    ("t0", "x0y0-x1y0"),
+    ("t1", "x1y1-x2y1"),
+    ("t2", "x2y2-x2y3"),
+];
+
+fn three_idle(sim: &mut ScriptedSimulation) {
+    for (id, road) in THREE {
+        sim.set_route(id, &[road]);
+    }
+}
+
+fn three_idle_at(time: f64) -> Observation {
+    at(
+        time,
+        THREE
+            .iter()
+            .map(|(id, road)| taxi(id, road, 0.0, TaxiState::Empty))
+            .collect(),
+    )
+}
+
 #[test]
 fn taxis_asking_in_one_step_come_in_one_batch_in_book_order() {
     let r = Run::new();
     let mut ctl = r.controller(&[], 3, Vec::new());
     let mut sim = ScriptedSimulation::new();
-    let roads = ["x0y0-x1y0", "x1y1-x2y1", "x2y2-x2y3"];
-    let ids = ["t0", "t1", "t2"];
-    for (id, road) in ids.iter().zip(roads) {
-        sim.set_route(id, &[road]);
-    }
-    sim.then(at(
-        1.0,
-        ids.iter()
-            .zip(roads)
-            .map(|(id, road)| taxi(id, road, 0.0, TaxiState::Empty))
-            .collect(),
-    ));
+    three_idle(&mut sim);
+    sim.then(three_idle_at(1.0));
     ctl.step(&mut sim).unwrap();
     let seen = r.seen.borrow();
     assert_eq!(seen.batches.len(), 1, "one call for the step");
@@ -315,23 +328,10 @@ fn a_route_sumo_will_not_give_is_a_fallback_for_that_taxi_alone() {
     let r = Run::new();
     let mut ctl = r.controller(&[], 3, Vec::new());
     let mut sim = ScriptedSimulation::new();
-    let roads = ["x0y0-x1y0", "x1y1-x2y1", "x2y2-x2y3"];
-    let ids = ["t0", "t1", "t2"];
-    for (id, road) in ids.iter().zip(roads) {
-        sim.set_route(id, &[road]);
-    }
+    three_idle(&mut sim);
     // The three routes are read together; SUMO refuses the middle one once.
     sim.refuse(Refuse::ReadRoute("t1".into()), 1);
-    let obs = |time| {
-        at(
-            time,
-            ids.iter()
-                .zip(roads)
-                .map(|(id, road)| taxi(id, road, 0.0, TaxiState::Empty))
-                .collect(),
-        )
-    };
-    sim.then(obs(1.0));
+    sim.then(three_idle_at(1.0));
     ctl.step(&mut sim).unwrap();
     let f = fallbacks(ctl.log.events());
     assert_eq!(f.len(), 1, "{f:?}");
@@ -345,7 +345,7 @@ fn a_route_sumo_will_not_give_is_a_fallback_for_that_taxi_alone() {
     assert_eq!(sent, ["t0", "t2"]);
     // After its retry delay t1's route is read again, and it asks.
     let later = 2.0 + ControllerParams::default().retry_after_refusal;
-    sim.then(obs(later));
+    sim.then(three_idle_at(later));
     ctl.step(&mut sim).unwrap();
     let seen = r.seen.borrow();
     let last = seen.batches.last().unwrap();
