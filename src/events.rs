@@ -1,13 +1,14 @@
 //! What happens in a run, as a stream of timed events. The co-simulation loop emits
 //! them; [`crate::metrics`] computes every statistic from them, nothing inline.
-//! [`EventLog`] writes each event to `events.csv` the moment it happens (flushed, so
-//! a run that dies keeps everything up to its last step) and keeps them in memory.
+//! [`EventLog`] keeps the events in memory and writes each step's rows to
+//! `events.csv` at the step's end in one write ([`EventLog::flush`]), so a run that
+//! dies keeps every step it finished, each row whole.
 //!
 //! Ids are SUMO's (taxi vehicle ids, person ids, reservation ids, edge ids):
 //! events are the boundary between the run and its outputs.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::demand::csv_field;
@@ -458,25 +459,53 @@ pub fn csv_row(ev: &Event) -> String {
     )
 }
 
-/// Events of one run: streamed to a file as they happen, and kept for metrics.
+/// Events of one run: kept for metrics, and streamed to a file a step at a time.
 #[derive(Debug)]
 pub struct EventLog {
-    sink: Option<(PathBuf, BufWriter<File>)>,
+    sink: Option<Sink>,
     events: Vec<Event>,
+}
+
+/// The file, and the rows pushed since the last flush. One write per step instead
+/// of one per event: a run makes some fifteen thousand events, a few dozen a step.
+#[derive(Debug)]
+struct Sink {
+    path: PathBuf,
+    file: File,
+    pending: String,
+}
+
+impl Sink {
+    fn write(&mut self) -> Result<(), EventsError> {
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        self.file
+            .write_all(self.pending.as_bytes())
+            .map_err(|source| EventsError::Write {
+                path: self.path.clone(),
+                source,
+            })?;
+        self.pending.clear();
+        Ok(())
+    }
 }
 
 impl EventLog {
     /// Creates (truncates) `path` and writes the header.
     pub fn create(path: &Path) -> Result<EventLog, EventsError> {
-        let err = |source| EventsError::Write {
+        let file = File::create(path).map_err(|source| EventsError::Write {
             path: path.to_path_buf(),
             source,
+        })?;
+        let mut sink = Sink {
+            path: path.to_path_buf(),
+            file,
+            pending: format!("{EVENTS_HEADER}\n"),
         };
-        let mut w = BufWriter::new(File::create(path).map_err(err)?);
-        writeln!(w, "{EVENTS_HEADER}").map_err(err)?;
-        w.flush().map_err(err)?;
+        sink.write()?;
         Ok(EventLog {
-            sink: Some((path.to_path_buf(), w)),
+            sink: Some(sink),
             events: Vec::new(),
         })
     }
@@ -489,18 +518,23 @@ impl EventLog {
         }
     }
 
-    /// Records one event: appends its row to the file and flushes it, then keeps it.
+    /// Records one event; its row reaches the file at the next [`EventLog::flush`].
     pub fn push(&mut self, ev: Event) -> Result<(), EventsError> {
-        if let Some((path, w)) = &mut self.sink {
-            let err = |source| EventsError::Write {
-                path: path.clone(),
-                source,
-            };
-            writeln!(w, "{}", csv_row(&ev)).map_err(err)?;
-            w.flush().map_err(err)?;
+        if let Some(sink) = &mut self.sink {
+            sink.pending.push_str(&csv_row(&ev));
+            sink.pending.push('\n');
         }
         self.events.push(ev);
         Ok(())
+    }
+
+    /// Writes the rows pushed since the last call, whole, in one write. The run
+    /// calls it after every step and once more after its last events.
+    pub fn flush(&mut self) -> Result<(), EventsError> {
+        match &mut self.sink {
+            Some(sink) => sink.write(),
+            None => Ok(()),
+        }
     }
 
     /// Shorthand for `push(Event { time, kind })`.
@@ -512,13 +546,17 @@ impl EventLog {
         &self.events
     }
 
-    pub fn into_events(self) -> Vec<Event> {
-        self.events
-    }
-
     /// The file being written, if any.
     pub fn path(&self) -> Option<&Path> {
-        self.sink.as_ref().map(|(p, _)| p.as_path())
+        self.sink.as_ref().map(|s| s.path.as_path())
+    }
+}
+
+impl Drop for EventLog {
+    /// A run flushes explicitly and reports a failed write; this only keeps the
+    /// rows of a step cut short by a panic.
+    fn drop(&mut self) {
+        let _ = self.flush();
     }
 }
 

@@ -123,23 +123,47 @@ fn rows_have_fixed_columns() {
 }
 
 #[test]
-fn log_is_on_disk_before_it_is_dropped() {
+fn each_flush_puts_every_row_so_far_on_disk_whole() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("events.csv");
+    let lines = || std::fs::read_to_string(&path).unwrap().lines().count();
     let mut log = EventLog::create(&path).unwrap();
     assert_eq!(log.path(), Some(path.as_path()));
-    for e in sample() {
-        log.push(e).unwrap();
-        // A run killed now would leave every row logged so far.
-        let lines = std::fs::read_to_string(&path).unwrap().lines().count();
-        assert_eq!(lines, log.events().len() + 1);
+    assert_eq!(lines(), 1, "the header is written at once");
+    let events = sample();
+    let (first, rest) = events.split_at(2);
+    for e in first {
+        log.push(e.clone()).unwrap();
     }
+    // Within a step the rows wait; the step's flush writes them all.
+    assert_eq!(lines(), 1);
+    log.flush().unwrap();
+    assert_eq!(lines(), 3);
+    for e in rest {
+        log.push(e.clone()).unwrap();
+    }
+    log.flush().unwrap();
+    // A run killed now would leave every row logged so far, each ending its line.
     let streamed = std::fs::read_to_string(&path).unwrap();
-    assert_eq!(log.events(), sample().as_slice());
+    assert!(streamed.ends_with('\n'));
+    assert_eq!(lines(), events.len() + 1);
+    assert_eq!(log.events(), events.as_slice());
     let batch = dir.path().join("batch.csv");
     write_events_csv(&batch, log.events()).unwrap();
     assert_eq!(std::fs::read_to_string(&batch).unwrap(), streamed);
-    assert_eq!(log.into_events().len(), 6);
+}
+
+#[test]
+fn a_log_dropped_before_its_flush_still_writes_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("events.csv");
+    let mut log = EventLog::create(&path).unwrap();
+    for e in sample() {
+        log.push(e).unwrap();
+    }
+    drop(log);
+    let rows = std::fs::read_to_string(&path).unwrap().lines().count();
+    assert_eq!(rows, sample().len() + 1);
 }
 
 #[test]

@@ -223,6 +223,14 @@ fn run_with(fault: Fault, after: usize) -> String {
         events.lines().count() > 10,
         "{fault:?}: events.csv:\n{events}"
     );
+    // Rows come a step at a time: the file ends with a whole row, and the rows
+    // logged after the fault (each taxi's odometer at the end) reached it too.
+    assert!(events.ends_with('\n'), "{fault:?}: a row cut short");
+    let ends = events.lines().filter(|l| l.contains(",end,taxi")).count();
+    assert!(
+        ends > 0,
+        "{fault:?}: no end rows after the fault:\n{events}"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let status = summary["settings"]["extra"]["status"]

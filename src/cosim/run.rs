@@ -613,6 +613,8 @@ fn simulate<S: Simulation>(
         }
         Ok(())
     })();
+    // Whatever ended the run, the rows of its last step reach events.csv.
+    let written = ctl.log.flush().map_err(RunError::from);
     let closed = if outcome.is_ok() {
         sim.close().map_err(RunError::from)
     } else {
@@ -623,7 +625,11 @@ fn simulate<S: Simulation>(
         Mode::SumoDispatch => None,
     };
     let mut settings = settings;
-    let failed = outcome.as_ref().and(ended.as_ref()).and(closed.as_ref());
+    let failed = outcome
+        .as_ref()
+        .and(ended.as_ref())
+        .and(written.as_ref())
+        .and(closed.as_ref());
     if let Err(e) = failed {
         settings.extra.insert(
             "status".into(),
@@ -698,6 +704,7 @@ fn simulate<S: Simulation>(
     );
     outcome?;
     ended?;
+    written?;
     closed?;
     timeline_written?;
     tables?;
@@ -925,6 +932,7 @@ fn step_to_end<S: Simulation>(
     loop {
         let now = ctl.step(sim)?;
         sampler.after_step(&ctl.book, sim.observation(), ctl.net, &mut ctl.log)?;
+        ctl.log.flush()?;
         times.push(now);
         if !bar.is_hidden() {
             let (idle, pickup, occ) = ctl.book.state_counts();
