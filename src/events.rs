@@ -480,14 +480,14 @@ impl Sink {
         if self.pending.is_empty() {
             return Ok(());
         }
-        self.file
-            .write_all(self.pending.as_bytes())
-            .map_err(|source| EventsError::Write {
-                path: self.path.clone(),
-                source,
-            })?;
+        let written = self.file.write_all(self.pending.as_bytes());
+        // Gone either way: after a failed write a retry would repeat the part that
+        // did reach the file.
         self.pending.clear();
-        Ok(())
+        written.map_err(|source| EventsError::Write {
+            path: self.path.clone(),
+            source,
+        })
     }
 }
 
