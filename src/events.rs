@@ -118,10 +118,13 @@ pub enum FallbackKind {
     /// SUMO gave no route index for a taxi on a road; it is not routed until it
     /// does. Once per spell.
     RouteIndexUnknown,
+    /// SUMO refused the parking stop where a strategy told a taxi to stand; it
+    /// cruises its path at once.
+    StandRefused,
 }
 
 impl FallbackKind {
-    pub const ALL: [FallbackKind; 9] = [
+    pub const ALL: [FallbackKind; 10] = [
         FallbackKind::NoRecommendation,
         FallbackKind::RouteRefused,
         FallbackKind::RouteUnreadable,
@@ -131,6 +134,7 @@ impl FallbackKind {
         FallbackKind::TaxiOffRoad,
         FallbackKind::TaxiOffNetwork,
         FallbackKind::RouteIndexUnknown,
+        FallbackKind::StandRefused,
     ];
 
     /// The name in `events.csv` and `summary.json`.
@@ -145,6 +149,7 @@ impl FallbackKind {
             FallbackKind::TaxiOffRoad => "taxi_off_road",
             FallbackKind::TaxiOffNetwork => "taxi_off_network",
             FallbackKind::RouteIndexUnknown => "route_index_unknown",
+            FallbackKind::StandRefused => "stand_refused",
         }
     }
 }

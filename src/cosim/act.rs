@@ -26,6 +26,8 @@ pub enum Intent {
     },
     /// An abandonment, logged when it was decided (the patience ran out either way).
     Remove,
+    /// A parking stop where the taxi stands before cruising on.
+    Stand { taxi: TaxiIdx, edge: String },
 }
 
 /// The step's actions so far, each with its intent.
@@ -134,6 +136,21 @@ pub fn act<S: Simulation>(
             }
             // The person had already left (arrived or removed): nothing to undo.
             (Intent::Remove, _) => {}
+            (Intent::Stand { .. }, None) => {}
+            (Intent::Stand { taxi, edge }, Some(why)) => {
+                let t = &mut book[taxi];
+                t.stand = None;
+                log.log(
+                    now,
+                    EventKind::Fallback {
+                        kind: FallbackKind::StandRefused,
+                        taxi: t.id.clone(),
+                        person: String::new(),
+                        edge,
+                        note: why,
+                    },
+                )?;
+            }
         }
     }
     pending.clear();

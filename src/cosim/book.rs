@@ -128,6 +128,8 @@ pub struct Taxi {
     /// [`crate::cosim::controller::Controller::read_fully`] reads it now).
     pub read: Readings,
     pub gone: bool,
+    /// Where it was told to stand, and until when it may (simulated seconds).
+    pub stand: Option<(EdgeIdx, f64)>,
 }
 
 impl Taxi {
@@ -149,7 +151,13 @@ impl Taxi {
             odometer: 0.0,
             read: Readings::StateOnly,
             gone: false,
+            stand: None,
         }
+    }
+
+    /// Whether it was told to stand and may still be standing at `now`.
+    pub fn stands(&self, now: f64) -> bool {
+        self.stand.is_some_and(|(_, until)| until > now)
     }
 
     /// Whether it still waits at `now` to ask again (asks at the first step after
@@ -193,6 +201,8 @@ pub struct Book {
     /// Only the taxis given to [`Book::with_fleet`] are the run's: any other taxi
     /// SUMO reports (a scenario's own taxi-device vehicle) is never looked at.
     fleet_only: bool,
+    /// The taxi last told to stand on each edge (`[controller] stand`).
+    pub stands: HashMap<EdgeIdx, TaxiIdx>,
 }
 
 impl Index<TaxiIdx> for Book {
@@ -236,7 +246,16 @@ impl Book {
             req_ix,
             open: Vec::new(),
             fleet_only: false,
+            stands: HashMap::new(),
         }
+    }
+
+    /// Whether a taxi stands, or is on its way to stand, on `edge` at `now`.
+    pub fn stand_taken(&self, edge: EdgeIdx, now: f64) -> bool {
+        self.stands.get(&edge).is_some_and(|&i| {
+            let t = &self[i];
+            t.is_idle() && t.stands(now) && t.stand.is_some_and(|(e, _)| e == edge)
+        })
     }
 
     /// The book of a run: its requests and its own fleet (`fleet` ids, in order).

@@ -8,7 +8,7 @@ use super::act::{Intent, Pending};
 use super::book::{Book, TaxiIdx};
 use super::route::{self, Committed, Keep, MIN_AHEAD};
 use super::RunError;
-use crate::backend::{Action, SimError, Simulation};
+use crate::backend::{Action, SimError, Simulation, Stop};
 use crate::events::{EventKind, EventLog, FallbackKind};
 use crate::net::{EdgeIdx, Network};
 use crate::scenario::ControllerParams;
@@ -134,10 +134,11 @@ pub fn collect_asks<S: Simulation>(
             continue;
         };
         let (why, keep) = if t.needs_path {
+            t.stand = None;
             (AskReason::BecameIdle, Keep::Current)
         } else if route::ahead(ri, route) < MIN_AHEAD {
             (AskReason::PathEnding, Keep::Rest)
-        } else if let Some(r) = replan {
+        } else if let Some(r) = replan.filter(|_| !t.stands(now)) {
             let turn_room = turn_room(net, vehicles, t.road, &r);
             (
                 AskReason::Replan,
@@ -220,9 +221,10 @@ pub fn recommend<S: Simulation>(
         t.route_base = t.route_index.unwrap_or(0);
         t.route = Some(new_route);
         t.needs_path = false;
+        let veh = t.id.clone();
         pending.push(
             Action::SetRoute {
-                veh: t.id.clone(),
+                veh: veh.clone(),
                 edges: ids,
             },
             Intent::Route {
@@ -234,6 +236,32 @@ pub fn recommend<S: Simulation>(
                 },
             },
         );
+        let first = rec.path[0];
+        let e = net.edge(first);
+        let room = params.stand_at + params.match_margin + 10.0;
+        let stand = rec.stand.filter(|&s| s > 0.0);
+        if let Some(secs) = stand.filter(|_| e.length >= room && !book.stand_taken(first, now)) {
+            // Until it may still be standing: it reaches the edge after its
+            // committed ones (a minute's slack), then stands `secs`.
+            book[i].stand = Some((first, ask.at + secs + 60.0));
+            book.stands.insert(first, i);
+            pending.push(
+                Action::SetStop {
+                    veh,
+                    stop: Stop {
+                        edge: e.id.clone(),
+                        pos: params.stand_at,
+                        lane: 0,
+                        duration: secs,
+                        parking: true,
+                    },
+                },
+                Intent::Stand {
+                    taxi: i,
+                    edge: e.id.clone(),
+                },
+            );
+        }
     }
     Ok(())
 }

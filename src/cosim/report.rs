@@ -192,6 +192,7 @@ impl RunReport {
                 ("forecast failed", f.forecast_failed),
                 ("taxi off the road", f.taxi_off_road),
                 ("taxi off the network", f.taxi_off_network),
+                ("stand refused", f.stand_refused),
             ];
             let parts: Vec<String> = kinds
                 .iter()

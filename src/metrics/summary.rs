@@ -163,6 +163,13 @@ pub struct FallbackStats {
     pub forecast_failed: usize,
     pub taxi_off_road: usize,
     pub taxi_off_network: usize,
+    /// Listed when any: runs from before standing existed keep their summaries.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub stand_refused: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl FallbackStats {
@@ -178,6 +185,7 @@ impl FallbackStats {
             FallbackKind::ForecastFailed => &mut self.forecast_failed,
             FallbackKind::TaxiOffRoad => &mut self.taxi_off_road,
             FallbackKind::TaxiOffNetwork => &mut self.taxi_off_network,
+            FallbackKind::StandRefused => &mut self.stand_refused,
         };
         *n += 1;
     }
@@ -189,6 +197,7 @@ impl FallbackStats {
             + self.route_unreadable
             + self.route_off_network
             + self.route_index_unknown
+            + self.stand_refused
     }
 
     /// The families past the threshold: more than `floor` fallbacks and more than

@@ -23,6 +23,9 @@ pub struct ControllerParams {
     pub max_fallback_share: f64,
     /// Fallbacks of one family a run may have whatever their share.
     pub fallback_floor: usize,
+    /// Metres into an edge where a taxi a strategy tells to stand parks
+    /// (`Recommendation::stand`).
+    pub stand_at: f64,
 }
 
 impl Default for ControllerParams {
@@ -34,6 +37,7 @@ impl Default for ControllerParams {
             retry_after_no_path: 5.0,
             max_fallback_share: 0.05,
             fallback_floor: 10,
+            stand_at: 15.0,
         }
     }
 }

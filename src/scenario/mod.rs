@@ -262,6 +262,7 @@ impl Scenario {
         positive("strategy.wgc.pass_rate", w.pass_rate)?;
         nonneg("strategy.wgc.objective_horizon", w.objective_horizon)?;
         nonneg("strategy.wgc.coverage", w.coverage)?;
+        nonneg("strategy.wgc.stand", w.stand)?;
         positive("strategy.wgc.recalibrate_memory", w.recalibrate_memory)?;
         // Finer than a second would only cost memory (bins x pieces cells).
         for (field, v) in [
@@ -403,6 +404,7 @@ impl Scenario {
             c.retry_after_foreign_route,
         )?;
         nonneg("controller.retry_after_no_path", c.retry_after_no_path)?;
+        nonneg("controller.stand_at", c.stand_at)?;
         if !(0.0..=1.0).contains(&c.max_fallback_share) {
             return Err(E::invalid(
                 "controller.max_fallback_share",

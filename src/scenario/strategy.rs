@@ -235,6 +235,13 @@ pub struct WgcParams {
     /// driver would take and who would otherwise abandon (the objective becomes
     /// E[min(T, H)] - coverage x those passengers); 0 for the driver's own time only.
     pub coverage: f64,
+    /// Seconds an asking taxi first stands near the start of its path's first
+    /// edge, where no other taxi stands (0: never, the paper's cruising only).
+    /// Only a taxi that became idle or reached its path's end, unless
+    /// `stand_replanned`.
+    pub stand: f64,
+    /// With `stand`: a taxi given a new path by a replanning stands too.
+    pub stand_replanned: bool,
     /// Report each prediction recalibrated online from the run's resolved outcomes
     /// (`calibration::online`): paths are still chosen by the model, but the
     /// E[min(T, H)] logged and shown is what the run has seen such predictions come
@@ -307,6 +314,8 @@ impl Default for WgcParams {
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
+            stand: 0.0,
+            stand_replanned: false,
             recalibrate: true,
             recalibrate_memory: crate::calibration::online::DEFAULT_MEMORY,
             recalibrate_bin: crate::calibration::online::BIN_WIDTH,
@@ -381,6 +390,8 @@ impl WgcPaperParams {
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
+            stand: 0.0,
+            stand_replanned: false,
             recalibrate: false,
             recalibrate_memory: crate::calibration::online::DEFAULT_MEMORY,
             recalibrate_bin: crate::calibration::online::BIN_WIDTH,
@@ -452,6 +463,10 @@ impl WgcParams {
             ("coverage", self.coverage.to_string()),
         ];
         // Listed when on, so that runs from before they existed keep their names.
+        if self.stand > 0.0 {
+            out.push(("stand", self.stand.to_string()));
+            out.push(("stand_replanned", self.stand_replanned.to_string()));
+        }
         if self.outflow_per_lane > 0.0 {
             out.push(("outflow_per_lane", self.outflow_per_lane.to_string()));
             out.push(("outflow_behind", self.outflow_behind.to_string()));

@@ -226,6 +226,11 @@ pub struct Recommendation {
     pub path: Vec<EdgeIdx>,
     pub expected_alloc: Option<f64>,
     pub none_because: Option<String>,
+    /// Seconds the taxi should first stand near the start of the path's first
+    /// edge (parked, where it meets every passenger who appears on that edge
+    /// ahead of it), then cruise the path; `None` to cruise at once. The
+    /// controller stands at most one taxi per edge.
+    pub stand: Option<f64>,
 }
 
 impl Recommendation {
@@ -234,6 +239,7 @@ impl Recommendation {
             path,
             expected_alloc,
             none_because: None,
+            stand: None,
         }
     }
 
@@ -243,6 +249,7 @@ impl Recommendation {
             path: Vec::new(),
             expected_alloc: None,
             none_because: Some(why.into()),
+            stand: None,
         }
     }
 }

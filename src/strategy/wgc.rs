@@ -885,6 +885,10 @@ impl Strategy for Wgc {
                 }
                 rec.path.extend_from_slice(&more.path);
             }
+            let p = &self.params;
+            if p.stand > 0.0 && (p.stand_replanned || a.why != AskReason::Replan) {
+                rec.stand = Some(p.stand);
+            }
             out[i] = Some(rec);
         }
         Ok(out
