@@ -44,6 +44,8 @@ struct Scripted {
     replan_at: Vec<f64>,
     /// Wants a snapshot every step, and says its forecast failed.
     failing_forecast: bool,
+    /// Seconds each recommended taxi should first stand.
+    stand: Option<f64>,
 }
 
 impl Strategy for Scripted {
@@ -93,7 +95,9 @@ impl Strategy for Scripted {
                     cur = ctx.net.successors(cur)[0];
                     path.push(cur);
                 }
-                Recommendation::path(path, Some(42.0))
+                let mut rec = Recommendation::path(path, Some(42.0));
+                rec.stand = self.stand;
+                rec
             })
             .collect())
     }
@@ -126,11 +130,23 @@ impl Run {
         replan_at: Vec<f64>,
         failing_forecast: bool,
     ) -> Controller<'_> {
+        self.controller_standing(requests, len, replan_at, failing_forecast, None)
+    }
+
+    fn controller_standing(
+        &self,
+        requests: &[Request],
+        len: usize,
+        replan_at: Vec<f64>,
+        failing_forecast: bool,
+        stand: Option<f64>,
+    ) -> Controller<'_> {
         let strategy = Scripted {
             seen: Rc::clone(&self.seen),
             len,
             replan_at,
             failing_forecast,
+            stand,
         };
         Controller::new(
             &self.net,
@@ -378,6 +394,118 @@ fn a_strategy_can_replan_taxis_still_on_their_path() {
     assert_eq!(ask.from, r.edge(&first[1]));
     assert_eq!(ask.min_edges, 2);
     assert_eq!(routes_sent(&sim)[1].1[..2], first[..2]);
+}
+
+fn stops_sent(sim: &ScriptedSimulation) -> Vec<(String, wgc_sumo::backend::Stop)> {
+    sim.all_actions()
+        .into_iter()
+        .filter_map(|a| match a {
+            Action::SetStop { veh, stop } => Some((veh.clone(), stop.clone())),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Two idle taxis on one edge, both told to stand 60 s on the same next edge.
+fn two_told_to_stand(r: &Run, replan_at: Vec<f64>) -> (Controller<'_>, ScriptedSimulation) {
+    let ctl = r.controller_standing(&[], 3, replan_at, false, Some(60.0));
+    let mut sim = ScriptedSimulation::new();
+    for id in ["t0", "t1"] {
+        sim.set_route(id, &["x0y0-x1y0"]);
+    }
+    let both = |time: f64, pos: f64| {
+        at(
+            time,
+            ["t0", "t1"]
+                .iter()
+                .map(|id| taxi(id, "x0y0-x1y0", pos, TaxiState::Empty))
+                .collect(),
+        )
+    };
+    sim.then(both(1.0, 0.0));
+    sim.then(both(2.0, 10.0));
+    (ctl, sim)
+}
+
+#[test]
+fn a_taxi_told_to_stand_parks_on_its_paths_first_edge_one_taxi_per_edge() {
+    let r = Run::new();
+    let (mut ctl, mut sim) = two_told_to_stand(&r, Vec::new());
+    ctl.step(&mut sim).unwrap();
+    let routes = routes_sent(&sim);
+    assert_eq!(routes.len(), 2, "both drive their paths");
+    assert_eq!(
+        routes[0].1[1], routes[1].1[1],
+        "whose first edges are the same"
+    );
+    let stops = stops_sent(&sim);
+    assert_eq!(stops.len(), 1, "one taxi stands there: {stops:?}");
+    let (veh, stop) = &stops[0];
+    assert_eq!(veh, "t0");
+    assert_eq!(stop.edge, routes[0].1[1]);
+    assert_eq!(stop.pos, ControllerParams::default().stand_at);
+    assert_eq!(stop.duration, 60.0);
+    assert!(stop.parking, "off the lane, so that traffic passes");
+    // The stop goes after the route it lies on, in the same batch.
+    let actions = sim.all_actions();
+    let route_at = actions
+        .iter()
+        .position(|a| matches!(a, Action::SetRoute { veh, .. } if veh == "t0"))
+        .unwrap();
+    let stop_at = actions
+        .iter()
+        .position(|a| matches!(a, Action::SetStop { .. }))
+        .unwrap();
+    assert!(route_at < stop_at);
+    assert!(fallbacks(ctl.log.events()).is_empty());
+}
+
+#[test]
+fn a_standing_taxi_is_left_out_of_the_replanning() {
+    let r = Run::new();
+    let (mut ctl, mut sim) = two_told_to_stand(&r, vec![2.0]);
+    ctl.step(&mut sim).unwrap();
+    ctl.step(&mut sim).unwrap();
+    let seen = r.seen.borrow();
+    assert_eq!(seen.batches.len(), 2);
+    let replanned: Vec<TaxiIdx> = seen.batches[1].iter().map(|a| a.taxi).collect();
+    assert_eq!(
+        replanned,
+        [TaxiIdx(1)],
+        "t0 stands; t1 cruises and is replanned"
+    );
+    assert!(seen.batches[1].iter().all(|a| a.why == AskReason::Replan));
+}
+
+#[test]
+fn a_refused_stand_is_a_counted_fallback_and_the_taxi_cruises_on() {
+    let r = Run::new();
+    let (mut ctl, mut sim) = two_told_to_stand(&r, vec![2.0]);
+    sim.refuse(Refuse::Stop("t0".into()), 1);
+    ctl.step(&mut sim).unwrap();
+    let f = fallbacks(ctl.log.events());
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert_eq!(
+        (f[0].0, f[0].1.as_str()),
+        (FallbackKind::StandRefused, "t0")
+    );
+    let edge = ctl.log.events().iter().find_map(|e| match &e.kind {
+        EventKind::Fallback { edge, .. } => Some(edge.clone()),
+        _ => None,
+    });
+    assert_eq!(
+        edge,
+        Some(routes_sent(&sim)[0].1[1].clone()),
+        "names the edge"
+    );
+    let s = summary(ctl.log.events()).unwrap();
+    assert_eq!(s.fallbacks.stand_refused, 1);
+    assert_eq!(s.fallbacks.total, 1);
+    // Its route stood: it drives its path, and is replanned with the others.
+    ctl.step(&mut sim).unwrap();
+    let seen = r.seen.borrow();
+    let replanned: Vec<TaxiIdx> = seen.batches[1].iter().map(|a| a.taxi).collect();
+    assert_eq!(replanned, [TaxiIdx(0), TaxiIdx(1)]);
 }
 
 #[test]
@@ -747,6 +875,7 @@ fn a_forecast_reads_only_the_taxis_sumo_has_inserted() {
         len: 3,
         replan_at: Vec::new(),
         failing_forecast: true,
+        stand: None,
     };
     let mut ctl = Controller::new(
         &r.net,

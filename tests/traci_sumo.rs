@@ -645,3 +645,80 @@ fn the_sumo_child_is_killed_and_reaped_when_the_client_drops_in_a_panic() {
         "SUMO (pid {pid}) outlived its client"
     );
 }
+
+/// What standing (`[strategy.wgc] stand`) relies on in SUMO: a taxi given a
+/// parking stop near the start of an edge stands there, still idle, while a taxi
+/// behind it drives past; a dispatch to a passenger ahead on that edge is
+/// accepted while it stands, ends the stop, and the passenger is picked up.
+#[test]
+fn a_taxi_standing_at_a_parking_stop_is_dispatched_from_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let routes = format!(
+        r#"<routes>{TAXI_TYPE}
+        <vehicle id="taxi0" type="taxi" depart="0"><route edges="B1B2 B2B3"/></vehicle>
+        <vehicle id="taxi1" type="taxi" depart="25"><route edges="B1B2 B2B3 B3B4"/></vehicle>
+        <person id="p0" depart="120" departPos="200"><ride from="B2B3" to="E4E5" lines="taxi"/></person>
+        </routes>"#
+    );
+    let mut sim =
+        TraciSimulation::launch(&config(dir.path(), &routes), ObserveOptions::default()).unwrap();
+    sim.step().unwrap();
+    let stop = wgc_sumo::backend::Stop {
+        edge: "B2B3".into(),
+        pos: 15.0,
+        lane: 0,
+        duration: 1000.0,
+        parking: true,
+    };
+    let res = sim
+        .apply(&[Action::SetStop {
+            veh: "taxi0".into(),
+            stop,
+        }])
+        .unwrap();
+    assert!(res[0].is_ok(), "{:?}", res[0]);
+    let mut stood_from = None;
+    let mut passed = false;
+    let mut picked_up = None;
+    while sim.time() < 400.0 && picked_up.is_none() {
+        let obs = sim.step().unwrap().clone();
+        let t0 = obs.taxis.iter().find(|t| t.id == "taxi0").unwrap();
+        let standing = t0.road == "B2B3" && t0.speed < 0.01 && (t0.lane_pos - 15.0).abs() < 1.0;
+        if standing && stood_from.is_none() {
+            assert_eq!(t0.state, TaxiState::Empty, "a standing taxi is idle");
+            stood_from = Some(obs.time);
+        }
+        if stood_from.is_some() && obs.time < 120.0 {
+            assert!(
+                standing,
+                "it stands until dispatched: {t0:?} at {}",
+                obs.time
+            );
+            // Past it on the same lane's edge: the stop is off the lane.
+            passed |= obs
+                .taxis
+                .iter()
+                .any(|t| t.id == "taxi1" && t.road == "B2B3" && t.lane_pos > 100.0);
+        }
+        if let Some(r) = obs.reservations.first() {
+            assert!(standing, "still standing when the passenger appears");
+            let res = sim
+                .apply(&[Action::DispatchTaxi {
+                    veh: "taxi0".into(),
+                    reservations: vec![r.id.clone()],
+                }])
+                .unwrap();
+            assert!(res[0].is_ok(), "dispatched while standing: {:?}", res[0]);
+        }
+        if t0.state == TaxiState::Occupied {
+            picked_up = Some(obs.time);
+        }
+    }
+    let stood_from = stood_from.expect("taxi0 reached its stop and stood");
+    assert!(stood_from < 100.0, "stood from {stood_from}");
+    assert!(passed, "taxi1 drove past the standing taxi");
+    // 185 m at about 13 m/s, and the pick-up itself.
+    let picked_up = picked_up.expect("p0 picked up");
+    assert!(picked_up < 120.0 + 60.0, "picked up at {picked_up}");
+    sim.close().unwrap();
+}

@@ -24,6 +24,8 @@ pub enum Refuse {
     Route(String),
     /// `vehicle_route` of this vehicle.
     ReadRoute(String),
+    /// `SetStop` of this vehicle.
+    Stop(String),
 }
 
 impl Refuse {
@@ -31,6 +33,7 @@ impl Refuse {
         match (self, a) {
             (Refuse::Dispatch(v), Action::DispatchTaxi { veh, .. }) => v == veh,
             (Refuse::Route(v), Action::SetRoute { veh, .. }) => v == veh,
+            (Refuse::Stop(v), Action::SetStop { veh, .. }) => v == veh,
             _ => false,
         }
     }
