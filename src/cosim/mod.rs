@@ -21,7 +21,7 @@ pub mod run;
 pub mod sumocfg;
 
 pub use book::{Book, ReqIdx, ReqState, TaxiIdx};
-pub use route::MIN_AHEAD;
+pub use route::{MIN_AHEAD, STAND_AT};
 
 use std::path::PathBuf;
 

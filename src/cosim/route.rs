@@ -9,6 +9,10 @@ use crate::net::{EdgeIdx, Network};
 /// randomCircling never steps in (docs/sumo.md: it acts below 2 edges or 200 m).
 pub const MIN_AHEAD: usize = 3;
 
+/// Metres into an edge where a taxi told to stand parks, by default
+/// (`[controller] stand_at`).
+pub const STAND_AT: f64 = 15.0;
+
 /// How much of its route an asking taxi keeps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Keep {

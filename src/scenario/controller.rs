@@ -37,7 +37,7 @@ impl Default for ControllerParams {
             retry_after_no_path: 5.0,
             max_fallback_share: 0.05,
             fallback_floor: 10,
-            stand_at: 15.0,
+            stand_at: crate::cosim::STAND_AT,
         }
     }
 }

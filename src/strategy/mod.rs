@@ -20,7 +20,8 @@ pub use hotspot::HotspotGuided;
 pub use random::RandomWalk;
 pub use wgc::{
     find_path, for_kind as wgc_for_kind, forecast_model, paper_strategy, path_params,
-    servable_share, trip_end_support, Stops, TripEndSupport, Variant, Wgc, TRIP_END_SUPPORT,
+    servable_share, stand_wait, trip_end_support, Stops, TripEndSupport, Variant, Wgc,
+    TRIP_END_SUPPORT,
 };
 
 use std::fmt;

@@ -164,6 +164,27 @@ pub fn paper_strategy(
         .unwrap_or_else(|| unreachable!("wgc-paper is a WGC"))
 }
 
+/// Expected seconds at `t` until a passenger appears on `e` whom a taxi standing
+/// [`crate::cosim::STAND_AT`] metres into it can meet (at least the match margin
+/// ahead of it): one over their rate; infinite where none can appear.
+pub fn stand_wait(demand: &Demand, e: EdgeIdx, t: f64) -> f64 {
+    let (lo, hi) = demand.pickup_span(e);
+    let from = crate::cosim::STAND_AT + PICKUP_MARGIN;
+    let share = if hi > lo {
+        ((hi - from.max(lo)) / (hi - lo)).clamp(0.0, 1.0)
+    } else if lo >= from {
+        1.0
+    } else {
+        0.0
+    };
+    let rate = share * demand.rate(e, t);
+    if rate > 0.0 {
+        1.0 / rate
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// The share of an edge's passengers that a taxi passing it can stop for: a
 /// passenger stands uniformly in `[lo, hi]` (the demand's pick-up span of the edge),
 /// and the taxi is first seen on the edge somewhere in its first second of driving,
@@ -885,9 +906,15 @@ impl Strategy for Wgc {
                 }
                 rec.path.extend_from_slice(&more.path);
             }
+            // Standing beats cruising where the next passenger on the path's first
+            // edge is expected sooner than the path's own E[min(T, H)].
             let p = &self.params;
             if p.stand > 0.0 && (p.stand_replanned || a.why != AskReason::Replan) {
-                rec.stand = Some(p.stand);
+                if let (Some(&first), Some(cruise)) = (rec.path.first(), rec.expected_alloc) {
+                    if stand_wait(ctx.demand, first, a.at) < cruise {
+                        rec.stand = Some(p.stand);
+                    }
+                }
             }
             out[i] = Some(rec);
         }
