@@ -201,7 +201,7 @@ pub struct Book {
     /// Only the taxis given to [`Book::with_fleet`] are the run's: any other taxi
     /// SUMO reports (a scenario's own taxi-device vehicle) is never looked at.
     fleet_only: bool,
-    /// The taxi last told to stand on each edge (`[controller] stand`).
+    /// The taxi last told to stand on each edge (`Recommendation::stand`).
     pub stands: HashMap<EdgeIdx, TaxiIdx>,
 }
 

@@ -238,6 +238,8 @@ pub fn recommend<S: Simulation>(
         );
         let first = rec.path[0];
         let e = net.edge(first);
+        // A standing taxi meets only passengers a match margin ahead of it: the
+        // edge needs some kerb beyond that (10 m) to be worth standing on.
         let room = params.stand_at + params.match_margin + 10.0;
         let stand = rec.stand.filter(|&s| s > 0.0);
         if let Some(secs) = stand.filter(|_| e.length >= room && !book.stand_taken(first, now)) {
