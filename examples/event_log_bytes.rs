@@ -8,7 +8,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use wgc_sumo::events::{Event, EventKind, FallbackKind};
+use wgc_sumo::events::{EdgePath, Event, EventKind, FallbackKind};
 
 struct Counting;
 static LIVE: AtomicUsize = AtomicUsize::new(0);
@@ -69,7 +69,7 @@ fn event(f: &[String]) -> Option<Event> {
         },
         "recommendation" => EventKind::Recommendation {
             taxi: s(2),
-            path: s(9).split_whitespace().map(str::to_string).collect(),
+            path: EdgePath::from_ids(s(9).split_whitespace()),
             expected_alloc: f.get(7).and_then(|v| v.parse().ok()),
         },
         "match" => EventKind::Match {

@@ -13,6 +13,42 @@ use std::path::{Path, PathBuf};
 
 use crate::text::csv_field;
 
+/// A recommended path's edge ids, held as the one space-separated string
+/// `events.csv` writes (SUMO's ids have no spaces): the log keeps every
+/// recommendation of a run, and one string per path takes a fifth of the memory
+/// of a string per edge.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct EdgePath(String);
+
+impl EdgePath {
+    /// The path through edges `ids`, in order.
+    pub fn from_ids<'a>(ids: impl IntoIterator<Item = &'a str>) -> EdgePath {
+        let mut s = String::new();
+        for id in ids {
+            if !s.is_empty() {
+                s.push(' ');
+            }
+            s.push_str(id);
+        }
+        EdgePath(s)
+    }
+
+    /// Its first edge, if it has one.
+    pub fn first(&self) -> Option<&str> {
+        self.iter().next()
+    }
+
+    /// Its edges in order.
+    pub fn iter(&self) -> impl Iterator<Item = &str> {
+        self.0.split(' ').filter(|e| !e.is_empty())
+    }
+
+    /// The edges, space-separated.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
 /// One event at simulated time `time` (seconds).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Event {
@@ -42,7 +78,7 @@ pub enum EventKind {
     /// strategy's predicted E\[T_alloc\] in seconds, when it makes one (WGC does).
     Recommendation {
         taxi: String,
-        path: Vec<String>,
+        path: EdgePath,
         expected_alloc: Option<f64>,
     },
     /// A taxi is assigned a passenger's reservation (patience stops running).
@@ -302,7 +338,7 @@ pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<Event>, EventsError> {
             },
             "recommendation" => EventKind::Recommendation {
                 taxi,
-                path: f[9].split_whitespace().map(str::to_string).collect(),
+                path: EdgePath::from_ids(f[9].split_whitespace()),
                 expected_alloc: if f[7].is_empty() {
                     None
                 } else {
@@ -380,7 +416,8 @@ pub fn read_csv(path: &Path) -> Result<Vec<Event>, EventsError> {
 /// Formats one event as a CSV row (without the line break).
 pub fn csv_row(ev: &Event) -> String {
     let (mut taxi, mut person, mut reservation, mut edge, mut dest) = ("", "", "", "", "");
-    let (mut value, mut odometer, mut path) = (String::new(), String::new(), String::new());
+    let (mut value, mut odometer) = (String::new(), String::new());
+    let mut path = "";
     let mut still = String::new();
     let mut note = String::new();
     let odo = |m: f64| format!("{m:.2}");
@@ -411,7 +448,7 @@ pub fn csv_row(ev: &Event) -> String {
             if let Some(p) = p.first() {
                 edge = p;
             }
-            path = p.join(" ");
+            path = p.as_str();
             if let Some(x) = expected_alloc {
                 value = format!("{x:.3}");
             }
@@ -492,7 +529,7 @@ pub fn csv_row(ev: &Event) -> String {
         csv_field(dest),
         value,
         odometer,
-        csv_field(&path),
+        csv_field(path),
         still,
         csv_field(&note)
     )
@@ -622,12 +659,12 @@ mod tests {
             },
             EventKind::Recommendation {
                 taxi: s("taxi0"),
-                path: vec![s("A1A2"), s("A2B2")],
+                path: EdgePath::from_ids(["A1A2", "A2B2"]),
                 expected_alloc: Some(35.25),
             },
             EventKind::Recommendation {
                 taxi: s("taxi1"),
-                path: vec![s("A1A2")],
+                path: EdgePath::from_ids(["A1A2"]),
                 expected_alloc: None,
             },
             EventKind::Match {

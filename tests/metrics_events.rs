@@ -1,6 +1,6 @@
 //! events.csv: fixed columns, quoting, and rows on disk as soon as they are logged.
 
-use wgc_sumo::events::{csv_row, Event, EventKind, EventLog, EVENTS_HEADER};
+use wgc_sumo::events::{csv_row, EdgePath, Event, EventKind, EventLog, EVENTS_HEADER};
 use wgc_sumo::output::write_events_csv;
 
 fn s(x: &str) -> String {
@@ -30,7 +30,7 @@ fn sample() -> Vec<Event> {
             time: 4.0,
             kind: EventKind::Recommendation {
                 taxi: s("taxi0"),
-                path: vec![s("A1A2"), s("A2A3"), s("A3B3")],
+                path: EdgePath::from_ids(["A1A2", "A2A3", "A3B3"]),
                 expected_alloc: Some(41.25),
             },
         },

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use wgc_sumo::events::{Event, EventKind};
+use wgc_sumo::events::{EdgePath, Event, EventKind};
 use wgc_sumo::metrics::MetricsError;
 use wgc_sumo::output::summary_csv;
 use wgc_sumo::summary::{Accounting, Extras, Settings, Summary};
@@ -103,7 +103,7 @@ fn story() -> Vec<Event> {
             1.0,
             EventKind::Recommendation {
                 taxi: s("taxi0"),
-                path: vec![s("A1A2"), s("A2A3")],
+                path: EdgePath::from_ids(["A1A2", "A2A3"]),
                 expected_alloc: Some(12.5),
             },
         ),
@@ -111,7 +111,7 @@ fn story() -> Vec<Event> {
             1.0,
             EventKind::Recommendation {
                 taxi: s("taxi1"),
-                path: vec![s("A1B1")],
+                path: EdgePath::from_ids(["A1B1"]),
                 expected_alloc: None,
             },
         ),
@@ -362,7 +362,7 @@ fn recommendation(t: f64) -> Event {
         t,
         EventKind::Recommendation {
             taxi: s("taxi0"),
-            path: vec![s("A1A2")],
+            path: EdgePath::from_ids(["A1A2"]),
             expected_alloc: None,
         },
     )

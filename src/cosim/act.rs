@@ -123,7 +123,7 @@ pub fn act<S: Simulation>(
                 t.route = None;
                 t.retry_at = Some(now + params.retry_after_refusal);
                 let edge = match &recommended {
-                    EventKind::Recommendation { path, .. } => path.first().cloned(),
+                    EventKind::Recommendation { path, .. } => path.first().map(str::to_string),
                     _ => None,
                 };
                 log.log(

@@ -9,7 +9,7 @@ use super::book::{Book, TaxiIdx};
 use super::route::{self, Committed, Keep, MIN_AHEAD};
 use super::RunError;
 use crate::backend::{Action, SimError, Simulation, Stop};
-use crate::events::{EventKind, EventLog, FallbackKind};
+use crate::events::{EdgePath, EventKind, EventLog, FallbackKind};
 use wgc_core::net::{EdgeIdx, Network, TaxiWorld};
 use wgc_core::scenario::ControllerParams;
 use wgc_core::strategy::{Ask, AskReason, Strategy, StrategyCtx};
@@ -274,7 +274,7 @@ pub fn recommend<S: Simulation>(
         }
         let new_route = committed.then(&rec.path);
         let ids: Vec<String> = new_route.iter().map(|e| net.edge(*e).id.clone()).collect();
-        let path_ids: Vec<String> = rec.path.iter().map(|e| net.edge(*e).id.clone()).collect();
+        let path_ids = EdgePath::from_ids(rec.path.iter().map(|e| net.edge(*e).id.as_str()));
         // SUMO keeps the passed edges in front: the new route starts at the taxi's
         // route index.
         t.route_base = t.route_index.unwrap_or(0);

@@ -436,22 +436,55 @@ fn over_piece(h: f64, w: f64, n: f64) -> (f64, f64) {
 }
 
 /// The constant hazard h whose restricted mean (1 - e^(-h H)) / h is `mean`
-/// (0 for mean >= H; bisection on log h, the mean falls as h grows).
+/// (0 for mean >= H), kept within 1e-9 to 1e3 per second. Newton's method on
+/// ln g(e^v) = ln(mean / H), g(u) = (1 - e^(-u)) / u and u = h H = e^v, which is
+/// nearly linear in v, inside a bracket it falls back to bisecting: a few
+/// exponentials where bisection to the same precision took 120, and the log score
+/// calls it once per prediction.
 pub fn constant_hazard(mean: f64, horizon: f64) -> f64 {
+    const LEAST: f64 = 1e-9;
+    const MOST: f64 = 1e3;
     if mean >= horizon {
         return 0.0;
     }
-    let restricted = |h: f64| -(-h * horizon).exp_m1() / h;
-    let (mut lo, mut hi) = (1e-9f64.ln(), 1e3f64.ln());
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if restricted(mid.exp()) > mean {
-            lo = mid;
+    if mean <= 0.0 {
+        return MOST;
+    }
+    let target = (mean / horizon).ln();
+    // ln g(e^v) - target, falling as v grows.
+    let excess = |v: f64| (-(-v.exp()).exp_m1()).ln() - v - target;
+    let (mut lo, mut hi) = ((LEAST * horizon).ln(), (MOST * horizon).ln());
+    if excess(lo) <= 0.0 {
+        return LEAST;
+    }
+    if excess(hi) >= 0.0 {
+        return MOST;
+    }
+    // g is 1 - u/2 near 0 and 1/u far out: start from the one that fits.
+    let m = mean / horizon;
+    let start = if m < 0.5 { 1.0 / m } else { 2.0 * (1.0 - m) };
+    let mut v = start.ln().clamp(lo, hi);
+    for _ in 0..100 {
+        let f = excess(v);
+        if f > 0.0 {
+            lo = v;
         } else {
-            hi = mid;
+            hi = v;
+        }
+        let u = v.exp();
+        // d/dv ln g(e^v) = u / (e^u - 1) - 1, in (-1, 0).
+        let slope = u / u.exp_m1() - 1.0;
+        let mut next = v - f / slope;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        let done = (next - v).abs() <= 1e-15 * v.abs().max(1.0);
+        v = next;
+        if done || hi - lo <= 1e-15 * v.abs().max(1.0) {
+            break;
         }
     }
-    (0.5 * (lo + hi)).exp()
+    v.exp() / horizon
 }
 
 #[cfg(test)]
@@ -469,6 +502,42 @@ mod tests {
             assert!(close(-(-h * 300.0).exp_m1() / h, mean, 1e-6), "{mean}");
         }
         assert_eq!(constant_hazard(300.0, 300.0), 0.0);
+    }
+
+    /// The bisection it replaced, to its precision, over the whole range.
+    #[test]
+    fn the_constant_hazard_agrees_with_bisection() {
+        let bisect = |mean: f64, horizon: f64| {
+            let restricted = |h: f64| -(-h * horizon).exp_m1() / h;
+            let (mut lo, mut hi) = (1e-9f64.ln(), 1e3f64.ln());
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if restricted(mid.exp()) > mean {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            (0.5 * (lo + hi)).exp()
+        };
+        for horizon in [60.0, 300.0, 900.0] {
+            for i in 0..2000 {
+                let mean = horizon * (i as f64 + 0.5) / 2000.0;
+                let (a, b) = (constant_hazard(mean, horizon), bisect(mean, horizon));
+                assert!(
+                    (a - b).abs() <= 1e-12 * b,
+                    "{mean} of {horizon}: {a} against {b}"
+                );
+            }
+            for mean in [1e-12, 1e-6, 0.01, horizon * (1.0 - 1e-12)] {
+                let (a, b) = (constant_hazard(mean, horizon), bisect(mean, horizon));
+                assert!(
+                    (a - b).abs() <= 1e-9 * b,
+                    "{mean} of {horizon}: {a} against {b}"
+                );
+            }
+        }
+        assert_eq!(constant_hazard(-1.0, 300.0), 1e3);
     }
 
     #[test]
