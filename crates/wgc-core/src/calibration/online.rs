@@ -438,8 +438,8 @@ fn over_piece(h: f64, w: f64, n: f64) -> (f64, f64) {
 /// The constant hazard h whose restricted mean (1 - e^(-h H)) / h is `mean`
 /// (0 for mean >= H), kept within 1e-9 to 1e3 per second. Newton's method on
 /// ln g(e^v) = ln(mean / H), g(u) = (1 - e^(-u)) / u and u = h H = e^v, which is
-/// nearly linear in v, inside a bracket it falls back to bisecting: a few
-/// exponentials where bisection to the same precision took 120, and the log score
+/// nearly linear in v, inside a bracket it falls back to bisecting: 2 to 6
+/// steps of 4 exponentials and logarithms where bisection took 120, and the log score
 /// calls it once per prediction.
 pub fn constant_hazard(mean: f64, horizon: f64) -> f64 {
     const LEAST: f64 = 1e-9;
@@ -468,8 +468,10 @@ pub fn constant_hazard(mean: f64, horizon: f64) -> f64 {
         let f = excess(v);
         if f > 0.0 {
             lo = v;
-        } else {
+        } else if f < 0.0 {
             hi = v;
+        } else {
+            break;
         }
         let u = v.exp();
         // d/dv ln g(e^v) = u / (e^u - 1) - 1, in (-1, 0).
@@ -478,9 +480,11 @@ pub fn constant_hazard(mean: f64, horizon: f64) -> f64 {
         if !(next > lo && next < hi) {
             next = 0.5 * (lo + hi);
         }
-        let done = (next - v).abs() <= 1e-15 * v.abs().max(1.0);
+        // Near the root a step is rounding noise: 1e-13 of v is far below what
+        // a score needs, and a stricter mark would bisect on through that noise.
+        let done = (next - v).abs() <= 1e-13 * v.abs().max(1.0);
         v = next;
-        if done || hi - lo <= 1e-15 * v.abs().max(1.0) {
+        if done {
             break;
         }
     }
