@@ -71,6 +71,10 @@ pub struct Dijkstra {
     edge_time: Vec<f64>,
     node_time: Vec<f64>,
     heap: BinaryHeap<Entry>,
+    /// Per edge, the search in which it was last a target of
+    /// [`Dijkstra::to_node_for`] (compared with `search`, so never cleared).
+    wanted: Vec<u32>,
+    search: u32,
 }
 
 impl Dijkstra {
@@ -79,6 +83,8 @@ impl Dijkstra {
             edge_time: vec![f64::INFINITY; net.num_edges()],
             node_time: vec![f64::INFINITY; net.num_nodes()],
             heap: BinaryHeap::with_capacity(net.num_edges()),
+            wanted: vec![0; net.num_edges()],
+            search: 0,
         }
     }
 
@@ -152,6 +158,55 @@ impl Dijkstra {
                 continue;
             }
             // From the end of p, turning into e costs e's traversal, then e's time.
+            let via = time + cost(e);
+            for &p in net.predecessors(e) {
+                self.offer(p, via);
+            }
+        }
+        &self.edge_time
+    }
+
+    /// [`Dijkstra::to_node`], stopped once every edge of `from` is settled: their
+    /// times are exact, the other edges' may be too large or infinite. The
+    /// market's snapshot asks it for the edges its busy taxis bound for `u` are
+    /// on, a few of the network's, and at 10 000 taxis a search per drop-off
+    /// junction run to the end was a sixth of the controller's CPU.
+    pub fn to_node_for(
+        &mut self,
+        net: &Network,
+        u: NodeIdx,
+        from: &[EdgeIdx],
+        cost: impl Fn(EdgeIdx) -> f64,
+    ) -> &[f64] {
+        self.reset(net);
+        self.wanted.resize(net.num_edges(), 0);
+        self.search = self.search.wrapping_add(1);
+        if self.search == 0 {
+            self.wanted.fill(0);
+            self.search = 1;
+        }
+        let mut left = 0usize;
+        for &e in from {
+            if self.wanted[e.ix()] != self.search {
+                self.wanted[e.ix()] = self.search;
+                left += 1;
+            }
+        }
+        for &e in net.in_edges(u) {
+            self.offer(e, 0.0);
+        }
+        while let Some(Entry { time, edge }) = self.heap.pop() {
+            let e = EdgeIdx(edge);
+            if time > self.edge_time[e.ix()] {
+                continue;
+            }
+            // Popped at its own time: settled, as every edge popped before it.
+            if self.wanted[e.ix()] == self.search {
+                left -= 1;
+                if left == 0 {
+                    break;
+                }
+            }
             let via = time + cost(e);
             for &p in net.predecessors(e) {
                 self.offer(p, via);
@@ -261,5 +316,30 @@ mod tests {
         let back = d.to_node(&net, NodeIdx(2), free_flow(&net));
         assert_eq!(back[0], 5.0 + 5.0 + 1.0);
         assert_eq!(back[1], 0.0);
+    }
+
+    /// Stopped early, the search still gives its targets the times of the full
+    /// one, for any set of targets, repeats included.
+    #[test]
+    fn a_search_stopped_at_its_targets_gives_them_the_full_times() {
+        let g = Network::grid(6, 100.0, 10.0, false).unwrap();
+        // Uneven costs, so that the order of settling is not the grid's.
+        let cost = |e: EdgeIdx| 5.0 + (e.ix() * 7919 % 13) as f64;
+        let mut full = Dijkstra::new(&g);
+        let mut part = Dijkstra::new(&g);
+        for u in 0..g.num_nodes() {
+            let u = NodeIdx(u as u32);
+            let want = full.to_node(&g, u, cost).to_vec();
+            for k in [1usize, 3, 17, g.num_edges()] {
+                let from: Vec<EdgeIdx> = (0..k)
+                    .map(|i| EdgeIdx(((i * 31 + u.ix() * 11) % g.num_edges()) as u32))
+                    .chain([EdgeIdx(0)])
+                    .collect();
+                let got = part.to_node_for(&g, u, &from, cost);
+                for e in &from {
+                    assert_eq!(got[e.ix()], want[e.ix()], "{u:?}, {k} targets, edge {e:?}");
+                }
+            }
+        }
     }
 }

@@ -61,7 +61,31 @@ impl Market {
             travel_time: travel_time.to_vec(),
             idle_exits: Vec::new(),
         };
-        let mut to_node: HashMap<NodeIdx, Vec<f64>> = HashMap::new();
+        // The busy drivers' times to their drop-offs: per drop-off junction, one
+        // backward search until the edges of the drivers bound there are settled
+        // (only those are read below).
+        let mut bound_for: HashMap<NodeIdx, Vec<EdgeIdx>> = HashMap::new();
+        for &(_, state) in &self.drivers {
+            if let DriverState::Busy {
+                at: Some(at),
+                dropoff,
+                eta: None,
+                ..
+            } = state
+            {
+                bound_for.entry(dropoff).or_default().push(at);
+            }
+        }
+        let to_node: HashMap<NodeIdx, Vec<f64>> = bound_for
+            .into_iter()
+            .map(|(dropoff, from)| {
+                let cost = |e: EdgeIdx| travel_time[e.ix()];
+                (
+                    dropoff,
+                    dijkstra.to_node_for(net, dropoff, &from, cost).to_vec(),
+                )
+            })
+            .collect();
         for &(taxi, state) in &self.drivers {
             match state {
                 DriverState::Idle { edge, offset } => {
@@ -83,12 +107,7 @@ impl Market {
                     let eta = match eta {
                         Some(t) => t - self.time,
                         None => {
-                            let times = to_node.entry(dropoff).or_insert_with(|| {
-                                dijkstra
-                                    .to_node(net, dropoff, |e| travel_time[e.ix()])
-                                    .to_vec()
-                            });
-                            let mut eta = at.map_or(f64::INFINITY, |e| times[e.ix()]);
+                            let mut eta = at.map_or(f64::INFINITY, |e| to_node[&dropoff][e.ix()]);
                             if let Some(pick) = pickup {
                                 // Still to pick up: roughly the time to the
                                 // passenger's edge on top.
