@@ -93,6 +93,26 @@ fn shipped_city_networks_carry_their_notice_and_licence() {
             "nets/{city}"
         );
     }
+    // LuST (MIT), built from its OSM file: the licence, the NOTICE naming the source,
+    // the command that built it and the OpenStreetMap attribution.
+    let dir = nets.join("lust");
+    for f in ["NOTICE.md", "LICENSE-MIT.md", "lust.net.xml.gz"] {
+        assert!(dir.join(f).is_file(), "nets/lust/{f} is missing");
+    }
+    for f in ["lust.sumocfg", "lust.wgc.toml"] {
+        assert!(nets.join(f).is_file(), "nets/{f} is missing");
+    }
+    let notice = std::fs::read_to_string(dir.join("NOTICE.md")).unwrap();
+    assert!(
+        notice.contains("MIT")
+            && notice.contains("lcodeca/LuSTScenario")
+            && notice.contains("netconvert --osm-files")
+            && notice.contains("OpenStreetMap")
+            && notice.contains("SHA-256"),
+        "nets/lust/NOTICE.md"
+    );
+    let licence = std::fs::read_to_string(dir.join("LICENSE-MIT.md")).unwrap();
+    assert!(licence.contains("The MIT License") && licence.contains("Lara CODECA"));
     // Every network directory is one of those: a new one needs its notice too.
     for entry in std::fs::read_dir(&nets).unwrap() {
         let path = entry.unwrap().path();
