@@ -237,6 +237,7 @@ impl<'a> Controller<'a> {
             self.net,
             &self.travel_time,
             &mut self.dijkstra,
+            strategy.strategy().snapshot_reach(),
             now,
         );
         let ctx = StrategyCtx {

@@ -88,13 +88,15 @@ pub fn waiting_ids(book: &Book) -> Vec<String> {
 }
 
 /// The market at `now` from the book, with edge travel times `travel_time`
-/// (`dijkstra` is scratch space for the occupied taxis' times to their drop-offs).
+/// (`dijkstra` is scratch space for the occupied taxis' times to their drop-offs,
+/// searched as far as `reach` seconds).
 pub fn snapshot(
     book: &Book,
     net: &Network,
     travel_time: &[f64],
     dijkstra: &mut Dijkstra,
+    reach: f64,
     now: f64,
 ) -> Snapshot {
-    market(book, net, now).snapshot(net, travel_time, dijkstra)
+    market(book, net, now).snapshot(net, travel_time, dijkstra, reach)
 }

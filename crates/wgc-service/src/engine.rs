@@ -812,7 +812,8 @@ impl Engine {
         self.tick(now);
         self.belief.refresh(now);
         let market = self.market(now);
-        let snap = market.snapshot(&self.net, &self.travel_time, &mut self.dijkstra);
+        let reach = self.wgc.snapshot_reach();
+        let snap = market.snapshot(&self.net, &self.travel_time, &mut self.dijkstra, reach);
         let counts = (
             snap.idle_exits.len(),
             market.waiting.len(),

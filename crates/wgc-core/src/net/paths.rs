@@ -166,16 +166,20 @@ impl Dijkstra {
         &self.edge_time
     }
 
-    /// [`Dijkstra::to_node`], stopped once every edge of `from` is settled: their
-    /// times are exact, the other edges' may be too large or infinite. The
-    /// market's snapshot asks it for the edges its busy taxis bound for `u` are
-    /// on, a few of the network's, and at 10 000 taxis a search per drop-off
-    /// junction run to the end was a sixth of the controller's CPU.
+    /// [`Dijkstra::to_node`], stopped once every edge of `from` is settled or
+    /// the search has passed `reach` seconds: an edge of `from` whose time is at
+    /// most `reach` has its exact time, one whose time shows more than `reach`
+    /// is further than that (by how much is not known), and the other edges'
+    /// times may be too large or infinite. The market's snapshot asks it for the
+    /// edges its busy taxis bound for `u` are on, and only as far as the forecast
+    /// looks: at 10 000 taxis a search per drop-off junction run to the end was a
+    /// sixth of the controller's CPU on grid20 and two fifths on Luxembourg.
     pub fn to_node_for(
         &mut self,
         net: &Network,
         u: NodeIdx,
         from: &[EdgeIdx],
+        reach: f64,
         cost: impl Fn(EdgeIdx) -> f64,
     ) -> &[f64] {
         self.reset(net);
@@ -199,6 +203,9 @@ impl Dijkstra {
             let e = EdgeIdx(edge);
             if time > self.edge_time[e.ix()] {
                 continue;
+            }
+            if time > reach {
+                break; // every edge within reach is settled
             }
             // Popped at its own time: settled, as every edge popped before it.
             if self.wanted[e.ix()] == self.search {
@@ -319,7 +326,8 @@ mod tests {
     }
 
     /// Stopped early, the search still gives its targets the times of the full
-    /// one, for any set of targets, repeats included.
+    /// one, for any set of targets, repeats included; with a reach, those
+    /// within it.
     #[test]
     fn a_search_stopped_at_its_targets_gives_them_the_full_times() {
         let g = Network::grid(6, 100.0, 10.0, false).unwrap();
@@ -335,9 +343,20 @@ mod tests {
                     .map(|i| EdgeIdx(((i * 31 + u.ix() * 11) % g.num_edges()) as u32))
                     .chain([EdgeIdx(0)])
                     .collect();
-                let got = part.to_node_for(&g, u, &from, cost);
+                let got = part.to_node_for(&g, u, &from, f64::INFINITY, cost);
                 for e in &from {
                     assert_eq!(got[e.ix()], want[e.ix()], "{u:?}, {k} targets, edge {e:?}");
+                }
+                // Within reach exact, beyond it shown beyond.
+                let reach = 60.0;
+                let got = part.to_node_for(&g, u, &from, reach, cost);
+                for e in &from {
+                    let (g, w) = (got[e.ix()], want[e.ix()]);
+                    if w <= reach {
+                        assert_eq!(g, w, "{u:?}, {k} targets, edge {e:?} within reach");
+                    } else {
+                        assert!(g > reach, "{u:?}, edge {e:?}: {g} for {w} beyond reach");
+                    }
                 }
             }
         }

@@ -6,6 +6,8 @@
 
 use std::collections::HashMap;
 
+#[cfg(doc)]
+use super::Strategy;
 use super::{IdleAt, OccupiedTaxi, Snapshot, TaxiIdx};
 use crate::net::paths::Dijkstra;
 use crate::net::{EdgeIdx, Network, NodeIdx};
@@ -45,12 +47,14 @@ impl Market {
     /// (`dijkstra` is scratch space for the busy drivers' times to their
     /// drop-offs): idle drivers per edge with the time each leaves its edge (the
     /// rest of it at its travel time), busy ones as known returns, waiting
-    /// passengers per edge.
+    /// passengers per edge. A busy driver more than `reach` seconds from its
+    /// drop-off returns at infinity ([`Strategy::snapshot_reach`]).
     pub fn snapshot(
         &self,
         net: &Network,
         travel_time: &[f64],
         dijkstra: &mut Dijkstra,
+        reach: f64,
     ) -> Snapshot {
         let ne = net.num_edges();
         let mut snap = Snapshot {
@@ -82,7 +86,9 @@ impl Market {
                 let cost = |e: EdgeIdx| travel_time[e.ix()];
                 (
                     dropoff,
-                    dijkstra.to_node_for(net, dropoff, &from, cost).to_vec(),
+                    dijkstra
+                        .to_node_for(net, dropoff, &from, reach, cost)
+                        .to_vec(),
                 )
             })
             .collect();
@@ -108,6 +114,15 @@ impl Market {
                         Some(t) => t - self.time,
                         None => {
                             let mut eta = at.map_or(f64::INFINITY, |e| to_node[&dropoff][e.ix()]);
+                            if at.is_some() && eta > reach {
+                                // Busy past the forecast's reach: counted, never
+                                // returning within it.
+                                snap.occupied.push(OccupiedTaxi {
+                                    dropoff,
+                                    eta: f64::INFINITY,
+                                });
+                                continue;
+                            }
                             if let Some(pick) = pickup {
                                 // Still to pick up: roughly the time to the
                                 // passenger's edge on top.

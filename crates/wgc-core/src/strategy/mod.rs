@@ -67,7 +67,8 @@ pub struct StrategyCtx<'a> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OccupiedTaxi {
     pub dropoff: NodeIdx,
-    /// Expected absolute time of the drop-off, seconds.
+    /// Expected absolute time of the drop-off, seconds; infinite when it is
+    /// further than the strategy looks ([`Strategy::snapshot_reach`]).
     pub eta: f64,
 }
 
@@ -212,6 +213,13 @@ pub trait Strategy {
     /// one only then. The baselines never do.
     fn wants_snapshot(&self, _now: f64) -> bool {
         false
+    }
+
+    /// How far ahead, in seconds of travel, the strategy reads occupied taxis'
+    /// returns: one further from its drop-off is given an infinite time, and
+    /// the snapshot's searches stop there.
+    fn snapshot_reach(&self) -> f64 {
+        f64::INFINITY
     }
 
     /// The estimated state, at the times the strategy asked for.
@@ -387,6 +395,9 @@ impl Strategy for Built {
     }
     fn wants_snapshot(&self, now: f64) -> bool {
         self.as_strategy().wants_snapshot(now)
+    }
+    fn snapshot_reach(&self) -> f64 {
+        self.as_strategy().snapshot_reach()
     }
     fn observe(
         &mut self,

@@ -726,6 +726,13 @@ impl Strategy for Wgc {
         self.fc.t0.is_none() || now >= self.fc.next
     }
 
+    /// The forecast's horizon and a minute: a return later than the horizon
+    /// is outside every step of the forecast, whatever its time (the minute
+    /// covers the rounding to steps).
+    fn snapshot_reach(&self) -> f64 {
+        self.params.horizon + 60.0
+    }
+
     fn observe(
         &mut self,
         ctx: &StrategyCtx,
