@@ -22,17 +22,28 @@ fn root() -> PathBuf {
 /// A run far longer than the test waits for, in a process group of its own (as a
 /// terminal's foreground job), its stderr read line by line into the channel.
 fn start(out: &Path, extra: &[&str]) -> (Child, mpsc::Receiver<String>) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"))
-        .current_dir(root())
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"));
+    cmd.current_dir(root())
         .args(["run", "nets/grid10.sumocfg", "--quiet", "--end", "3600"])
         .arg("--out")
         .arg(out)
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
-        .process_group(0)
-        .spawn()
-        .expect("the wgc-sumo binary runs");
+        .process_group(0);
+    // A run keeps ignoring a signal it was started ignoring (as under nohup, or
+    // a test run started with `&` from a script, where SIGINT is ignored): the
+    // signals these tests send start at their defaults, as from a terminal.
+    // SAFETY: between fork and exec, only async-signal-safe signal(2) calls.
+    unsafe {
+        cmd.pre_exec(|| {
+            for sig in [libc::SIGINT, libc::SIGHUP, libc::SIGTERM] {
+                libc::signal(sig, libc::SIG_DFL);
+            }
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().expect("the wgc-sumo binary runs");
     let mut err = child.stderr.take().expect("stderr");
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {

@@ -69,12 +69,20 @@ fn a_sweep_stopped_by_ctrl_c_says_how_to_resume_and_resumes_to_the_uninterrupted
 
     // A name a shell must quote, so that the printed command is checked too.
     let cut = tmp.path().join("cut sweep's");
-    let mut child = sweep(&cut)
-        .stdout(Stdio::null())
+    let mut cmd = sweep(&cut);
+    cmd.stdout(Stdio::null())
         .stderr(Stdio::piped())
-        .process_group(0)
-        .spawn()
-        .unwrap();
+        .process_group(0);
+    // SIGINT at its default, as from a terminal, however the test was started
+    // (a script's `&` starts it ignored, and a sweep keeps ignoring it then).
+    // SAFETY: between fork and exec, only an async-signal-safe signal(2) call.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().unwrap();
     // Once a run has finished and another is well inside its run.
     let started = Instant::now();
     loop {

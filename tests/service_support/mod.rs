@@ -7,6 +7,7 @@
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
@@ -62,14 +63,25 @@ impl Server {
 
     /// `wgc-sumo` with exactly `args` (the caller names the port 0 listen).
     pub fn spawn(dir: tempfile::TempDir, args: &[String]) -> Server {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"))
-            .args(args)
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"));
+        cmd.args(args)
             .current_dir(root())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("the wgc-sumo binary starts");
+            .stderr(Stdio::piped());
+        // The signals the tests send at their defaults, however the tests were
+        // started (under nohup, or with a script's `&`, SIGHUP or SIGINT start
+        // ignored, and the service keeps ignoring a signal it started with so).
+        // SAFETY: between fork and exec, only async-signal-safe signal(2) calls.
+        unsafe {
+            cmd.pre_exec(|| {
+                for sig in [libc::SIGINT, libc::SIGHUP, libc::SIGTERM] {
+                    libc::signal(sig, libc::SIG_DFL);
+                }
+                Ok(())
+            });
+        }
+        let mut child = cmd.spawn().expect("the wgc-sumo binary starts");
         let stderr = child.stderr.take().unwrap();
         let log = Arc::new(Mutex::new(Vec::new()));
         let (tx, rx) = std::sync::mpsc::channel();
