@@ -93,26 +93,21 @@ fn shipped_city_networks_carry_their_notice_and_licence() {
             "nets/{city}"
         );
     }
-    // LuST (MIT), built from its OSM file: the licence, the NOTICE naming the source,
-    // the command that built it and the OpenStreetMap attribution.
-    let dir = nets.join("lust");
-    for f in ["NOTICE.md", "LICENSE-MIT.md", "lust.net.xml.gz"] {
-        assert!(dir.join(f).is_file(), "nets/lust/{f} is missing");
-    }
-    for f in ["lust.sumocfg", "lust.wgc.toml"] {
-        assert!(nets.join(f).is_file(), "nets/{f} is missing");
-    }
-    let notice = std::fs::read_to_string(dir.join("NOTICE.md")).unwrap();
+    // LuST (MIT): its network is not shipped (data a developer fetched stays out of
+    // the repository), so its NOTICE says where it comes from, how to build it and
+    // its licence and attribution; the sumocfg and scenario that use it are here.
+    let notice = std::fs::read_to_string(nets.join("lust/NOTICE.md")).unwrap();
     assert!(
         notice.contains("MIT")
             && notice.contains("lcodeca/LuSTScenario")
             && notice.contains("netconvert --osm-files")
             && notice.contains("OpenStreetMap")
-            && notice.contains("SHA-256"),
+            && notice.contains("not shipped"),
         "nets/lust/NOTICE.md"
     );
-    let licence = std::fs::read_to_string(dir.join("LICENSE-MIT.md")).unwrap();
-    assert!(licence.contains("The MIT License") && licence.contains("Lara CODECA"));
+    for f in ["lust.sumocfg", "lust.wgc.toml"] {
+        assert!(nets.join(f).is_file(), "nets/{f} is missing");
+    }
     // Every network directory is one of those: a new one needs its notice too.
     for entry in std::fs::read_dir(&nets).unwrap() {
         let path = entry.unwrap().path();

@@ -1,9 +1,9 @@
 //! The city networks shipped as published (nets/<city>/, none pruned by hand): each
 //! loads with its taxis' world, and a short run of every strategy with a small
 //! fleet keeps every taxi in it, at most 1 % of its recommendation attempts falling
-//! back. One `compare` per city, two runs at a time. The large network, LuST
-//! (nets/lust/, built from LuST's OSM file), gets one short WGC run of its own. These
-//! need SUMO (scripts/test installs it) and fail, never skip, without it.
+//! back. One `compare` per city, two runs at a time. These need SUMO (scripts/test
+//! installs it) and fail, never skip, without it. LuST's network is not shipped
+//! (nets/lust/NOTICE.md), so it has no test here.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -87,44 +87,4 @@ fn every_city_loads_with_its_world_and_every_strategy_stays_in_it() {
             assert!(w.starts_with(&format!("{world_edges} of ")), "{city}: {w}");
         }
     }
-}
-
-/// LuST, 5689 taxi edges in its world (nets/lust/NOTICE.md): the network loads, and 20
-/// WGC taxis for 60 s stay in the world, at most 1 % of recommendations falling back.
-/// One strategy only: the whole comparison above on this network would cost CI more
-/// than the five cities together.
-#[test]
-fn lust_loads_with_its_world_and_a_short_wgc_run_stays_in_it() {
-    let world_edges = 5689;
-    let world = TaxiWorld::load(&root().join("nets/lust/lust.net.xml.gz")).unwrap();
-    assert_eq!(world.net.num_edges(), world_edges);
-    assert!(world.closed().len() > 0, "lust has ways out of its world");
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("lust");
-    let o = Command::new(env!("CARGO_BIN_EXE_wgc-sumo"))
-        .current_dir(root())
-        .args(["run", "nets/lust.sumocfg", "--quiet", "--strategy", "wgc"])
-        .args(["--fleet", "20", "--seed", "1", "--end", "60", "--out"])
-        .arg(&out)
-        .output()
-        .expect("the wgc-sumo binary runs");
-    assert!(
-        o.status.success(),
-        "lust: run failed ({}):\n{}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let s = summary(&out.join("summary.json"));
-    let f = &s["fallbacks"];
-    let (failed, attempts) = fell_back(f);
-    assert!(attempts > 0, "lust: no recommendation was asked for: {f}");
-    assert!(
-        failed * 100 <= attempts,
-        "lust: {failed} of {attempts} fell back: {f}"
-    );
-    assert_eq!(f["taxi_off_network"], 0, "lust: {f}");
-    assert_eq!(s["entry"]["entered"], 20, "lust: {}", s["entry"]);
-    assert!(s["entry"].get("removed").is_none(), "lust: {}", s["entry"]);
-    let w = s["settings"]["extra"]["taxi_world"].as_str().unwrap();
-    assert!(w.starts_with(&format!("{world_edges} of ")), "lust: {w}");
 }
