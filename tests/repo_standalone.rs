@@ -58,8 +58,10 @@ fn shipped_city_networks_carry_their_notice_and_licence() {
     }
     let notice = std::fs::read_to_string(dir.join("NOTICE.md")).unwrap();
     assert!(notice.contains("Apache License 2.0") && notice.contains("OpenStreetMap"));
-    // The cities taken as published (DLR-TS, Eclipse Public License 2.0): each with
-    // its licence, its NOTICE naming where it came from, and a sumocfg and scenario.
+    // The cities measured as published (DLR-TS, Eclipse Public License 2.0): their
+    // networks are not shipped (data a developer fetched stays out of the
+    // repository), so each NOTICE names where the file comes from, its SHA-256 and
+    // its licence, and the sumocfg and scenario that use it are here.
     let nets = Path::new(env!("CARGO_MANIFEST_DIR")).join("nets");
     for city in [
         "luebeck",
@@ -68,29 +70,17 @@ fn shipped_city_networks_carry_their_notice_and_licence() {
         "cologne",
         "berlin-doerpfeldstr",
     ] {
-        let dir = nets.join(city);
-        for f in [
-            "NOTICE.md".to_string(),
-            "LICENSE-EPL-2.0.txt".to_string(),
-            format!("{city}.net.xml.gz"),
-        ] {
-            assert!(dir.join(&f).is_file(), "nets/{city}/{f} is missing");
-        }
         for f in [format!("{city}.sumocfg"), format!("{city}.wgc.toml")] {
             assert!(nets.join(&f).is_file(), "nets/{f} is missing");
         }
-        let notice = std::fs::read_to_string(dir.join("NOTICE.md")).unwrap();
+        let notice = std::fs::read_to_string(nets.join(city).join("NOTICE.md")).unwrap();
         assert!(
             notice.contains("Eclipse Public License 2.0")
                 && notice.contains("OpenStreetMap")
                 && notice.contains("DLR-TS/sumo-")
-                && notice.contains("SHA-256"),
+                && notice.contains("SHA-256")
+                && notice.contains("not shipped"),
             "nets/{city}/NOTICE.md"
-        );
-        let licence = std::fs::read_to_string(dir.join("LICENSE-EPL-2.0.txt")).unwrap();
-        assert!(
-            licence.contains("Eclipse Public License - v 2.0"),
-            "nets/{city}"
         );
     }
     // LuST (MIT): its network is not shipped (data a developer fetched stays out of
