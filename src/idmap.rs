@@ -50,8 +50,8 @@ impl Hasher for IdHasher {
     /// hashbrown picks the bucket from the low bits, and a multiply carries
     /// only upwards, so ids that differ in their last bytes (`taxi1234`,
     /// `taxi1235`: the high end of a little-endian word) would otherwise share
-    /// their low bits and crowd into a few buckets (100 ns a lookup among 10 000
-    /// taxis, 20 to 30 with the mix). MurmurHash3's 64-bit finaliser.
+    /// their low bits and crowd into a few buckets (10 000 taxi ids into 32
+    /// patterns of 16 384). MurmurHash3's 64-bit finaliser.
     #[inline]
     fn finish(&self) -> u64 {
         let mut h = self.0;

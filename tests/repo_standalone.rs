@@ -58,45 +58,32 @@ fn shipped_city_networks_carry_their_notice_and_licence() {
     }
     let notice = std::fs::read_to_string(dir.join("NOTICE.md")).unwrap();
     assert!(notice.contains("Apache License 2.0") && notice.contains("OpenStreetMap"));
-    // The cities measured as published (DLR-TS, Eclipse Public License 2.0): their
-    // networks are not shipped (data a developer fetched stays out of the
-    // repository), so each NOTICE names where the file comes from, its SHA-256 and
-    // its licence, and the sumocfg and scenario that use it are here.
+    // The cities measured as published (DLR-TS, Eclipse Public License 2.0) and
+    // LuST (MIT, built from its OSM file): their networks are not shipped (data a
+    // developer fetched stays out of the repository), so each NOTICE names where
+    // the file comes from (its SHA-256, or the command that builds it) and its
+    // licence, and the sumocfg and scenario that use it are here.
     let nets = Path::new(env!("CARGO_MANIFEST_DIR")).join("nets");
-    for city in [
-        "luebeck",
-        "brunswick",
-        "badhersfeld",
-        "cologne",
-        "berlin-doerpfeldstr",
+    let dlr = ["Eclipse Public License 2.0", "DLR-TS/sumo-", "SHA-256"];
+    let lust = ["MIT", "lcodeca/LuSTScenario", "netconvert --osm-files"];
+    for (city, says) in [
+        ("luebeck", dlr),
+        ("brunswick", dlr),
+        ("badhersfeld", dlr),
+        ("cologne", dlr),
+        ("berlin-doerpfeldstr", dlr),
+        ("lust", lust),
     ] {
         for f in [format!("{city}.sumocfg"), format!("{city}.wgc.toml")] {
             assert!(nets.join(&f).is_file(), "nets/{f} is missing");
         }
         let notice = std::fs::read_to_string(nets.join(city).join("NOTICE.md")).unwrap();
-        assert!(
-            notice.contains("Eclipse Public License 2.0")
-                && notice.contains("OpenStreetMap")
-                && notice.contains("DLR-TS/sumo-")
-                && notice.contains("SHA-256")
-                && notice.contains("not shipped"),
-            "nets/{city}/NOTICE.md"
-        );
-    }
-    // LuST (MIT): its network is not shipped (data a developer fetched stays out of
-    // the repository), so its NOTICE says where it comes from, how to build it and
-    // its licence and attribution; the sumocfg and scenario that use it are here.
-    let notice = std::fs::read_to_string(nets.join("lust/NOTICE.md")).unwrap();
-    assert!(
-        notice.contains("MIT")
-            && notice.contains("lcodeca/LuSTScenario")
-            && notice.contains("netconvert --osm-files")
-            && notice.contains("OpenStreetMap")
-            && notice.contains("not shipped"),
-        "nets/lust/NOTICE.md"
-    );
-    for f in ["lust.sumocfg", "lust.wgc.toml"] {
-        assert!(nets.join(f).is_file(), "nets/{f} is missing");
+        for text in says.iter().chain(&["OpenStreetMap", "not shipped"]) {
+            assert!(
+                notice.contains(text),
+                "nets/{city}/NOTICE.md lacks {text:?}"
+            );
+        }
     }
     // Every network directory is one of those: a new one needs its notice too.
     for entry in std::fs::read_dir(&nets).unwrap() {

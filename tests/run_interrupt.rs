@@ -8,6 +8,8 @@
 //! and the real SUMO (fails, never skips, without it); each run is signalled
 //! from Rust, since a shell's background job would start with SIGINT ignored.
 
+mod signal_support;
+
 use std::io::Read as _;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
@@ -31,18 +33,7 @@ fn start(out: &Path, extra: &[&str]) -> (Child, mpsc::Receiver<String>) {
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .process_group(0);
-    // A run keeps ignoring a signal it was started ignoring (as under nohup, or
-    // a test run started with `&` from a script, where SIGINT is ignored): the
-    // signals these tests send start at their defaults, as from a terminal.
-    // SAFETY: between fork and exec, only async-signal-safe signal(2) calls.
-    unsafe {
-        cmd.pre_exec(|| {
-            for sig in [libc::SIGINT, libc::SIGHUP, libc::SIGTERM] {
-                libc::signal(sig, libc::SIG_DFL);
-            }
-            Ok(())
-        });
-    }
+    signal_support::default_stop_signals(&mut cmd);
     let mut child = cmd.spawn().expect("the wgc-sumo binary runs");
     let mut err = child.stderr.take().expect("stderr");
     let (tx, rx) = mpsc::channel();

@@ -7,6 +7,8 @@
 //! table of the same sweep never interrupted. The real binary and SUMO (fails,
 //! never skips, without it).
 
+mod signal_support;
+
 use std::io::Read as _;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
@@ -73,15 +75,7 @@ fn a_sweep_stopped_by_ctrl_c_says_how_to_resume_and_resumes_to_the_uninterrupted
     cmd.stdout(Stdio::null())
         .stderr(Stdio::piped())
         .process_group(0);
-    // SIGINT at its default, as from a terminal, however the test was started
-    // (a script's `&` starts it ignored, and a sweep keeps ignoring it then).
-    // SAFETY: between fork and exec, only an async-signal-safe signal(2) call.
-    unsafe {
-        cmd.pre_exec(|| {
-            libc::signal(libc::SIGINT, libc::SIG_DFL);
-            Ok(())
-        });
-    }
+    signal_support::default_stop_signals(&mut cmd);
     let mut child = cmd.spawn().unwrap();
     // Once a run has finished and another is well inside its run.
     let started = Instant::now();

@@ -5,9 +5,11 @@
 //! that never finishes, a wrong length).
 #![allow(dead_code)]
 
+#[path = "../signal_support/mod.rs"]
+mod signal_support;
+
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
@@ -69,18 +71,7 @@ impl Server {
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
-        // The signals the tests send at their defaults, however the tests were
-        // started (under nohup, or with a script's `&`, SIGHUP or SIGINT start
-        // ignored, and the service keeps ignoring a signal it started with so).
-        // SAFETY: between fork and exec, only async-signal-safe signal(2) calls.
-        unsafe {
-            cmd.pre_exec(|| {
-                for sig in [libc::SIGINT, libc::SIGHUP, libc::SIGTERM] {
-                    libc::signal(sig, libc::SIG_DFL);
-                }
-                Ok(())
-            });
-        }
+        signal_support::default_stop_signals(&mut cmd);
         let mut child = cmd.spawn().expect("the wgc-sumo binary starts");
         let stderr = child.stderr.take().unwrap();
         let log = Arc::new(Mutex::new(Vec::new()));

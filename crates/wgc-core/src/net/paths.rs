@@ -148,26 +148,12 @@ impl Dijkstra {
     /// reached from `e`), indexed by [`EdgeIdx::ix`]. Add `cost(e)` for the time
     /// from the start of `e`. The search runs over the reversed turns.
     pub fn to_node(&mut self, net: &Network, u: NodeIdx, cost: impl Fn(EdgeIdx) -> f64) -> &[f64] {
-        self.reset(net);
-        for &e in net.in_edges(u) {
-            self.offer(e, 0.0);
-        }
-        while let Some(Entry { time, edge }) = self.heap.pop() {
-            let e = EdgeIdx(edge);
-            if time > self.edge_time[e.ix()] {
-                continue;
-            }
-            // From the end of p, turning into e costs e's traversal, then e's time.
-            let via = time + cost(e);
-            for &p in net.predecessors(e) {
-                self.offer(p, via);
-            }
-        }
-        &self.edge_time
+        // No edges to wait for and no reach: the search runs to its end.
+        self.to_node_for(net, u, &[], f64::INFINITY, cost)
     }
 
-    /// [`Dijkstra::to_node`], stopped once every edge of `from` is settled or
-    /// the search has passed `reach` seconds: an edge of `from` whose time is at
+    /// [`Dijkstra::to_node`], stopped once every edge of `from` is settled (with
+    /// none, never) or the search has passed `reach` seconds: an edge of `from` whose time is at
     /// most `reach` has its exact time, one whose time shows more than `reach`
     /// is further than that (by how much is not known), and the other edges'
     /// times may be too large or infinite. The market's snapshot asks it for the
@@ -214,6 +200,7 @@ impl Dijkstra {
                     break;
                 }
             }
+            // From the end of p, turning into e costs e's traversal, then e's time.
             let via = time + cost(e);
             for &p in net.predecessors(e) {
                 self.offer(p, via);
