@@ -47,7 +47,8 @@ fn nothing_in_the_repository_reads_a_sibling_folder() {
 
 #[test]
 fn shipped_city_networks_carry_their_notice_and_licence() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("nets/ingolstadt");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("nets/ingolstadt");
     for f in [
         "NOTICE.md",
         "LICENSE-Apache-2.0.md",
@@ -63,7 +64,7 @@ fn shipped_city_networks_carry_their_notice_and_licence() {
     // developer fetched stays out of the repository), so each NOTICE names where
     // the file comes from (its SHA-256, or the command that builds it) and its
     // licence, and the sumocfg and scenario that use it are here.
-    let nets = Path::new(env!("CARGO_MANIFEST_DIR")).join("nets");
+    let nets = root.join("nets");
     let dlr = ["Eclipse Public License 2.0", "DLR-TS/sumo-", "SHA-256"];
     let lust = ["MIT", "lcodeca/LuSTScenario", "netconvert --osm-files"];
     for (city, says) in [
@@ -85,6 +86,42 @@ fn shipped_city_networks_carry_their_notice_and_licence() {
             );
         }
     }
+    // SUMO's own published cities, linked from the installed package by
+    // scripts/setup-sumo and never committed: the NOTICE names each file in the
+    // package with its SHA-256, and the licence.
+    let from_sumo = std::fs::read_to_string(nets.join("from-sumo/NOTICE.md")).unwrap();
+    for text in [
+        "Eclipse Public License 2.0",
+        "OpenStreetMap",
+        "scripts/setup-sumo",
+    ] {
+        assert!(
+            from_sumo.contains(text),
+            "nets/from-sumo/NOTICE.md lacks {text:?}"
+        );
+    }
+    for (city, in_package) in [
+        ("berlin-drt", "tools/game/DRT/osm.net.xml"),
+        ("braunschweig", "tools/game/bs3d/bs.net.xml"),
+        ("koenigs-wusterhausen", "tools/game/A10KW/osm.net.xml"),
+    ] {
+        let cfg = std::fs::read_to_string(nets.join(format!("{city}.sumocfg"))).unwrap();
+        assert!(
+            cfg.contains(&format!("from-sumo/{city}.net.xml")),
+            "nets/{city}.sumocfg"
+        );
+        assert!(
+            from_sumo.contains(&format!("`{city}.net.xml` | `{in_package}`")),
+            "nets/from-sumo/NOTICE.md does not name {city}'s file"
+        );
+        let setup = std::fs::read_to_string(root.join("scripts/setup-sumo")).unwrap();
+        assert!(
+            setup.contains(&format!("{city} {in_package}")),
+            "scripts/setup-sumo does not link {city}"
+        );
+    }
+    let ignored = std::fs::read_to_string(root.join(".gitignore")).unwrap();
+    assert!(ignored.lines().any(|l| l == "/nets/from-sumo/*.net.xml"));
     // Every network directory is one of those: a new one needs its notice too.
     for entry in std::fs::read_dir(&nets).unwrap() {
         let path = entry.unwrap().path();
