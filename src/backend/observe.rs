@@ -316,6 +316,19 @@ impl Roster {
         self.slots.get(id).copied()
     }
 
+    /// [`Self::slot`] for ids met in slot order, as SUMO answers subscriptions
+    /// and lists its fleet: `next` (the slot after the one found before) is
+    /// compared first, and only a miss is hashed. Several lookups per taxi per
+    /// step made the hashing a tenth of the controller.
+    pub fn slot_from(&self, taxis: &[TaxiObs], id: &str, next: &mut usize) -> Option<usize> {
+        let k = match taxis.get(*next) {
+            Some(t) if t.id == id => *next,
+            _ => self.slot(id)?,
+        };
+        *next = k + 1;
+        Some(k)
+    }
+
     pub fn contains(&self, id: &str) -> bool {
         self.slots.contains_key(id)
     }
@@ -387,13 +400,15 @@ impl Roster {
         occupied: impl IntoIterator<Item = &'a str>,
     ) {
         let mut bits = vec![0u8; taxis.len()];
+        let mut next = 0;
         for id in pickup {
-            if let Some(k) = self.slot(id) {
+            if let Some(k) = self.slot_from(taxis, id, &mut next) {
                 bits[k] |= 1;
             }
         }
+        next = 0;
         for id in occupied {
-            if let Some(k) = self.slot(id) {
+            if let Some(k) = self.slot_from(taxis, id, &mut next) {
                 bits[k] |= 2;
             }
         }
@@ -582,6 +597,23 @@ mod tests {
             r.add(&mut obs.taxis, id.to_string());
         }
         (r, obs)
+    }
+
+    #[test]
+    fn lookups_in_slot_order_find_what_the_map_finds() {
+        let (r, obs) = roster(&["a", "b", "c", "d"], Detail::AsNeeded);
+        let mut next = 0;
+        // In order, out of order (a miss goes to the map), unknown (next kept).
+        let got: Vec<Option<usize>> = ["a", "b", "d", "b", "nobody", "c", "d"]
+            .iter()
+            .map(|id| r.slot_from(&obs.taxis, id, &mut next))
+            .collect();
+        assert_eq!(
+            got,
+            [Some(0), Some(1), Some(3), Some(1), None, Some(2), Some(3)]
+        );
+        assert_eq!(next, 4);
+        assert_eq!(r.slot_from(&obs.taxis, "a", &mut next), Some(0));
     }
 
     #[test]

@@ -219,6 +219,7 @@ fn read_subscriptions(
     let what = "the step's subscription results";
     let detail = roster.detail();
     let results = wire::step_refs(&step.0).map_err(|e| TraciError::wire(what, e))?;
+    let mut next = 0;
     for s in results {
         let s: SubscriptionRef = s.map_err(|e| TraciError::wire(what, e))?;
         if s.context.is_some() {
@@ -240,7 +241,7 @@ fn read_subscriptions(
                 )?;
             }
             r if r == CMD_SUBSCRIBE_VEHICLE_VARIABLE + RESPONSE_OFFSET => {
-                let Some(k) = roster.slot(object) else {
+                let Some(k) = roster.slot_from(&obs.taxis, object, &mut next) else {
                     return Err(SimError::garbled(
                         "subscription results",
                         format!("values of vehicle {object:?}, never subscribed"),

@@ -282,6 +282,28 @@ impl Book {
         }
     }
 
+    /// [`Self::taxi_seen`] for ids met in the book's own order, as a backend
+    /// reports the fleet (by departure, the order the book was given it in): the
+    /// taxi at `next` is compared first, and only a miss is hashed.
+    pub fn taxi_seen_from(&mut self, id: &str, next: &mut usize) -> Option<TaxiIdx> {
+        let i = match self.taxis.get(*next) {
+            Some(t) if t.id == id => TaxiIdx(*next as u32),
+            _ => self.taxi_seen(id)?,
+        };
+        *next = i.ix() + 1;
+        Some(i)
+    }
+
+    /// [`Self::taxi_by_id`] in the book's order, as [`Self::taxi_seen_from`].
+    pub fn taxi_from(&self, id: &str, next: &mut usize) -> Option<TaxiIdx> {
+        let i = match self.taxis.get(*next) {
+            Some(t) if t.id == id => TaxiIdx(*next as u32),
+            _ => self.taxi_by_id(id)?,
+        };
+        *next = i.ix() + 1;
+        Some(i)
+    }
+
     /// The taxi's index, adding it on first sight.
     pub fn taxi_or_add(&mut self, id: &str) -> TaxiIdx {
         if let Some(&i) = self.taxi_ix.get(id) {
@@ -352,5 +374,36 @@ impl Book {
             }
         }
         (w, m, d, a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lookups_in_the_books_order_find_what_the_map_finds() {
+        let mut b = Book::with_fleet(&[], &["taxi0", "taxi1", "taxi2"]);
+        let mut next = 0;
+        let ids = ["taxi0", "taxi2", "taxi1", "bus7", "taxi2"];
+        let got: Vec<Option<u32>> = ids
+            .iter()
+            .map(|id| b.taxi_from(id, &mut next).map(|i| i.0))
+            .collect();
+        assert_eq!(got, [Some(0), Some(2), Some(1), None, Some(2)]);
+        // Only the fleet: a vehicle not of it is not added.
+        let mut next = 0;
+        assert_eq!(b.taxi_seen_from("bus7", &mut next), None);
+        assert_eq!(b.taxi_seen_from("taxi0", &mut next).map(|i| i.0), Some(0));
+        assert_eq!(b.num_taxis(), 3);
+        // A book of every taxi it sees adds one on first sight, then finds it.
+        let mut all = Book::new(&[]);
+        let mut next = 0;
+        assert_eq!(all.taxi_seen_from("a", &mut next).map(|i| i.0), Some(0));
+        assert_eq!(all.taxi_seen_from("b", &mut next).map(|i| i.0), Some(1));
+        let mut next = 0;
+        assert_eq!(all.taxi_seen_from("b", &mut next).map(|i| i.0), Some(1));
+        assert_eq!(all.taxi_seen_from("a", &mut next).map(|i| i.0), Some(0));
+        assert_eq!(all.num_taxis(), 2);
     }
 }

@@ -50,8 +50,9 @@ impl IdleSampler {
         self.was_idle.resize(n, false);
         self.still.resize(n, 0.0);
         self.speed.resize(n, 0.0);
+        let mut next = 0;
         for t in &obs.taxis {
-            if let Some(i) = book.taxi_by_id(&t.id) {
+            if let Some(i) = book.taxi_from(&t.id, &mut next) {
                 self.speed[i.ix()] = t.speed;
             }
         }

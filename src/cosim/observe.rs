@@ -51,10 +51,11 @@ pub fn observe(
         }
     }
     let mut changed = Vec::new();
+    let mut next = 0;
     for t in &obs.taxis {
         // Only the run's fleet: another taxi-device vehicle of the scenario is
         // SUMO's business.
-        let Some(i) = book.taxi_seen(&t.id) else {
+        let Some(i) = book.taxi_seen_from(&t.id, &mut next) else {
             continue;
         };
         for kind in place(&mut book[i], net, t) {

@@ -205,12 +205,13 @@ impl LibsumoSimulation {
             .downcast_into::<PyDict>()
             .map_err(|e| garbled(what, e))?;
         let detail = self.roster.detail();
+        let mut next = 0;
         for (key, vars) in all.iter() {
             let key = key
                 .downcast_into::<PyString>()
                 .map_err(|e| garbled(what, e))?;
             let id = key.to_str().map_err(|e| garbled(what, e))?;
-            let Some(k) = self.roster.slot(id) else {
+            let Some(k) = self.roster.slot_from(&self.obs.taxis, id, &mut next) else {
                 return Err(garbled(what, format!("vehicle {id:?}, never subscribed")));
             };
             let vars = vars
