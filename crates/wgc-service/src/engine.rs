@@ -251,6 +251,14 @@ pub struct Engine {
     keep_forecasts: usize,
     /// Predictions forgotten so far: the index of the oldest kept.
     predictions_dropped: usize,
+    /// Per edge, the driver last told to stand near its start and until when:
+    /// one standing driver per edge, as the co-simulation parks them. Not kept
+    /// on disk: after a restart a second driver may be told to stand on an edge
+    /// for the rest of the first one's stand.
+    standing: HashMap<EdgeIdx, (TaxiIdx, f64)>,
+    /// The edge each driver in `standing` was last told to stand on, so that
+    /// its next ask frees it.
+    stands_on: HashMap<TaxiIdx, EdgeIdx>,
 }
 
 fn finite(field: &str, x: f64) -> Result<f64, ApiError> {
@@ -341,6 +349,8 @@ impl Engine {
             journal: Vec::new(),
             keep_predictions: None,
             predictions_dropped: 0,
+            standing: HashMap::new(),
+            stands_on: HashMap::new(),
             keep_forecasts: 1,
         })
     }
@@ -887,6 +897,36 @@ impl Engine {
         })
     }
 
+    /// Whether `taxi`, asking at `at`, may stand `seconds` near the start of its
+    /// path's first edge: no other driver told to stand there is still idle and
+    /// within its stand. If so, it is the one standing there now. Asking again
+    /// ends a driver's earlier stand, whatever the answer.
+    fn may_stand(
+        &mut self,
+        taxi: TaxiIdx,
+        path: &[EdgeIdx],
+        at: f64,
+        seconds: Option<f64>,
+    ) -> bool {
+        if let Some(was) = self.stands_on.remove(&taxi) {
+            if self.standing.get(&was).is_some_and(|&(t, _)| t == taxi) {
+                self.standing.remove(&was);
+            }
+        }
+        let (Some(seconds), Some(&edge)) = (seconds, path.first()) else {
+            return false;
+        };
+        if let Some(&(other, until)) = self.standing.get(&edge) {
+            let idle = matches!(self.drivers[other.ix()], Driver::Idle { .. });
+            if idle && until > at {
+                return false;
+            }
+        }
+        self.standing.insert(edge, (taxi, at + seconds));
+        self.stands_on.insert(taxi, edge);
+        true
+    }
+
     /// Paths for drivers asking together at `now`.
     pub fn recommend(
         &mut self,
@@ -961,6 +1001,14 @@ impl Engine {
                 field: None,
                 message: error_chain(&e),
             })?;
+        let stands: Vec<Option<f64>> = core
+            .iter()
+            .zip(&recs)
+            .map(|(c, r)| {
+                r.stand
+                    .filter(|_| self.may_stand(c.taxi, &r.path, c.at, r.stand))
+            })
+            .collect();
         // Each ask's first prediction is the one of its path's first edges.
         let made = &self.wgc.calibration_log().predictions[before..];
         // The first of each taxi's predictions by start time, found in one pass
@@ -972,7 +1020,7 @@ impl Engine {
             first.entry(key(p.taxi, p.start)).or_insert(p);
         }
         let mut out = Vec::with_capacity(asks.len());
-        for ((a, c), r) in asks.iter().zip(&core).zip(recs) {
+        for (((a, c), r), stand) in asks.iter().zip(&core).zip(recs).zip(stands) {
             let p = first.get(&key(c.taxi.ix(), c.at)).copied();
             let polyline = if polyline && !r.path.is_empty() {
                 self.polyline(&r.path)
@@ -990,7 +1038,7 @@ impl Engine {
                 expected_seconds: p.map(|p| p.predicted),
                 model_seconds: p.map(|p| p.model.unwrap_or(p.predicted)),
                 objective_seconds: r.expected_alloc,
-                stand_seconds: r.stand,
+                stand_seconds: stand,
                 none_because: r.none_because,
             });
         }
@@ -1351,5 +1399,106 @@ mod tests {
         assert_eq!(tail.predictions, all.predictions[18 - all.from..]);
         // The forecast log holds the latest forecast only.
         assert_eq!(e.wgc.calibration_log().forecasts.forecasts.len(), 1);
+    }
+
+    #[test]
+    fn at_most_one_driver_stands_on_an_edge_at_a_time() {
+        let path = grid10();
+        let net = Arc::new(Network::load_for_taxis(&path).unwrap());
+        let mut scenario = Scenario::default();
+        scenario.strategy.wgc.stand = 300.0;
+        scenario.strategy.wgc.stand_replanned = true;
+        let mut e = Engine::new(
+            net.clone(),
+            &path,
+            &scenario,
+            EngineOptions {
+                strategy: StrategyKind::Wgc,
+                knowledge: Knowledge::Oracle,
+                clock: "external".into(),
+            },
+        )
+        .unwrap();
+        // Three drivers on each of the network's edges: far more than the
+        // passengers, so standing often beats cruising.
+        let mut updates = Vec::new();
+        for k in 0..net.num_edges() {
+            let edge = &net.edge(EdgeIdx(k as u32)).id;
+            for d in 0..3 {
+                updates.push(idle(&format!("d{k}-{d}"), edge));
+            }
+        }
+        e.update_drivers(0.0, &updates).unwrap();
+        e.forecast(0.0);
+        let asks: Vec<api::Ask> = updates
+            .iter()
+            .map(|u| api::Ask {
+                driver: u.id.clone(),
+                from: None,
+                at: Some(0.0),
+                reason: api::AskReason::BecameIdle,
+                min_edges: None,
+            })
+            .collect();
+        let first = e.recommend(0.0, &asks, false).unwrap();
+        let stands = |r: &api::Recommendations| -> Vec<String> {
+            r.recommendations
+                .iter()
+                .filter(|x| x.stand_seconds.is_some())
+                .map(|x| x.path[0].clone())
+                .collect()
+        };
+        let stood = stands(&first);
+        assert!(stood.len() > 10, "only {} stand", stood.len());
+        let edges: HashSet<&String> = stood.iter().collect();
+        assert_eq!(edges.len(), stood.len(), "two stand on one edge: {stood:?}");
+        // The others asking within those stands stand nowhere one does, and
+        // on an edge each at most.
+        let held: HashSet<&String> = first
+            .recommendations
+            .iter()
+            .filter(|x| x.stand_seconds.is_some())
+            .map(|x| &x.driver)
+            .collect();
+        let others: Vec<api::Ask> = asks
+            .iter()
+            .filter(|a| !held.contains(&a.driver))
+            .cloned()
+            .collect();
+        let again = e.recommend(10.0, &others, false).unwrap();
+        let second = stands(&again);
+        assert!(
+            second.iter().all(|edge| !edges.contains(edge)),
+            "a second driver stands where one does: {second:?}"
+        );
+        assert_eq!(
+            second.iter().collect::<HashSet<_>>().len(),
+            second.len(),
+            "two stand on one edge: {second:?}"
+        );
+        // An edge is free again once its stand is over, or once the driver
+        // standing there asks again.
+        let (a, b) = (TaxiIdx(0), TaxiIdx(1));
+        let (e1, e2) = ([EdgeIdx(0)], [EdgeIdx(1)]);
+        assert!(e.may_stand(a, &e1, 1000.0, Some(300.0)));
+        assert!(!e.may_stand(b, &e1, 1001.0, Some(300.0)), "two on one edge");
+        assert!(
+            e.may_stand(b, &e1, 1300.5, Some(300.0)),
+            "a stand over blocks"
+        );
+        assert!(e.may_stand(a, &e2, 1301.0, Some(300.0)));
+        assert!(
+            !e.may_stand(a, &e1, 1302.0, Some(300.0)),
+            "b's stand was lost"
+        );
+        assert!(!e.may_stand(b, &e1, 1303.0, None));
+        assert!(
+            e.may_stand(a, &e1, 1304.0, Some(300.0)),
+            "b kept e1 after asking again"
+        );
+        assert!(
+            e.may_stand(b, &e2, 1305.0, Some(300.0)),
+            "a kept e2 after asking again"
+        );
     }
 }

@@ -272,9 +272,13 @@ pub struct WgcParams {
     /// E[min(T, H)] - coverage x those passengers); 0 for the driver's own time only.
     pub coverage: f64,
     /// Seconds an asking taxi first stands near the start of its path's first
-    /// edge, where no other taxi stands (0: never, the paper's cruising only).
-    /// Only a taxi that became idle or reached its path's end, unless
-    /// `stand_replanned`.
+    /// edge, where no other taxi stands, when the next passenger there is
+    /// expected sooner than the path's E[min(T, H)] (0: never, the paper's
+    /// cruising only). Only a taxi that became idle or reached its path's end,
+    /// unless `stand_replanned`. 300 s by default: paired with cruising only, it
+    /// gained 6 to 12 s from 1000 taxis on grid10 and the held-out `rand` and
+    /// lost nothing measurable on Ingolstadt or the cities as published
+    /// (docs/validity.md, section 4).
     pub stand: f64,
     /// With `stand`: a taxi given a new path by a replanning stands too.
     pub stand_replanned: bool,
@@ -351,8 +355,8 @@ impl Default for WgcParams {
             outflow_per_lane: 0.0,
             outflow_behind: false,
             coverage: 0.0,
-            stand: 0.0,
-            stand_replanned: false,
+            stand: 300.0,
+            stand_replanned: true,
             recalibrate: true,
             recalibrate_memory: crate::calibration::online::DEFAULT_MEMORY,
             recalibrate_bin: crate::calibration::online::BIN_WIDTH,
