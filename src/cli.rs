@@ -1087,6 +1087,12 @@ pub struct ServeArgs {
     /// latest; a co-simulation through the service keeps them all).
     #[arg(long, default_value_t = 1)]
     pub keep_forecasts: usize,
+    /// Who keeps one standing driver per edge: service (a driver is told to
+    /// stand only where no other driver told so is still standing) or client
+    /// (every stand the strategy chose is passed on, for a client that keeps
+    /// the rule itself, as a co-simulation does with what SUMO accepted).
+    #[arg(long, default_value = "service")]
+    pub stands: wgc_service::StandsKept,
 }
 
 fn serve_cmd(a: ServeArgs) -> Result<()> {
@@ -1107,6 +1113,7 @@ fn serve_cmd(a: ServeArgs) -> Result<()> {
     cfg.save_every = std::time::Duration::from_secs_f64(a.save_every);
     cfg.keep_predictions = a.keep_predictions;
     cfg.keep_forecasts = a.keep_forecasts;
+    cfg.stands = a.stands;
     wgc_service::serve(cfg)?;
     Ok(())
 }

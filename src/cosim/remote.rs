@@ -300,6 +300,9 @@ fn spawn(spec: &SpawnSpec, timeout: Duration) -> Result<(Spawned, String, String
             "--keep-forecasts",
             "1000000000",
         ])
+        // The run keeps one standing taxi per edge itself, from the stops SUMO
+        // took, as it does in process.
+        .args(["--stands", "client"])
         .arg("--token-file")
         .arg(&token_file)
         .stdin(Stdio::null())

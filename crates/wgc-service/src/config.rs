@@ -43,6 +43,40 @@ impl std::str::FromStr for ClockKind {
     }
 }
 
+/// Who keeps one standing driver per edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StandsKept {
+    /// The service: a driver is told to stand only where no other driver it told
+    /// to stand is still idle within its stand.
+    Service,
+    /// The client, which knows where its drivers do stand (a co-simulation
+    /// hears from SUMO which stops were taken): the service passes on every
+    /// stand the strategy chose.
+    Client,
+}
+
+impl StandsKept {
+    pub fn name(self) -> &'static str {
+        match self {
+            StandsKept::Service => "service",
+            StandsKept::Client => "client",
+        }
+    }
+}
+
+impl std::str::FromStr for StandsKept {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "service" => Ok(StandsKept::Service),
+            "client" => Ok(StandsKept::Client),
+            _ => Err(format!(
+                "{s:?}: one standing driver per edge is kept by the service or the client"
+            )),
+        }
+    }
+}
+
 /// How much the service takes at once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
@@ -92,6 +126,8 @@ pub struct ServeConfig {
     pub keep_predictions: usize,
     /// Forecasts whose bins `GET /v1/forecasts/log` keeps (at least the latest).
     pub keep_forecasts: usize,
+    /// Who keeps one standing driver per edge.
+    pub stands: StandsKept,
     /// How long in-flight calls may take to finish once a signal asks the
     /// service to stop.
     pub shutdown_grace: Duration,
@@ -116,6 +152,7 @@ impl ServeConfig {
             save_every: Duration::from_secs(5),
             keep_predictions: 100_000,
             keep_forecasts: 1,
+            stands: StandsKept::Service,
             shutdown_grace: Duration::from_secs(10),
         }
     }

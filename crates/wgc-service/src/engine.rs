@@ -259,6 +259,8 @@ pub struct Engine {
     /// The edge each driver in `standing` was last told to stand on, so that
     /// its next ask frees it.
     stands_on: HashMap<TaxiIdx, EdgeIdx>,
+    /// Whether the service keeps that rule (else its client does).
+    keep_stands: bool,
 }
 
 fn finite(field: &str, x: f64) -> Result<f64, ApiError> {
@@ -351,8 +353,16 @@ impl Engine {
             predictions_dropped: 0,
             standing: HashMap::new(),
             stands_on: HashMap::new(),
+            keep_stands: true,
             keep_forecasts: 1,
         })
+    }
+
+    /// Whether the service keeps one standing driver per edge (the default) or
+    /// passes on every stand the strategy chose, for a client that keeps the
+    /// rule itself.
+    pub fn set_stands_kept(&mut self, keep: bool) {
+        self.keep_stands = keep;
     }
 
     /// Keep the bins of the latest `keep` forecasts for [`Engine::forecast_log`]
@@ -908,6 +918,9 @@ impl Engine {
         at: f64,
         seconds: Option<f64>,
     ) -> bool {
+        if !self.keep_stands {
+            return seconds.is_some();
+        }
         if let Some(was) = self.stands_on.remove(&taxi) {
             if self.standing.get(&was).is_some_and(|&(t, _)| t == taxi) {
                 self.standing.remove(&was);
@@ -1500,5 +1513,9 @@ mod tests {
             e.may_stand(b, &e2, 1305.0, Some(300.0)),
             "a kept e2 after asking again"
         );
+        // Left to the client, every stand the strategy chose is passed on.
+        e.set_stands_kept(false);
+        assert!(e.may_stand(a, &e2, 1306.0, Some(300.0)));
+        assert!(!e.may_stand(a, &e2, 1307.0, None));
     }
 }

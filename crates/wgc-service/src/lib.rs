@@ -22,5 +22,5 @@ pub mod server;
 pub mod state;
 pub mod store;
 
-pub use config::{ClockKind, Limits, ServeConfig, ServeError};
+pub use config::{ClockKind, Limits, ServeConfig, ServeError, StandsKept};
 pub use server::serve;

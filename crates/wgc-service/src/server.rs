@@ -122,6 +122,7 @@ async fn run(cfg: ServeConfig) -> Result<(), ServeError> {
     )?;
     engine.set_prediction_limit(cfg.keep_predictions);
     engine.set_forecast_limit(cfg.keep_forecasts);
+    engine.set_stands_kept(cfg.stands == crate::StandsKept::Service);
     let network = cfg.net.display().to_string();
 
     let (store, epoch) = match &cfg.state {
