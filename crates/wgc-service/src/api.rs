@@ -254,7 +254,9 @@ pub struct Recommendation {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub objective_seconds: Option<f64>,
     /// Seconds the driver should first wait parked near the start of the
-    /// path's first edge, when standing beats cruising there.
+    /// path's first edge, when standing beats cruising there and (unless the
+    /// service runs with `--stands client`) no other driver it told to stand
+    /// there is still standing.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stand_seconds: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
