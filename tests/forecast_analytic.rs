@@ -57,6 +57,7 @@ fn line() -> Network {
         from: NodeIdx(0),
         to: NodeIdx(1),
         lanes: 1,
+        taxi_lane: 0,
         length: 20.0,
         speed: 10.0,
     }];
@@ -200,6 +201,7 @@ fn survival_stays_exact_when_the_running_product_is_rescaled() {
         from: NodeIdx(0),
         to: NodeIdx(1),
         lanes: 1,
+        taxi_lane: 0,
         length: 4000.0,
         speed: 10.0,
     }];

@@ -81,6 +81,12 @@ fn keeps_taxi_lanes_edges_and_connections() {
     let ab = net.edge(net.edge_by_id("ab").unwrap());
     assert_eq!(ab.lanes, 2, "the bus lane does not count");
     assert_eq!(
+        ab.taxi_lane, 1,
+        "a taxi stops on lane 1, not on the bus lane"
+    );
+    let ba = net.edge(net.edge_by_id("ba").unwrap());
+    assert_eq!(ba.taxi_lane, 0);
+    assert_eq!(
         ab.length, 101.5,
         "the longest taxi lane, not the bus lane's 200"
     );

@@ -39,6 +39,7 @@ fn network() -> impl Strategy<Value = (Network, Vec<f64>)> {
                     from: NodeIdx(f as u32),
                     to: NodeIdx(t as u32),
                     lanes: 1,
+                    taxi_lane: 0,
                     length: 1.0,
                     speed: 1.0,
                 })

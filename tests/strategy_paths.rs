@@ -228,6 +228,7 @@ fn dead_end_gives_an_empty_path() {
         from: NodeIdx(i),
         to: NodeIdx(i + 1),
         lanes: 1,
+        taxi_lane: 0,
         length: 100.0,
         speed: 10.0,
     };

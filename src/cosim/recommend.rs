@@ -312,7 +312,7 @@ pub fn recommend<S: Simulation>(
                     stop: Stop {
                         edge: e.id.clone(),
                         pos: params.stand_at,
-                        lane: 0,
+                        lane: e.taxi_lane.try_into().unwrap_or(u8::MAX),
                         duration: secs,
                         parking: true,
                     },

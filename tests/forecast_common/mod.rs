@@ -101,6 +101,7 @@ pub fn random_network(seed: u64, n: usize, p_edge: f64, p_conn: f64) -> Network 
                     from: NodeIdx(a as u32),
                     to: NodeIdx(b as u32),
                     lanes: 1,
+                    taxi_lane: 0,
                     length: rng.random_range(20.0..200.0),
                     speed: 10.0,
                 });

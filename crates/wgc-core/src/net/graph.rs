@@ -39,6 +39,9 @@ pub struct Edge {
     pub from: NodeIdx,
     pub to: NodeIdx,
     pub lanes: u32,
+    /// The rightmost lane that permits taxis (SUMO's lane index): where a taxi
+    /// may be given a stop. Lane 0 is often a sidewalk or a bus lane.
+    pub taxi_lane: u32,
     /// Metres (the longest lane's length).
     pub length: f64,
     /// Metres per second (the fastest lane's speed limit).

@@ -32,6 +32,7 @@ impl Network {
                             from: NodeIdx(f as u32),
                             to: NodeIdx(t as u32),
                             lanes: 1,
+                            taxi_lane: 0,
                             length,
                             speed,
                         });

@@ -487,6 +487,7 @@ impl Collector {
                 from,
                 to,
                 lanes: raw.lanes,
+                taxi_lane: raw.permissions.iter().map(|p| p.0).min().unwrap_or(0),
                 length: raw.length,
                 speed: raw.speed,
             });

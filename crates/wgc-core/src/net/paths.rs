@@ -282,6 +282,7 @@ mod tests {
             from: NodeIdx(from),
             to: NodeIdx(to),
             lanes: 1,
+            taxi_lane: 0,
             length,
             speed: 1.0,
         };

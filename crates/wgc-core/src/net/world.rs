@@ -324,6 +324,7 @@ mod tests {
             from: NodeIdx(from),
             to: NodeIdx(to),
             lanes: 1,
+            taxi_lane: 0,
             length: 100.0,
             speed: 10.0,
         }

@@ -358,6 +358,7 @@ mod tests {
             from: NodeIdx(from),
             to: NodeIdx(to),
             lanes: 1,
+            taxi_lane: 0,
             length: if id == "y" { 300.0 } else { 200.0 },
             speed: 10.0,
         };
