@@ -98,6 +98,12 @@ fn every_city_loads_with_its_world_and_every_strategy_stays_in_it() {
                 "{city} {strategy}: {failed} of {attempts} fell back: {f}"
             );
             assert_eq!(f["taxi_off_network"], 0, "{city} {strategy}: {f}");
+            // A stand on a lane that does not permit taxis (lane 0 is often a
+            // sidewalk or a bus lane in these cities) is refused by SUMO.
+            assert!(
+                f.get("stand_refused").is_none(),
+                "{city} {strategy}: SUMO refused stands: {f}"
+            );
             assert!(
                 s["entry"].get("removed").is_none(),
                 "{city} {strategy}: {}",
