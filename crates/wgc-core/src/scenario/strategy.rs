@@ -275,10 +275,11 @@ pub struct WgcParams {
     /// edge, where no other taxi stands, when the next passenger there is
     /// expected sooner than the path's E[min(T, H)] (0: never, the paper's
     /// cruising only). Only a taxi that became idle or reached its path's end,
-    /// unless `stand_replanned`. 300 s by default: paired with cruising only, it
-    /// gained 6 to 12 s from 1000 taxis on grid10 and the held-out `rand` and
-    /// lost nothing measurable on Ingolstadt or the cities as published
-    /// (docs/validity.md, section 4).
+    /// unless `stand_replanned`. 300 s by default: paired with cruising only,
+    /// from all idle, it gained 3 to 12 s from 1000 taxis on grid10, the
+    /// held-out `rand` and Ingolstadt and lost nothing measurable on the cities
+    /// as published; after a warm-up at 1000 taxis on grid10 it cost 2.6 s of
+    /// idle time per match (docs/validity.md, section 4).
     pub stand: f64,
     /// With `stand`: a taxi given a new path by a replanning stands too.
     pub stand_replanned: bool,
