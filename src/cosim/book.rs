@@ -286,22 +286,22 @@ impl Book {
     /// reports the fleet (by departure, the order the book was given it in): the
     /// taxi at `next` is compared first, and only a miss is hashed.
     pub fn taxi_seen_from(&mut self, id: &str, next: &mut usize) -> Option<TaxiIdx> {
-        let i = match self.taxis.get(*next) {
-            Some(t) if t.id == id => TaxiIdx(*next as u32),
-            _ => self.taxi_seen(id)?,
-        };
+        let i = self.at_next(id, *next).or_else(|| self.taxi_seen(id))?;
         *next = i.ix() + 1;
         Some(i)
     }
 
     /// [`Self::taxi_by_id`] in the book's order, as [`Self::taxi_seen_from`].
     pub fn taxi_from(&self, id: &str, next: &mut usize) -> Option<TaxiIdx> {
-        let i = match self.taxis.get(*next) {
-            Some(t) if t.id == id => TaxiIdx(*next as u32),
-            _ => self.taxi_by_id(id)?,
-        };
+        let i = self.at_next(id, *next).or_else(|| self.taxi_by_id(id))?;
         *next = i.ix() + 1;
         Some(i)
+    }
+
+    /// The taxi at `next` when it is `id`.
+    fn at_next(&self, id: &str, next: usize) -> Option<TaxiIdx> {
+        let hit = self.taxis.get(next).is_some_and(|t| t.id == id);
+        hit.then_some(TaxiIdx(next as u32))
     }
 
     /// The taxi's index, adding it on first sight.

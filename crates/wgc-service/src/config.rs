@@ -55,15 +55,6 @@ pub enum StandsKept {
     Client,
 }
 
-impl StandsKept {
-    pub fn name(self) -> &'static str {
-        match self {
-            StandsKept::Service => "service",
-            StandsKept::Client => "client",
-        }
-    }
-}
-
 impl std::str::FromStr for StandsKept {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {

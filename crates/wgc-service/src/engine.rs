@@ -1018,8 +1018,10 @@ impl Engine {
             .iter()
             .zip(&recs)
             .map(|(c, r)| {
-                r.stand
-                    .filter(|_| self.may_stand(c.taxi, &r.path, c.at, r.stand))
+                // Asked for every ask, stand or not: asking again ends a
+                // driver's earlier stand (`Option::filter` would skip it).
+                let may = self.may_stand(c.taxi, &r.path, c.at, r.stand);
+                r.stand.filter(|_| may)
             })
             .collect();
         // Each ask's first prediction is the one of its path's first edges.
