@@ -13,7 +13,7 @@ use serde::Serialize;
 use crate::events::IDLE_SAMPLE_PERIOD;
 use crate::events::{Event, EventKind};
 use crate::metrics::Window;
-use wgc_core::calibration::ForecastLog;
+use wgc_core::calibration::{ForecastBins, ForecastLog};
 use wgc_core::net::Network;
 
 /// What SUMO did, per edge, in a form that answers any time window: waiting
@@ -272,17 +272,49 @@ pub struct EdgeTotals {
 
 /// Compares every forecast bin that lies inside `window` with what SUMO did.
 pub fn compare(log: &ForecastLog, obs: &ObservedEdges, window: Window) -> EdgeCalibration {
-    let ne = log.ne.min(obs.ne);
-    let mut by_h: Vec<[Acc; 3]> = (0..log.bins).map(|_| Default::default()).collect();
-    let mut sums: [Acc; 3] = Default::default();
-    let mut per_edge = vec![EdgeTotals::default(); ne];
-    let mut seen = 0;
+    let mut c = EdgeCompare::new(log, obs, window);
     for f in &log.forecasts {
+        c.add(f, obs);
+    }
+    c.finish()
+}
+
+/// [`compare`] one forecast at a time, for forecasts read back from disk.
+pub struct EdgeCompare {
+    /// Edges compared, and the forecasts' row stride (their edge count).
+    ne: usize,
+    stride: usize,
+    bin: f64,
+    window: Window,
+    by_h: Vec<[Acc; 3]>,
+    sums: [Acc; 3],
+    per_edge: Vec<EdgeTotals>,
+    seen: usize,
+}
+
+impl EdgeCompare {
+    /// For forecasts laid out as `layout` (its forecasts are not read).
+    pub fn new(layout: &ForecastLog, obs: &ObservedEdges, window: Window) -> EdgeCompare {
+        let ne = layout.ne.min(obs.ne);
+        EdgeCompare {
+            ne,
+            stride: layout.ne,
+            bin: layout.bin,
+            window,
+            by_h: (0..layout.bins).map(|_| Default::default()).collect(),
+            sums: Default::default(),
+            per_edge: vec![EdgeTotals::default(); ne],
+            seen: 0,
+        }
+    }
+
+    pub fn add(&mut self, f: &ForecastBins, obs: &ObservedEdges) {
+        let (ne, bin, window) = (self.ne, self.bin, self.window);
         let mut fsum = vec![[0.0f64; 3]; ne];
         let mut osum = vec![[0.0f64; 3]; ne];
         let mut any = false;
-        for (b, acc) in by_h.iter_mut().enumerate() {
-            let (a, z) = (f.t0 + b as f64 * log.bin, f.t0 + (b + 1) as f64 * log.bin);
+        for (b, acc) in self.by_h.iter_mut().enumerate() {
+            let (a, z) = (f.t0 + b as f64 * bin, f.t0 + (b + 1) as f64 * bin);
             if a < window.from || z > window.to {
                 continue;
             }
@@ -290,7 +322,7 @@ pub fn compare(log: &ForecastLog, obs: &ObservedEdges, window: Window) -> EdgeCa
                 continue;
             };
             any = true;
-            let row = b * log.ne;
+            let row = b * self.stride;
             for e in 0..ne {
                 let fq = f.q[row + e] as f64;
                 let fd = f.d[row + e] as f64;
@@ -305,39 +337,42 @@ pub fn compare(log: &ForecastLog, obs: &ObservedEdges, window: Window) -> EdgeCa
                     fsum[e][k] += x;
                     osum[e][k] += y;
                 }
-                let t = &mut per_edge[e];
-                t.q_forecast += fq * log.bin;
-                t.q_observed += oq[e] * log.bin;
-                t.d_forecast += fd * log.bin;
-                t.d_observed += od[e] * log.bin;
+                let t = &mut self.per_edge[e];
+                t.q_forecast += fq * bin;
+                t.q_observed += oq[e] * bin;
+                t.d_forecast += fd * bin;
+                t.d_observed += od[e] * bin;
                 t.a_forecast += fa;
                 t.a_observed += om[e];
             }
         }
         if any {
-            seen += 1;
+            self.seen += 1;
             for e in 0..ne {
                 for k in 0..3 {
-                    sums[k].add(fsum[e][k], osum[e][k]);
+                    self.sums[k].add(fsum[e][k], osum[e][k]);
                 }
             }
         }
     }
-    let triple = |a: &[Acc; 3]| Triple {
-        q: a[0].result(),
-        d: a[1].result(),
-        a: a[2].result(),
-    };
-    let mut by_horizon: Vec<Triple> = by_h.iter().map(triple).collect();
-    while by_horizon.last().is_some_and(|t| t.q.cells == 0) {
-        by_horizon.pop();
-    }
-    EdgeCalibration {
-        bin: log.bin,
-        forecasts: seen,
-        by_horizon,
-        horizon_sums: triple(&sums),
-        per_edge,
+
+    pub fn finish(self) -> EdgeCalibration {
+        let triple = |a: &[Acc; 3]| Triple {
+            q: a[0].result(),
+            d: a[1].result(),
+            a: a[2].result(),
+        };
+        let mut by_horizon: Vec<Triple> = self.by_h.iter().map(triple).collect();
+        while by_horizon.last().is_some_and(|t| t.q.cells == 0) {
+            by_horizon.pop();
+        }
+        EdgeCalibration {
+            bin: self.bin,
+            forecasts: self.seen,
+            by_horizon,
+            horizon_sums: triple(&self.sums),
+            per_edge: self.per_edge,
+        }
     }
 }
 
@@ -375,45 +410,85 @@ pub fn fit_kernels(
     free_tau: &[f64],
     window: Window,
 ) -> KernelFits {
-    let ne = obs.ne.min(free_tau.len());
-    // (D, Q, tau, servable, matches)
-    let mut cells: Vec<(f64, f64, f64, f64, f64)> = Vec::new();
+    let mut k = KernelCells::new(log, obs, free_tau.to_vec(), window);
     for f in &log.forecasts {
-        let (a, z) = (f.t0, f.t0 + log.bin);
-        if a < window.from || z > window.to {
-            continue;
+        k.add(f, obs);
+    }
+    k.finish()
+}
+
+/// [`fit_kernels`] one forecast at a time: the cells it fits on.
+pub struct KernelCells {
+    ne: usize,
+    bin: f64,
+    window: Window,
+    free_tau: Vec<f64>,
+    servable: Vec<f64>,
+    /// (D, Q, tau, servable, matches)
+    cells: Vec<(f64, f64, f64, f64, f64)>,
+}
+
+impl KernelCells {
+    /// For forecasts laid out as `layout` (its forecasts are not read).
+    pub fn new(
+        layout: &ForecastLog,
+        obs: &ObservedEdges,
+        free_tau: Vec<f64>,
+        window: Window,
+    ) -> KernelCells {
+        KernelCells {
+            ne: obs.ne.min(free_tau.len()),
+            bin: layout.bin,
+            window,
+            free_tau,
+            servable: layout.servable.clone(),
+            cells: Vec::new(),
+        }
+    }
+
+    pub fn add(&mut self, f: &ForecastBins, obs: &ObservedEdges) {
+        let (a, z) = (f.t0, f.t0 + self.bin);
+        if a < self.window.from || z > self.window.to {
+            return;
         }
         let Some((d, q, m)) = obs.window(a, z) else {
-            continue;
+            return;
         };
-        for e in 0..ne {
+        for e in 0..self.ne {
             if d[e] > 0.0 || m[e] > 0.0 {
-                let tau = f.tau.get(e).map_or(free_tau[e], |&t| t as f64).max(1e-6);
-                let sigma = log.servable.get(e).copied().unwrap_or(1.0);
-                cells.push((d[e], q[e], tau, sigma, m[e]));
+                let tau = f
+                    .tau
+                    .get(e)
+                    .map_or(self.free_tau[e], |&t| t as f64)
+                    .max(1e-6);
+                let sigma = self.servable.get(e).copied().unwrap_or(1.0);
+                self.cells.push((d[e], q[e], tau, sigma, m[e]));
             }
         }
     }
-    let bin = log.bin;
-    let fit = |x: &dyn Fn(f64, f64, f64, f64) -> f64| {
-        let xs: Vec<(f64, f64)> = cells
-            .iter()
-            .map(|&(d, q, t, sg, m)| (x(d, q, t, sg) * bin, m))
-            .collect();
-        let sx: f64 = xs.iter().map(|p| p.0).sum();
-        let sm: f64 = xs.iter().map(|p| p.1).sum();
-        let c = if sx > 0.0 { sm / sx } else { 0.0 };
-        let pairs: Vec<(f64, f64)> = xs.iter().map(|&(x, m)| (c * x, m)).collect();
-        KernelFit {
-            rate: c,
-            correlation: super::recommendations::pearson(&pairs),
-            cells: cells.len(),
+
+    pub fn finish(self) -> KernelFits {
+        let (cells, bin) = (self.cells, self.bin);
+        let fit = |x: &dyn Fn(f64, f64, f64, f64) -> f64| {
+            let xs: Vec<(f64, f64)> = cells
+                .iter()
+                .map(|&(d, q, t, sg, m)| (x(d, q, t, sg) * bin, m))
+                .collect();
+            let sx: f64 = xs.iter().map(|p| p.0).sum();
+            let sm: f64 = xs.iter().map(|p| p.1).sum();
+            let c = if sx > 0.0 { sm / sx } else { 0.0 };
+            let pairs: Vec<(f64, f64)> = xs.iter().map(|&(x, m)| (c * x, m)).collect();
+            KernelFit {
+                rate: c,
+                correlation: super::recommendations::pearson(&pairs),
+                cells: cells.len(),
+            }
+        };
+        KernelFits {
+            min: fit(&|d, q, _, _| d.min(q)),
+            pass: fit(&|d, q, t, sg| sg * d * q / t),
+            saturating: fit(&|d, q, t, sg| d / t * (1.0 - (-sg * q).exp())),
         }
-    };
-    KernelFits {
-        min: fit(&|d, q, _, _| d.min(q)),
-        pass: fit(&|d, q, t, sg| sg * d * q / t),
-        saturating: fit(&|d, q, t, sg| d / t * (1.0 - (-sg * q).exp())),
     }
 }
 

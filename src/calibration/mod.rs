@@ -19,6 +19,7 @@ pub mod edges;
 pub mod recommendations;
 pub mod replay;
 mod rundir;
+pub mod spill;
 pub mod survival;
 
 use std::fmt::Write as _;
@@ -26,10 +27,15 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-pub use edges::{compare, fit_kernels, EdgeCalibration, KernelFits, ObservedEdges};
+pub use edges::{
+    compare, fit_kernels, EdgeCalibration, EdgeCompare, KernelCells, KernelFits, ObservedEdges,
+};
 pub use recommendations::{calibrate, outcomes, Outcome, Prediction, RecCalibration};
 pub use rundir::{calibrate_dir, CalibrateReport, ReplayAsk, ReplayInfo, REPLAY_TOLERANCE};
-use wgc_core::calibration::{CalibrationLog, ForecastBins, ForecastLog, BIN, DEFAULT_HORIZON};
+pub use spill::{Forecasts, LogSpill, SpilledForecasts};
+use wgc_core::calibration::{
+    CalibrationLog, ForecastBins, ForecastLog, LoggedPrediction, BIN, DEFAULT_HORIZON,
+};
 
 use crate::events::Event;
 use crate::metrics::Window;
@@ -57,9 +63,9 @@ impl RunCalibration {
         events: &[Event],
         predictions: &[Prediction],
         horizon: f64,
-        forecasts: Option<&ForecastLog>,
+        forecasts: Option<Forecasts<'_>>,
         window: Window,
-    ) -> (RunCalibration, Vec<Outcome>, Option<ObservedEdges>) {
+    ) -> Result<(RunCalibration, Vec<Outcome>, Option<ObservedEdges>), CalibrationError> {
         let (outs, early) = outcomes(predictions, events, window, horizon);
         let recs = calibrate(&outs, early, horizon);
         let model = predictions.iter().any(|p| p.model.is_some()).then(|| {
@@ -74,18 +80,21 @@ impl RunCalibration {
             calibrate(&outs, early, horizon)
         });
         let obs = Some(ObservedEdges::new(net, events)).filter(ObservedEdges::has_idle);
-        let edges = match (forecasts, &obs) {
-            (Some(f), Some(o)) if !f.forecasts.is_empty() => Some(compare(f, o, window)),
-            _ => None,
-        };
-        let kernel = match (forecasts, &obs) {
-            (Some(f), Some(o)) if !f.forecasts.is_empty() => {
+        // One pass over the forecasts (they may be read back from disk).
+        let (edges, kernel) = match (forecasts, &obs) {
+            (Some(f), Some(o)) if !f.is_empty() => {
                 let tau: Vec<f64> = net.edges().iter().map(|e| e.free_flow_time()).collect();
-                Some(fit_kernels(f, o, &tau, window))
+                let mut cmp = EdgeCompare::new(f.layout(), o, window);
+                let mut kern = KernelCells::new(f.layout(), o, tau, window);
+                f.each(|bins| {
+                    cmp.add(bins, o);
+                    kern.add(bins, o);
+                })?;
+                (Some(cmp.finish()), Some(kern.finish()))
             }
-            _ => None,
+            _ => (None, None),
         };
-        (
+        Ok((
             RunCalibration {
                 recommendations: recs,
                 model,
@@ -94,7 +103,7 @@ impl RunCalibration {
             },
             outs,
             obs,
-        )
+        ))
     }
 }
 
@@ -198,19 +207,24 @@ pub fn predictions_csv(log: &CalibrationLog, taxi_ids: &[String]) -> String {
     let mut s = format!("{PREDICTIONS_HEADER}\n");
     for p in &log.predictions {
         let id = taxi_ids.get(p.taxi).map_or("", String::as_str);
-        // `start` and `model` in full (the shortest text that reads back the same
-        // number): `calibrate --replay` reruns the recalibration on them.
-        let _ = write!(
-            s,
-            "{:.2},{},{},{:.3},{:.3},{},",
-            p.at, p.start, id, p.predicted, p.optimised, log.horizon
-        );
-        if let Some(m) = p.model {
-            let _ = write!(s, "{m}");
-        }
-        s.push('\n');
+        prediction_row(&mut s, p, id, log.horizon);
     }
     s
+}
+
+/// One row of `predictions.csv`, its newline included.
+fn prediction_row(s: &mut String, p: &LoggedPrediction, id: &str, horizon: f64) {
+    // `start` and `model` in full (the shortest text that reads back the same
+    // number): `calibrate --replay` reruns the recalibration on them.
+    let _ = write!(
+        s,
+        "{:.2},{},{},{:.3},{:.3},{},",
+        p.at, p.start, id, p.predicted, p.optimised, horizon
+    );
+    if let Some(m) = p.model {
+        let _ = write!(s, "{m}");
+    }
+    s.push('\n');
 }
 
 /// Reads `predictions.csv` (either layout): the predictions and their horizon.
@@ -260,28 +274,38 @@ const BINS_HEADER: &str = "t0,bin_seconds,bin,edge,q,d,a,tau,servable";
 
 /// `forecast-bins.csv`: every forecast's per-edge bins, cells with anything in them.
 pub fn forecast_bins_csv(net: &Network, log: &ForecastLog) -> String {
-    let mut s = format!("{BINS_HEADER}\n");
+    let mut s = forecast_bins_header();
     for f in &log.forecasts {
-        for b in 0..log.bins {
-            for e in 0..log.ne {
-                let k = b * log.ne + e;
-                let (q, d, a) = (f.q[k], f.d[k], f.a[k]);
-                // Bin 0 of every edge carries its travel time, even when empty.
-                if q > 1e-4 || d > 1e-4 || a > 1e-4 || b == 0 {
-                    let tau = f.tau.get(e).copied().unwrap_or(f32::NAN);
-                    let _ = writeln!(
-                        s,
-                        "{},{},{b},{},{q:.4},{d:.4},{a:.4},{tau:.3},{:.4}",
-                        f.t0,
-                        log.bin,
-                        net.edges()[e].id,
-                        log.servable.get(e).copied().unwrap_or(1.0)
-                    );
-                }
+        forecast_bins_rows(&mut s, net, log, f);
+    }
+    s
+}
+
+/// The header line of `forecast-bins.csv`.
+pub fn forecast_bins_header() -> String {
+    format!("{BINS_HEADER}\n")
+}
+
+/// The rows of `forecast-bins.csv` for forecast `f`, laid out as `layout`.
+pub fn forecast_bins_rows(s: &mut String, net: &Network, layout: &ForecastLog, f: &ForecastBins) {
+    for b in 0..layout.bins {
+        for e in 0..layout.ne {
+            let k = b * layout.ne + e;
+            let (q, d, a) = (f.q[k], f.d[k], f.a[k]);
+            // Bin 0 of every edge carries its travel time, even when empty.
+            if q > 1e-4 || d > 1e-4 || a > 1e-4 || b == 0 {
+                let tau = f.tau.get(e).copied().unwrap_or(f32::NAN);
+                let _ = writeln!(
+                    s,
+                    "{},{},{b},{},{q:.4},{d:.4},{a:.4},{tau:.3},{:.4}",
+                    f.t0,
+                    layout.bin,
+                    net.edges()[e].id,
+                    layout.servable.get(e).copied().unwrap_or(1.0)
+                );
             }
         }
     }
-    s
 }
 
 pub fn read_forecast_bins(path: &Path, net: &Network) -> Result<ForecastLog, CalibrationError> {

@@ -194,8 +194,14 @@ pub fn calibrate_dir(
             to: end,
         }
     };
-    let (calibration, outs, _) =
-        RunCalibration::compute(&net, &events, &preds, horizon, bins.as_ref(), window);
+    let (calibration, outs, _) = RunCalibration::compute(
+        &net,
+        &events,
+        &preds,
+        horizon,
+        bins.as_ref().map(super::Forecasts::Held),
+        window,
+    )?;
     let files = write_report(out, &net, &calibration, &outs, &strategy)?;
     Ok(CalibrateReport {
         dir: dir.to_path_buf(),

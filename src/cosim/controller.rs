@@ -20,7 +20,7 @@ use super::book::{Book, ReqIdx, TaxiIdx};
 use super::RunError;
 use crate::backend::Simulation;
 use crate::events::{EventKind, EventLog, FallbackKind};
-use wgc_core::calibration::CalibrationLog;
+use wgc_core::calibration::{CalibrationLog, ForecastBins, LoggedPrediction};
 use wgc_core::demand::{Belief, Demand};
 use wgc_core::net::paths::Dijkstra;
 use wgc_core::net::{Network, TaxiWorld};
@@ -53,6 +53,27 @@ impl Cruiser {
             Cruiser::Service(s) => s.cost(),
             Cruiser::Custom(_) => None,
         }
+    }
+
+    /// The predictions and forecasts logged in process since the last drain, once
+    /// there is a forecast among them or `batch` predictions (WGC run here; the
+    /// service keeps its own log, bounded).
+    pub fn drain_log(
+        &mut self,
+        batch: usize,
+    ) -> Option<(Vec<LoggedPrediction>, Vec<ForecastBins>)> {
+        let w = match self {
+            Cruiser::Local(b) => b.wgc_mut()?,
+            _ => return None,
+        };
+        let log = w.calibration_log();
+        (!log.forecasts.forecasts.is_empty() || log.predictions.len() >= batch)
+            .then(|| w.drain_log())
+    }
+
+    /// Whether its log is drained to disk as the run goes ([`Self::drain_log`]).
+    pub fn drains_log(&self) -> bool {
+        matches!(self, Cruiser::Local(b) if b.wgc().is_some())
     }
 
     /// Its predictions and forecasts, for the calibration instrument (WGC).

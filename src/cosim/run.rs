@@ -754,6 +754,7 @@ fn simulate<S: Simulation>(
     let s = &cfg.scenario;
     let bar = progress_bar(cfg.progress, s.run.end);
     let mut times = Vec::new();
+    let mut log_out = LogOut::start(&files.dir, &ctl);
     let outcome = step_to_end(
         &mut ctl,
         &mut sim,
@@ -762,6 +763,7 @@ fn simulate<S: Simulation>(
         &mut times,
         &mut sampler,
         &cfg.stop,
+        &mut log_out,
     );
     bar.finish_and_clear();
     // Stopped from outside: everything below runs as for a run that reached its end
@@ -818,13 +820,22 @@ fn simulate<S: Simulation>(
     };
     let mut summary = Summary::from_events_until(ctl.log.events(), settings, until)?;
     add_bounds(&mut summary, net, plan, s, ctl.log.events());
+    // What the strategy logged after the last step's drain.
+    log_out.drain(&mut ctl);
     let calibration = match &ctl.mode {
         Mode::Cruise(st) => st.calibration_log(),
         Mode::SumoDispatch => None,
     };
     if let Some(log) = calibration {
-        let written =
-            write_calibration(&files.dir, net, &ctl, log, s.run.log_forecast, &mut summary);
+        let written = write_calibration(
+            &files.dir,
+            net,
+            &ctl,
+            log,
+            log_out,
+            s.run.log_forecast,
+            &mut summary,
+        );
         if let Err(e) = written {
             settings_note(&mut summary, &e);
         }
@@ -1031,31 +1042,49 @@ fn add_bounds(
 /// `predictions.csv`, the `calibration/` report, and with `log_forecast` the
 /// forecast bins `wgc-sumo calibrate` needs to redo the edge-level part
 /// (`forecast-bins.csv`; SUMO's side is in the events' `idle_edge` rows).
+#[allow(clippy::too_many_arguments)]
 fn write_calibration(
     dir: &Path,
     net: &Network,
     ctl: &Controller,
     log: &wgc_core::calibration::CalibrationLog,
+    log_out: LogOut,
     log_forecast: bool,
     summary: &mut Summary,
 ) -> Result<(), RunError> {
-    let ids: Vec<String> = ctl.book.taxis().map(|(_, t)| t.id.clone()).collect();
     let io = |e: calibration::CalibrationError| RunError::Calibration(Box::new(e));
-    let text = calibration::predictions_csv(log, &ids);
     let path = dir.join(crate::rundir::PREDICTIONS_FILE);
-    std::fs::write(&path, &text).map_err(|source| RunError::Write {
-        path: path.clone(),
-        source,
-    })?;
+    // Spilled as the run went, or still all in memory (a service's log, fetched).
+    let spilled = match log_out {
+        LogOut::Spill { spill, .. } => Some(spill.finish().map_err(io)?),
+        LogOut::Failed(e) => return Err(io(e)),
+        LogOut::Held => {
+            let ids: Vec<String> = ctl.book.taxis().map(|(_, t)| t.id.clone()).collect();
+            let text = calibration::predictions_csv(log, &ids);
+            std::fs::write(&path, &text).map_err(|source| RunError::Write {
+                path: path.clone(),
+                source,
+            })?;
+            None
+        }
+    };
+    let forecasts = match &spilled {
+        Some(file) => calibration::Forecasts::Spilled {
+            layout: &log.forecasts,
+            file,
+        },
+        None => calibration::Forecasts::Held(&log.forecasts),
+    };
     let (preds, horizon) = calibration::read_predictions(&path).map_err(io)?;
     let (cal, outs, _) = calibration::RunCalibration::compute(
         net,
         ctl.log.events(),
         &preds,
         horizon,
-        Some(&log.forecasts),
+        Some(forecasts),
         summary.window,
-    );
+    )
+    .map_err(io)?;
     calibration::write_report(
         &dir.join(rundir::CALIBRATION_DIR),
         net,
@@ -1066,11 +1095,98 @@ fn write_calibration(
     .map_err(io)?;
     summary.calibration = Some(cal);
     if log_forecast {
+        use std::io::Write as _;
         let path = dir.join(crate::rundir::FORECAST_BINS_FILE);
-        let text = calibration::forecast_bins_csv(net, &log.forecasts);
-        std::fs::write(&path, text).map_err(|source| RunError::Write { path, source })?;
+        let write_err = |source| RunError::Write {
+            path: path.clone(),
+            source,
+        };
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&path).map_err(write_err)?);
+        let mut text = calibration::forecast_bins_header();
+        let mut failed = None;
+        forecasts
+            .each(|f| {
+                calibration::forecast_bins_rows(&mut text, net, forecasts.layout(), f);
+                if failed.is_none() {
+                    failed = out.write_all(text.as_bytes()).err();
+                }
+                text.clear();
+            })
+            .map_err(io)?;
+        if let Some(e) = failed {
+            return Err(write_err(e));
+        }
+        out.flush().map_err(write_err)?;
+    }
+    if let Some(file) = spilled {
+        file.remove().map_err(io)?;
     }
     Ok(())
+}
+
+/// Where the strategy's calibration log goes while the run lasts: a WGC run in
+/// process writes it out each step it has a forecast (or a batch of predictions)
+/// to log, so that its memory does not grow with them ([`calibration::spill`]);
+/// a service keeps its own, bounded.
+enum LogOut {
+    Held,
+    Spill {
+        spill: calibration::LogSpill,
+        /// The taxis' ids, by the controller's index.
+        ids: Vec<String>,
+    },
+    /// Writing failed: the calibration is not written, and the summary says why.
+    Failed(calibration::CalibrationError),
+}
+
+/// Predictions drained at most this many at a time between forecasts.
+const LOG_BATCH: usize = 4096;
+
+impl LogOut {
+    fn start(dir: &Path, ctl: &Controller) -> LogOut {
+        let horizon = match &ctl.mode {
+            Mode::Cruise(c) if c.drains_log() => c.calibration_log().map(|l| l.horizon),
+            _ => None,
+        };
+        let Some(horizon) = horizon else {
+            return LogOut::Held;
+        };
+        match calibration::LogSpill::create(dir, horizon) {
+            Ok(spill) => LogOut::Spill {
+                spill,
+                ids: ctl.book.taxis().map(|(_, t)| t.id.clone()).collect(),
+            },
+            Err(e) => LogOut::Failed(e),
+        }
+    }
+
+    /// After a step: what the strategy logged, out of its memory and onto disk.
+    fn after_step(&mut self, ctl: &mut Controller) {
+        self.drain_some(ctl, LOG_BATCH);
+    }
+
+    /// Everything still logged in memory.
+    fn drain(&mut self, ctl: &mut Controller) {
+        self.drain_some(ctl, 0);
+    }
+
+    fn drain_some(&mut self, ctl: &mut Controller, batch: usize) {
+        let LogOut::Spill { spill, ids } = self else {
+            return;
+        };
+        let Mode::Cruise(c) = &mut ctl.mode else {
+            return;
+        };
+        let Some((preds, forecasts)) = c.drain_log(batch) else {
+            return;
+        };
+        if preds.iter().any(|p| p.taxi >= ids.len()) {
+            *ids = ctl.book.taxis().map(|(_, t)| t.id.clone()).collect();
+        }
+        if let Err(e) = spill.append(&preds, &forecasts, ids) {
+            *self = LogOut::Failed(e);
+        }
+    }
 }
 
 /// A failure to write the instrument's files does not lose the run: it is noted in
@@ -1200,7 +1316,8 @@ fn write_timeline(files: &OutputFiles, t: &Timeline, strategy: &str) -> Result<(
 
 /// Steps until the end time, or until `stop` is requested (the signal that asked,
 /// at the end of a whole step); the first error ends the run. `times` gets the
-/// time after each step.
+/// time after each step, `log_out` what the strategy logged in it.
+#[allow(clippy::too_many_arguments)]
 fn step_to_end<S: Simulation>(
     ctl: &mut Controller,
     sim: &mut S,
@@ -1209,12 +1326,14 @@ fn step_to_end<S: Simulation>(
     times: &mut Vec<f64>,
     sampler: &mut IdleSampler,
     stop: &StopRequest,
+    log_out: &mut LogOut,
 ) -> Result<Option<StopSignal>, RunError> {
     loop {
         if let Some(signal) = stop.requested() {
             return Ok(Some(signal));
         }
         let now = ctl.step(sim)?;
+        log_out.after_step(ctl);
         sampler.after_step(&ctl.book, sim.observation(), ctl.net, &mut ctl.log)?;
         {
             // A step's rows reach events.csv whole, even when the process is ended

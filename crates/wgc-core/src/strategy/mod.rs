@@ -387,6 +387,13 @@ impl Built {
             _ => None,
         }
     }
+
+    pub fn wgc_mut(&mut self) -> Option<&mut Wgc> {
+        match self {
+            Built::Wgc(w) => Some(w),
+            _ => None,
+        }
+    }
 }
 
 impl Strategy for Built {

@@ -33,7 +33,7 @@ pub use model::{
 pub use predict::Predicted;
 
 use crate::calibration::online::OnlineCalibrator;
-use crate::calibration::{CalibrationLog, ForecastBins};
+use crate::calibration::{CalibrationLog, ForecastBins, LoggedPrediction};
 use crate::demand::{Demand, PICKUP_MARGIN};
 use crate::forecast::{ForecastError, Forecaster, Model};
 use crate::net::{EdgeIdx, Network};
@@ -405,6 +405,14 @@ impl Wgc {
     pub fn trim_log(&mut self, keep_predictions: usize, keep_forecasts: usize) -> usize {
         self.predictions
             .trim(keep_predictions, keep_forecasts.max(1))
+    }
+
+    /// Takes the predictions and forecasts logged since the last drain out of the
+    /// log, for a caller that keeps them elsewhere (a run writes them to disk as it
+    /// goes, so its memory does not grow by a forecast's bins every period); the
+    /// log keeps its horizon and layout. What WGC decides does not depend on it.
+    pub fn drain_log(&mut self) -> (Vec<LoggedPrediction>, Vec<ForecastBins>) {
+        self.predictions.drain()
     }
 
     /// The latest forecast's bins (mean waiting passengers, idle drivers and

@@ -140,6 +140,15 @@ impl Predictions {
         drop
     }
 
+    /// Takes every prediction and forecast logged so far out of the log (its
+    /// horizon and layout stay).
+    pub fn drain(&mut self) -> (Vec<LoggedPrediction>, Vec<ForecastBins>) {
+        (
+            std::mem::take(&mut self.log.predictions),
+            std::mem::take(&mut self.log.forecasts.forecasts),
+        )
+    }
+
     /// Adds one forecast's bins to the log.
     pub fn push_forecast(&mut self, bins: ForecastBins) {
         self.log.forecasts.forecasts.push(bins);
