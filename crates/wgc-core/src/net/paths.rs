@@ -16,9 +16,6 @@
 //!   every edge to the nearest of them (the hotspot baseline's guide), over the
 //!   turns a caller allows.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use super::{EdgeIdx, Network, NodeIdx};
 
 /// Where a forward search starts.
@@ -35,31 +32,86 @@ pub fn free_flow(net: &Network) -> impl Fn(EdgeIdx) -> f64 + '_ {
     move |e| net.edge(e).free_flow_time()
 }
 
-/// A heap entry; the heap pops the least time first.
+/// A heap entry: the time an edge is reached at, and the edge.
 #[derive(Debug, Clone, Copy)]
 struct Entry {
     time: f64,
     edge: u32,
 }
 
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
+/// Dijkstra's queue: a radix heap (Ahuja, Mehlhorn, Orlin and Tarjan), which
+/// needs what Dijkstra's search with non-negative costs guarantees, that nothing
+/// is pushed below the last time popped. The times' bits order as the times do
+/// (non-negative IEEE doubles), and an entry lives in the bucket of the highest
+/// bit in which it differs from the last time popped, so a pop moves each entry
+/// down at most 64 times in all instead of sifting a binary heap: on Luxembourg
+/// City's drop-off searches the binary heap's pops were a quarter of the
+/// controller. It pops the same times in the same order as any exact priority
+/// queue; entries of equal time may come out in another order, which changes no
+/// search's result (each edge's time is the least over its predecessors).
+#[derive(Debug, Clone, Default)]
+struct RadixHeap {
+    /// The bits of the last time popped (0 before the first pop).
+    last: u64,
+    len: usize,
+    buckets: Vec<Vec<(u64, u32)>>,
 }
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
+
+impl RadixHeap {
+    fn key(time: f64) -> u64 {
+        // +0.0 for -0.0, whose sign bit would sort it last.
+        (time + 0.0).to_bits()
     }
-}
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Reversed: BinaryHeap is a max-heap. total_cmp never panics, even on NaN.
-        other
-            .time
-            .total_cmp(&self.time)
-            .then_with(|| other.edge.cmp(&self.edge))
+
+    fn bucket(&self, key: u64) -> usize {
+        (u64::BITS - (key ^ self.last).leading_zeros()) as usize
+    }
+
+    fn clear(&mut self) {
+        self.last = 0;
+        self.len = 0;
+        for b in &mut self.buckets {
+            b.clear();
+        }
+    }
+
+    fn push(&mut self, e: Entry) {
+        if self.buckets.is_empty() {
+            self.buckets.resize_with(u64::BITS as usize + 1, Vec::new);
+        }
+        // A time below the last popped cannot come from a search with
+        // non-negative costs; held at the last, it still comes out, next.
+        let key = Self::key(e.time).max(self.last);
+        let b = self.bucket(key);
+        self.buckets[b].push((key, e.edge));
+        self.len += 1;
+    }
+
+    fn pop(&mut self) -> Option<Entry> {
+        if self.len == 0 {
+            return None;
+        }
+        if self.buckets[0].is_empty() {
+            let i = (1..self.buckets.len())
+                .find(|&i| !self.buckets[i].is_empty())
+                .expect("a non-empty heap has a non-empty bucket");
+            let moved = std::mem::take(&mut self.buckets[i]);
+            self.last = moved.iter().map(|x| x.0).min().expect("not empty");
+            for &(key, edge) in &moved {
+                let b = self.bucket(key);
+                self.buckets[b].push((key, edge));
+            }
+            // Keep the emptied bucket's allocation.
+            let mut moved = moved;
+            moved.clear();
+            self.buckets[i] = moved;
+        }
+        let (key, edge) = self.buckets[0].pop().expect("bucket 0 holds the least");
+        self.len -= 1;
+        Some(Entry {
+            time: f64::from_bits(key),
+            edge,
+        })
     }
 }
 
@@ -70,7 +122,7 @@ impl Ord for Entry {
 pub struct Dijkstra {
     edge_time: Vec<f64>,
     node_time: Vec<f64>,
-    heap: BinaryHeap<Entry>,
+    heap: RadixHeap,
     /// Per edge, the search in which it was last a target of
     /// [`Dijkstra::to_node_for`] (compared with `search`, so never cleared).
     wanted: Vec<u32>,
@@ -82,7 +134,7 @@ impl Dijkstra {
         Dijkstra {
             edge_time: vec![f64::INFINITY; net.num_edges()],
             node_time: vec![f64::INFINITY; net.num_nodes()],
-            heap: BinaryHeap::with_capacity(net.num_edges()),
+            heap: RadixHeap::default(),
             wanted: vec![0; net.num_edges()],
             search: 0,
         }
@@ -238,6 +290,20 @@ impl Dijkstra {
         &self.edge_time
     }
 
+    /// Lower bounds on [`Dijkstra::to_node`]'s times at `cost` (ALT: landmarks and
+    /// the triangle inequality), for a caller that needs only the times within
+    /// some reach and can skip a search whose targets are all provably beyond it.
+    /// Two searches per landmark over the whole network.
+    pub fn landmarks(&mut self, net: &Network, cost: impl Fn(EdgeIdx) -> f64) -> Landmarks {
+        let mut lm = Landmarks::default();
+        for l in landmark_nodes(net, LANDMARKS) {
+            lm.to.push(self.to_node(net, l, &cost).to_vec());
+            self.from_origin(net, Origin::Node(l), &cost);
+            lm.from.push(self.edge_times().to_vec());
+        }
+        lm
+    }
+
     /// Per edge, the result of the last search: for [`Dijkstra::from_origin`] the
     /// least time to reach the end of the edge; for [`Dijkstra::to_node`] the least
     /// time from its end to the target; for [`Dijkstra::to_edges`] the least time
@@ -247,10 +313,149 @@ impl Dijkstra {
     }
 }
 
+/// Landmarks per network for [`Dijkstra::landmarks`].
+pub const LANDMARKS: usize = 8;
+
+/// Per landmark L, the least time from the end of every edge to L and from L to the
+/// end of every edge, at one set of costs.
+#[derive(Debug, Clone, Default)]
+pub struct Landmarks {
+    to: Vec<Vec<f64>>,
+    from: Vec<Vec<f64>>,
+}
+
+impl Landmarks {
+    /// A lower bound on the least time from the end of `e` to node `u` (what
+    /// [`Dijkstra::to_node`] gives `e`): with x the last edge of that path, into
+    /// `u`, d(e, L) <= d(e, u) + d(x, L) and d(L, x) <= d(L, e) + d(e, u), for every
+    /// landmark L, whatever the turns allowed. 0 where no landmark tells.
+    pub fn lower_bound(&self, net: &Network, e: EdgeIdx, u: NodeIdx) -> f64 {
+        let into = net.in_edges(u);
+        let mut lb = 0.0f64;
+        for (to, from) in self.to.iter().zip(&self.from) {
+            let a = to[e.ix()];
+            let b = into
+                .iter()
+                .map(|x| to[x.ix()])
+                .fold(f64::NEG_INFINITY, f64::max);
+            if a.is_finite() && b.is_finite() {
+                lb = lb.max(a - b);
+            }
+            let c = into
+                .iter()
+                .map(|x| from[x.ix()])
+                .fold(f64::INFINITY, f64::min);
+            let f = from[e.ix()];
+            if c.is_finite() && f.is_finite() {
+                lb = lb.max(c - f);
+            }
+        }
+        lb
+    }
+}
+
+/// `k` junctions spread over the network's extent: each the farthest (in the
+/// plane) from those chosen before, the first the farthest from the centre.
+/// Deterministic (ties to the lower index).
+fn landmark_nodes(net: &Network, k: usize) -> Vec<NodeIdx> {
+    let nodes = net.nodes();
+    if nodes.is_empty() {
+        return Vec::new();
+    }
+    let n = nodes.len() as f64;
+    let (cx, cy) = nodes
+        .iter()
+        .fold((0.0, 0.0), |(x, y), v| (x + v.x / n, y + v.y / n));
+    let d2 = |i: usize, x: f64, y: f64| (nodes[i].x - x).powi(2) + (nodes[i].y - y).powi(2);
+    let farthest = |near: &[f64]| {
+        (0..nodes.len()).fold(0, |best, i| if near[i] > near[best] { i } else { best })
+    };
+    // First the farthest from the centre, then each the farthest from the chosen.
+    let centre: Vec<f64> = (0..nodes.len()).map(|i| d2(i, cx, cy)).collect();
+    let mut out = vec![NodeIdx(farthest(&centre) as u32)];
+    let first = &nodes[out[0].ix()];
+    let mut near: Vec<f64> = (0..nodes.len()).map(|i| d2(i, first.x, first.y)).collect();
+    while out.len() < k.min(nodes.len()) {
+        let next = farthest(&near);
+        out.push(NodeIdx(next as u32));
+        let (x, y) = (nodes[next].x, nodes[next].y);
+        for (i, m) in near.iter_mut().enumerate() {
+            *m = m.min(d2(i, x, y));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::net::{Edge, Node};
+
+    #[test]
+    fn the_radix_heap_pops_in_order_of_time() {
+        // A Dijkstra-like sequence: each push at or after the last time popped.
+        let mut h = RadixHeap::default();
+        let mut popped = Vec::new();
+        let mut x = 12345u64;
+        let mut rand = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) as f64 / (1u64 << 31) as f64
+        };
+        h.push(Entry { time: 0.0, edge: 0 });
+        h.push(Entry {
+            time: -0.0,
+            edge: 1,
+        });
+        let mut last = 0.0;
+        let mut edge = 2;
+        while let Some(e) = h.pop() {
+            assert!(e.time >= last, "{} after {last}", e.time);
+            last = e.time;
+            popped.push(e.time);
+            for _ in 0..3 {
+                if edge < 5000 {
+                    // Ties included: a cost of 0 now and then.
+                    let c = if rand() < 0.1 { 0.0 } else { rand() * 50.0 };
+                    h.push(Entry {
+                        time: last + c,
+                        edge,
+                    });
+                    edge += 1;
+                }
+            }
+        }
+        assert_eq!(popped.len(), 5000);
+        let mut sorted = popped.clone();
+        sorted.sort_by(f64::total_cmp);
+        assert_eq!(popped, sorted);
+    }
+
+    #[test]
+    fn landmarks_never_bound_above_the_true_time() {
+        let g = Network::grid(7, 100.0, 10.0, false).unwrap();
+        // Uneven costs; the landmarks spread over the grid's corners and sides.
+        let cost = |e: EdgeIdx| 3.0 + (e.ix() * 7919 % 17) as f64;
+        let mut d = Dijkstra::new(&g);
+        let lm = d.landmarks(&g, cost);
+        assert_eq!(lm.to.len(), LANDMARKS);
+        let mut tight = 0;
+        for u in 0..g.num_nodes() {
+            let u = NodeIdx(u as u32);
+            let truth = d.to_node(&g, u, cost).to_vec();
+            for e in 0..g.num_edges() {
+                let e = EdgeIdx(e as u32);
+                let lb = lm.lower_bound(&g, e, u);
+                assert!(lb <= truth[e.ix()] + 1e-9, "{lb} > {}", truth[e.ix()]);
+                if truth[e.ix()] > 0.0 && lb >= 0.5 * truth[e.ix()] {
+                    tight += 1;
+                }
+            }
+        }
+        // Not a bound of 0 everywhere: it is worth the searches it costs.
+        assert!(tight > g.num_nodes() * g.num_edges() / 4, "{tight}");
+    }
 
     #[test]
     fn grid_corner_to_corner_is_manhattan() {

@@ -4,12 +4,12 @@
 //! either into the same [`Snapshot`] a forecast starts from, so that the two give
 //! the same forecasts from the same market.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 #[cfg(doc)]
 use super::Strategy;
 use super::{IdleAt, OccupiedTaxi, Snapshot, TaxiIdx};
-use crate::net::paths::Dijkstra;
+use crate::net::paths::{Dijkstra, LANDMARKS};
 use crate::net::{EdgeIdx, Network, NodeIdx};
 
 /// What a driver is doing, as far as the forecast cares.
@@ -68,31 +68,52 @@ impl Market {
         // The busy drivers' times to their drop-offs: per drop-off junction, one
         // backward search until the edges of the drivers bound there are settled
         // (only those are read below).
-        let mut bound_for: HashMap<NodeIdx, Vec<EdgeIdx>> = HashMap::new();
-        for &(_, state) in &self.drivers {
-            if let DriverState::Busy {
-                at: Some(at),
-                dropoff,
-                eta: None,
-                ..
-            } = state
+        // Each driver's time is read off its junction's search at once (a copy of
+        // the search's times per junction was a tenth of the snapshot on Luxembourg).
+        let cost = |e: EdgeIdx| travel_time[e.ix()];
+        let busy = || {
+            self.drivers
+                .iter()
+                .enumerate()
+                .filter_map(|(i, &(_, state))| match state {
+                    DriverState::Busy {
+                        at: Some(at),
+                        dropoff,
+                        eta: None,
+                        ..
+                    } => Some((i, at, dropoff)),
+                    _ => None,
+                })
+        };
+        // Where many junctions need a search, a driver provably further than the
+        // reach from its drop-off (by landmarks) needs none: its time would show
+        // past the reach, which counts as never returning. Searched or not, the
+        // times read are the same.
+        let junctions: HashSet<NodeIdx> = busy().map(|(_, _, u)| u).collect();
+        let landmarks = (reach.is_finite() && junctions.len() > 8 * LANDMARKS)
+            .then(|| dijkstra.landmarks(net, cost));
+        // Round-off in either sum must not prune a driver at the reach.
+        let beyond = reach * (1.0 + 1e-9) + 1e-9;
+        let mut bound_for: HashMap<NodeIdx, (Vec<EdgeIdx>, Vec<usize>)> = HashMap::new();
+        for (i, at, dropoff) in busy() {
+            if landmarks
+                .as_ref()
+                .is_some_and(|l| l.lower_bound(net, at, dropoff) > beyond)
             {
-                bound_for.entry(dropoff).or_default().push(at);
+                continue;
+            }
+            let (edges, drivers) = bound_for.entry(dropoff).or_default();
+            edges.push(at);
+            drivers.push(i);
+        }
+        let mut to_dropoff = vec![f64::INFINITY; self.drivers.len()];
+        for (dropoff, (from, drivers)) in &bound_for {
+            let times = dijkstra.to_node_for(net, *dropoff, from, reach, cost);
+            for (&e, &i) in from.iter().zip(drivers) {
+                to_dropoff[i] = times[e.ix()];
             }
         }
-        let to_node: HashMap<NodeIdx, Vec<f64>> = bound_for
-            .into_iter()
-            .map(|(dropoff, from)| {
-                let cost = |e: EdgeIdx| travel_time[e.ix()];
-                (
-                    dropoff,
-                    dijkstra
-                        .to_node_for(net, dropoff, &from, reach, cost)
-                        .to_vec(),
-                )
-            })
-            .collect();
-        for &(taxi, state) in &self.drivers {
+        for (i, &(taxi, state)) in self.drivers.iter().enumerate() {
             match state {
                 DriverState::Idle { edge, offset } => {
                     snap.idle_on_edge[edge.ix()] += 1;
@@ -113,7 +134,7 @@ impl Market {
                     let eta = match eta {
                         Some(t) => t - self.time,
                         None => {
-                            let mut eta = at.map_or(f64::INFINITY, |e| to_node[&dropoff][e.ix()]);
+                            let mut eta = at.map_or(f64::INFINITY, |_| to_dropoff[i]);
                             if at.is_some() && eta > reach {
                                 // Busy past the forecast's reach: counted, never
                                 // returning within it.
@@ -144,5 +165,57 @@ impl Market {
             snap.waiting_on_edge[e.ix()] += 1;
         }
         snap
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Busy drivers bound for enough junctions that landmarks prune the far ones:
+    /// each one's return is its full search's time, or never past the reach.
+    #[test]
+    fn returns_are_the_full_searches_whatever_is_pruned() {
+        let net = Network::grid(12, 100.0, 10.0, false).unwrap();
+        let tt: Vec<f64> = (0..net.num_edges())
+            .map(|e| 4.0 + (e * 7919 % 11) as f64)
+            .collect();
+        let (nn, ne) = (net.num_nodes(), net.num_edges());
+        let drivers: Vec<(TaxiIdx, DriverState)> = (0..600)
+            .map(|i| {
+                let state = DriverState::Busy {
+                    at: Some(EdgeIdx(((i * 104_729) % ne) as u32)),
+                    dropoff: NodeIdx(((i * 7_907) % nn) as u32),
+                    pickup: None,
+                    eta: None,
+                };
+                (TaxiIdx(i as u32), state)
+            })
+            .collect();
+        let market = Market {
+            time: 100.0,
+            drivers: drivers.clone(),
+            waiting: Vec::new(),
+        };
+        let reach = 60.0;
+        let mut d = Dijkstra::new(&net);
+        let snap = market.snapshot(&net, &tt, &mut d, reach);
+        let mut want = Vec::new();
+        for &(_, state) in &drivers {
+            let DriverState::Busy {
+                at: Some(at),
+                dropoff,
+                ..
+            } = state
+            else {
+                unreachable!()
+            };
+            let t = d.to_node(&net, dropoff, |e| tt[e.ix()])[at.ix()];
+            want.push(if t > reach { f64::INFINITY } else { 100.0 + t });
+        }
+        let got: Vec<f64> = snap.occupied.iter().map(|o| o.eta).collect();
+        assert_eq!(got, want);
+        // The case is one where both kinds occur.
+        assert!(want.iter().any(|t| t.is_finite()) && want.iter().any(|t| t.is_infinite()));
     }
 }
