@@ -237,6 +237,29 @@ fn interrupted_run(extra: &[&str], sig: i32, name: &str, code: i32, warmup: f64)
     events_whole(&out.join("events.csv"), t);
     assert!(tripinfo_whole(&out.join("tripinfo.xml")) > 0);
     assert!(out.join("report.html").is_file() && out.join("drivers.csv").is_file());
+    if extra.windows(2).any(|w| w == ["--strategy", "wgc"]) {
+        // WGC's log, written out as the run went: every prediction up to the stop in
+        // predictions.csv, the calibration computed from it, the spill file gone.
+        assert!(
+            s["calibration"].is_object(),
+            "no calibration: {}",
+            s["settings"]
+        );
+        let preds = std::fs::read_to_string(out.join("predictions.csv")).expect("predictions.csv");
+        let made: Vec<f64> = preds
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert!(
+            !made.is_empty() && made.iter().all(|&at| at <= t),
+            "{made:?}"
+        );
+        assert!(
+            !out.join(".forecast-bins.spill").exists(),
+            "spill file left behind"
+        );
+    }
     eprintln!("{name}: stopped at t = {t} s, exited {took:.2} s after the signal");
     t
 }
