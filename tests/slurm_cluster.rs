@@ -246,7 +246,9 @@ fn a_task_at_its_time_limit_keeps_what_it_measured_and_is_collected_as_interrupt
     check_cluster();
     let tmp = tempfile::tempdir().expect("temp dir");
     let dir = tmp.path().join("time limit");
-    // 1000 taxis for an hour of simulated time: minutes of work, in one minute.
+    // 1000 taxis for three hours of simulated time: minutes of work, in one minute
+    // (an hour's run was about 45 s on a quiet machine, and once ended before the
+    // signal).
     let long = |c: &mut Command| {
         c.args([
             "sweep",
@@ -260,7 +262,7 @@ fn a_task_at_its_time_limit_keeps_what_it_measured_and_is_collected_as_interrupt
             "--strategies",
             "random",
             "--end",
-            "3600",
+            "10800",
             "--quiet",
             "--out",
         ])
@@ -297,7 +299,7 @@ fn a_task_at_its_time_limit_keeps_what_it_measured_and_is_collected_as_interrupt
         .unwrap_or_else(|| panic!("status {status:?}"))
         .parse()
         .expect("a time");
-    assert!(t > 0.0 && t < 3600.0, "{status}");
+    assert!(t > 0.0 && t < 10800.0, "{status}");
     assert_eq!(summary["window"]["to"].as_f64(), Some(t));
     let tripinfo = read(&run_dir.join("tripinfo.xml"));
     assert!(
