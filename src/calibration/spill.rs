@@ -62,18 +62,17 @@ impl LogSpill {
         })
     }
 
-    /// Appends what was logged since the last call; `taxi_ids` names the
-    /// controller's taxis.
-    pub fn append(
+    /// Appends what was logged since the last call; `taxi_id` names the
+    /// controller's taxis by index (empty where it cannot).
+    pub fn append<'a>(
         &mut self,
         predictions: &[LoggedPrediction],
         forecasts: &[ForecastBins],
-        taxi_ids: &[String],
+        taxi_id: impl Fn(usize) -> &'a str,
     ) -> Result<(), CalibrationError> {
         for p in predictions {
             self.row.clear();
-            let id = taxi_ids.get(p.taxi).map_or("", String::as_str);
-            super::prediction_row(&mut self.row, p, id, self.horizon);
+            super::prediction_row(&mut self.row, p, taxi_id(p.taxi), self.horizon);
             self.predictions
                 .write_all(self.row.as_bytes())
                 .map_err(|source| CalibrationError::Write {
@@ -273,9 +272,10 @@ mod tests {
             optimised: 41.0,
         };
         let ids = vec!["taxi0".to_string(), "taxi1".to_string()];
-        spill.append(&[p(0, 1.0)], &[bins(0.0, 1.5)], &ids).unwrap();
+        let id = |i: usize| ids[i].as_str();
+        spill.append(&[p(0, 1.0)], &[bins(0.0, 1.5)], id).unwrap();
         spill
-            .append(&[p(1, 2.0), p(0, 3.0)], &[bins(15.0, -2.0)], &ids)
+            .append(&[p(1, 2.0), p(0, 3.0)], &[bins(15.0, -2.0)], id)
             .unwrap();
         let file = spill.finish().unwrap();
         assert_eq!(file.len(), 2);
@@ -367,8 +367,8 @@ mod tests {
         assert!(held.kernel.is_some_and(|k| k.min.cells > 0));
         let dir = tempfile::tempdir().unwrap();
         let mut spill = LogSpill::create(dir.path(), 300.0).unwrap();
-        spill.append(&[], &log.forecasts[..1], &[]).unwrap();
-        spill.append(&[], &log.forecasts[1..], &[]).unwrap();
+        spill.append(&[], &log.forecasts[..1], |_| "").unwrap();
+        spill.append(&[], &log.forecasts[1..], |_| "").unwrap();
         let file = spill.finish().unwrap();
         let layout = ForecastLog {
             forecasts: Vec::new(),
@@ -389,7 +389,7 @@ mod tests {
     fn a_cut_spill_file_is_an_error_naming_it() {
         let dir = tempfile::tempdir().unwrap();
         let mut spill = LogSpill::create(dir.path(), 300.0).unwrap();
-        spill.append(&[], &[bins(0.0, 1.0)], &[]).unwrap();
+        spill.append(&[], &[bins(0.0, 1.0)], |_| "").unwrap();
         let file = spill.finish().unwrap();
         let path = dir.path().join(SPILL_FILE);
         let len = std::fs::metadata(&path).unwrap().len();

@@ -71,11 +71,6 @@ impl Cruiser {
             .then(|| w.drain_log())
     }
 
-    /// Whether its log is drained to disk as the run goes ([`Self::drain_log`]).
-    pub fn drains_log(&self) -> bool {
-        matches!(self, Cruiser::Local(b) if b.wgc().is_some())
-    }
-
     /// Its predictions and forecasts, for the calibration instrument (WGC).
     pub fn calibration_log(&self) -> Option<&CalibrationLog> {
         match self {

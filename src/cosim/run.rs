@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::book::Book;
+use super::book::{Book, TaxiIdx};
 use super::controller::{Controller, Cruiser, Mode};
 use super::idle::IdleSampler;
 use super::remote::{RemoteWgc, ServiceTarget, SpawnSpec};
@@ -1056,7 +1056,7 @@ fn write_calibration(
     let path = dir.join(crate::rundir::PREDICTIONS_FILE);
     // Spilled as the run went, or still all in memory (a service's log, fetched).
     let spilled = match log_out {
-        LogOut::Spill { spill, .. } => Some(spill.finish().map_err(io)?),
+        LogOut::Spill(spill) => Some(spill.finish().map_err(io)?),
         LogOut::Failed(e) => return Err(io(e)),
         LogOut::Held => {
             let ids: Vec<String> = ctl.book.taxis().map(|(_, t)| t.id.clone()).collect();
@@ -1130,11 +1130,7 @@ fn write_calibration(
 /// a service keeps its own, bounded.
 enum LogOut {
     Held,
-    Spill {
-        spill: calibration::LogSpill,
-        /// The taxis' ids, by the controller's index.
-        ids: Vec<String>,
-    },
+    Spill(calibration::LogSpill),
     /// Writing failed: the calibration is not written, and the summary says why.
     Failed(calibration::CalibrationError),
 }
@@ -1145,17 +1141,14 @@ const LOG_BATCH: usize = 4096;
 impl LogOut {
     fn start(dir: &Path, ctl: &Controller) -> LogOut {
         let horizon = match &ctl.mode {
-            Mode::Cruise(c) if c.drains_log() => c.calibration_log().map(|l| l.horizon),
+            Mode::Cruise(Cruiser::Local(b)) => b.wgc().map(|w| w.calibration_log().horizon),
             _ => None,
         };
         let Some(horizon) = horizon else {
             return LogOut::Held;
         };
         match calibration::LogSpill::create(dir, horizon) {
-            Ok(spill) => LogOut::Spill {
-                spill,
-                ids: ctl.book.taxis().map(|(_, t)| t.id.clone()).collect(),
-            },
+            Ok(spill) => LogOut::Spill(spill),
             Err(e) => LogOut::Failed(e),
         }
     }
@@ -1171,7 +1164,7 @@ impl LogOut {
     }
 
     fn drain_some(&mut self, ctl: &mut Controller, batch: usize) {
-        let LogOut::Spill { spill, ids } = self else {
+        let LogOut::Spill(spill) = self else {
             return;
         };
         let Mode::Cruise(c) = &mut ctl.mode else {
@@ -1180,10 +1173,15 @@ impl LogOut {
         let Some((preds, forecasts)) = c.drain_log(batch) else {
             return;
         };
-        if preds.iter().any(|p| p.taxi >= ids.len()) {
-            *ids = ctl.book.taxis().map(|(_, t)| t.id.clone()).collect();
-        }
-        if let Err(e) = spill.append(&preds, &forecasts, ids) {
+        let book = &ctl.book;
+        let id = |i: usize| {
+            if i < book.num_taxis() {
+                book[TaxiIdx(i as u32)].id.as_str()
+            } else {
+                ""
+            }
+        };
+        if let Err(e) = spill.append(&preds, &forecasts, id) {
             *self = LogOut::Failed(e);
         }
     }

@@ -4,7 +4,7 @@
 //! either into the same [`Snapshot`] a forecast starts from, so that the two give
 //! the same forecasts from the same market.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 
 #[cfg(doc)]
 use super::Strategy;
@@ -66,51 +66,44 @@ impl Market {
             idle_exits: Vec::new(),
         };
         // The busy drivers' times to their drop-offs: per drop-off junction, one
-        // backward search until the edges of the drivers bound there are settled
-        // (only those are read below).
-        // Each driver's time is read off its junction's search at once (a copy of
-        // the search's times per junction was a tenth of the snapshot on Luxembourg).
+        // backward search until the edges of the drivers bound there are settled,
+        // each driver's time read off it at once (a copy of the search's times per
+        // junction was a tenth of the snapshot on Luxembourg).
         let cost = |e: EdgeIdx| travel_time[e.ix()];
-        let busy = || {
-            self.drivers
-                .iter()
-                .enumerate()
-                .filter_map(|(i, &(_, state))| match state {
-                    DriverState::Busy {
-                        at: Some(at),
-                        dropoff,
-                        eta: None,
-                        ..
-                    } => Some((i, at, dropoff)),
-                    _ => None,
-                })
-        };
+        let mut bound_for: HashMap<NodeIdx, Vec<(EdgeIdx, usize)>> = HashMap::new();
+        for (i, &(_, state)) in self.drivers.iter().enumerate() {
+            if let DriverState::Busy {
+                at: Some(at),
+                dropoff,
+                eta: None,
+                ..
+            } = state
+            {
+                bound_for.entry(dropoff).or_default().push((at, i));
+            }
+        }
         // Where many junctions need a search, a driver provably further than the
         // reach from its drop-off (by landmarks) needs none: its time would show
         // past the reach, which counts as never returning. Searched or not, the
         // times read are the same.
-        let junctions: HashSet<NodeIdx> = busy().map(|(_, _, u)| u).collect();
-        let landmarks = (reach.is_finite() && junctions.len() > 8 * LANDMARKS)
+        let landmarks = (reach.is_finite() && bound_for.len() > 8 * LANDMARKS)
             .then(|| dijkstra.landmarks(net, cost));
         // Round-off in either sum must not prune a driver at the reach.
         let beyond = reach * (1.0 + 1e-9) + 1e-9;
-        let mut bound_for: HashMap<NodeIdx, (Vec<EdgeIdx>, Vec<usize>)> = HashMap::new();
-        for (i, at, dropoff) in busy() {
-            if landmarks
-                .as_ref()
-                .is_some_and(|l| l.lower_bound(net, at, dropoff) > beyond)
-            {
-                continue;
-            }
-            let (edges, drivers) = bound_for.entry(dropoff).or_default();
-            edges.push(at);
-            drivers.push(i);
-        }
         let mut to_dropoff = vec![f64::INFINITY; self.drivers.len()];
-        for (dropoff, (from, drivers)) in &bound_for {
-            let times = dijkstra.to_node_for(net, *dropoff, from, reach, cost);
-            for (&e, &i) in from.iter().zip(drivers) {
-                to_dropoff[i] = times[e.ix()];
+        let mut from = Vec::new();
+        for (&dropoff, drivers) in &mut bound_for {
+            if let Some(l) = &landmarks {
+                drivers.retain(|&(at, _)| l.lower_bound(net, at, dropoff) <= beyond);
+                if drivers.is_empty() {
+                    continue;
+                }
+            }
+            from.clear();
+            from.extend(drivers.iter().map(|&(at, _)| at));
+            let times = dijkstra.to_node_for(net, dropoff, &from, reach, cost);
+            for &(at, i) in drivers.iter() {
+                to_dropoff[i] = times[at.ix()];
             }
         }
         for (i, &(taxi, state)) in self.drivers.iter().enumerate() {
@@ -200,6 +193,23 @@ mod tests {
         let reach = 60.0;
         let mut d = Dijkstra::new(&net);
         let snap = market.snapshot(&net, &tt, &mut d, reach);
+        // Landmarks prune some of these drivers (more than 8 x 8 junctions).
+        let lm = d.landmarks(&net, |e| tt[e.ix()]);
+        let pruned = drivers.iter().filter(|(_, s)| {
+            let DriverState::Busy {
+                at: Some(at),
+                dropoff,
+                ..
+            } = *s
+            else {
+                unreachable!()
+            };
+            lm.lower_bound(&net, at, dropoff) > reach * (1.0 + 1e-9) + 1e-9
+        });
+        assert!(
+            pruned.count() > 0,
+            "no driver pruned: the case tests nothing"
+        );
         let mut want = Vec::new();
         for &(_, state) in &drivers {
             let DriverState::Busy {
